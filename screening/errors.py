@@ -1,0 +1,55 @@
+"""Exceptions raised by `screening`.
+
+Every user-facing check raises :class:`ParameterError` naming the parameter and the
+allowed range, before any expensive work.  The CLI turns it into one line on stderr
+and a non-zero exit status.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+class ParameterError(ValueError):
+    """A parameter is outside its allowed range.
+
+    Parameters
+    ----------
+    name : str
+        Name of the offending parameter, as the user spells it (``r_in``, ``--count``).
+    message : str
+        What is allowed, e.g. ``"must satisfy 0 < r_in < r_out"``.
+    """
+
+    def __init__(self, name: str, message: str):
+        self.name = name
+        super().__init__(f"{name}: {message}")
+
+
+class ResonanceError(ParameterError):
+    """The Dirichlet problem has no solution: κ sits on a resonance D(κ) = 0."""
+
+    def __init__(self, name: str, message: str, index: int | None = None,
+                 kappa_res: float | None = None):
+        self.index = index
+        self.kappa_res = kappa_res
+        super().__init__(name, message)
+
+
+def require_finite(name: str, value: float) -> float:
+    """Return ``float(value)`` or raise :class:`ParameterError` if it is not finite."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(name, f"must be a finite real number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ParameterError(name, f"must be a finite real number, got {value!r}")
+    return v
+
+
+def require_positive(name: str, value: float) -> float:
+    """Return ``float(value)`` or raise unless it is finite and > 0."""
+    v = require_finite(name, value)
+    if v <= 0:
+        raise ParameterError(name, f"must be > 0, got {v!r}")
+    return v
