@@ -89,3 +89,25 @@ def write_text(path: str | Path, text: str) -> Path:
 def write_npz(path: str | Path, **arrays) -> Path:
     """Write a compressed ``.npz`` atomically (``np.savez_compressed``)."""
     return _atomic(Path(path), lambda fh: np.savez_compressed(fh, **arrays))
+
+
+def machine() -> dict[str, Any]:
+    """Where a benchmark ran: CPU model, core count, load average, Python version."""
+    import platform
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "loadavg": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+    }

@@ -1,0 +1,742 @@
+r"""Finite elements for classical and dipole-screened elasticity (scikit-fem).
+
+The material law is :math:`\sigma(d) = \lambda\,\mathrm{tr}\,\varepsilon(d)\,I +
+2\mu\,\varepsilon(d)` and the screened equation :math:`\nabla\cdot\sigma(d) + \Gamma d
+= 0` (``Γ = 0`` is classical elasticity).  Its weak form, for test fields :math:`v`
+vanishing on the Dirichlet boundary,
+
+.. math::  a(d, v) = \int \sigma(d) : \varepsilon(v)\,dx - \Gamma \int d\cdot v\,dx = 0,
+
+is symmetric; it is indefinite once :math:`\Gamma` passes the first Dirichlet
+eigenvalue, so the solvers here are direct (LU / LDLᵀ), never plain CG.
+
+Radial fields only see :math:`\kappa_L^2 = \Gamma/(\lambda+2\mu)`, rotational ones
+:math:`\kappa_T^2 = \Gamma/\mu` (:class:`Material`).
+
+Elements are vector Lagrange P1, P2, P3 on the meshes of :mod:`screening.mesh`
+(isoparametric when the geometry is curved).  Vector dofs are interleaved:
+component ``a`` of scalar dof ``i`` is global dof ``2 i + a``.
+
+Main entry points: :func:`solve` (mesh + material + load → :class:`Solution`) and the
+weak-form factories :func:`linear_elasticity`, :func:`screened_elasticity` (in the
+style of ``skfem.models.elasticity``), with :func:`assemble` the fast vectorised
+equivalent used by :func:`solve`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from skfem import Basis, BilinearForm, MeshTri1, MeshTri2
+from skfem.element import ElementTriP1, ElementTriP2, ElementTriP3
+from skfem.helpers import ddot, dot, sym_grad, trace
+
+from .errors import ParameterError, require_finite, require_positive
+from .mesh import MeshTri3
+
+__all__ = [
+    "Material",
+    "linear_elasticity",
+    "screened_elasticity",
+    "element",
+    "basis",
+    "assemble",
+    "radial_load",
+    "rotation_load",
+    "solve_linear",
+    "solve",
+    "Solution",
+    "SOLVERS",
+]
+
+_ELEMENTS = {1: ElementTriP1, 2: ElementTriP2, 3: ElementTriP3}
+
+
+# --------------------------------------------------------------------------- material
+@dataclass(frozen=True)
+class Material:
+    r"""Isotropic screened material: Lamé :math:`\lambda, \mu` and screening
+    :math:`\Gamma` (signed).
+
+    Parameters
+    ----------
+    lam, mu : float
+        Lamé moduli [force/length in 2D]; ``mu > 0`` and ``lam + mu > 0`` (positive
+        2D bulk modulus), so that the unscreened operator is elliptic.
+    gamma : float
+        Dipole screening :math:`\Gamma = \mu_1^2/\mu_2` [force/length³]; 0 is
+        classical, ``< 0`` gives the localised (κ² < 0) response.
+    """
+
+    lam: float = 1.0
+    mu: float = 1.0
+    gamma: float = 0.0
+
+    def __post_init__(self):
+        lam = require_finite("lam", self.lam)
+        mu = require_positive("mu", self.mu)
+        if not lam + mu > 0:
+            raise ParameterError("lam", f"must satisfy lam + mu > 0, got lam={lam!r}, "
+                                        f"mu={mu!r}")
+        object.__setattr__(self, "lam", lam)
+        object.__setattr__(self, "mu", mu)
+        object.__setattr__(self, "gamma", require_finite("gamma", self.gamma))
+
+    @classmethod
+    def from_kappa(cls, kappa2, kappa_t2=None):
+        r"""Material with :math:`\kappa_L^2` (and optionally :math:`\kappa_T^2`).
+
+        Units are fixed by :math:`\lambda + 2\mu = 1`.  Without ``kappa_t2`` the
+        material has :math:`\lambda = \mu = 1/3`, so :math:`\kappa_T^2 =
+        3\kappa_L^2`.  With it, :math:`\mu = \kappa_L^2/\kappa_T^2`, which needs
+        :math:`\kappa_T^2` of the same sign as :math:`\kappa_L^2` and
+        :math:`|\kappa_T^2| > |\kappa_L^2|` (i.e. ``lam + mu > 0``).
+
+        Parameters
+        ----------
+        kappa2 : float
+            Signed :math:`\kappa_L^2 = \Gamma/(\lambda+2\mu)` [1/length²].
+        kappa_t2 : float, optional
+            Signed :math:`\kappa_T^2 = \Gamma/\mu` [1/length²].
+        """
+        k2 = require_finite("kappa2", kappa2)
+        if kappa_t2 is None:
+            return cls(lam=1.0 / 3.0, mu=1.0 / 3.0, gamma=k2)
+        kt2 = require_finite("kappa_t2", kappa_t2)
+        if k2 == 0.0:
+            if kt2 != 0.0:
+                raise ParameterError("kappa_t2", "must be 0 when kappa2 is 0 (both are "
+                                                 f"Gamma over a modulus), got {kt2!r}")
+            return cls(lam=1.0 / 3.0, mu=1.0 / 3.0, gamma=0.0)
+        if kt2 == 0.0 or (kt2 > 0) != (k2 > 0) or not abs(kt2) > abs(k2):
+            raise ParameterError("kappa_t2", "must have the sign of kappa2 and "
+                                             f"|kappa_t2| > |kappa2| = {abs(k2)!r} "
+                                             f"(lam + mu > 0), got {kt2!r}")
+        mu = k2 / kt2
+        return cls(lam=1.0 - 2.0 * mu, mu=mu, gamma=k2)
+
+    @property
+    def kappa2(self):
+        r""":math:`\kappa_L^2 = \Gamma/(\lambda + 2\mu)` [1/length²]."""
+        return self.gamma / (self.lam + 2 * self.mu)
+
+    @property
+    def kappa_t2(self):
+        r""":math:`\kappa_T^2 = \Gamma/\mu` [1/length²]."""
+        return self.gamma / self.mu
+
+
+# --------------------------------------------------------------------------- forms
+def linear_elasticity(lam=1.0, mu=1.0):
+    r"""Bilinear form :math:`\int \sigma(u):\varepsilon(v)` for vector elements."""
+    return screened_elasticity(lam, mu, 0.0)
+
+
+def screened_elasticity(lam=1.0, mu=1.0, gamma=0.0):
+    r"""Bilinear form :math:`\int \sigma(u):\varepsilon(v) - \Gamma\int u\cdot v`.
+
+    For :class:`skfem.ElementVector` bases; the reference implementation that
+    :func:`assemble` is tested against.
+    """
+
+    @BilinearForm
+    def weakform(u, v, w):
+        eu, ev = sym_grad(u), sym_grad(v)
+        return lam * trace(eu) * trace(ev) + 2 * mu * ddot(eu, ev) - gamma * dot(u, v)
+
+    return weakform
+
+
+# --------------------------------------------------------------------------- bases
+def element(order):
+    """Scalar Lagrange element of ``order`` 1, 2 or 3."""
+    if isinstance(order, bool) or order not in _ELEMENTS:
+        raise ParameterError("order", f"must be 1, 2 or 3, got {order!r}")
+    return _ELEMENTS[int(order)]()
+
+
+def basis(mesh, order, intorder=None):
+    """Scalar :class:`skfem.CellBasis` of ``order`` on ``mesh``.
+
+    The default quadrature (degree ``2 order``) integrates the mass term exactly on
+    straight elements; on curved ones the integrand is rational and the extra error
+    is below the discretisation error (checked in the tests' convergence rates).
+    """
+    e = element(order)
+    return Basis(mesh, e, intorder=2 * int(order) if intorder is None else intorder)
+
+
+def _local_matrices(b, material):
+    """Element matrices (nel, 2 nb, 2 nb) and their global dofs (nel, 2 nb)."""
+    lam, mu, gam = material.lam, material.mu, material.gamma
+    nb = b.Nbfun
+    sw = np.sqrt(b.dx)  # (nel, nq): quadrature weight times |det DF|, > 0
+    nel, nq = sw.shape
+    gx = np.stack([b.basis[i][0].grad[0] for i in range(nb)], axis=2) * sw[:, :, None]
+    gy = np.stack([b.basis[i][0].grad[1] for i in range(nb)], axis=2) * sw[:, :, None]
+    # three scalar products per element, then the 2x2 block pattern (module notes):
+    # 3 small products instead of one (2nb x 3nq) @ (3nq x 2nb) on a 50 MB operand
+    sxx = np.matmul(gx.transpose(0, 2, 1), gx)  # (nel, nb, nb)
+    sxy = np.matmul(gx.transpose(0, 2, 1), gy)
+    syy = np.matmul(gy.transpose(0, 2, 1), gy)
+    syx = sxy.transpose(0, 2, 1)
+    K5 = np.empty((nel, nb, 2, nb, 2))
+    K5[:, :, 0, :, 0] = (lam + 2 * mu) * sxx + mu * syy
+    K5[:, :, 0, :, 1] = lam * sxy + mu * syx
+    K5[:, :, 1, :, 0] = lam * syx + mu * sxy
+    K5[:, :, 1, :, 1] = (lam + 2 * mu) * syy + mu * sxx
+    if gam != 0.0:
+        N = np.stack([np.broadcast_to(b.basis[i][0].value, sw.shape) for i in range(nb)],
+                     axis=2) * sw[:, :, None]
+        M = np.matmul(N.transpose(0, 2, 1), N)
+        K5[:, :, 0, :, 0] -= gam * M
+        K5[:, :, 1, :, 1] -= gam * M
+    K = K5.reshape(nel, 2 * nb, 2 * nb)
+    dofs = b.element_dofs.T  # (nel, nb)
+    gd = (2 * dofs[:, :, None] + np.arange(2)[None, None, :]).reshape(nel, 2 * nb)
+    return K, gd
+
+
+def assemble(b, material):
+    r"""Stiffness matrix of :func:`screened_elasticity` on the vector space of ``b``.
+
+    Parameters
+    ----------
+    b : skfem.CellBasis
+        *Scalar* basis; the vector space is its square, dofs interleaved.
+    material : Material
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix, shape (2 N, 2 N)
+
+    Notes
+    -----
+    Element matrices come from one batched matrix product each instead of
+    scikit-fem's per-(i, j) form evaluation (several times faster for P3): with
+    :math:`B` the strain-displacement matrix (rows :math:`\varepsilon_{xx},
+    \varepsilon_{yy}, 2\varepsilon_{xy}`) at each quadrature point, :math:`D = LL^T`
+    the plane elasticity matrix and :math:`w` the weights,
+    :math:`K_e = \sum_q w_q (L^T B_q)^T (L^T B_q) - \Gamma M_e`.
+    """
+    K, gd = _local_matrices(b, material)
+    nel, m = gd.shape
+    rows = np.broadcast_to(gd[:, :, None], (nel, m, m)).ravel()
+    cols = np.broadcast_to(gd[:, None, :], (nel, m, m)).ravel()
+    n = 2 * b.N
+    return sp.csr_matrix((K.ravel(), (rows, cols)), shape=(n, n))
+
+
+def _assemble_free(b, material, fixed, x, upper):
+    """Matrix on the free dofs and the load vector from the fixed values ``x``,
+    eliminating the Dirichlet dofs element by element (no global slicing)."""
+    K, gd = _local_matrices(b, material)
+    nel, m = gd.shape
+    n = 2 * b.N
+    is_fixed = np.zeros(n, dtype=bool)
+    is_fixed[fixed] = True
+    free_index = np.full(n, -1, dtype=np.int64)
+    free = np.nonzero(~is_fixed)[0]
+    free_index[free] = np.arange(len(free))
+    xl = np.where(is_fixed, x, 0.0)[gd]  # (nel, m)
+    floc = -np.matmul(K, xl[:, :, None])[:, :, 0]
+    fi = free_index[gd]
+    keep = fi >= 0
+    rhs = np.bincount(fi[keep], weights=floc[keep], minlength=len(free))
+    r = np.broadcast_to(fi[:, :, None], (nel, m, m))
+    c = np.broadcast_to(fi[:, None, :], (nel, m, m))
+    mask = (r >= 0) & (c >= 0)
+    if upper:
+        mask &= r <= c
+    A = sp.csr_matrix((K[mask], (r[mask], c[mask])), shape=(len(free), len(free)))
+    A.sum_duplicates()
+    return A, rhs, free
+
+
+def mass(b):
+    """Scalar mass matrix of ``b`` (for recovering :math:`\\nabla\\cdot d`)."""
+    dx = b.dx
+    V = np.stack([np.broadcast_to(b.basis[i][0].value, dx.shape) for i in
+                  range(b.Nbfun)], axis=1)  # (nel, nb, nq)
+    M = np.matmul(V * dx[:, None, :], V.transpose(0, 2, 1))
+    dofs = b.element_dofs.T
+    nel, nb = dofs.shape
+    rows = np.broadcast_to(dofs[:, :, None], (nel, nb, nb)).ravel()
+    cols = np.broadcast_to(dofs[:, None, :], (nel, nb, nb)).ravel()
+    return sp.csr_matrix((M.ravel(), (rows, cols)), shape=(b.N, b.N))
+
+
+# --------------------------------------------------------------------------- loads
+def radial_load(d0, centre=(0.0, 0.0)):
+    r"""Inner datum :math:`d = d_0\hat r` about ``centre`` (a callable x ↦ d(x))."""
+    d0 = require_finite("d0", d0)
+    cx, cy = centre
+
+    def load(x):
+        dx, dy = x[0] - cx, x[1] - cy
+        r = np.hypot(dx, dy)
+        return d0 * np.vstack([dx / r, dy / r])
+
+    return load
+
+
+def rotation_load(d0, centre=(0.0, 0.0)):
+    r"""Inner datum :math:`d = d_0\hat\theta` about ``centre``."""
+    d0 = require_finite("d0", d0)
+    cx, cy = centre
+
+    def load(x):
+        dx, dy = x[0] - cx, x[1] - cy
+        r = np.hypot(dx, dy)
+        return d0 * np.vstack([-dy / r, dx / r])
+
+    return load
+
+
+# --------------------------------------------------------------------------- solvers
+def _have_pardiso():
+    try:
+        import pypardiso  # noqa: F401
+    except Exception:  # pragma: no cover - depends on the machine
+        return False
+    return True
+
+
+SOLVERS = ("auto", "pardiso", "superlu", "superlu-colamd")
+
+
+_PARDISO = []
+
+
+def _pardiso():
+    # constructing a PyPardisoSolver searches the disk for MKL (~0.2 s): do it once
+    if not _PARDISO:
+        import pypardiso
+
+        _PARDISO.append(pypardiso.PyPardisoSolver(mtype=-2))
+    return _PARDISO[0]
+
+
+def _resolve_solver(solver):
+    if solver not in SOLVERS:
+        raise ParameterError("solver", f"must be one of {SOLVERS}, got {solver!r}")
+    if solver == "auto":
+        return "pardiso" if _have_pardiso() else "superlu"
+    if solver == "pardiso" and not _have_pardiso():
+        raise ParameterError("solver", "pardiso needs the pypardiso package")
+    return solver
+
+
+def solve_linear(A, rhs, solver="auto", upper=False):
+    r"""Solve the symmetric (possibly indefinite) system ``A x = rhs``.
+
+    Parameters
+    ----------
+    A : scipy.sparse matrix
+        Symmetric.
+    rhs : ndarray
+    upper : bool
+        ``A`` holds only its upper triangle (for ``pardiso``).
+    solver : {"auto", "pardiso", "superlu", "superlu-colamd"}
+        ``pardiso``: MKL PARDISO through ``pypardiso`` (LDLᵀ with Bunch-Kaufman
+        pivoting for symmetric indefinite matrices, ``mtype=-2``).
+        ``superlu``: SciPy's SuperLU with the minimum-degree ordering of
+        :math:`A + A^T` (measured 2-4x faster than its COLAMD default on these
+        matrices); ``superlu-colamd``: SciPy's default.  ``auto`` = pardiso when
+        installed (benchmarks/results), else superlu.
+
+    Returns
+    -------
+    x : ndarray
+    name : str
+        The solver used.
+    """
+    solver = _resolve_solver(solver)
+    if solver == "pardiso":
+        ps = _pardiso()
+        # mtype -2 reads the upper triangle only
+        Au = A if upper else sp.triu(A, format="csr")
+        Au = Au.tocsr()
+        Au.sort_indices()
+        try:
+            x = ps.solve(Au, rhs)
+        finally:
+            ps.free_memory(everything=True)
+        return np.asarray(x), "pardiso"
+    if upper:
+        A = A + sp.triu(A, k=1, format="csr").T
+    spec = "MMD_AT_PLUS_A" if solver == "superlu" else "COLAMD"
+    lu = spla.splu(A.tocsc(), permc_spec=spec)
+    return lu.solve(rhs), solver
+
+
+# --------------------------------------------------------------------------- solve
+def _boundary_dofs(b, name):
+    if name not in (b.mesh.boundaries or {}):
+        raise ParameterError("mesh", f"has no boundary named {name!r} (has "
+                                     f"{sorted(b.mesh.boundaries or {})})")
+    return b.get_dofs(name).all()
+
+
+def solve(mesh, order, material, load, solver="auto"):
+    r"""Solve :math:`\nabla\cdot\sigma(d) + \Gamma d = 0` with Dirichlet data.
+
+    Parameters
+    ----------
+    mesh : skfem.MeshTri1 or MeshTri2 or MeshTri3
+        With boundaries ``inner`` and ``outer``.
+    order : {1, 2, 3}
+        Lagrange order of each displacement component.
+    material : Material
+    load : callable
+        ``x (2, n) -> d (2, n)``, the datum on ``inner`` (e.g. :func:`radial_load`);
+        ``d = 0`` on ``outer``.
+    solver : str
+        See :func:`solve_linear`.
+
+    Returns
+    -------
+    Solution
+        With ``timings`` (s) for ``assemble`` and ``solve``.
+    """
+    t0 = time.perf_counter()
+    solver = _resolve_solver(solver)
+    b = basis(mesh, order)
+    inner = _boundary_dofs(b, "inner")
+    outer = _boundary_dofs(b, "outer")
+    u = np.zeros((b.N, 2))
+    u[inner] = np.asarray(load(b.doflocs[:, inner]), dtype=float).T
+    fixed = np.concatenate([inner, outer])
+    D = np.unique(np.concatenate([2 * fixed, 2 * fixed + 1]))
+    x = u.ravel()
+    upper = solver == "pardiso"
+    A, rhs, free = _assemble_free(b, material, D, x, upper)
+    t2 = time.perf_counter()
+    xf, used = solve_linear(A, rhs, solver, upper=upper)
+    x = x.copy()
+    x[free] = xf
+    t3 = time.perf_counter()
+    if not np.all(np.isfinite(x)):
+        raise ParameterError("mesh", "the linear system is singular (NaN solution): "
+                                     "check for unused nodes or κ on a resonance")
+    return Solution(mesh=mesh, basis=b, u=x.reshape(-1, 2).T.copy(), material=material,
+                    solver=used,
+                    timings={"assemble": t2 - t0, "solve": t3 - t2},
+                    ndofs=int(len(free)))
+
+
+# --------------------------------------------------------------------------- solution
+class Solution:
+    r"""A finite-element displacement field.
+
+    Attributes
+    ----------
+    mesh, basis
+        The mesh and the scalar basis; ``u[a, i]`` is component ``a`` of scalar
+        dof ``i``.
+    material : Material
+    solver : str
+    timings : dict
+        Seconds per stage.
+    ndofs : int
+        Number of free (unknown) vector dofs.
+
+    Point evaluation locates each point in O(1) amortised time (a trapezoid-map
+    search on the straight corner triangulation, then a Newton inverse of the
+    isoparametric map; points in the slivers between a chord and its arc are found
+    among the boundary cells).  Points outside the domain give NaN.
+    """
+
+    def __init__(self, mesh, basis, u, material, solver="", timings=None, ndofs=None):
+        self.mesh, self.basis, self.u = mesh, basis, u
+        self.material, self.solver = material, solver
+        self.timings = dict(timings or {})
+        self.ndofs = ndofs if ndofs is not None else 2 * basis.N
+        self._finder = None
+        self._divergence_dofs = None
+
+    @property
+    def order(self):
+        return {ElementTriP1: 1, ElementTriP2: 2, ElementTriP3: 3}[type(self.basis.elem)]
+
+    # ------------------------------------------------------------------ location
+    def _trifinder(self):
+        if self._finder is None:
+            import matplotlib.tri as mtri
+
+            m = self.mesh
+            tri = mtri.Triangulation(m.p[0], m.p[1], m.t.T)
+            bf = m.boundary_facets()
+            mid = 0.5 * (m.p[:, m.facets[0, bf]] + m.p[:, m.facets[1, bf]])
+            from scipy.spatial import cKDTree
+
+            self._finder = (tri.get_trifinder(), cKDTree(mid.T), m.f2t[0, bf])
+        return self._finder
+
+    def _newton(self, x, cells, iters=12):
+        """Reference coordinates of points x (2, n) in cells; converged flag."""
+        m = self.mesh
+        mapping = self.basis.mapping
+        # start from the affine (corner) barycentric coordinates
+        p0 = m.p[:, m.t[0, cells]]
+        A = np.stack([m.p[:, m.t[1, cells]] - p0, m.p[:, m.t[2, cells]] - p0], axis=1)
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        r = x - p0
+        X = np.vstack([(A[1, 1] * r[0] - A[0, 1] * r[1]) / det,
+                       (-A[1, 0] * r[0] + A[0, 0] * r[1]) / det])[:, :, None]
+        if mapping.__class__.__name__ == "MappingAffine":
+            return X, np.ones(len(cells), dtype=bool)
+        ok = np.zeros(len(cells), dtype=bool)
+        for _ in range(iters):
+            F = mapping.F(X, tind=cells)
+            invDF = mapping.invDF(X, tind=cells)
+            dX = np.einsum("ijkl,jkl->ikl", invDF, x[:, :, None] - F)
+            X = X + dX
+            ok = np.abs(dX).max(axis=(0, 2)) < 1e-13
+            if ok.all():
+                break
+        return X, ok
+
+    def locate(self, x):
+        """Cell index (-1 outside) and reference coordinates of points ``x`` (2, n)."""
+        x = np.asarray(x, dtype=float)
+        finder, tree, bcells = self._trifinder()
+        cells = np.asarray(finder(x[0], x[1]), dtype=np.int64)
+        X = np.zeros((2, x.shape[1], 1))
+        found = cells >= 0
+        if found.any():
+            X[:, found], ok = self._newton(x[:, found], cells[found])
+            inside = self._inside(X[:, found, 0], tol=1e-9)
+            # a point in a straight cell but beyond the curved edge of a boundary cell
+            bad = np.nonzero(found)[0][~(ok & inside)]
+            cells[bad] = -1
+        miss = np.nonzero(cells < 0)[0]
+        if len(miss):
+            k = min(4, len(bcells))
+            _, near = tree.query(x[:, miss].T, k=k)
+            near = np.atleast_2d(near.reshape(len(miss), -1))
+            for j in range(near.shape[1]):
+                todo = cells[miss] < 0
+                if not todo.any():
+                    break
+                idx = miss[todo]
+                cand = bcells[near[todo, j]]
+                Xc, ok = self._newton(x[:, idx], cand)
+                good = ok & self._inside(Xc[:, :, 0], tol=1e-9)
+                cells[idx[good]] = cand[good]
+                X[:, idx[good]] = Xc[:, good]
+        return cells, X
+
+    @staticmethod
+    def _inside(X, tol):
+        return (X[0] >= -tol) & (X[1] >= -tol) & (X[0] + X[1] <= 1 + tol)
+
+    def probe(self, x):
+        """Sparse matrices ``(P, Px, Py)``: values and x/y-derivatives of the scalar
+        basis at points ``x`` (2, n); rows of points outside the domain are NaN."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        if x.shape[0] != 2:
+            raise ParameterError("x", f"points must have shape (2, n), got {x.shape}")
+        cells, X = self.locate(x)
+        n = x.shape[1]
+        inside = cells >= 0
+        c = cells[inside]
+        Xi = X[:, inside]
+        b = self.basis
+        vals, gx, gy = [], [], []
+        for k in range(b.Nbfun):
+            f = b.elem.gbasis(b.mapping, Xi, k, tind=c)[0]
+            vals.append(np.asarray(f.value).reshape(-1))
+            gx.append(f.grad[0].reshape(-1))
+            gy.append(f.grad[1].reshape(-1))
+        rows = np.tile(np.nonzero(inside)[0], b.Nbfun)
+        cols = b.element_dofs[:, c].ravel()
+        shape = (n, b.N)
+        mats = [sp.csr_matrix((np.concatenate(v), (rows, cols)), shape=shape)
+                for v in (vals, gx, gy)]
+        nanrows = np.where(inside, 0.0, np.nan)
+        return tuple(_RowNaN(m, nanrows) for m in mats)
+
+    # ------------------------------------------------------------------ fields
+    def __call__(self, x):
+        """Displacement at points ``x`` (2, n) → (2, n); NaN outside the domain."""
+        P, _, _ = self.probe(x)
+        return np.vstack([P @ self.u[0], P @ self.u[1]])
+
+    def gradient(self, x):
+        r""":math:`\partial_j d_i` at points ``x`` → (2, 2, n)."""
+        _, Px, Py = self.probe(x)
+        return np.array([[Px @ self.u[0], Py @ self.u[0]],
+                         [Px @ self.u[1], Py @ self.u[1]]])
+
+    def divergence(self, x):
+        r""":math:`\nabla\cdot d` of the FE field at points ``x`` → (n,)."""
+        g = self.gradient(x)
+        return g[0, 0] + g[1, 1]
+
+    def _circle(self, r, n_theta, centre):
+        r = np.atleast_1d(np.asarray(r, dtype=float))
+        if n_theta is None:
+            # several points per boundary-cell edge so the trapezoid rule sees the
+            # piecewise-polynomial field finely enough (error << FE error)
+            nb = len(self.mesh.boundaries.get("inner", ())) or 64
+            n_theta = int(max(256, 8 * nb))
+        theta = 2 * np.pi * (np.arange(n_theta) + 0.5) / n_theta
+        c = np.asarray(centre, dtype=float)
+        ct, st = np.cos(theta), np.sin(theta)
+        x = np.vstack([(c[0] + r[:, None] * ct).ravel(), (c[1] + r[:, None] * st).ravel()])
+        return r, n_theta, x, np.tile(ct, len(r)), np.tile(st, len(r))
+
+    def angular_average(self, r, component="radial", n_theta=None, centre=(0.0, 0.0)):
+        r"""Angular average :math:`(2\pi)^{-1}\oint d\cdot\hat r\,d\theta` (or
+        :math:`d\cdot\hat\theta` for ``component="azimuthal"``) on circles of radii
+        ``r`` about ``centre``; midpoint rule with ``n_theta`` points."""
+        if component not in ("radial", "azimuthal"):
+            raise ParameterError("component", "must be 'radial' or 'azimuthal', got "
+                                              f"{component!r}")
+        r, n, x, ct, st = self._circle(r, n_theta, centre)
+        d = self(x)
+        proj = d[0] * ct + d[1] * st if component == "radial" else -d[0] * st + d[1] * ct
+        return proj.reshape(len(r), n).mean(axis=1)
+
+    def divergence_average(self, r, n_theta=None, centre=(0.0, 0.0)):
+        r"""Angular average of :math:`\nabla\cdot d` on circles of radii ``r``."""
+        r, n, x, _, _ = self._circle(r, n_theta, centre)
+        return self.divergence(x).reshape(len(r), n).mean(axis=1)
+
+    def recovered_divergence(self):
+        r"""Dof vector of the L2 projection of :math:`\nabla\cdot d` onto the scalar
+        space (continuous, same order): the field whose gradient is the dipole density
+        :math:`\mathcal P = \nabla(\nabla\cdot d)` used by :meth:`dipole_flux`."""
+        if self._divergence_dofs is None:
+            b = self.basis
+            du = b.interpolate(self.u[0]).grad
+            dv = b.interpolate(self.u[1]).grad
+            div = du[0] + dv[1]  # (nel, nq)
+            vals = np.stack([np.broadcast_to(b.basis[i][0].value, b.dx.shape)
+                             for i in range(b.Nbfun)], axis=1)
+            loc = np.einsum("eiq,eq->ei", vals, div * b.dx)
+            rhs = np.zeros(b.N)
+            np.add.at(rhs, b.element_dofs.T, loc)
+            self._divergence_dofs = spla.splu(mass(b).tocsc(),
+                                              permc_spec="MMD_AT_PLUS_A").solve(rhs)
+        return self._divergence_dofs
+
+    def dipole_flux(self, r, n_theta=None, centre=(0.0, 0.0)):
+        r"""Dipole flux :math:`\oint_{|x-c|=r}\nabla(\nabla\cdot d)\cdot n\,dl` from the
+        recovered divergence (:meth:`recovered_divergence`) [dimensionless].
+
+        For P1 the recovered divergence is only piecewise linear and the flux is
+        O(1)-inaccurate; use P2 or P3 for dipoles.
+        """
+        r, n, x, ct, st = self._circle(r, n_theta, centre)
+        g = self.recovered_divergence()
+        _, Px, Py = self.probe(x)
+        flux = (Px @ g) * ct + (Py @ g) * st
+        return 2 * np.pi * r * flux.reshape(len(r), n).mean(axis=1)
+
+    def displacement_flux(self, r, n_theta=None, centre=(0.0, 0.0)):
+        r""":math:`\oint d\cdot n\,dl = 2\pi r\,\langle d\cdot\hat r\rangle` [length²]."""
+        return 2 * np.pi * np.atleast_1d(r) * self.angular_average(r, "radial", n_theta,
+                                                                   centre)
+
+    # ------------------------------------------------------------------ errors
+    def errors(self, exact, exact_grad=None, intorder=None):
+        r"""Absolute and relative L2 (and H1-seminorm) errors against a field.
+
+        Parameters
+        ----------
+        exact : callable
+            ``x (2, ...) -> d (2, ...)``.
+        exact_grad : callable, optional
+            ``x -> ∂_j d_i`` of shape (2, 2, ...).
+        intorder : int
+            Quadrature degree (default ``2 order + 4``).
+
+        Returns
+        -------
+        dict
+            ``l2``, ``l2_rel`` and, with ``exact_grad``, ``h1``, ``h1_rel``.
+        """
+        b = Basis(self.mesh, self.basis.elem,
+                  intorder=2 * self.order + 4 if intorder is None else intorder)
+        x = b.mapping.F(b.X)  # (2, nel, nq)
+        du = b.interpolate(self.u[0])
+        dv = b.interpolate(self.u[1])
+        ex = exact(x)
+        e2 = (np.asarray(du) - ex[0]) ** 2 + (np.asarray(dv) - ex[1]) ** 2
+        out = {"l2": float(np.sqrt(np.sum(e2 * b.dx)))}
+        out["l2_rel"] = out["l2"] / float(np.sqrt(np.sum((ex[0] ** 2 + ex[1] ** 2) * b.dx)))
+        if exact_grad is not None:
+            g = exact_grad(x)
+            eg = ((du.grad[0] - g[0, 0]) ** 2 + (du.grad[1] - g[0, 1]) ** 2
+                  + (dv.grad[0] - g[1, 0]) ** 2 + (dv.grad[1] - g[1, 1]) ** 2)
+            out["h1"] = float(np.sqrt(np.sum(eg * b.dx)))
+            out["h1_rel"] = out["h1"] / float(np.sqrt(np.sum(
+                (g[0, 0] ** 2 + g[0, 1] ** 2 + g[1, 0] ** 2 + g[1, 1] ** 2) * b.dx)))
+        return out
+
+    def l2_norm(self):
+        """L2 norm of the field [length²]."""
+        b = self.basis
+        du, dv = b.interpolate(self.u[0]), b.interpolate(self.u[1])
+        return float(np.sqrt(np.sum((np.asarray(du) ** 2 + np.asarray(dv) ** 2) * b.dx)))
+
+    # ------------------------------------------------------------------ export
+    def export(self, path):
+        """Write the field for ParaView: ``.vtu`` or ``.xdmf`` (XML, no HDF5).
+
+        Each cell is split into ``order²`` straight sub-triangles through the points of
+        its order-``p`` reference lattice mapped by the (curved) geometry, so curved
+        cells and P2/P3 fields are shown at their nodes.  Point data ``d`` (vector,
+        with a zero z component) and ``div_d``.
+        """
+        import meshio
+
+        path = Path(path)
+        if path.suffix not in (".vtu", ".xdmf"):
+            raise ParameterError("path", f"must end in .vtu or .xdmf, got {path.name!r}")
+        p = self.order
+        lat = [(i, j) for j in range(p + 1) for i in range(p + 1 - j)]
+        index = {ij: k for k, ij in enumerate(lat)}
+        Xref = np.array(lat, dtype=float).T / p  # (2, nlat)
+        subtri = []
+        for j in range(p):
+            for i in range(p - j):
+                subtri.append((index[i, j], index[i + 1, j], index[i, j + 1]))
+                if i + j + 1 < p:
+                    subtri.append((index[i + 1, j], index[i + 1, j + 1], index[i, j + 1]))
+        subtri = np.array(subtri)
+        b = Basis(self.mesh, self.basis.elem, quadrature=(Xref, np.ones(Xref.shape[1])))
+        x = b.mapping.F(Xref)  # (2, nel, nlat)
+        du, dv = b.interpolate(self.u[0]), b.interpolate(self.u[1])
+        nel, nlat = x.shape[1], x.shape[2]
+        pts = np.vstack([x[0].ravel(), x[1].ravel(), np.zeros(nel * nlat)]).T
+        d = np.vstack([np.asarray(du).ravel(), np.asarray(dv).ravel(),
+                       np.zeros(nel * nlat)]).T
+        div = (du.grad[0] + dv.grad[1]).ravel()
+        cells = (np.arange(nel)[:, None, None] * nlat + subtri[None]).reshape(-1, 3)
+        mio = meshio.Mesh(pts, [("triangle", cells)], point_data={"d": d, "div_d": div})
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.suffix == ".xdmf":
+            mio.write(path, file_format="xdmf", data_format="XML")
+        else:
+            mio.write(path)
+        return path
+
+
+class _RowNaN:
+    """A sparse probe matrix whose products are NaN on rows outside the domain."""
+
+    def __init__(self, m, nanrows):
+        self.m, self.nanrows = m, nanrows
+
+    def __matmul__(self, v):
+        return self.m @ v + self.nanrows

@@ -1,0 +1,201 @@
+"""LAMMPS input for the annular disk packing, rendered by pure functions.
+
+Nothing here talks to LAMMPS: every function maps parameters to text (a data file or
+a list of commands), so the input of a run can be read, diffed and tested without
+running it.  :mod:`screening.packing` and :mod:`screening.inflation` send it.
+
+Geometry.  The disks are LAMMPS atoms (``atom_style sphere``, 2D).  The wall (radius
+``r_out``) and the fixed central disk (radius ``r_c``) are not atoms: their Hertz forces
+and energy come from a ``fix external`` callback (:class:`screening.packing.Boundary`),
+so the same boundary law is used by every relaxation method, works under
+``minimize``, and the central disk can be inflated by changing one number.
+
+Relaxation methods (:data:`METHODS`):
+
+``fire``
+    FIRE minimisation (``min_style fire``, LAMMPS's FIRE 2.0 defaults) with the
+    ``gran/hertz/history`` pair style used only as a Hertz force field (kt = 0, no
+    damping, no friction).  FIRE needs forces only, so the missing pair energy does
+    not matter (``etol = 0``).
+``fire-lepton``
+    The same minimiser on a conservative Hertz pair, ``pair_style lepton/sphere`` with
+    ``E = 0.4 kn √R_eff max(0, R_i+R_j−r)^{5/2}``; slower per evaluation, kept as a
+    cross-check that the force law is the one intended.
+``md``
+    Damped dynamics: velocity Verlet (``fix nve``) with ``fix viscous``, Hertz pair
+    without contact damping, the largest stable time step found in the benchmark.
+``group``
+    The research group's protocol: ``gran/hertz/history`` with ``γ_n = 500``,
+    ``fix viscous 0.4``, time step ``1e-5``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+SMALL, LARGE = 1, 2  # atom types: radius 0.45 s and 0.65 s
+
+
+@dataclass(frozen=True)
+class Method:
+    """How a packing is relaxed (the path, never the final mechanics).
+
+    Attributes
+    ----------
+    name : str
+        Key in :data:`METHODS`.
+    integrator : {"fire", "md"}
+        FIRE minimisation or damped molecular dynamics.
+    pair : {"gran/hertz/history", "lepton/sphere"}
+        LAMMPS pair style that evaluates the Hertz disk–disk force.
+    dt : float
+        Time step (FIRE: initial step, the maximum is ``tmax·dt``), time units
+        (mass 1, length 1, force 1).
+    viscous : float
+        ``fix viscous`` drag coefficient γ (force / velocity), MD only.
+    gamma_n : float
+        Normal contact damping of ``gran/hertz/history`` (1 / (time·length)), MD only.
+    tmax : float
+        FIRE's maximum time step in units of ``dt``.
+    """
+
+    name: str
+    integrator: str
+    pair: str
+    dt: float
+    viscous: float = 0.0
+    gamma_n: float = 0.0
+    tmax: float = 10.0
+
+
+METHODS = {
+    "fire": Method("fire", "fire", "gran/hertz/history", dt=0.005, tmax=10.0),
+    "fire-lepton": Method("fire-lepton", "fire", "lepton/sphere", dt=0.005, tmax=10.0),
+    "md": Method("md", "md", "gran/hertz/history", dt=0.01, viscous=1.0),
+    "group": Method("group", "md", "gran/hertz/history", dt=1e-5, viscous=0.4, gamma_n=500.0),
+}
+
+DEFAULT_METHOD = "fire"
+
+
+def render_data(ids, types, radius, x, box_half: float, title: str = "screening packing") -> str:
+    """A LAMMPS data file (``atom_style sphere``) that LAMMPS and OVITO read.
+
+    Parameters
+    ----------
+    ids, types : (N,) int arrays
+        Atom ids (1-based) and types (:data:`SMALL`, :data:`LARGE`).
+    radius : (N,) array
+        Disk radii (length units); written as diameters, as the format requires.
+    x : (N, 2) array
+        Disk centres (length units).
+    box_half : float
+        Half-width of the square box (must exceed the wall radius).
+    title : str
+        First line of the file.
+
+    Notes
+    -----
+    The density column is the one giving mass 1 in 3D bookkeeping
+    (``1 / (4/3 π R³)``); the run resets every mass to exactly 1 after reading.
+    The wall and the central disk are not atoms and do not appear in the file.
+    """
+    ids = np.asarray(ids)
+    radius = np.asarray(radius, dtype=float)
+    x = np.asarray(x, dtype=float)
+    dens = 1.0 / (4.0 / 3.0 * np.pi * radius ** 3)
+    head = (
+        f"{title}\n\n{len(ids)} atoms\n2 atom types\n\n"
+        f"{-box_half:.17g} {box_half:.17g} xlo xhi\n{-box_half:.17g} {box_half:.17g} ylo yhi\n"
+        f"-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n"
+    )
+    rows = "\n".join(
+        f"{i} {t} {2 * r:.17g} {d:.17g} {px:.17g} {py:.17g} 0"
+        for i, t, r, d, px, py in zip(ids, types, radius, dens, x[:, 0], x[:, 1])
+    )
+    return head + rows + "\n"
+
+
+def render_pair(method: Method, kn: float, r_max: float) -> list[str]:
+    """Pair style commands for the Hertz disk–disk force ``kn √R_eff δ^{3/2}``.
+
+    ``r_max`` is the largest disk radius (sets the lepton cutoff ``2 r_max``).
+    """
+    if method.pair == "gran/hertz/history":
+        # gran/hertz/history: F = (kn δ − m_eff γn v_n) √(δ R_eff); kt = 0, μ = 0: frictionless
+        return [f"pair_style gran/hertz/history {kn:.17g} 0.0 {method.gamma_n:.17g} 0.0 0.0 0",
+                "pair_coeff * *"]
+    if method.pair == "lepton/sphere":
+        expr = f"0.4*{kn:.17g}*sqrt(radi*radj/(radi+radj))*max(0,radi+radj-r)^2.5"
+        return [f"pair_style lepton/sphere {2 * r_max:.17g}", f'pair_coeff * * "{expr}"']
+    raise ValueError(f"unknown pair {method.pair!r}")
+
+
+def render_setup(data_path: str, method: Method, kn: float, r_max: float) -> list[str]:
+    """Commands that read a packing and define the force field and fixes.
+
+    The fix order matters: ``fix external`` (boundary), then ``fix store/force``
+    (records the pure contact force, before the viscous drag is added — convergence is
+    judged on it, see field notes), then ``fix viscous``, then ``fix enforce2d``.
+    """
+    cmds = [
+        "units lj",
+        "dimension 2",
+        "atom_style sphere",
+        "atom_modify map array",
+        "boundary f f p",
+        "comm_modify vel yes",
+        f"read_data {data_path}",
+        "set group all mass 1.0",
+        *render_pair(method, kn, r_max),
+        # skin ~ 1/3 of the smallest radius: rebuilds are rare in a quasi-static packing
+        "neighbor 0.15 bin",
+        "neigh_modify delay 0 every 1 check yes",
+        "fix boundary all external pf/callback 1 1",
+        "fix_modify boundary energy yes",
+        "fix contact all store/force",
+    ]
+    if method.integrator == "md":
+        cmds += ["fix integrate all nve"]
+        if method.viscous > 0:
+            cmds += [f"fix drag all viscous {method.viscous:.17g}"]
+    cmds += [
+        "fix e2d all enforce2d",
+        "variable fc atom sqrt(f_contact[1]^2+f_contact[2]^2)",
+        "compute fcmax all reduce max v_fc",
+        "variable fcmax equal c_fcmax",
+        f"timestep {method.dt:.17g}",
+        "thermo 0",
+    ]
+    if method.integrator == "fire":
+        cmds += ["min_style fire",
+                 # norm max: the largest per-atom force magnitude, i.e. max_i |F_i|
+                 f"min_modify norm max tmax {method.tmax:.17g}"]
+    return cmds
+
+
+def render_radii(r_small: float, r_large: float) -> list[str]:
+    """Commands setting the two disk radii; the mass is reset (``set diameter`` keeps
+    the density, so it would change the mass)."""
+    return [f"set type {SMALL} diameter {2 * r_small:.17g}",
+            f"set type {LARGE} diameter {2 * r_large:.17g}",
+            "set group all mass 1.0"]
+
+
+def render_fire(force_tol: float, max_iter: int) -> list[str]:
+    """One FIRE minimisation to ``max_i |F_i| < force_tol`` (or ``max_iter`` steps)."""
+    return [f"minimize 0.0 {force_tol:.17g} {int(max_iter)} {int(2 * max_iter)}"]
+
+
+def render_md(force_tol: float, steps: int, check_every: int = 50,
+              zero_velocity: bool = False) -> list[str]:
+    """Damped dynamics for up to ``steps`` steps, halting once the largest *contact*
+    force (``fix store/force``, drag excluded) is below ``force_tol``."""
+    return [
+        *(["velocity all set 0.0 0.0 0.0"] if zero_velocity else []),
+        f"fix halt all halt {int(check_every)} v_fcmax < {force_tol:.17g} error continue message no",
+        f"run {int(steps)} pre yes post no",
+        "unfix halt",
+    ]

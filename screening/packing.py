@@ -1,0 +1,640 @@
+"""Mechanically stable disk packings at a target pressure, made with LAMMPS.
+
+The scene (physics.md): N frictionless disks, half of radius 0.45 and half 0.65 (times
+a common scale ``s``), mass 1, inside a fixed circular wall of radius ``r_out`` around a
+fixed central disk of radius ``r_c``; Hertz contacts (:mod:`screening.contacts`).
+
+How the pressure is reached.  The wall and the central disk stay fixed; the disk radii
+are scaled by ``s`` (the ratio 0.45 : 0.65 is kept; ``radius_scale`` is reported and
+stays within ~1 % of 1 at the paper's density).  Start from a random, overlap-free
+configuration (random sequential addition at φ = 0.4), jump to φ = 0.86 (jammed),
+then search ``s``: near jamming ``P^{2/3}`` is linear in φ, so a secant step on
+``P^{2/3}(φ)``, safeguarded by bisection between bracketing states, converges in a
+few stages even at low P, where P jumps steeply with ``s``.  Each stage relaxes to a
+loose force tolerance; the last ones to the requested tolerance.
+
+Convergence is always judged by :func:`screening.contacts.summary` on the gathered
+positions (contact forces only), never by LAMMPS's own force array.  Rattlers (fewer
+than three contacts) that still carry a force — typically a disk squeezed between two
+others, whose vanishing Hertz stiffness makes it the last and slowest thing to relax —
+are moved off along their net force until they touch nothing (they carry no load).
+
+Resuming: the output folder holds ``run.json`` (parameters, status) and ``state.npz``
+(positions after the last finished stage plus the search history); a new call with
+the same parameters continues from there.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from . import contacts as _contacts
+from . import lammps_input as li
+from .errors import ParameterError, require_positive
+from .lammps_runtime import new_lammps
+from .provenance import versions, write_json, write_npz, write_text
+
+R_SMALL, R_LARGE = 0.45, 0.65
+PHI_START = 0.4   # random sequential addition is quick well below its limit φ ≈ 0.547
+PHI_JAMMED = 0.86  # safely above φ_J ≈ 0.84 of the 50:50, 1:1.44 mixture
+
+
+def default_r_out(n: int) -> float:
+    """The paper's density: ``172 √(N / 80 000)`` (length units)."""
+    return 172.0 * math.sqrt(n / 80000.0)
+
+
+def default_r_c(r_out: float) -> float:
+    """Default central-disk radius: 5, or ``r_out / 4`` for small containers.
+
+    5 ≈ 8 mean disk radii: large enough that the inflation is a smooth boundary
+    displacement for the surrounding disks, small against ``r_out = 172`` so the
+    response is measured over a decade and a half of radii (and ``r_in = 5`` is the
+    value physics.md's resonance example uses).
+    """
+    return min(5.0, r_out / 4.0)
+
+
+@dataclass(frozen=True)
+class PackParams:
+    """Parameters of one packing run (all lengths in disk-radius units of the paper).
+
+    Attributes
+    ----------
+    n : int
+        Number of disks (>= 10); half small, half large (a random half, from the seed).
+    pressure : float
+        Target virial pressure (force / length), see :mod:`screening.contacts`.
+    seed : int
+        Seed of the initial random configuration and of the size assignment.
+    r_out : float or None
+        Wall radius; ``None``: :func:`default_r_out`.
+    r_c : float or None
+        Central-disk radius; ``None``: :func:`default_r_c`.
+    kn : float
+        Hertz stiffness of disk–disk and disk–central-disk contacts (force/length^1.5).
+    kn_wall : float or None
+        Hertz stiffness of disk–wall contacts; ``None``: equal to ``kn``.
+    method : str
+        Relaxation method, a key of :data:`screening.lammps_input.METHODS`.
+    force_tol : float
+        Required max over disks of |net contact force| (force units).
+    pressure_tol : float
+        Required relative accuracy of the pressure.
+    dt : float or None
+        Time step override for the method (``None``: the method's default).
+    omp_threads : int
+        OpenMP threads for the pair force (``gran/hertz/history/omp``).
+    """
+
+    n: int
+    pressure: float
+    seed: int = 0
+    r_out: float | None = None
+    r_c: float | None = None
+    kn: float = 2e5
+    kn_wall: float | None = None
+    method: str = li.DEFAULT_METHOD
+    force_tol: float = 1e-6
+    pressure_tol: float = 0.01
+    dt: float | None = None
+    omp_threads: int = 1
+
+    def resolved(self) -> "PackParams":
+        """Validated copy with every default filled in (raises :class:`ParameterError`)."""
+        if not isinstance(self.n, (int, np.integer)) or self.n < 10:
+            raise ParameterError("n", f"must be an integer >= 10, got {self.n!r}")
+        if self.n > 5_000_000:
+            raise ParameterError("n", f"must be <= 5000000, got {self.n!r}")
+        require_positive("pressure", self.pressure)
+        require_positive("kn", self.kn)
+        require_positive("force_tol", self.force_tol)
+        require_positive("pressure_tol", self.pressure_tol)
+        if self.pressure_tol >= 0.5:
+            raise ParameterError("pressure_tol", f"must be in (0, 0.5), got {self.pressure_tol!r}")
+        if self.method not in li.METHODS:
+            raise ParameterError("method", f"must be one of {sorted(li.METHODS)}, got {self.method!r}")
+        if not (1 <= int(self.omp_threads) <= 64):
+            raise ParameterError("omp_threads", f"must be in 1..64, got {self.omp_threads!r}")
+        r_out = default_r_out(self.n) if self.r_out is None else require_positive("r_out", self.r_out)
+        r_c = default_r_c(r_out) if self.r_c is None else float(self.r_c)
+        if not (0 < r_c <= r_out / 2):
+            raise ParameterError("r_c", f"must satisfy 0 < r_c <= r_out/2 = {r_out / 2:.4g}, got {r_c!r}")
+        kn_wall = self.kn if self.kn_wall is None else require_positive("kn_wall", self.kn_wall)
+        dt = li.METHODS[self.method].dt if self.dt is None else require_positive("dt", self.dt)
+        area = math.pi * (r_out ** 2 - r_c ** 2)
+        disk_area = math.pi * (R_SMALL ** 2 * (self.n // 2) + R_LARGE ** 2 * (self.n - self.n // 2))
+        if disk_area / area > 1.5:
+            raise ParameterError("r_out", f"container far too small for {self.n} disks "
+                                 f"(φ at unit radii {disk_area / area:.2f})")
+        # Hertz is a small-overlap law: at P = 0.01 kn the typical overlap is ~10 % of a radius
+        p_max = 0.01 * self.kn
+        if self.pressure > p_max:
+            raise ParameterError("pressure", f"must be <= 0.01 kn = {p_max:.4g} (beyond, overlaps exceed "
+                                 f"~10 % of a radius and the Hertz law is meaningless), got {self.pressure!r}")
+        # the pressure must be resolvable at the force tolerance: typical contact force P·d
+        if self.pressure * 2 * R_SMALL < 100 * self.force_tol:
+            raise ParameterError("pressure", f"must be >= 100 force_tol / 0.9 = {100 * self.force_tol / 0.9:.3g} "
+                                 f"so that contact forces (~P·d) exceed the force tolerance, got {self.pressure!r}")
+        return dataclasses.replace(self, n=int(self.n), pressure=float(self.pressure), seed=int(self.seed),
+                                   r_out=float(r_out), r_c=float(r_c), kn=float(self.kn),
+                                   kn_wall=float(kn_wall), dt=float(dt), omp_threads=int(self.omp_threads),
+                                   force_tol=float(self.force_tol), pressure_tol=float(self.pressure_tol))
+
+    def identity(self) -> dict:
+        """The parameters that define the packing (not how fast it is computed)."""
+        d = dataclasses.asdict(self)
+        d.pop("omp_threads")
+        return d
+
+    @property
+    def method_spec(self) -> li.Method:
+        return dataclasses.replace(li.METHODS[self.method], dt=self.dt)
+
+
+# --------------------------------------------------------------------------- initial state
+
+def initial_configuration(p: PackParams):
+    """Random overlap-free disks at φ = :data:`PHI_START`, from ``p.seed``.
+
+    Returns
+    -------
+    ids : (N,) int array (1..N); types : (N,) int array; r0 : (N,) unscaled radii;
+    x : (N, 2) positions; s : the radius scale of this configuration.
+    """
+    rng = np.random.default_rng(p.seed)
+    n = p.n
+    types = np.where(rng.permutation(n) < n // 2, li.SMALL, li.LARGE)
+    r0 = np.where(types == li.SMALL, R_SMALL, R_LARGE)
+    area = math.pi * (p.r_out ** 2 - p.r_c ** 2)
+    s = math.sqrt(PHI_START * area / np.sum(math.pi * r0 ** 2))
+    radius = s * r0
+    # random sequential addition on a cell grid (cell = largest diameter)
+    cell = 2 * radius.max()
+    grid: dict[tuple[int, int], list[int]] = {}
+    x = np.zeros((n, 2))
+    # larger disks first: they are the hard ones to fit late
+    order = np.argsort(-radius, kind="stable")
+    for i in order:
+        ri = radius[i]
+        lo, hi = (p.r_c + ri) ** 2, (p.r_out - ri) ** 2
+        for u, v in rng.random((1000, 2)):
+            rr = math.sqrt(lo + u * (hi - lo))
+            th = 2 * math.pi * v
+            px, py = rr * math.cos(th), rr * math.sin(th)
+            cx, cy = int((px + p.r_out) // cell), int((py + p.r_out) // cell)
+            ok = True
+            for a in (cx - 1, cx, cx + 1):
+                for b in (cy - 1, cy, cy + 1):
+                    for j in grid.get((a, b), ()):
+                        if (x[j, 0] - px) ** 2 + (x[j, 1] - py) ** 2 < (ri + radius[j]) ** 2:
+                            ok = False
+                            break
+                    if not ok:
+                        break
+                if not ok:
+                    break
+            if ok:
+                x[i] = px, py
+                grid.setdefault((cx, cy), []).append(i)
+                break
+        else:  # pragma: no cover - RSA at φ = 0.5 essentially never fails
+            raise ParameterError("n", f"could not place disk {i} without overlap at φ = {PHI_START}")
+    return np.arange(1, n + 1), types, r0, x, s
+
+
+# --------------------------------------------------------------------------- LAMMPS runner
+
+class Boundary:
+    """``fix external`` callback: Hertz forces and energy of the wall and central disk.
+
+    Same law as :func:`screening.contacts.contacts` (wall curvature in R_eff, ``kn_wall``
+    for the wall, ``kn`` for the central disk).  Counts its calls: one per force
+    evaluation of LAMMPS.
+    """
+
+    def __init__(self, lmp, r_out, r_c, kn, kn_wall, fix_id="boundary"):
+        self.lmp, self.r_out, self.r_c, self.kn, self.kn_wall = lmp, r_out, r_c, kn, kn_wall
+        self.fix_id = fix_id
+        self.calls = 0
+
+    def __call__(self, caller, step, nlocal, tag, x, fext):
+        self.calls += 1
+        rad = self.lmp.numpy.extract_atom("radius")[:nlocal]
+        xy = x[:, :2]
+        rho = np.hypot(xy[:, 0], xy[:, 1])
+        fext[:] = 0.0
+        e = 0.0
+        dw = rho + rad - self.r_out
+        m = np.flatnonzero(dw > 0)
+        if len(m):
+            r = rad[m]
+            f = self.kn_wall * np.sqrt(r * self.r_out / (self.r_out - r)) * dw[m] ** 1.5
+            fext[m, :2] -= (f / rho[m])[:, None] * xy[m]
+            e += 0.4 * float(np.dot(f, dw[m]))
+        dc = rad + self.r_c - rho
+        m = np.flatnonzero(dc > 0)
+        if len(m):
+            r = rad[m]
+            f = self.kn * np.sqrt(r * self.r_c / (self.r_c + r)) * dc[m] ** 1.5
+            fext[m, :2] += (f / rho[m])[:, None] * xy[m]
+            e += 0.4 * float(np.dot(f, dc[m]))
+        self.lmp.fix_external_set_energy_global(self.fix_id, e)
+
+
+class LammpsError(ParameterError):
+    """LAMMPS failed (lost atoms, unstable time step...)."""
+
+
+class Relaxer:
+    """A LAMMPS instance holding one configuration, relaxed on request.
+
+    Parameters
+    ----------
+    method : screening.lammps_input.Method
+    ids, types, radius, x : arrays
+        The configuration (``radius`` already scaled).
+    r_out, r_c, kn, kn_wall : float
+        Boundary and contact law.
+    omp_threads : int
+    workdir : path
+        Where the LAMMPS data file is written.
+    """
+
+    def __init__(self, method, ids, types, radius, x, r_out, r_c, kn, kn_wall, omp_threads=1, workdir=None):
+        self.method = method
+        self.n = len(ids)
+        self.r_out, self.r_c, self.kn, self.kn_wall = r_out, r_c, kn, kn_wall
+        self.types = np.asarray(types)
+        self._tmp = tempfile.TemporaryDirectory(dir=workdir, prefix=".lammps.")
+        data = Path(self._tmp.name) / "start.data"
+        data.write_text(li.render_data(ids, types, radius, x, box_half=r_out + 2.0))
+        self.lmp = new_lammps(omp_threads=omp_threads)
+        self.boundary = Boundary(self.lmp, r_out, r_c, kn, kn_wall)
+        # the pair cutoff follows the largest radius at init: reserve 5 % growth
+        self._cmd(li.render_setup(str(data), method, kn, r_max=1.05 * float(np.max(radius))))
+        self.lmp.set_fix_external_callback("boundary", self.boundary)
+        self.iterations = 0
+
+    def _cmd(self, cmds):
+        for c in cmds:
+            try:
+                self.lmp.command(c)
+            except Exception as exc:  # LAMMPS raises a bare Exception
+                msg = str(exc).splitlines()[0]
+                if "Lost atoms" in msg:
+                    raise LammpsError("dt", f"LAMMPS lost atoms ({msg}); the time step is too large "
+                                      "for this stiffness or the configuration exploded") from None
+                raise LammpsError("lammps", msg) from None
+        natoms = self.lmp.get_natoms()
+        if natoms != self.n:
+            raise LammpsError("dt", f"LAMMPS lost atoms: {self.n} expected, {natoms} present")
+
+    def close(self):
+        self.lmp.close()
+        self._tmp.cleanup()
+
+    @property
+    def force_evaluations(self) -> int:
+        return self.boundary.calls
+
+    def set_radii(self, r_small: float, r_large: float):
+        self._cmd(li.render_radii(r_small, r_large))
+
+    def set_r_c(self, r_c: float):
+        self.r_c = r_c
+        self.boundary.r_c = r_c
+
+    def gather(self):
+        """Positions and radii of all disks, sorted by atom id (arrays are local and
+        reordered in LAMMPS)."""
+        ids = np.asarray(self.lmp.numpy.extract_atom("id")[: self.n]).copy()
+        x = np.asarray(self.lmp.numpy.extract_atom("x")[: self.n, :2]).copy()
+        r = np.asarray(self.lmp.numpy.extract_atom("radius")[: self.n]).copy()
+        o = np.argsort(ids)
+        return x[o], r[o]
+
+    def scatter_x(self, x_sorted):
+        ids = np.asarray(self.lmp.numpy.extract_atom("id")[: self.n])
+        xl = self.lmp.numpy.extract_atom("x")
+        xl[: self.n, 0] = x_sorted[ids - 1, 0]
+        xl[: self.n, 1] = x_sorted[ids - 1, 1]
+
+    def relax_block(self, force_tol: float, max_steps: int, first: bool) -> None:
+        """One block of FIRE iterations or MD steps (stops early at ``force_tol``)."""
+        step0 = self.lmp.extract_global("ntimestep")
+        if self.method.integrator == "fire":
+            self._cmd(li.render_fire(force_tol, max_steps))
+        else:
+            self._cmd(li.render_md(force_tol, max_steps, zero_velocity=first))
+        self.iterations += self.lmp.extract_global("ntimestep") - step0
+
+    def zero_velocity(self):
+        self._cmd(["velocity all set 0.0 0.0 0.0"])
+
+
+def release_rattlers(x, radius, r_out, r_c, kn, kn_wall, force_tol):
+    """Move loaded rattlers off their contacts; returns (new x, number moved).
+
+    A rattler (fewer than 3 contacts after iterative removal) in mechanical
+    equilibrium touches nothing; one that still carries a force is moved along its net
+    force by the smallest step (bisection) after which it overlaps nothing.
+    """
+    c = _contacts.contacts(x, radius, r_out, r_c, kn, kn_wall)
+    rat = _contacts.rattlers(len(radius), c)
+    fn = np.hypot(c.force[:, 0], c.force[:, 1])
+    todo = np.flatnonzero(rat & (fn > 0.1 * force_tol))
+    if not len(todo):
+        return x, 0
+    x = x.copy()
+    tree = cKDTree(x)
+    rmax = radius.max()
+    moved = 0
+    for i in todo:
+        u = c.force[i] / fn[i]
+        nb = [j for j in tree.query_ball_point(x[i], 2 * rmax + 3 * radius[i]) if j != i]
+        nb = np.asarray(nb, dtype=int)
+
+        def overlap(t):
+            p = x[i] + t * u
+            o = 0.0
+            if len(nb):
+                d = np.hypot(*(x[nb] - p).T)
+                o = max(o, float(np.max(radius[nb] + radius[i] - d)))
+            rho = math.hypot(*p)
+            return max(o, rho + radius[i] - r_out, radius[i] + r_c - rho)
+
+        lo, hi = 0.0, radius[i]
+        if overlap(hi) > 0:
+            continue  # no free spot along the force: leave it to the minimiser
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if overlap(mid) > 0 else (lo, mid)
+        x[i] = x[i] + hi * u
+        moved += 1
+    return x, moved
+
+
+def _progress(msg: str):
+    sys.stderr.write(msg + "\n")
+    sys.stderr.flush()
+
+
+def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progress=_progress,
+          block: int | None = None):
+    """Relax ``rx`` until the numpy-checked max |contact force| < ``force_tol``.
+
+    Returns the :func:`screening.contacts.summary` of the final state plus ``converged``.
+    """
+    start = rx.force_evaluations
+    if block is None:
+        block = 5000 if rx.method.integrator == "fire" else 20000
+    first = True
+    while True:
+        rx.relax_block(force_tol, block, first)
+        first = False
+        x, r = rx.gather()
+        s = _contacts.summary(x, r, rx.r_out, rx.r_c, rx.kn, rx.kn_wall)
+        if progress:
+            progress(f"[{label}] iter {rx.iterations} evals {rx.force_evaluations} "
+                     f"max|F| {s['fmax']:.3g} P {s['pressure']:.5g}")
+        if s["fmax"] < force_tol:
+            s["converged"] = True
+            return s
+        if rx.force_evaluations - start >= max_evals:
+            s["converged"] = False
+            return s
+        x2, moved = release_rattlers(x, r, rx.r_out, rx.r_c, rx.kn, rx.kn_wall, force_tol)
+        if moved:
+            rx.scatter_x(x2)
+            s2 = _contacts.summary(x2, r, rx.r_out, rx.r_c, rx.kn, rx.kn_wall)
+            if progress:
+                progress(f"[{label}] moved {moved} loaded rattler(s) off their contacts: "
+                         f"max|F| {s2['fmax']:.3g}")
+            if s2["fmax"] < force_tol:
+                s2["converged"] = True
+                return s2
+            rx.zero_velocity()
+
+
+# --------------------------------------------------------------------------- pressure search
+
+def _phi_of_scale(s, r0, area):
+    return float(np.sum(math.pi * (s * r0) ** 2) / area)
+
+
+def next_scale(history, p: PackParams, r0, area):
+    """Next radius scale from the search history ``[(s, P), ...]`` (pure function).
+
+    Secant on ``g = P^{2/3}`` versus φ (linear in φ above jamming for Hertz),
+    restricted to the current bracket; bisection when the secant leaves it or the
+    state is unjammed.
+    """
+    target = p.pressure
+    phi = [(_phi_of_scale(s, r0, area), P) for s, P in history]
+    below = [f for f, P in phi if P < target]
+    above = [f for f, P in phi if P >= target]
+    lo = max(below) if below else None
+    hi = min(above) if above else None
+    f_last, p_last = phi[-1]
+    jammed = [(f, P) for f, P in phi if P > 1e-3 * target]
+    if lo is not None and hi is not None:
+        guess = None
+        if len(jammed) >= 2:
+            (f1, p1), (f2, p2) = jammed[-2], jammed[-1]
+            g1, g2 = p1 ** (2 / 3), p2 ** (2 / 3)
+            if abs(g2 - g1) > 0 and f1 != f2:
+                guess = f2 + (target ** (2 / 3) - g2) * (f2 - f1) / (g2 - g1)
+        elif jammed:
+            f2, p2 = jammed[-1]
+            fj = max(lo, f2 - 0.02) if p_last < target else lo
+            guess = fj + (f2 - fj) * (target / p2) ** (2 / 3)
+        # keep clear of the bracket ends: a secant that lands on them stalls
+        w = hi - lo
+        if guess is None or not (lo + 0.05 * w < guess < hi - 0.05 * w):
+            guess = 0.5 * (lo + hi)
+        phi_new = guess
+    elif hi is None:  # every state so far is below the target: compress
+        if p_last > 1e-3 * target:
+            fj = f_last - 0.005
+            phi_new = fj + (f_last - fj) * (target / p_last) ** (2 / 3)
+            phi_new = min(max(phi_new, f_last + 1e-4), f_last + 0.02)
+        else:
+            phi_new = f_last + 0.01
+    else:  # every state is above the target: decompress towards φ_J ≈ 0.84
+        fj = min(0.84, f_last - 1e-4) if len(jammed) < 2 else None
+        if fj is None:
+            (f1, p1), (f2, p2) = sorted(jammed)[:2]
+            g1, g2 = p1 ** (2 / 3), p2 ** (2 / 3)
+            fj = f1 - g1 * (f2 - f1) / (g2 - g1) if g2 > g1 else f1 - 0.005
+        phi_new = fj + (f_last - fj) * (target / p_last) ** (2 / 3)
+        phi_new = max(phi_new, f_last - 0.03)
+    if not (0.5 < phi_new < 0.99):
+        raise ParameterError("pressure", f"the search left the physical range of φ (got {phi_new:.4f}); "
+                             f"pressure {target} cannot be reached in this container")
+    return math.sqrt(phi_new / _phi_of_scale(1.0, r0, area))
+
+
+# --------------------------------------------------------------------------- the run
+
+RUN_FILE, STATE_FILE, PACKING_FILE, SUMMARY_FILE, DATA_FILE = (
+    "run.json", "state.npz", "packing.npz", "packing.json", "packing.data")
+
+
+def _check_folder(out: Path, p: PackParams, force: bool):
+    """Returns 'new', 'resume' or 'done'; raises for a folder holding another run."""
+    if not out.exists():
+        return "new"
+    if not out.is_dir():
+        raise ParameterError("--out", f"{out} exists and is not a folder")
+    run = out / RUN_FILE
+    if not run.exists():
+        if any(not f.name.startswith(".") for f in out.iterdir()):
+            raise ParameterError("--out", f"{out} is not empty and holds no {RUN_FILE}: not a screening "
+                                 "pack folder; choose another folder")
+        return "new"
+    import json
+
+    saved = json.loads(run.read_text())
+    if saved.get("kind") != "pack":
+        raise ParameterError("--out", f"{out} holds a '{saved.get('kind')}' run, not a packing")
+    mine = _jsonable_identity(p)
+    if saved.get("parameters") != mine:
+        diff = sorted(k for k in set(mine) | set(saved.get("parameters", {}))
+                      if mine.get(k) != saved.get("parameters", {}).get(k))
+        raise ParameterError("--out", f"{out} holds a different run (differs in {', '.join(diff)}); "
+                             "choose another folder")
+    if force:
+        return "new"
+    if saved.get("status") == "done" and (out / PACKING_FILE).exists() and (out / SUMMARY_FILE).exists():
+        return "done"
+    return "resume" if (out / STATE_FILE).exists() else "new"
+
+
+def _jsonable_identity(p: PackParams) -> dict:
+    import json
+
+    from .provenance import to_json
+
+    return json.loads(to_json(p.identity()))
+
+
+def load_packing(folder) -> dict:
+    """Arrays and scalars of ``packing.npz`` as a dict of numpy values."""
+    with np.load(Path(folder) / PACKING_FILE) as z:
+        return {k: z[k] for k in z.files}
+
+
+def pack(params: PackParams, out, force: bool = False, progress=_progress, max_stages: int = 60) -> dict:
+    """Make (or resume, or reuse) the packing described by ``params`` in folder ``out``.
+
+    Returns the JSON summary (also written to ``out/packing.json``).
+    """
+    p = params.resolved()
+    out = Path(out)
+    status = _check_folder(out, p, force)
+    if status == "done":
+        import json
+
+        res = json.loads((out / SUMMARY_FILE).read_text())
+        res["reused"] = True
+        return res
+    out.mkdir(parents=True, exist_ok=True)
+    meta = {"kind": "pack", "parameters": _jsonable_identity(p), "versions": versions()}
+    ids, types, r0, x0, s0 = initial_configuration(p)
+    area = _contacts.container_area(p.r_out, p.r_c)
+    history: list[tuple[float, float]] = []
+    evals0, wall0, iters0 = 0, 0.0, 0
+    tight = False
+    if status == "resume":
+        with np.load(out / STATE_FILE) as z:
+            x0 = z["x"]
+            s_cur = float(z["s"])
+            history = [tuple(h) for h in z["history"].tolist()]
+            evals0, wall0, iters0 = int(z["force_evaluations"]), float(z["wall_time_s"]), int(z["iterations"])
+            tight = bool(z["tight"])
+        progress(f"[pack] resuming {out} after {len(history)} stages")
+    else:
+        s_cur = math.sqrt(PHI_JAMMED * area / np.sum(math.pi * r0 ** 2))
+    write_json(out / RUN_FILE, {**meta, "status": "running"})
+    method = p.method_spec
+    rx = Relaxer(method, ids, types, (s_cur if status == "resume" else s0) * r0, x0, p.r_out, p.r_c,
+                 p.kn, p.kn_wall, p.omp_threads, workdir=out)
+    t0 = time.perf_counter()
+    d_mean = float(2 * np.mean(r0))
+    loose_tol = max(p.force_tol, 1e-3 * p.pressure * d_mean)
+    try:
+        rx.set_radii(s_cur * R_SMALL, s_cur * R_LARGE)
+        s = None
+        for stage in range(len(history), max_stages):
+            tol = p.force_tol if tight else loose_tol
+            s = relax(rx, tol, max_evals=10_000_000, label=f"pack stage {stage} s={s_cur:.6f}", progress=progress)
+            if not s["converged"]:
+                raise ParameterError("force_tol", f"relaxation did not reach {tol:g}")
+            history.append((s_cur, s["pressure"]))
+            err = s["pressure"] / p.pressure - 1
+            done = tight and abs(err) <= p.pressure_tol and s["fmax"] < p.force_tol
+            if not done:
+                if abs(err) <= 0.5 * p.pressure_tol and not tight:
+                    tight = True  # close: tighten at the same scale
+                else:
+                    s_cur = next_scale(history, p, r0, area)
+                    rx.set_radii(s_cur * R_SMALL, s_cur * R_LARGE)
+            x, _ = rx.gather()
+            write_npz(out / STATE_FILE, x=x, s=s_cur, history=np.asarray(history, float).reshape(-1, 2),
+                      force_evaluations=evals0 + rx.force_evaluations,
+                      wall_time_s=wall0 + time.perf_counter() - t0,
+                      iterations=iters0 + rx.iterations, tight=tight)
+            if done:
+                break
+        else:
+            raise ParameterError("pressure", f"pressure {p.pressure} not reached within {p.pressure_tol:.1%} in "
+                                 f"{max_stages} stages (last {history[-1][1]:.4g})")
+        x, radius = rx.gather()
+        evals = evals0 + rx.force_evaluations
+        iters = iters0 + rx.iterations
+    finally:
+        rx.close()
+    wall = wall0 + time.perf_counter() - t0
+    c = _contacts.contacts(x, radius, p.r_out, p.r_c, p.kn, p.kn_wall)
+    summ = _contacts.summary(x, radius, p.r_out, p.r_c, p.kn, p.kn_wall)
+    result = {
+        "n": p.n, "pressure": summ["pressure"], "pressure_wall": summ["pressure_wall"],
+        "pressure_centre": summ["pressure_centre"], "fmax": summ["fmax"], "phi": summ["phi"],
+        "z": summ["z"], "n_rattlers": summ["n_rattlers"], "n_contacts": summ["n_contacts"],
+        "force_evaluations": int(evals), "iterations": int(iters), "wall_time_s": wall,
+        "stages": len(history), "radius_scale": s_cur, "r_out": p.r_out, "r_c": p.r_c,
+        "kn": p.kn, "kn_wall": p.kn_wall, "target_pressure": p.pressure, "method": p.method,
+        "seed": p.seed, "dir": str(out), "loadavg": list(os.getloadavg()),
+    }
+    write_text(out / DATA_FILE, li.render_data(ids, types, radius, x, box_half=p.r_out + 2.0,
+                                               title=f"screening packing N={p.n} P={summ['pressure']:.6g} "
+                                                     f"seed={p.seed} r_out={p.r_out} r_c={p.r_c} (wall and "
+                                                     "central disk not included)"))
+    write_npz(out / PACKING_FILE, ids=ids, types=types, x=x, radius=radius, force=c.force,
+              r_out=p.r_out, r_c=p.r_c, kn=p.kn, kn_wall=p.kn_wall, pressure=summ["pressure"],
+              pressure_wall=summ["pressure_wall"], pressure_centre=summ["pressure_centre"],
+              phi=summ["phi"], z=summ["z"], n_rattlers=summ["n_rattlers"], fmax=summ["fmax"],
+              seed=p.seed, radius_scale=s_cur, target_pressure=p.pressure,
+              history=np.asarray(history, float).reshape(-1, 2),
+              provenance=_provenance_text(meta))
+    write_json(out / SUMMARY_FILE, {**result, **meta})
+    write_json(out / RUN_FILE, {**meta, "status": "done"})
+    (out / STATE_FILE).unlink(missing_ok=True)
+    return {**result, "reused": False}
+
+
+def _provenance_text(meta) -> np.ndarray:
+    from .provenance import to_json
+
+    return np.array(to_json(meta))
