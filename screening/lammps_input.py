@@ -13,7 +13,8 @@ so the same boundary law is used by every relaxation method, works under
 Relaxation methods (:data:`METHODS`):
 
 ``fire``
-    FIRE minimisation (``min_style fire``, LAMMPS's FIRE 2.0 defaults) with the
+    FIRE minimisation (``min_style fire``, FIRE 2.0, maximum step = the tuned stable
+    step scaled with the contact time at the current pressure) with the
     ``gran/hertz/history`` pair style used only as a Hertz force field (kt = 0, no
     damping, no friction).  FIRE needs forces only, so the missing pair energy does
     not matter (``etol = 0``).
@@ -23,7 +24,8 @@ Relaxation methods (:data:`METHODS`):
     cross-check that the force law is the one intended.
 ``md``
     Damped dynamics: velocity Verlet (``fix nve``) with ``fix viscous``, Hertz pair
-    without contact damping, the largest stable time step found in the benchmark.
+    without contact damping; time step and drag tuned (benchmark) and scaled with the
+    contact time at the current pressure.
 ``group``
     The research group's protocol: ``gran/hertz/history`` with ``γ_n = 500``,
     ``fix viscous 0.4``, time step ``1e-5``.
@@ -31,6 +33,7 @@ Relaxation methods (:data:`METHODS`):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,14 +54,20 @@ class Method:
     pair : {"gran/hertz/history", "lepton/sphere"}
         LAMMPS pair style that evaluates the Hertz disk–disk force.
     dt : float
-        Time step (FIRE: initial step, the maximum is ``tmax·dt``), time units
-        (mass 1, length 1, force 1).
+        Time step in units of the contact time :func:`contact_time` at the current
+        pressure when ``adaptive``; else in LAMMPS time units (mass 1, length 1, force 1).
     viscous : float
-        ``fix viscous`` drag coefficient γ (force / velocity), MD only.
+        ``fix viscous`` drag γ (force / velocity), MD only; in units of 1 / contact
+        time when ``adaptive``.
     gamma_n : float
         Normal contact damping of ``gran/hertz/history`` (1 / (time·length)), MD only.
     tmax : float
-        FIRE's maximum time step in units of ``dt``.
+        FIRE's maximum time step in units of ``dt``.  1: FIRE may shrink the step
+        after an uphill move but never grow it past the stable step — with the LAMMPS
+        default 10 FIRE overshoots, resets again and again, and needs ~20× more
+        evaluations on these packings (measured, benchmarks/results).
+    adaptive : bool
+        Scale ``dt`` and ``viscous`` with the contact time at the current pressure.
     """
 
     name: str
@@ -67,15 +76,47 @@ class Method:
     dt: float
     viscous: float = 0.0
     gamma_n: float = 0.0
-    tmax: float = 10.0
+    tmax: float = 1.0
+    adaptive: bool = True
 
 
+# Time steps measured at the stability edge (N = 500, P ≈ 1.6, benchmarks): FIRE is
+# unstable above ~0.9 t_c, MD above ~1.2 t_c; the factors keep a margin for force
+# chains stiffer than the mean contact.
 METHODS = {
-    "fire": Method("fire", "fire", "gran/hertz/history", dt=0.005, tmax=10.0),
-    "fire-lepton": Method("fire-lepton", "fire", "lepton/sphere", dt=0.005, tmax=10.0),
-    "md": Method("md", "md", "gran/hertz/history", dt=0.01, viscous=1.0),
-    "group": Method("group", "md", "gran/hertz/history", dt=1e-5, viscous=0.4, gamma_n=500.0),
+    "fire": Method("fire", "fire", "gran/hertz/history", dt=0.6),
+    "fire-lepton": Method("fire-lepton", "fire", "lepton/sphere", dt=0.6),
+    "md": Method("md", "md", "gran/hertz/history", dt=0.8, viscous=0.034),
+    "group": Method("group", "md", "gran/hertz/history", dt=1e-5, viscous=0.4, gamma_n=500.0,
+                    adaptive=False),
 }
+
+R_EFF_TYPICAL = 0.45 * 0.65 / (0.45 + 0.65)
+D_MEAN = 0.45 + 0.65
+
+
+def contact_time(pressure: float, kn: float) -> float:
+    """Inverse vibration frequency of a typical Hertz contact at pressure P (time units).
+
+    A typical contact carries ``f ≈ P d̄``; its overlap ``δ = (f / kn√R_eff)^{2/3}``
+    and stiffness ``k = dF/dδ = 1.5 kn √R_eff δ^{1/2}``; with reduced mass 1/2,
+    ``t_c = 1/√(2k)``.  Grows slowly at low pressure (``∝ P^{-1/6}``), which is what lets
+    low-pressure runs take longer steps.
+    """
+    sq = math.sqrt(R_EFF_TYPICAL)
+    delta = (pressure * D_MEAN / (kn * sq)) ** (2.0 / 3.0)
+    k = 1.5 * kn * sq * math.sqrt(delta)
+    return 1.0 / math.sqrt(2.0 * k)
+
+
+def render_dynamics(method: Method, pressure: float, kn: float) -> list[str]:
+    """Time step (and drag) for relaxing at about pressure ``pressure``."""
+    tc = contact_time(pressure, kn) if method.adaptive else 1.0
+    cmds = [f"timestep {method.dt * tc:.17g}"]
+    if method.integrator == "md" and method.viscous > 0:
+        cmds += [f"fix drag all viscous {method.viscous / tc:.17g}"]
+    return cmds
+
 
 DEFAULT_METHOD = "fire"
 
@@ -160,13 +201,12 @@ def render_setup(data_path: str, method: Method, kn: float, r_max: float) -> lis
     if method.integrator == "md":
         cmds += ["fix integrate all nve"]
         if method.viscous > 0:
-            cmds += [f"fix drag all viscous {method.viscous:.17g}"]
+            cmds += ["fix drag all viscous 1.0"]  # γ is set by render_dynamics
     cmds += [
         "fix e2d all enforce2d",
         "variable fc atom sqrt(f_contact[1]^2+f_contact[2]^2)",
         "compute fcmax all reduce max v_fc",
         "variable fcmax equal c_fcmax",
-        f"timestep {method.dt:.17g}",
         "thermo 0",
     ]
     if method.integrator == "fire":

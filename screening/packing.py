@@ -92,7 +92,9 @@ class PackParams:
     pressure_tol : float
         Required relative accuracy of the pressure.
     dt : float or None
-        Time step override for the method (``None``: the method's default).
+        Time step override for the method (``None``: the method's tuned default), in
+        units of the contact time at the current pressure for the adaptive methods
+        (``fire``, ``fire-lepton``, ``md``), in LAMMPS time units for ``group``.
     omp_threads : int
         OpenMP threads for the pair force (``gran/hertz/history/omp``).
     """
@@ -223,10 +225,15 @@ class Boundary:
     evaluation of LAMMPS.
     """
 
-    def __init__(self, lmp, r_out, r_c, kn, kn_wall, fix_id="boundary"):
+    def __init__(self, lmp, r_out, r_c, kn, kn_wall, fix_id="boundary", progress=None,
+                 every_s: float = 5.0):
         self.lmp, self.r_out, self.r_c, self.kn, self.kn_wall = lmp, r_out, r_c, kn, kn_wall
         self.fix_id = fix_id
         self.calls = 0
+        self.progress = progress
+        self.label = ""
+        self.every_s = every_s
+        self._last = time.perf_counter()
 
     def __call__(self, caller, step, nlocal, tag, x, fext):
         self.calls += 1
@@ -250,6 +257,20 @@ class Boundary:
             fext[m, :2] += (f / rho[m])[:, None] * xy[m]
             e += 0.4 * float(np.dot(f, dc[m]))
         self.lmp.fix_external_set_energy_global(self.fix_id, e)
+        if self.progress is not None and time.perf_counter() - self._last > self.every_s:
+            self._last = time.perf_counter()
+            self._report(step, nlocal, fext, rho, rad)
+
+    def _report(self, step, nlocal, fext, rho, rad):
+        # atom->f holds the pair forces at this point (this fix runs first): adding the
+        # boundary force gives the contact force, with no drag in it
+        f = self.lmp.numpy.extract_atom("f")[:nlocal, :2] + fext[:, :2]
+        fmax = float(np.sqrt(np.max(np.sum(f * f, axis=1)))) if nlocal else 0.0
+        dw = rho + rad - self.r_out
+        m = dw > 0
+        fw = self.kn_wall * np.sqrt(rad[m] * self.r_out / (self.r_out - rad[m])) * dw[m] ** 1.5
+        self.progress(f"[{self.label}] step {step} evals {self.calls} max|F| {fmax:.3g} "
+                      f"P_wall {np.sum(fw) / (2 * math.pi * self.r_out):.5g}")
 
 
 class LammpsError(ParameterError):
@@ -271,7 +292,8 @@ class Relaxer:
         Where the LAMMPS data file is written.
     """
 
-    def __init__(self, method, ids, types, radius, x, r_out, r_c, kn, kn_wall, omp_threads=1, workdir=None):
+    def __init__(self, method, ids, types, radius, x, r_out, r_c, kn, kn_wall, omp_threads=1, workdir=None,
+                 progress=None):
         self.method = method
         self.n = len(ids)
         self.r_out, self.r_c, self.kn, self.kn_wall = r_out, r_c, kn, kn_wall
@@ -280,7 +302,7 @@ class Relaxer:
         data = Path(self._tmp.name) / "start.data"
         data.write_text(li.render_data(ids, types, radius, x, box_half=r_out + 2.0))
         self.lmp = new_lammps(omp_threads=omp_threads)
-        self.boundary = Boundary(self.lmp, r_out, r_c, kn, kn_wall)
+        self.boundary = Boundary(self.lmp, r_out, r_c, kn, kn_wall, progress=progress)
         # the pair cutoff follows the largest radius at init: reserve 5 % growth
         self._cmd(li.render_setup(str(data), method, kn, r_max=1.05 * float(np.max(radius))))
         self.lmp.set_fix_external_callback("boundary", self.boundary)
@@ -307,6 +329,10 @@ class Relaxer:
     @property
     def force_evaluations(self) -> int:
         return self.boundary.calls
+
+    def set_dynamics(self, pressure: float):
+        """Time step (and drag) for relaxing at about this pressure."""
+        self._cmd(li.render_dynamics(self.method, pressure, self.kn))
 
     def set_radii(self, r_small: float, r_large: float):
         self._cmd(li.render_radii(r_small, r_large))
@@ -398,7 +424,10 @@ def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progre
     """
     start = rx.force_evaluations
     if block is None:
-        block = 5000 if rx.method.integrator == "fire" else 20000
+        # one FIRE call per stage: restarting FIRE discards its velocities and step
+        # size, which costs far more than it saves; MD continues seamlessly
+        block = max_evals if rx.method.integrator == "fire" else 20000
+    rx.boundary.label = label
     first = True
     while True:
         rx.relax_block(force_tol, block, first)
@@ -569,7 +598,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
     write_json(out / RUN_FILE, {**meta, "status": "running"})
     method = p.method_spec
     rx = Relaxer(method, ids, types, (s_cur if status == "resume" else s0) * r0, x0, p.r_out, p.r_c,
-                 p.kn, p.kn_wall, p.omp_threads, workdir=out)
+                 p.kn, p.kn_wall, p.omp_threads, workdir=out, progress=progress)
     t0 = time.perf_counter()
     d_mean = float(2 * np.mean(r0))
     loose_tol = max(p.force_tol, 1e-3 * p.pressure * d_mean)
@@ -578,6 +607,12 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
         s = None
         for stage in range(len(history), max_stages):
             tol = p.force_tol if tight else loose_tol
+            # pressure the stage will sit at: the last one measured, or (first stage, at
+            # φ = 0.86) a generous guess; it sets the time step
+            p_here = max(p.pressure, history[-1][1]) if history else max(p.pressure, 1e-3 * p.kn)
+            if not history:
+                tol = max(tol, 1e-3 * p_here * d_mean)
+            rx.set_dynamics(p_here)
             s = relax(rx, tol, max_evals=10_000_000, label=f"pack stage {stage} s={s_cur:.6f}", progress=progress)
             if not s["converged"]:
                 raise ParameterError("force_tol", f"relaxation did not reach {tol:g}")
