@@ -470,14 +470,19 @@ class Solution:
     def _trifinder(self):
         if self._finder is None:
             import matplotlib.tri as mtri
+            from scipy.spatial import cKDTree
 
             m = self.mesh
             tri = mtri.Triangulation(m.p[0], m.p[1], m.t.T)
+            centroids = m.p[:, m.t].mean(axis=1)
+            # edge neighbours of each cell (-1 on the boundary)
+            f2t = m.f2t[:, m.t2f]  # (2, 3, nel): the two cells of each facet
+            me = np.arange(m.t.shape[1])
+            nbr = np.where(f2t[0] == me, f2t[1], f2t[0])
             bf = m.boundary_facets()
             mid = 0.5 * (m.p[:, m.facets[0, bf]] + m.p[:, m.facets[1, bf]])
-            from scipy.spatial import cKDTree
-
-            self._finder = (tri.get_trifinder(), cKDTree(mid.T), m.f2t[0, bf])
+            self._finder = (tri.get_trifinder(), cKDTree(centroids.T), nbr,
+                            cKDTree(mid.T), m.f2t[0, bf])
         return self._finder
 
     def _newton(self, x, cells, iters=12):
@@ -505,33 +510,65 @@ class Solution:
         return X, ok
 
     def locate(self, x):
-        """Cell index (-1 outside) and reference coordinates of points ``x`` (2, n)."""
+        """Cell index (-1 outside) and reference coordinates of points ``x`` (2, n).
+
+        The straight corner triangulation finds a first cell in O(log N); on curved
+        meshes a point can lie beyond a curved edge of that cell, so its edge
+        neighbours and then the cells with the nearest centroids are tried, each by
+        a Newton inverse of the isoparametric map.
+        """
         x = np.asarray(x, dtype=float)
-        finder, tree, bcells = self._trifinder()
-        cells = np.asarray(finder(x[0], x[1]), dtype=np.int64)
+        finder, tree, nbr, btree, bcell = self._trifinder()
+        first = np.asarray(finder(x[0], x[1]), dtype=np.int64)
+        cells = np.full(x.shape[1], -1, dtype=np.int64)
         X = np.zeros((2, x.shape[1], 1))
-        found = cells >= 0
-        if found.any():
-            X[:, found], ok = self._newton(x[:, found], cells[found])
-            inside = self._inside(X[:, found, 0], tol=1e-9)
-            # a point in a straight cell but beyond the curved edge of a boundary cell
-            bad = np.nonzero(found)[0][~(ok & inside)]
-            cells[bad] = -1
+
+        def attempt(idx, cand):
+            ok_c = cand >= 0
+            idx, cand = idx[ok_c], cand[ok_c]
+            if not len(idx):
+                return
+            Xc, ok = self._newton(x[:, idx], cand)
+            good = ok & self._inside(Xc[:, :, 0], tol=1e-9)
+            cells[idx[good]] = cand[good]
+            X[:, idx[good]] = Xc[:, good]
+
+        attempt(np.arange(x.shape[1]), first)
+        miss = np.nonzero((cells < 0) & (first >= 0))[0]
+        for j in range(3):
+            todo = miss[cells[miss] < 0]
+            attempt(todo, nbr[j, first[todo]])
         miss = np.nonzero(cells < 0)[0]
         if len(miss):
-            k = min(4, len(bcells))
+            k = min(8, self.mesh.t.shape[1])
             _, near = tree.query(x[:, miss].T, k=k)
-            near = np.atleast_2d(near.reshape(len(miss), -1))
+            # cells of the nearest boundary facets: long thin boundary cells of graded
+            # meshes can be far from a point by their centroid
+            _, nb = btree.query(x[:, miss].T, k=min(3, len(bcell)))
+            near = np.hstack([bcell[np.asarray(nb).reshape(len(miss), -1)],
+                              np.asarray(near).reshape(len(miss), -1)])
             for j in range(near.shape[1]):
                 todo = cells[miss] < 0
                 if not todo.any():
                     break
-                idx = miss[todo]
-                cand = bcells[near[todo, j]]
-                Xc, ok = self._newton(x[:, idx], cand)
-                good = ok & self._inside(Xc[:, :, 0], tol=1e-9)
-                cells[idx[good]] = cand[good]
-                X[:, idx[good]] = Xc[:, good]
+                attempt(miss[todo], near[todo, j])
+            # points just outside the discrete boundary (e.g. on the true circle,
+            # which the P2/P3 edge only interpolates): extrapolate from the nearest
+            # cell when they are within 1e-3 of its size
+            todo = miss[cells[miss] < 0]
+            if len(todo):
+                best = np.full(len(todo), np.inf)
+                pos = np.nonzero(np.isin(miss, todo))[0]
+                for j in range(near.shape[1]):
+                    cand = near[pos, j]
+                    Xc, ok = self._newton(x[:, todo], cand)
+                    Xr = Xc[:, :, 0]
+                    excess = np.maximum.reduce([-Xr[0], -Xr[1], Xr[0] + Xr[1] - 1,
+                                                np.zeros(len(todo))])
+                    better = ok & (excess < best) & (excess < 1e-3)
+                    best[better] = excess[better]
+                    cells[todo[better]] = cand[better]
+                    X[:, todo[better]] = Xc[:, better]
         return cells, X
 
     @staticmethod

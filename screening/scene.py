@@ -1,0 +1,422 @@
+r"""Scenes and the model that solves them.
+
+A :class:`Scene` is the whole experiment: the domain (annulus, or disk with an
+off-centre hole), the load on the inner circle, the material and the accuracy asked.
+:func:`solve` picks the cheapest model that can reach that accuracy:
+
+``"radial"``
+    concentric circles with a radial or rotational load on a homogeneous isotropic
+    material: the 1D radial ODE (:mod:`screening.radial`, Chebyshev collocation,
+    about 1 ms to 1e-12).  Its error estimate is the spectral self-convergence.
+``"fem2d"``
+    everything else (off-centre hole, a callable load), or when forced: P3
+    isoparametric elements (:mod:`screening.fem`).  Concentric scenes use the
+    polar-mapped structured mesh, others a graded gmsh mesh.  The mesh size comes
+    from an a priori rule calibrated on ``benchmarks/results/fem.md``
+    (:math:`e \approx C (h/r_{in})^{4}`), and is then *checked*: against the radial
+    model when the scene is concentric (the true error, to ~1e-12), otherwise by
+    Richardson extrapolation against a mesh 1.5x coarser.  If the estimate misses
+    ``tol`` the mesh is refined by :math:`0.9 (tol/e)^{1/4}` and solved again (at
+    most 3 times).
+
+Errors are relative L2 norms of the displacement over the domain (fem2d) or relative
+max norms of the profile (radial).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable, Literal, Union
+
+import numpy as np
+
+from . import fem, mesh as meshes
+from .errors import ParameterError, require_finite, require_positive
+from .radial import RadialField, solve_radial
+from .theory import RadialSolution
+
+__all__ = ["Scene", "Result", "solve", "MODELS"]
+
+MODELS = ("auto", "radial", "fem2d")
+# a priori constants of e = C (h / r_in)^4 for P3, measured on the reference scene
+# (benchmarks/results/fem.md); the check-and-refine loop makes them non-critical
+_C_ELASTIC = 3e-3
+_C_SCREENED = 7e-3
+_C_HOLE = 3e-2
+_MAX_DOFS = 3_000_000
+
+
+@dataclass(frozen=True)
+class Scene:
+    r"""One experiment.
+
+    Parameters
+    ----------
+    r_in, r_out : float
+        Hole and wall radius [length], ``0 < r_in < r_out``.
+    d0 : float
+        Displacement imposed on the inner circle [length].
+    kappa2 : float
+        Signed :math:`\kappa_L^2 = \Gamma/(\lambda+2\mu)` [1/length²]; 0 is elastic.
+    kappa_t2 : float, optional
+        Signed :math:`\kappa_T^2 = \Gamma/\mu`; default :math:`3\kappa_L^2`
+        (:meth:`screening.fem.Material.from_kappa`).
+    load : {"radial", "rotation"} or callable
+        :math:`d_0\hat r`, :math:`d_0\hat\theta` about the hole centre, or
+        ``x (2, n) -> d (2, n)`` (then ``d0`` only sets the scale of the output).
+    offset : float
+        x coordinate of the hole centre [length]; 0 is the concentric annulus.
+    material : screening.fem.Material, optional
+        Explicit :math:`(\lambda, \mu, \Gamma)`; replaces ``kappa2``/``kappa_t2``.
+    tol : float
+        Accuracy asked (relative error), ``1e-13 <= tol < 1``.
+    """
+
+    r_in: float
+    r_out: float
+    d0: float
+    kappa2: float = 0.0
+    kappa_t2: float | None = None
+    load: Union[Literal["radial", "rotation"], Callable] = "radial"
+    offset: float = 0.0
+    material: fem.Material | None = None
+    tol: float = 1e-6
+
+    def __post_init__(self):
+        r_in = require_positive("r_in", self.r_in)
+        r_out = require_positive("r_out", self.r_out)
+        if not r_in < r_out:
+            raise ParameterError("r_in", f"must satisfy 0 < r_in < r_out, got "
+                                         f"r_in={r_in!r}, r_out={r_out!r}")
+        object.__setattr__(self, "r_in", r_in)
+        object.__setattr__(self, "r_out", r_out)
+        object.__setattr__(self, "d0", require_finite("d0", self.d0))
+        offset = require_finite("offset", self.offset)
+        if abs(offset) + r_in >= r_out:
+            raise ParameterError("offset", "the hole must lie inside the wall: "
+                                           f"|offset| + r_in < r_out, got {offset!r}")
+        object.__setattr__(self, "offset", offset)
+        if not (callable(self.load) or self.load in ("radial", "rotation")):
+            raise ParameterError("load", "must be 'radial', 'rotation' or a callable, "
+                                         f"got {self.load!r}")
+        if self.material is None:
+            m = fem.Material.from_kappa(self.kappa2, self.kappa_t2)
+        elif not isinstance(self.material, fem.Material):
+            raise ParameterError("material", "must be a screening.fem.Material")
+        else:
+            m = self.material
+        object.__setattr__(self, "material", m)
+        object.__setattr__(self, "kappa2", m.kappa2)
+        object.__setattr__(self, "kappa_t2", m.kappa_t2)
+        tol = require_finite("tol", self.tol)
+        if not 1e-13 <= tol < 1:
+            raise ParameterError("tol", f"must be in [1e-13, 1), got {tol!r}")
+        object.__setattr__(self, "tol", tol)
+
+    @property
+    def concentric(self) -> bool:
+        return self.offset == 0.0
+
+    @property
+    def axisymmetric(self) -> bool:
+        """Concentric with a radial or rotational load: a 1D radial problem."""
+        return self.concentric and self.load in ("radial", "rotation")
+
+    @property
+    def profile_kappa2(self) -> float:
+        r""":math:`\kappa^2` seen by the load: :math:`\kappa_L^2` (radial) or
+        :math:`\kappa_T^2` (rotation)."""
+        return self.kappa_t2 if self.load == "rotation" else self.kappa2
+
+    @property
+    def centre(self):
+        return (self.offset, 0.0)
+
+    def load_function(self):
+        if self.load == "radial":
+            return fem.radial_load(self.d0, self.centre)
+        if self.load == "rotation":
+            return fem.rotation_load(self.d0, self.centre)
+        return self.load
+
+    def closed_form(self) -> RadialSolution:
+        """Closed form of an axisymmetric scene (:mod:`screening.theory`)."""
+        if not self.axisymmetric:
+            raise ParameterError("scene", "has no closed form: not axisymmetric")
+        return RadialSolution(self.r_in, self.r_out, self.d0, self.profile_kappa2,
+                              load=self.load)
+
+
+@dataclass
+class Result:
+    r"""What :func:`solve` returns.
+
+    Attributes
+    ----------
+    model : {"radial", "fem2d"}
+    dofs : int
+        Unknowns of the final solve (collocation points, or free vector dofs).
+    time_s : dict
+        Seconds: ``mesh``, ``assemble``, ``solve``, ``estimate`` and ``total``
+        (``total`` covers every attempt of the refinement loop; the first four are
+        those of the final attempt).
+    error_estimate : float
+        Relative error estimate of the returned field.
+    error_kind : str
+        How it was obtained.
+    tol : float
+    field : RadialField or screening.fem.Solution
+    scene : Scene
+    info : dict
+        Order, mesh size, attempts, solver.
+    """
+
+    model: str
+    dofs: int
+    time_s: dict
+    error_estimate: float
+    error_kind: str
+    tol: float
+    field: object
+    scene: Scene
+    info: dict = field(default_factory=dict)
+
+    @property
+    def tol_met(self) -> bool:
+        return bool(self.error_estimate <= self.tol)
+
+    def profile(self, r):
+        r"""Angular average of :math:`d\cdot\hat r` (radial load or a callable) or
+        :math:`d\cdot\hat\theta` (rotational load) on circles of radii ``r`` about the
+        origin [length].  Circles must lie in the domain."""
+        r = np.atleast_1d(np.asarray(r, dtype=float))
+        sc = self.scene
+        if not np.all(np.isfinite(r)):
+            raise ParameterError("r", "radii must be finite")
+        lo, hi = sc.r_in, sc.r_out
+        if not sc.concentric:
+            lo = abs(sc.offset) + sc.r_in
+        if r.size and (r.min() < lo * (1 - 1e-12) or r.max() > hi * (1 + 1e-12)):
+            raise ParameterError("r", f"circles about the origin must lie in the domain: "
+                                      f"{lo!r} <= r <= {hi!r}")
+        r = np.clip(r, lo, hi)
+        if isinstance(self.field, RadialField):
+            return self.field.displacement(r)
+        comp = "azimuthal" if sc.load == "rotation" else "radial"
+        # nudge the end circles inside: points exactly on a boundary arc may fall a
+        # rounding error outside every cell
+        rr = np.clip(r, lo * (1 + 1e-12), hi * (1 - 1e-12))
+        return self.field.angular_average(rr, component=comp)
+
+    def to_dict(self, r=None):
+        out = {"model": self.model, "dofs": int(self.dofs), "time_s": dict(self.time_s),
+               "error_estimate": float(self.error_estimate),
+               "error_kind": self.error_kind, "tol": self.tol,
+               "tol_met": self.tol_met, **self.info}
+        if r is not None:
+            out["r"] = [float(v) for v in np.atleast_1d(r)]
+            out["d"] = [float(v) for v in self.profile(r)]
+        return out
+
+
+def _check_model(model):
+    if model not in MODELS:
+        raise ParameterError("model", f"must be one of {MODELS}, got {model!r}")
+
+
+def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto"):
+    r"""Solve ``scene`` to ``tol`` with the cheapest adequate model.
+
+    Parameters
+    ----------
+    scene : Scene
+    tol : float, optional
+        Overrides ``scene.tol``.
+    model : {"auto", "radial", "fem2d"}
+        ``"auto"``: radial when :attr:`Scene.axisymmetric` and neither ``order`` nor
+        ``h`` is given, else fem2d.
+    order : {1, 2, 3}, optional
+        fem2d element order (default 3).
+    h : float, optional
+        fem2d element size at the inner circle [length]; fixes the mesh (no
+        refinement loop; the estimate is still reported).
+    solver : str
+        Linear solver (:func:`screening.fem.solve_linear`).
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    ParameterError
+        Bad input, a radial model for a non-axisymmetric scene, or a tol that no
+        affordable mesh reaches (> 3e6 dofs), with the error reached.
+    ResonanceError
+        κ on a resonance of the concentric annulus.
+    """
+    if not isinstance(scene, Scene):
+        raise ParameterError("scene", "must be a screening.scene.Scene")
+    _check_model(model)
+    if tol is not None:
+        scene = replace(scene, tol=tol)
+    tol = scene.tol
+    if order is not None and (isinstance(order, bool) or order not in (1, 2, 3)):
+        raise ParameterError("order", f"must be 1, 2 or 3, got {order!r}")
+    if h is not None:
+        h = require_positive("h", h)
+    if model == "auto":
+        model = "radial" if scene.axisymmetric and order is None and h is None \
+            else "fem2d"
+    if model == "radial":
+        if not scene.axisymmetric:
+            raise ParameterError("model", "radial needs concentric circles and a radial "
+                                          "or rotational load; use fem2d")
+        if order is not None or h is not None:
+            raise ParameterError("model", "--order/--h apply to fem2d only")
+        return _solve_radial(scene, tol)
+    if scene.axisymmetric:
+        scene.closed_form()  # raises ResonanceError exactly at a resonance
+    return _solve_fem2d(scene, tol, order or 3, h, solver)
+
+
+def _solve_radial(scene, tol):
+    t0 = time.perf_counter()
+    f = solve_radial(scene.r_in, scene.r_out, scene.d0, scene.profile_kappa2,
+                     load=scene.load, tol=min(tol, 1e-12) if tol >= 1e-12 else tol)
+    total = time.perf_counter() - t0
+    times = {"mesh": 0.0, "assemble": f.timings["assemble"], "solve": f.timings["solve"],
+             "estimate": 0.0, "total": total}
+    return Result(model="radial", dofs=f.n + 1, time_s=times,
+                  error_estimate=f.error_estimate,
+                  error_kind="radial: max|f_N - f_N'|/max|f| (Chebyshev, N vs N/1.5)",
+                  tol=tol, field=f, scene=scene,
+                  info={"n": f.n, "variable": f.variable})
+
+
+def _kappa_scale(scene):
+    k2 = max(abs(scene.kappa2), abs(scene.kappa_t2))
+    return math.sqrt(k2) if k2 > 0 else None
+
+
+def _mesh_for(scene, order, h, scale):
+    """(mesh, seconds, parameters) at inner size h, with the radial cap scaled too."""
+    k = _kappa_scale(scene)
+    # screened solutions oscillate/decay on 1/kappa: cap the size there
+    h_max = None if k is None else max(h, 0.15 * scale / k)
+    t0 = time.perf_counter()
+    if scene.concentric:
+        aspect = 2.0 if k is not None else 1.0
+        m = meshes.annulus(scene.r_in, scene.r_out, h, geometry=order, aspect=aspect,
+                           h_max=h_max, generator="structured")
+        params = {"generator": "structured-polar", "aspect": aspect}
+    else:
+        m = meshes.disk_with_hole(scene.r_in, scene.r_out, scene.offset, h,
+                                  geometry=order, h_max=h_max)
+        params = {"generator": "gmsh", "grading": 1.0}
+    params.update(h=h, h_max=h_max, elements=int(m.t.shape[1]))
+    return m, time.perf_counter() - t0, params
+
+
+def _estimate_dofs(scene, order, h, scale):
+    """Rough count of free vector dofs of a mesh, to refuse unaffordable ones early."""
+    k = _kappa_scale(scene)
+    h_max = None if k is None else max(h, 0.15 * scale / k)
+    # elements ~ ∫ 2 pi r dr / (size^2 / 2) for the graded size min(h r/r_in, h_max)
+    r = np.geomspace(scene.r_in, scene.r_out, 200)
+    size = h * r / scene.r_in
+    if h_max is not None:
+        size = np.minimum(size, h_max)
+    nel = np.trapezoid(2 * np.pi * r / (0.5 * size**2), r)
+    if scene.concentric and k is not None:
+        nel /= 2.0  # aspect 2 in the structured mesh
+    return 2 * nel * order**2 / 2
+
+
+def _solve_fem2d(scene, tol, order, h, solver):
+    t_start = time.perf_counter()
+    k = _kappa_scale(scene)
+    fixed_mesh = h is not None
+    if h is None:
+        C = _C_HOLE if not scene.concentric else (_C_SCREENED if k else _C_ELASTIC)
+        rate = order + 1
+        # a priori: e = C (h/r_in)^(p+1) (calibrated for p = 3; lower orders are
+        # refined by the loop)
+        h = scene.r_in * (tol / C) ** (1.0 / rate)
+        h = min(h, 2 * math.pi * scene.r_in / 12, (scene.r_out - scene.r_in) / 2)
+    scale = 1.0
+    attempts = []
+    load = scene.load_function()
+    for attempt in range(1 if fixed_mesh else 4):
+        if _estimate_dofs(scene, order, h, scale) > _MAX_DOFS:
+            reached = attempts[-1]["error_estimate"] if attempts else None
+            raise ParameterError("tol", f"unreachable with fem2d P{order} under "
+                                        f"{_MAX_DOFS:.0e} dofs (h would be {h:.3g}); "
+                                        f"reached {reached}; ask for a larger tol")
+        m, t_mesh, params = _mesh_for(scene, order, h, scale)
+        sol = fem.solve(m, order, scene.material, load, solver=solver)
+        t0 = time.perf_counter()
+        est, kind = _estimate(scene, sol, order, h, scale, solver)
+        t_est = time.perf_counter() - t0
+        attempts.append({"h": h, "dofs": sol.ndofs, "error_estimate": est})
+        if est <= tol or fixed_mesh:
+            break
+        factor = 0.9 * (tol / est) ** (1.0 / (order + 1))
+        factor = min(max(factor, 0.25), 0.9)
+        h *= factor
+        scale *= factor
+    times = {"mesh": t_mesh, "assemble": sol.timings["assemble"],
+             "solve": sol.timings["solve"], "estimate": t_est,
+             "total": time.perf_counter() - t_start}
+    info = {"order": order, "solver": sol.solver, "attempts": attempts, **params}
+    return Result(model="fem2d", dofs=sol.ndofs, time_s=times, error_estimate=est,
+                  error_kind=kind, tol=tol, field=sol, scene=scene, info=info)
+
+
+def _estimate(scene, sol, order, h, scale, solver):
+    """Relative L2 error estimate of a fem2d solution."""
+    if scene.axisymmetric:
+        ref = solve_radial(scene.r_in, scene.r_out, scene.d0, scene.profile_kappa2,
+                           load=scene.load, tol=1e-12)
+        exact = _radial_field_function(ref, scene.load)
+        return sol.errors(exact)["l2_rel"], \
+            "fem2d: relative L2 error against the radial model (tol 1e-12)"
+    # Richardson: the same scene on a mesh 1.5x coarser
+    coarse_h = 1.5 * h
+    m, _, _ = _mesh_for(scene, order, coarse_h, 1.5 * scale)
+    coarse = fem.solve(m, order, scene.material, scene.load_function(), solver=solver)
+    diff = _l2_difference(sol, coarse)
+    ratio = 1.5 ** (order + 1)
+    return diff / (ratio - 1.0), ("fem2d: Richardson, |u_h - u_1.5h|_L2 / |u_h|_L2 / "
+                                  f"(1.5^{order + 1} - 1)")
+
+
+def _radial_field_function(f, load):
+    def exact(x):
+        r = np.hypot(x[0], x[1])
+        v = f.displacement(np.clip(r, f.r_in, f.r_out))
+        if load == "rotation":
+            return np.array([-v * x[1] / r, v * x[0] / r])
+        return np.array([v * x[0] / r, v * x[1] / r])
+
+    return exact
+
+
+def _l2_difference(fine, coarse):
+    """|u_fine - u_coarse|_L2 / |u_fine|_L2 by quadrature on the fine mesh."""
+    from skfem import Basis
+
+    b = Basis(fine.mesh, fine.basis.elem, intorder=2 * fine.order + 2)
+    x = b.mapping.F(b.X)  # (2, nel, nq)
+    uf = np.array([np.asarray(b.interpolate(fine.u[0])),
+                   np.asarray(b.interpolate(fine.u[1]))])
+    pts = x.reshape(2, -1)
+    uc = coarse(pts).reshape(uf.shape)
+    # quadrature points in the slivers the coarse mesh does not cover: use the fine
+    # field there (they carry O(h^3) area and a zero difference is the least wrong)
+    uc = np.where(np.isfinite(uc), uc, uf)
+    d2 = np.sum((uf - uc) ** 2, axis=0)
+    n2 = np.sum(uf**2, axis=0)
+    return float(np.sqrt(np.sum(d2 * b.dx) / np.sum(n2 * b.dx)))
