@@ -51,6 +51,7 @@ __all__ = [
     "radial_load",
     "rotation_load",
     "solve_linear",
+    "axisymmetric_field",
     "solve",
     "Solution",
     "SOLVERS",
@@ -193,7 +194,7 @@ def _local_matrices(b, material):
     K5[:, :, 1, :, 0] = lam * syx + mu * sxy
     K5[:, :, 1, :, 1] = (lam + 2 * mu) * syy + mu * sxx
     if gam != 0.0:
-        N = np.stack([np.broadcast_to(b.basis[i][0].value, sw.shape) for i in range(nb)],
+        N = np.stack([np.broadcast_to(np.asarray(b.basis[i][0]), sw.shape) for i in range(nb)],
                      axis=2) * sw[:, :, None]
         M = np.matmul(N.transpose(0, 2, 1), N)
         K5[:, :, 0, :, 0] -= gam * M
@@ -263,7 +264,7 @@ def _assemble_free(b, material, fixed, x, upper):
 def mass(b):
     """Scalar mass matrix of ``b`` (for recovering :math:`\\nabla\\cdot d`)."""
     dx = b.dx
-    V = np.stack([np.broadcast_to(b.basis[i][0].value, dx.shape) for i in
+    V = np.stack([np.broadcast_to(np.asarray(b.basis[i][0]), dx.shape) for i in
                   range(b.Nbfun)], axis=1)  # (nel, nb, nq)
     M = np.matmul(V * dx[:, None, :], V.transpose(0, 2, 1))
     dofs = b.element_dofs.T
@@ -298,6 +299,59 @@ def rotation_load(d0, centre=(0.0, 0.0)):
         return d0 * np.vstack([-dy / r, dx / r])
 
     return load
+
+
+def axisymmetric_field(profile, load="radial", centre=(0.0, 0.0)):
+    r"""Exact 2D field and gradient of an axisymmetric profile, for error norms.
+
+    Parameters
+    ----------
+    profile : object
+        With ``displacement(r)`` and ``derivative(r)`` (a
+        :class:`screening.theory.RadialSolution` or :class:`screening.radial.RadialField`).
+    load : {"radial", "rotation"}
+        :math:`d = f(r)\hat r` or :math:`f(r)\hat\theta`.
+
+    Returns
+    -------
+    exact, exact_grad : callable
+        ``x (2, ...) -> d (2, ...)`` and ``-> ∂_j d_i (2, 2, ...)``, with
+        :math:`\partial_j (f n_i) = f' n_i n_j + f (\delta_{ij} - n_i n_j)/r` for
+        :math:`n = \hat r` (rotated by 90° for the rotational load).
+    """
+    cx, cy = centre
+    r_in, r_out = profile.r_in, profile.r_out
+
+    def parts(x):
+        X, Y = x[0] - cx, x[1] - cy
+        r = np.hypot(X, Y)
+        rc = np.clip(r, r_in, r_out)  # quadrature points of curved cells may overshoot
+        return X / r, Y / r, r, profile.displacement(rc), profile.derivative(rc)
+
+    def rot(nx, ny):
+        return (-ny, nx) if load == "rotation" else (nx, ny)
+
+    def exact(x):
+        nx, ny, r, f, _ = parts(x)
+        ex, ey = rot(nx, ny)
+        return np.array([f * ex, f * ey])
+
+    def exact_grad(x):
+        nx, ny, r, f, fp = parts(x)
+        n = (nx, ny)
+        g = np.empty((2, 2) + np.shape(r))
+        # gradient of f(r) n_k, then rotate the first index for the rotational load
+        G = [[fp * n[k] * n[j] + f * ((k == j) - n[k] * n[j]) / r for j in range(2)]
+             for k in range(2)]
+        if load == "rotation":
+            g[0] = [-G[1][0], -G[1][1]]
+            g[1] = [G[0][0], G[0][1]]
+        else:
+            g[0] = G[0]
+            g[1] = G[1]
+        return g
+
+    return exact, exact_grad
 
 
 # --------------------------------------------------------------------------- solvers
@@ -590,7 +644,7 @@ class Solution:
         vals, gx, gy = [], [], []
         for k in range(b.Nbfun):
             f = b.elem.gbasis(b.mapping, Xi, k, tind=c)[0]
-            vals.append(np.asarray(f.value).reshape(-1))
+            vals.append(np.asarray(f).reshape(-1))
             gx.append(f.grad[0].reshape(-1))
             gy.append(f.grad[1].reshape(-1))
         rows = np.tile(np.nonzero(inside)[0], b.Nbfun)
@@ -657,7 +711,7 @@ class Solution:
             du = b.interpolate(self.u[0]).grad
             dv = b.interpolate(self.u[1]).grad
             div = du[0] + dv[1]  # (nel, nq)
-            vals = np.stack([np.broadcast_to(b.basis[i][0].value, b.dx.shape)
+            vals = np.stack([np.broadcast_to(np.asarray(b.basis[i][0]), b.dx.shape)
                              for i in range(b.Nbfun)], axis=1)
             loc = np.einsum("eiq,eq->ei", vals, div * b.dx)
             rhs = np.zeros(b.N)

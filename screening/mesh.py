@@ -115,10 +115,7 @@ def _check_geometry(r_in, r_out, h, geometry, grading, offset=0.0):
 def _check_h_max(h_max, h):
     if h_max is None:
         return None
-    h_max = require_positive("h_max", h_max)
-    if h_max < h:
-        raise ParameterError("h_max", f"must be >= h = {h!r}, got {h_max!r}")
-    return h_max
+    return require_positive("h_max", h_max)
 
 
 def mesh_size(x, r_in, h, grading, centre=(0.0, 0.0), h_max=None):

@@ -220,7 +220,7 @@ def _collocate(n, a, b, variable, kappa2, d0, clock):
 
 
 def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
-                 variable="auto", n=None):
+                 variable="auto", n=None, require=None):
     r"""Solve the radial ODE to ``tol`` (module docstring).
 
     Parameters
@@ -238,6 +238,10 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
     n : int, optional
         Fixed degree (no adaptivity; the error estimate then compares with
         ``ceil(n / 1.5)``).
+    require : float, optional
+        Accept the best solution found if its estimate is below ``require`` (default
+        ``tol``) when ``tol`` itself is out of reach: N stops growing once the
+        estimate stalls (rounding plateau, e.g. next to a resonance).
 
     Returns
     -------
@@ -277,7 +281,10 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
         while d <= _N_MAX:
             degrees.append(d)
             d = int(math.ceil(d * 1.5))
+    require = tol if require is None else require_finite("require", require)
     prev, est = None, math.inf
+    best = None  # (est, s, vals, deg)
+    stalled = 0
     clock = {"assemble": 0.0, "solve": 0.0}
     for deg in degrees:
         s, vals = _collocate(deg, a, b, variable, kappa2, d0, clock)
@@ -288,13 +295,20 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
             coarse = _barycentric(xn, _bary_weights(pdeg), pv[0], x)
             scale = max(np.max(np.abs(vals[0])), np.finfo(float).tiny)
             est = float(np.max(np.abs(coarse - vals[0])) / scale)
-            if n is None and est <= tol:
+            if best is None or est < best[0]:
+                best, stalled = (est, s, vals, deg), 0
+            else:
+                stalled += 1
+            if n is None and (est <= tol or (stalled >= 1 and best[0] <= require)):
+                break
+            if n is None and stalled >= 3:
                 break
         prev = (s, vals, deg)
-    else:
-        if n is None:
-            raise ParameterError("tol", f"not reached: the radial model got {est:.3g} at "
-                                        f"N = {degrees[-1]} (limit {_N_MAX}); ask for "
+    if n is None:
+        est, s, vals, deg = best if best is not None else (est, s, vals, deg)
+        if not est <= require:
+            raise ParameterError("tol", f"not reached: the radial model got {est:.3g} "
+                                        f"(N = {deg}, limit {_N_MAX}); ask for "
                                         f"tol >= {max(est, 1e-14) * 10:.1g}")
     return RadialField(r_in=r_in, r_out=r_out, d0=d0, kappa2=kappa2, load=load, n=deg,
                        variable=variable, error_estimate=est,

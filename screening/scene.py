@@ -284,8 +284,9 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
 
 def _solve_radial(scene, tol):
     t0 = time.perf_counter()
+    # the radial model is so cheap that it always aims at 1e-12
     f = solve_radial(scene.r_in, scene.r_out, scene.d0, scene.profile_kappa2,
-                     load=scene.load, tol=min(tol, 1e-12) if tol >= 1e-12 else tol)
+                     load=scene.load, tol=min(tol, 1e-12), require=tol)
     total = time.perf_counter() - t0
     times = {"mesh": 0.0, "assemble": f.timings["assemble"], "solve": f.timings["solve"],
              "estimate": 0.0, "total": total}
@@ -379,7 +380,7 @@ def _estimate(scene, sol, order, h, scale, solver):
     """Relative L2 error estimate of a fem2d solution."""
     if scene.axisymmetric:
         ref = solve_radial(scene.r_in, scene.r_out, scene.d0, scene.profile_kappa2,
-                           load=scene.load, tol=1e-12)
+                           load=scene.load, tol=1e-12, require=min(1e-3 * sol_tol(scene), 1e-8))
         exact = _radial_field_function(ref, scene.load)
         return sol.errors(exact)["l2_rel"], \
             "fem2d: relative L2 error against the radial model (tol 1e-12)"
@@ -391,6 +392,10 @@ def _estimate(scene, sol, order, h, scale, solver):
     ratio = 1.5 ** (order + 1)
     return diff / (ratio - 1.0), ("fem2d: Richardson, |u_h - u_1.5h|_L2 / |u_h|_L2 / "
                                   f"(1.5^{order + 1} - 1)")
+
+
+def sol_tol(scene):
+    return scene.tol
 
 
 def _radial_field_function(f, load):

@@ -1,0 +1,183 @@
+"""Scenes, the model choice, the error estimates, and the ``screening solve`` CLI."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from screening import fem
+from screening.cli import main
+from screening.errors import ParameterError, ResonanceError
+from screening.scene import Scene, solve
+from screening.theory import RadialSolution, resonances
+
+REF = dict(r_in=5.0, r_out=172.0, d0=1.25)
+
+
+def test_auto_picks_radial_for_axisymmetric():
+    res = solve(Scene(**REF, kappa2=0.023**2))
+    assert res.model == "radial"
+    assert res.error_estimate < 1e-10 and res.tol_met
+    r = np.array([5.0, 20.0, 100.0])
+    th = RadialSolution(5.0, 172.0, 1.25, 0.023**2)
+    assert np.allclose(res.profile(r), th.displacement(r), rtol=0, atol=1e-11)
+
+
+def test_auto_picks_fem2d_for_hole_and_callable_load():
+    sc = Scene(2.0, 8.0, 0.1, offset=1.5, tol=1e-3)
+    assert not sc.axisymmetric
+    res = solve(sc)
+    assert res.model == "fem2d" and "Richardson" in res.error_kind
+    with pytest.raises(ParameterError, match="model"):
+        solve(sc, model="radial")
+    shear = Scene(2.0, 8.0, 0.1, load=lambda x: np.vstack([0 * x[0] + 0.1, 0 * x[1]]),
+                  tol=1e-3)
+    assert solve(shear).model == "fem2d"
+
+
+@pytest.mark.parametrize("kappa2", [0.0, 0.023**2])
+def test_fem2d_meets_tol_on_reference_scene(kappa2):
+    # issue 3 target: 1e-6 (its time is measured in benchmarks/)
+    res = solve(Scene(**REF, kappa2=kappa2), model="fem2d", tol=1e-6)
+    assert res.model == "fem2d" and res.dofs > 1000
+    assert res.error_estimate <= 1e-6
+    # the estimate is the true error: recompute it independently from theory
+    th = RadialSolution(5.0, 172.0, 1.25, kappa2)
+    true = res.field.errors(fem.axisymmetric_field(th)[0])["l2_rel"]
+    assert true == pytest.approx(res.error_estimate, rel=1e-3)
+    assert set(res.time_s) >= {"mesh", "assemble", "solve", "total"}
+
+
+def test_radial_and_fem2d_agree_rotation():
+    sc = Scene(**REF, kappa2=0.023**2, load="rotation", tol=1e-5)
+    a, b = solve(sc), solve(sc, model="fem2d")
+    r = np.array([6.0, 30.0, 120.0])
+    assert np.allclose(a.profile(r), b.profile(r), atol=1e-4)
+    th = RadialSolution(5.0, 172.0, 1.25, sc.kappa_t2, load="rotation")
+    assert np.allclose(a.profile(r), th.displacement(r), atol=1e-11)
+
+
+def test_hole_converges_to_fine_reference():
+    sc = Scene(2.0, 8.0, 0.1, kappa2=0.05, offset=1.5)
+    fine = solve(sc, h=0.2)
+    errs, hs = [], [0.8, 0.5]
+    x = np.vstack([np.linspace(-7.5, 7.5, 41), np.full(41, 0.7)])
+    x = x[:, np.hypot(x[0] - 1.5, x[1]) > 2.05]
+    for h in hs:
+        c = solve(sc, h=h)
+        assert np.max(np.abs(c.field(x) - fine.field(x))) < 1e-3 * 0.1
+        # the Richardson estimate is of the right size
+        true = _l2_rel(c, fine)
+        errs.append(true)
+        assert 0.2 * true < c.error_estimate < 5 * true
+    # P3 on boundary-curved unstructured (non-nested) meshes: L2 rate near 4
+    assert np.log(errs[0] / errs[1]) / np.log(hs[0] / hs[1]) > 3.0
+
+
+def _l2_rel(c, fine):
+    from screening.scene import _l2_difference
+
+    return _l2_difference(fine.field, c.field)
+
+
+def test_unreachable_tol_and_bad_inputs():
+    with pytest.raises(ParameterError, match="tol"):
+        solve(Scene(**REF, kappa2=0.023**2), model="fem2d", tol=1e-12)
+    with pytest.raises(ParameterError, match="tol"):
+        Scene(**REF, tol=0.0)
+    with pytest.raises(ParameterError, match="order"):
+        solve(Scene(**REF), order=4)
+    with pytest.raises(ParameterError, match="h"):
+        solve(Scene(**REF), h=-1.0)
+    with pytest.raises(ParameterError, match="offset"):
+        Scene(**REF, offset=170.0)
+    with pytest.raises(ParameterError, match="model"):
+        solve(Scene(**REF), model="bem")
+    with pytest.raises(ParameterError, match="load"):
+        Scene(**REF, load="shear")
+    with pytest.raises(ParameterError, match="r_in"):
+        Scene(r_in=5.0, r_out=5.0, d0=1.0)
+
+
+def test_resonance_is_refused_by_both_models():
+    k1 = resonances(5.0, 172.0, 1)[0]
+    for model in ("radial", "fem2d"):
+        with pytest.raises(ResonanceError):
+            solve(Scene(**REF, kappa2=k1**2), model=model)
+
+
+def _cli(capsys, *argv):
+    rc = main(list(argv))
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_cli_contract_json(capsys, tmp_path):
+    rc, out, err = _cli(capsys, "solve", "--r-in", "5", "--r-out", "172", "--d0", "1.25",
+                        "--kappa", "0.023", "--r", "5", "50", "172", "--json")
+    assert rc == 0 and err == ""
+    res = json.loads(out)
+    assert res["model"] == "radial"
+    assert set(res["time_s"]) >= {"mesh", "assemble", "solve", "total"}
+    assert res["r"] == [5.0, 50.0, 172.0]
+    th = RadialSolution(5.0, 172.0, 1.25, 0.023**2)
+    assert np.allclose(res["d"], th.displacement(np.array(res["r"])), atol=1e-11)
+    assert isinstance(res["dofs"], int) and res["error_estimate"] < 1e-10
+    rc, out, _ = _cli(capsys, "solve", "--r-in", "5", "--r-out", "172", "--d0", "1.25",
+                      "--elastic", "--model", "fem2d", "--tol", "1e-4", "--r", "10",
+                      "--out", str(tmp_path / "o"), "--json")
+    res = json.loads(out)
+    assert rc == 0 and res["model"] == "fem2d"
+    assert res["d"][0] == pytest.approx(RadialSolution(5.0, 172.0, 1.25).displacement(10.0),
+                                        rel=1e-4)
+    assert (tmp_path / "o" / "field.vtu").stat().st_size > 0
+    assert json.loads((tmp_path / "o" / "result.json").read_text())["model"] == "fem2d"
+
+
+def test_cli_rotation_and_kappa_t(capsys):
+    rc, out, _ = _cli(capsys, "solve", "--r-in", "5", "--r-out", "172", "--d0", "1.25",
+                      "--kappa", "0.023", "--kappa-t", "0.05", "--load", "rotation",
+                      "--r", "10", "--json")
+    res = json.loads(out)
+    th = RadialSolution(5.0, 172.0, 1.25, 0.05**2, load="rotation")
+    assert res["d"][0] == pytest.approx(th.displacement(10.0), rel=1e-10)
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--kappa", "0.023", "--order", "4"], "--order"),
+    (["--kappa", "0.023", "--h", "0"], "--h"),
+    (["--kappa", "-1"], "--kappa"),
+    (["--elastic", "--kappa-t", "0.1"], "--kappa-t"),
+    (["--kappa", "0.023", "--tol", "1e-20"], "tol"),
+    (["--kappa", "0.023", "--r", "1.0"], "--r"),
+    (["--kappa", "0.023", "--offset", "100", "--model", "radial"], "model"),
+])
+def test_cli_errors_are_one_line(capsys, argv, needle):
+    rc, out, err = _cli(capsys, "solve", "--r-in", "5", "--r-out", "172", "--d0", "1.25",
+                        *argv)
+    assert rc == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and needle in err
+
+
+def test_cli_resonance_error(capsys):
+    k1 = resonances(5.0, 172.0, 1)[0]
+    rc, out, err = _cli(capsys, "solve", "--r-in", "5", "--r-out", "172", "--d0", "1.25",
+                        "--kappa", repr(float(k1)))
+    assert rc == 2 and "resonance" in err
+
+
+def test_cli_stdout_is_pure_json_from_a_subprocess(tmp_path):
+    # gmsh and meshio print to the C-level stdout: it must stay clean
+    env_cmd = [sys.executable, "-m", "screening", "solve", "--r-in", "2", "--r-out", "8",
+               "--d0", "0.1", "--kappa2", "0.3", "--offset", "1.5", "--tol", "1e-3",
+               "--r", "4", "6", "--json"]
+    env = {"SCREENING_MESH_CACHE": str(tmp_path)}
+    import os
+
+    p = subprocess.run(env_cmd, capture_output=True, text=True,
+                       env={**os.environ, **env}, timeout=120)
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout)
+    assert res["model"] == "fem2d" and len(res["d"]) == 2
