@@ -243,7 +243,7 @@ def _conserve_mean(field_at_particles, values):
     return np.mean(values, axis=0) - np.mean(field_at_particles, axis=0)
 
 
-def kernel_average(x, d, targets, width):
+def kernel_average(x, d, targets, width, conserve=True):
     r"""Normalised, boundary-aware Gaussian kernel average at ``targets``.
 
     At each target :math:`y` the field is the intercept :math:`a` of the local affine
@@ -263,6 +263,8 @@ def kernel_average(x, d, targets, width):
         Where to evaluate (FE degree-of-freedom locations) [length].
     width : float
         Kernel width w [length], > 0.
+    conserve : bool
+        Apply the mean-conserving constant (costs a second smoothing at the particles).
 
     Returns
     -------
@@ -275,9 +277,10 @@ def kernel_average(x, d, targets, width):
     if d.shape[0] != x.shape[0]:
         raise ParameterError("d", f"must have one row per particle ({x.shape[0]}), got "
                                   f"{d.shape[0]}")
-    W = _local_linear_weights(targets, x, width)
-    at_particles = _local_linear_weights(x, x, width) @ d
-    return W @ d + _conserve_mean(at_particles, d)
+    field = _local_linear_weights(targets, x, width) @ d
+    if conserve:
+        field = field + _conserve_mean(_local_linear_weights(x, x, width) @ d, d)
+    return field
 
 
 def projection(x, d, evaluation, stiffness, mass_diagonal, interior, smoothing="gcv"):
@@ -286,7 +289,7 @@ def projection(x, d, evaluation, stiffness, mass_diagonal, interior, smoothing="
     Minimises :math:`\|P u - d\|^2 + \alpha\, \|L u\|^2` over FE coefficient vectors u,
     where P (N × n) evaluates the FE basis at the particle positions and
     :math:`L = D^{-1/2} K` restricted to interior nodes is a discrete Laplacian (K the
-    stiffness matrix, D the lumped mass).  K annihilates affine fields at interior nodes
+    stiffness matrix, D a lumped mass).  K annihilates affine fields at interior nodes
     and constants everywhere, so an affine displacement is reproduced exactly and the
     mean over the particles is conserved (sum the normal equations against the
     partition of unity).  The weight α is chosen by generalised cross-validation
@@ -304,7 +307,7 @@ def projection(x, d, evaluation, stiffness, mass_diagonal, interior, smoothing="
     stiffness : sparse (n, n) matrix
         Scalar stiffness matrix K (Laplacian) of the FE space.
     mass_diagonal : (n,) array
-        Lumped (row-sum) mass.
+        Lumped mass (positive; e.g. HRZ).
     interior : (n,) bool array
         Interior degrees of freedom (rows of K that annihilate affine fields).
     smoothing : "gcv" or float
@@ -355,3 +358,75 @@ def projection(x, d, evaluation, stiffness, mass_diagonal, interior, smoothing="
     if n == 0:
         raise ParameterError("evaluation", "the FE space has no degrees of freedom")
     return u, float(alpha * scale)
+
+
+def onto_mesh(x, d, mesh, order=2, method="kernel", width=3.0, smoothing="gcv"):
+    r"""Coarse-grain particle displacements onto a finite-element space.
+
+    Parameters
+    ----------
+    x : (N, 2) array
+        Particle reference positions [length].
+    d : (N, 2) array
+        Displacements [length].
+    mesh : skfem mesh
+        E.g. :func:`screening.mesh.annulus` (curved, boundaries ``inner``/``outer``).
+    order : {1, 2, 3}
+        Lagrange order of the FE space.
+    method : {"kernel", "projection"}
+        :func:`kernel_average` at the degree-of-freedom locations (then interpolated),
+        or the smoothed least-squares :func:`projection`.
+    width : float
+        Kernel width w [length] (kernel method).
+    smoothing : "gcv" or float
+        Projection weight α (projection method).
+
+    Returns
+    -------
+    solution : screening.fem.Solution
+        The coarse-grained field (evaluate, average on circles, export to .vtu).
+    info : dict
+        ``method``, ``width`` or ``alpha``, ``dofs``.
+    """
+    from skfem import BilinearForm, asm
+    from skfem.helpers import dot, grad
+
+    from . import fem
+
+    x, d = _points("x", x), _points("d", d)
+    if method not in ("kernel", "projection"):
+        raise ParameterError("method", f"must be kernel or projection, got {method!r}")
+    b = fem.basis(mesh, order)
+    empty = fem.Solution(mesh, b, np.zeros((2, b.N)), fem.Material())
+    probe = empty.probe(x.T)[0]
+    P, outside = probe.m, np.isnan(probe.nanrows)
+    if np.any(outside):
+        raise ParameterError("x", f"{np.count_nonzero(outside)} particles lie outside "
+                                  "the mesh")
+    if method == "kernel":
+        u = kernel_average(x, d, b.doflocs.T, width, conserve=False)
+        # Conserve the mean for the interpolated field itself (constants are in the space).
+        u = (u + _conserve_mean(P @ u, d)).T
+        info = {"method": "kernel", "width": float(width)}
+    else:
+        K = asm(BilinearForm(lambda u, v, w: dot(grad(u), grad(v))), b)
+        M = asm(BilinearForm(lambda u, v, w: u * v), b)
+        interior = np.ones(b.N, dtype=bool)
+        interior[b.get_dofs().all()] = False
+        # HRZ lumping (diagonal scaled to the total area): row sums vanish at P2 vertices.
+        lumped = M.diagonal() * (M.sum() / M.diagonal().sum())
+        u, alpha = projection(x, d, P, K, lumped, interior, smoothing)
+        u = u.T
+        info = {"method": "projection", "alpha": alpha}
+    info["dofs"] = int(2 * b.N)
+    return fem.Solution(mesh, b, u, fem.Material()), info
+
+
+def cg_mesh(r_in, r_out, h=4.0):
+    """Curved P2-ready annulus mesh for coarse-grained fields: uniform size ``h``
+    [length], refined near a small inner circle to keep >= 10 edges on it."""
+    from .mesh import annulus
+
+    h = require_positive("h", h)
+    return annulus(r_in, r_out, h=min(h, 2 * np.pi * r_in / 10), geometry=2, grading=0.0,
+                   generator="gmsh")

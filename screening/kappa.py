@@ -3,7 +3,7 @@ r"""κ from a displacement field: profile fit, dipole ratio, combined estimate.
 Two estimators, as in the paper, both on the angular profile of the radial
 displacement after the rigid rotation is removed (:mod:`screening.coarse`):
 
-**Fit** (:func:`fit_profile`).  Weighted least squares of the binned profile
+**Fit** (:class:`ProfileFitter`, :func:`select_model`).  Weighted least squares of the binned profile
 :math:`\bar d_r(r_j) \pm \sigma_j` against four candidate models, each predicted as the
 area average over its bin (4-point Gauss–Legendre in r, weight r):
 
@@ -30,7 +30,7 @@ best one is the verdict, otherwise ``"elastic"``.  The score is the F-test p-val
 the verdict against ``"elastic"`` (for ``"elastic"``: the smallest p of the
 alternatives).
 
-**Dipole** (:func:`dipole_estimate`).  On circles,
+**Dipole** (:class:`DipoleWindows`).  On circles,
 :math:`\oint\nabla(\nabla\cdot d)\cdot n\,dl = -\kappa^2\oint d\cdot n\,dl`.  With
 :math:`g(r)` the angular mean of :math:`d_r`, the displacement flux is
 :math:`\Phi = 2\pi r g` and the dipole flux is
@@ -70,7 +70,8 @@ from . import coarse
 from .errors import ParameterError, require_finite, require_positive
 from .theory import RadialSolution
 
-__all__ = ["MODELS", "ModelFit", "fit_profile", "dipole_estimate", "estimate"]
+__all__ = ["MODELS", "ModelFit", "ProfileFitter", "select_model", "DipoleWindows",
+           "KappaOptions", "estimate", "fe_cross_check", "load_inflation"]
 
 MODELS = ("elastic", "elastic_compliant", "screened", "localised")
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(4)
@@ -372,6 +373,11 @@ class KappaOptions:
         Angular sectors, bootstrap replicates, random seed.
     alpha : float
         Significance level of the model selection.
+    fe_check : bool
+        Solve the screened and the elastic FE problems and compare them with the
+        coarse-grained 2D field (:func:`fe_cross_check`).
+    cg_width : float
+        Kernel width of that coarse-grained field [length].
     """
 
     method: str = "both"
@@ -386,6 +392,8 @@ class KappaOptions:
     bootstrap: int = 200
     seed: int = 0
     alpha: float = 0.01
+    fe_check: bool = True
+    cg_width: float = 3.0
 
     def __post_init__(self):
         if self.method not in ("both", "fit", "dipole"):
@@ -401,6 +409,7 @@ class KappaOptions:
         if not 0 < self.alpha < 1:
             raise ParameterError("alpha", f"must be in (0, 1), got {self.alpha}")
         require_positive("dipole_bin_width", self.dipole_bin_width)
+        require_positive("cg_width", self.cg_width)
 
 
 def _kappa_of(kappa2):
@@ -580,6 +589,13 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
                      "kappa2": f2[m2].kappa2 if m2 in ("screened", "localised") else 0.0,
                      "chi2_dof": {m: f.chi2_dof for m, f in f2.items()}})
 
+    fe = None
+    if o.fe_check:
+        screened_fit = fits[best_kappa_model]
+        fe = fe_cross_check(x_before, d, r_in, r_out, kappa2 if verdict in (
+            "screened", "localised") else screened_fit.kappa2,
+            screened_fit.amplitude, fits["elastic"].amplitude, width=o.cg_width)
+
     return {
         "model": verdict,
         "kappa": kappa,
@@ -596,6 +612,90 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
                     "d_theta": prof.d_theta, "d_theta_err": prof.d_theta_err,
                     "count": prof.count, "edges": prof.edges},
         "range_scan": scan,
+        "fe_residual": None if fe is None else {"screened": fe["screened"],
+                                                "elastic": fe["elastic"]},
+        "fe_check": fe,
         "options": {k: getattr(o, k) for k in o.__dataclass_fields__},
         "n_particles": int(len(r)),
     }
+
+
+def fe_cross_check(x, d, r_in, r_out, kappa2, amplitude_screened, amplitude_elastic,
+                   width=3.0, h=4.0, order=2):
+    r"""Relative L2 residual between FE solutions and the coarse-grained particle field.
+
+    The particle displacements are coarse-grained onto a curved P2 mesh of the annulus
+    (:func:`screening.coarse.onto_mesh`, kernel width ``width``); on the same mesh the
+    screened problem with ``kappa2`` and amplitude ``amplitude_screened`` at r_in, and
+    the classical one with ``amplitude_elastic``, are solved.  The residual of each is
+    :math:`\|d_{FE} - d_{CG}\|_{L^2} / \|d_{CG}\|_{L^2}` over the annulus.
+
+    Returns
+    -------
+    dict
+        ``screened``, ``elastic`` (residuals), ``kappa2``, ``dofs``, ``width``,
+        ``solution`` kept out (JSON-able only).
+    """
+    from skfem import BilinearForm, asm
+
+    from . import fem
+
+    mesh = coarse.cg_mesh(r_in, r_out, h)
+    cg, info = coarse.onto_mesh(x, d, mesh, order=order, method="kernel", width=width)
+    M = asm(BilinearForm(lambda u, v, w: u * v), cg.basis)
+
+    def norm2(u):
+        return float(sum(u[a] @ (M @ u[a]) for a in range(2)))
+
+    ref = norm2(cg.u)
+    out = {"kappa2": float(kappa2), "dofs": info["dofs"], "width": float(width)}
+    for name, k2, amp in (("screened", kappa2, amplitude_screened),
+                          ("elastic", 0.0, amplitude_elastic)):
+        try:
+            sol = fem.solve(mesh, order, fem.Material.from_kappa(k2), fem.radial_load(amp))
+            out[name] = math.sqrt(norm2(sol.u - cg.u) / ref)
+        except ParameterError:  # e.g. exactly on a resonance
+            out[name] = None
+    return out
+
+
+def load_inflation(path):
+    r"""Positions and scene radii from an inflation run or a plain ``.npz``.
+
+    ``path`` is an inflation folder (holding ``inflation.npz`` from
+    ``screening inflate``) or an ``.npz`` with ``x_before``, ``x_after`` (N×2) and
+    scalars ``r_in``, ``r_out``, ``d0``.  For an inflation run, r_in is the first layer
+    of disk centres, :math:`r_c + \bar a`, where the imposed :math:`d_0 = r_c^{after} -
+    r_c` is the displacement of material points (see the module docstring), and r_out
+    is the layer of centres touching the wall, :math:`r_{wall} - \bar a`.
+
+    Returns
+    -------
+    dict with ``x_before``, ``x_after``, ``r_in``, ``r_out``, ``d0`` and ``source``.
+    """
+    from pathlib import Path
+
+    p = Path(path)
+    if p.is_dir():
+        p = p / "inflation.npz"
+    if not p.exists():
+        raise ParameterError("PATH", f"{path}: no such inflation folder or .npz file")
+    with np.load(p) as z:
+        keys = set(z.files)
+        need = {"x_before", "x_after"}
+        if not need <= keys:
+            raise ParameterError("PATH", f"{p}: needs arrays x_before and x_after, has "
+                                         f"{sorted(keys)}")
+        xb, xa = np.asarray(z["x_before"], float), np.asarray(z["x_after"], float)
+        if {"r_in", "r_out", "d0"} <= keys:
+            r_in, r_out, d0 = (float(z[k]) for k in ("r_in", "r_out", "d0"))
+            rule = "given"
+        elif {"r_c", "r_out", "d0", "radius"} <= keys:
+            a = float(np.mean(z["radius"]))
+            r_in, r_out, d0 = float(z["r_c"]) + a, float(z["r_out"]) - a, float(z["d0"])
+            rule = "r_in = r_c + mean disk radius, r_out = r_wall - mean disk radius"
+        else:
+            raise ParameterError("PATH", f"{p}: needs scalars r_in, r_out, d0 (or r_c, "
+                                         f"r_out, d0 and radius of an inflation run)")
+    return {"x_before": xb, "x_after": xa, "r_in": r_in, "r_out": r_out, "d0": d0,
+            "source": str(p), "radii_rule": rule}

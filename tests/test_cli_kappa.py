@@ -1,0 +1,92 @@
+"""CLI contract of `screening kappa` and `screening cg`."""
+
+import json
+
+import meshio
+import numpy as np
+import pytest
+
+from screening.cli import main
+
+from .synthetic import inflation
+
+
+@pytest.fixture(scope="module")
+def npz(tmp_path_factory):
+    path = tmp_path_factory.mktemp("k") / "run.npz"
+    x, xa = inflation(0.023**2, n=40000, seed=8)
+    np.savez(path, x_before=x, x_after=xa, r_in=5.0, r_out=172.0, d0=1.25)
+    return path
+
+
+def test_kappa_json_contract(npz, capsys):
+    code = main(["kappa", str(npz), "--bootstrap", "20", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0
+    data = json.loads(out)
+    for key in ("model", "kappa", "kappa2", "kappa_err", "fit", "dipole", "fe_residual"):
+        assert key in data
+    for key in ("kappa", "kappa2", "kappa_err", "score", "chi2_dof"):
+        assert key in data["fit"]
+    assert set(data["fit"]["chi2_dof"]) == {"elastic", "elastic_compliant", "screened", "localised"}
+    for key in ("kappa", "kappa2", "kappa_err"):
+        assert key in data["dipole"]
+    assert set(data["fe_residual"]) == {"screened", "elastic"}
+    assert data["model"] == "screened"
+    assert data["kappa"] == pytest.approx(0.023, rel=0.05)
+    assert data["kappa2"] == pytest.approx(data["kappa"] ** 2)
+    assert data["fe_residual"]["screened"] < data["fe_residual"]["elastic"]
+
+
+def test_kappa_inflation_folder_uses_first_layer_radii(tmp_path, capsys):
+    x, xa = inflation(0.0, n=20000, r_in=5.55, r_out=171.45, seed=2)
+    radius = np.where(np.arange(len(x)) % 2, 0.45, 0.65)
+    np.savez(tmp_path / "inflation.npz", x_before=x, x_after=xa, radius=radius, r_c=5.0,
+             r_c_after=6.25, d0=1.25, r_out=172.0)
+    code = main(["kappa", str(tmp_path), "--bootstrap", "0", "--no-fe", "--method", "fit",
+                 "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert data["r_in"] == pytest.approx(5.55) and data["r_out"] == pytest.approx(171.45)
+    assert data["model"] == "elastic" and data["kappa"] == 0.0
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["kappa", "/nonexistent/run"], "PATH"),
+    (["kappa", "{npz}", "--bins", "2"], "bins"),
+    (["kappa", "{npz}", "--method", "spline"], "--method"),
+    (["kappa", "{npz}", "--d0", "half"], "--d0"),
+    (["kappa", "{npz}", "--r-min", "100", "--r-max", "50"], "r_min/r_max"),
+    (["cg", "{npz}", "--out", "x.png"], "--out"),
+    (["cg", "{npz}", "--out", "x.vtu", "--width", "-1"], "--width"),
+])
+def test_bad_input(npz, capsys, argv, needle):
+    argv = [a.replace("{npz}", str(npz)) for a in argv] + ["--json"]
+    try:
+        code = main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    assert code != 0 and out == "" and err.count("\n") == 1 and needle in err
+
+
+def test_bad_npz(tmp_path, capsys):
+    np.savez(tmp_path / "bad.npz", x_before=np.zeros((3, 2)))
+    assert main(["kappa", str(tmp_path / "bad.npz"), "--json"]) == 2
+    assert "x_before and x_after" in capsys.readouterr().err
+
+
+def test_cg_writes_vtu_and_map(npz, tmp_path, capsys):
+    out = tmp_path / "cg.vtu"
+    code = main(["cg", str(npz), "--out", str(out), "--h", "8", "--map",
+                 str(tmp_path / "map.png"), "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["method"] == "kernel"
+    m = meshio.read(out)
+    d = next(v for k, v in m.point_data.items() if v.ndim == 2)
+    r = np.hypot(m.points[:, 0], m.points[:, 1])
+    inner = (r > 20) & (r < 40)
+    # Eq. 2 with κ = 0.023 is negative there (see examples/theory_profile.py).
+    d_r = (d[inner, 0] * m.points[inner, 0] + d[inner, 1] * m.points[inner, 1]) / r[inner]
+    assert np.median(d_r) < -0.05
+    assert (tmp_path / "map.png").stat().st_size > 10000
