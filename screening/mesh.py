@@ -63,6 +63,7 @@ __all__ = [
     "load",
     "curve",
     "mesh_size",
+    "structured_dofs",
     "CACHE_DIR",
 ]
 
@@ -199,7 +200,8 @@ def disk_with_hole(r_in, r_out, offset, h, geometry=2, grading=1.0, cache=True,
                  geometry)
 
 
-def _structured_annulus(r_in, r_out, h, aspect=1.0, h_max=None):
+def _structured_layout(r_in, r_out, h, aspect=1.0, h_max=None):
+    """(n_theta, n_g, step, r_c, n_u, du) of the log-polar grid (see annulus)."""
     n_t = max(8, math.ceil(2 * math.pi * r_in / h))
     step = aspect * 2 * math.pi / n_t  # radial step in log r
     # radial size min(step r, h_max): geometric up to r_c, then uniform, with r_c on a
@@ -210,6 +212,19 @@ def _structured_annulus(r_in, r_out, h, aspect=1.0, h_max=None):
         step = math.log(r_c / r_in) / n_g
     n_u = math.ceil((r_out - r_c) / h_max - 1e-9) if r_c < r_out else 0
     du = (r_out - r_c) / n_u if n_u else 0.0
+    return n_t, n_g, step, r_c, n_u, du
+
+
+def structured_dofs(r_in, r_out, h, order, aspect=1.0, h_max=None):
+    """Number of vector dofs (free and fixed) of a P``order`` field on
+    ``annulus(..., generator="structured")``, without building it."""
+    n_t, n_g, _, _, n_u, _ = _structured_layout(r_in, r_out, h, aspect, h_max)
+    n_r = max(1, n_g + n_u)
+    return 2 * (order * n_r + 1) * order * n_t
+
+
+def _structured_annulus(r_in, r_out, h, aspect=1.0, h_max=None):
+    n_t, n_g, step, r_c, n_u, du = _structured_layout(r_in, r_out, h, aspect, h_max)
     n_r = max(1, n_g + n_u)
     phi = np.arange(n_r + 1, dtype=float)
 

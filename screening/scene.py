@@ -298,17 +298,36 @@ def _solve_radial(scene, tol):
 
 
 def _kappa_scale(scene):
-    k2 = max(abs(scene.kappa2), abs(scene.kappa_t2))
-    return math.sqrt(k2) if k2 > 0 else None
+    """The screening length the mesh must resolve: 1/kappa_L for a radial load on
+    concentric circles (a curl-free field), 1/kappa_T for the rotational one
+    (divergence-free), the shorter of the two otherwise; None when it exceeds the
+    domain 10 times (the field is then elastic to the mesh)."""
+    if scene.axisymmetric:
+        k2 = abs(scene.profile_kappa2)
+    else:
+        k2 = max(abs(scene.kappa2), abs(scene.kappa_t2))
+    if k2 == 0 or math.sqrt(k2) * scene.r_out < 0.1:
+        return None
+    return math.sqrt(k2)
+
+
+def _h_max(scene, h, scale):
+    """Size cap 0.15 (tol/1e-6)^(1/4) scale / kappa (P3 error ~ (kappa h)^4), or None."""
+    k = _kappa_scale(scene)
+    if k is None:
+        return None
+    return 0.15 * min(4.0, (scene.tol / 1e-6) ** 0.25) * scale / k
 
 
 def _mesh_for(scene, order, h, scale):
     """(mesh, seconds, parameters) at inner size h, with the radial cap scaled too."""
     k = _kappa_scale(scene)
     # screened solutions oscillate/decay on 1/kappa: cap the size there
-    h_max = None if k is None else max(h, 0.15 * scale / k)
+    h_max = _h_max(scene, h, scale)
     t0 = time.perf_counter()
     if scene.concentric:
+        # screened fields vary along r on 1/kappa and along theta only as a low
+        # harmonic: radially longer cells pay (measured, benchmarks/results/fem.md)
         aspect = 2.0 if k is not None else 1.0
         m = meshes.annulus(scene.r_in, scene.r_out, h, geometry=order, aspect=aspect,
                            h_max=h_max, generator="structured")
@@ -322,17 +341,20 @@ def _mesh_for(scene, order, h, scale):
 
 
 def _estimate_dofs(scene, order, h, scale):
-    """Rough count of free vector dofs of a mesh, to refuse unaffordable ones early."""
+    """Vector dofs of the mesh _mesh_for would build, to refuse unaffordable ones
+    before building them."""
     k = _kappa_scale(scene)
-    h_max = None if k is None else max(h, 0.15 * scale / k)
-    # elements ~ ∫ 2 pi r dr / (size^2 / 2) for the graded size min(h r/r_in, h_max)
-    r = np.geomspace(scene.r_in, scene.r_out, 200)
-    size = h * r / scene.r_in
+    h_max = _h_max(scene, h, scale)
+    if scene.concentric:
+        return meshes.structured_dofs(scene.r_in, scene.r_out, h, order,
+                                      aspect=2.0 if k is not None else 1.0, h_max=h_max)
+    # isotropic graded gmsh mesh: elements ~ ∫ 2πρ dρ / (size²/2) with the size
+    # min(h ρ/r_in, h_max) about the hole centre (within a factor ~2)
+    rho = np.geomspace(scene.r_in, scene.r_out, 400)
+    size = h * rho / scene.r_in
     if h_max is not None:
         size = np.minimum(size, h_max)
-    nel = np.trapezoid(2 * np.pi * r / (0.5 * size**2), r)
-    if scene.concentric and k is not None:
-        nel /= 2.0  # aspect 2 in the structured mesh
+    nel = np.trapezoid(2 * np.pi * rho / (0.5 * size**2), rho)
     return 2 * nel * order**2 / 2
 
 
@@ -340,14 +362,14 @@ def _solve_fem2d(scene, tol, order, h, solver):
     t_start = time.perf_counter()
     k = _kappa_scale(scene)
     fixed_mesh = h is not None
-    if h is None:
-        C = _C_HOLE if not scene.concentric else (_C_SCREENED if k else _C_ELASTIC)
-        rate = order + 1
-        # a priori: e = C (h/r_in)^(p+1) (calibrated for p = 3; lower orders are
-        # refined by the loop)
-        h = scene.r_in * (tol / C) ** (1.0 / rate)
-        h = min(h, 2 * math.pi * scene.r_in / 12, (scene.r_out - scene.r_in) / 2)
-    scale = 1.0
+    C = _C_HOLE if not scene.concentric else (_C_SCREENED if k else _C_ELASTIC)
+    # a priori: e = C (h/r_in)^(p+1) (calibrated for p = 3; lower orders are refined
+    # by the loop)
+    h_auto = scene.r_in * (tol / C) ** (1.0 / (order + 1))
+    h_auto = min(h_auto, 2 * math.pi * scene.r_in / 12, (scene.r_out - scene.r_in) / 2)
+    # a given h scales the 1/kappa size cap with it, so that h alone sets the mesh
+    scale = 1.0 if h is None else h / h_auto
+    h = h_auto if h is None else h
     attempts = []
     load = scene.load_function()
     for attempt in range(1 if fixed_mesh else 4):
@@ -384,14 +406,18 @@ def _estimate(scene, sol, order, h, scale, solver):
         exact = _radial_field_function(ref, scene.load)
         return sol.errors(exact)["l2_rel"], \
             "fem2d: relative L2 error against the radial model (tol 1e-12)"
-    # Richardson: the same scene on a mesh 1.5x coarser
-    coarse_h = 1.5 * h
-    m, _, _ = _mesh_for(scene, order, coarse_h, 1.5 * scale)
+    # Richardson: the same scene on a mesh 1.5x coarser (less if the inner circle
+    # would get under 8 edges)
+    c = min(1.5, 0.999 * 2 * math.pi * scene.r_in / 8 / h)
+    if c < 1.1:
+        raise ParameterError("h", "too coarse for a Richardson error estimate: need h <= "
+                                  f"{2 * math.pi * scene.r_in / 8 / 1.1:.4g}")
+    m, _, _ = _mesh_for(scene, order, c * h, c * scale)
     coarse = fem.solve(m, order, scene.material, scene.load_function(), solver=solver)
     diff = _l2_difference(sol, coarse)
-    ratio = 1.5 ** (order + 1)
-    return diff / (ratio - 1.0), ("fem2d: Richardson, |u_h - u_1.5h|_L2 / |u_h|_L2 / "
-                                  f"(1.5^{order + 1} - 1)")
+    ratio = c ** (order + 1)
+    return diff / (ratio - 1.0), ("fem2d: Richardson, |u_h - u_ch|_L2 / |u_h|_L2 / "
+                                  f"(c^{order + 1} - 1), c = {c:.3g}")
 
 
 def sol_tol(scene):

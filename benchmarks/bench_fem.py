@@ -1,0 +1,360 @@
+"""Speed against error of the 2D FEM and the radial model (issue 3 targets).
+
+Reference scene r_in = 5, r_out = 172, d0 = 1.25, kappa = 0.023 (next to the first
+resonance 0.02233) and kappa = 0.  Sweeps P1/P2/P3 x mesh sizes on the polar-mapped
+structured mesh that ``screening.scene.solve`` uses for concentric scenes, compares
+the linear solvers and the gmsh (boundary-curved) meshes, times the model chosen by
+``solve(tol=1e-6, model="fem2d")`` and the radial model, and runs the hard cases.
+
+Writes ``benchmarks/results/fem.json``, ``fem.md`` and ``fem.png``.  Every timing is
+the best of ``REPEAT`` runs in this process; the load average before and after is
+recorded (another job may share the 2 cores: compare ratios within one run only).
+Run: ``python benchmarks/bench_fem.py`` (about 3 minutes).
+"""
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from screening import fem, mesh
+from screening.provenance import machine, versions, write_json, write_text
+from screening.radial import solve_radial
+from screening.scene import Scene, _h_max, _l2_difference, solve
+from screening.theory import RadialSolution, resonances
+
+RESULTS = Path(__file__).parent / "results"
+REPEAT = 3
+R_IN, R_OUT, D0 = 5.0, 172.0, 1.25
+KAPPAS = {"kappa=0": 0.0, "kappa=0.023": 0.023**2}
+
+
+def _best(fn, repeat=REPEAT):
+    """(best wall time, last result) of ``repeat`` calls."""
+    best, out = float("inf"), None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def _structured_run(kappa2, order, n_theta, solver="auto"):
+    """One sweep point: mesh (the solve() rule: aspect 2 and a kappa cap when
+    screened), assembly, solve; best of REPEAT; errors against the closed form."""
+    sc = Scene(R_IN, R_OUT, D0, kappa2=kappa2, tol=1e-6)
+    h = 2 * np.pi * R_IN / n_theta
+    screened = kappa2 != 0.0
+    # the kappa cap shrinks with h so that the sweep shows the rates (solve() fixes it
+    # at the 1e-6 calibration point h = 0.5)
+    h_max = _h_max(sc, h, h / 0.5) if screened else None
+    aspect = 2.0 if screened else 1.0
+    best = None
+    for _ in range(REPEAT):
+        t0 = time.perf_counter()
+        m = mesh.annulus(R_IN, R_OUT, h, geometry=order, aspect=aspect, h_max=h_max)
+        t1 = time.perf_counter()
+        s = fem.solve(m, order, sc.material, fem.radial_load(D0), solver=solver)
+        t2 = time.perf_counter()
+        row = {"mesh": t1 - t0, "assemble": s.timings["assemble"],
+               "solve": s.timings["solve"], "total": t2 - t0}
+        if best is None or row["total"] < best["total"]:
+            best = row
+    th = RadialSolution(R_IN, R_OUT, D0, kappa2)
+    e = s.errors(*fem.axisymmetric_field(th))
+    return {"order": order, "n_theta": n_theta, "h": h, "h_max": h_max, "aspect": aspect,
+            "elements": int(m.t.shape[1]), "dofs": s.ndofs, "solver": s.solver,
+            "time_s": best, "l2_rel": e["l2_rel"], "h1_rel": e["h1_rel"]}
+
+
+SWEEP = {1: (32, 64, 128, 256), 2: (16, 32, 64, 128), 3: (12, 16, 24, 32, 48, 64, 96)}
+
+
+def sweep():
+    rows = []
+    for label, k2 in KAPPAS.items():
+        for order, ns in SWEEP.items():
+            prev = None
+            for n in ns:
+                row = _structured_run(k2, order, n)
+                row["case"] = label
+                if prev is not None:
+                    lh = np.log(prev["h"] / row["h"])
+                    row["rate_l2"] = float(np.log(prev["l2_rel"] / row["l2_rel"]) / lh)
+                    row["rate_h1"] = float(np.log(prev["h1_rel"] / row["h1_rel"]) / lh)
+                rows.append(row)
+                prev = row
+                print(label, order, n, row["dofs"], f"{row['time_s']['total']:.3f}",
+                      f"{row['l2_rel']:.2e}", flush=True)
+    return rows
+
+
+def target():
+    """What ``solve(scene, tol=1e-6, model="fem2d")`` does on the reference scene."""
+    rows = []
+    for label, k2 in KAPPAS.items():
+        sc = Scene(R_IN, R_OUT, D0, kappa2=k2, tol=1e-6)
+        best = None
+        for _ in range(REPEAT):
+            res = solve(sc, model="fem2d")
+            t = res.time_s
+            work = t["mesh"] + t["assemble"] + t["solve"]
+            if best is None or work < best[0]:
+                best = (work, res)
+        work, res = best
+        true = res.field.errors(fem.axisymmetric_field(sc.closed_form())[0])["l2_rel"]
+        rows.append({"case": label, "dofs": res.dofs, "order": res.info["order"],
+                     "h": res.info["h"], "h_max": res.info["h_max"],
+                     "attempts": len(res.info["attempts"]), "time_s": res.time_s,
+                     "mesh_assemble_solve_s": work, "error_estimate": res.error_estimate,
+                     "l2_rel_true": true, "meets_1e-6": true <= 1e-6,
+                     "meets_0.5s": work <= 0.5})
+        print("target", label, res.dofs, f"{work:.3f}", f"{true:.2e}", flush=True)
+    return rows
+
+
+def solvers():
+    rows = []
+    for name in fem.SOLVERS[1:]:
+        if name == "pardiso" and not fem._have_pardiso():
+            continue
+        row = _structured_run(0.023**2, 3, 48, solver=name)
+        rows.append({"solver": name, "dofs": row["dofs"], "solve_s": row["time_s"]["solve"],
+                     "l2_rel": row["l2_rel"]})
+        print("solver", name, row["time_s"]["solve"], flush=True)
+    return rows
+
+
+def gmsh_meshes(tmp):
+    """P3 on gmsh graded meshes (only boundary edges curved): cold and cached."""
+    rows = []
+    old = mesh.CACHE_DIR
+    mesh.CACHE_DIR = Path(tmp)
+    try:
+        for label, k2 in KAPPAS.items():
+            sc = Scene(R_IN, R_OUT, D0, kappa2=k2, tol=1e-6)
+            for h in (1.0, 0.6):
+                h_max = _h_max(sc, h, 1.0)
+                t = time.perf_counter()
+                mesh.annulus(R_IN, R_OUT, h, geometry=3, generator="gmsh", h_max=h_max)
+                cold = time.perf_counter() - t
+                t = time.perf_counter()
+                m = mesh.annulus(R_IN, R_OUT, h, geometry=3, generator="gmsh", h_max=h_max)
+                cached = time.perf_counter() - t
+                s = fem.solve(m, 3, sc.material, fem.radial_load(D0))
+                e = s.errors(fem.axisymmetric_field(sc.closed_form())[0])["l2_rel"]
+                rows.append({"case": label, "h": h, "h_max": h_max,
+                             "elements": int(m.t.shape[1]), "dofs": s.ndofs,
+                             "mesh_cold_s": cold, "mesh_cached_s": cached,
+                             "assemble_s": s.timings["assemble"],
+                             "solve_s": s.timings["solve"], "l2_rel": e})
+                print("gmsh", label, h, s.ndofs, f"{e:.2e}", flush=True)
+    finally:
+        mesh.CACHE_DIR = old
+    return rows
+
+
+def radial_model():
+    rows = []
+    for label, k2 in KAPPAS.items():
+        solve_radial(R_IN, R_OUT, D0, k2)
+        t, f = _best(lambda: solve_radial(R_IN, R_OUT, D0, k2, tol=1e-10), repeat=7)
+        r = np.geomspace(R_IN, R_OUT, 4001)
+        ref = RadialSolution(R_IN, R_OUT, D0, k2).displacement(r)
+        err = float(np.max(np.abs(f.displacement(r) - ref)) / np.max(np.abs(ref)))
+        rows.append({"case": label, "n": f.n, "time_s": t, "max_rel_error": err,
+                     "error_estimate": f.error_estimate})
+        print("radial", label, f"{t * 1e3:.2f} ms", f"{err:.2e}", flush=True)
+    return rows
+
+
+def hard_cases(tmp):
+    k1 = resonances(R_IN, R_OUT, 1)[0]
+    cases = [
+        ("kappa = 1.01 kappa_1 (resonance +1%)", Scene(R_IN, R_OUT, D0, (1.01 * k1) ** 2), 1e-6),
+        ("kappa = 0.99 kappa_1 (resonance -1%)", Scene(R_IN, R_OUT, D0, (0.99 * k1) ** 2), 1e-6),
+        ("kappa r_out = 200 (pollution)", Scene(R_IN, R_OUT, D0, (200 / R_OUT) ** 2), 1e-3),
+        ("kappa^2 < 0, q r_out = 50", Scene(R_IN, R_OUT, D0, -(50 / R_OUT) ** 2), 1e-5),
+        ("thin annulus r_in/r_out = 0.95", Scene(0.95 * R_OUT, R_OUT, D0, 0.023**2), 1e-6),
+        ("rotational load (kappa_T^2 = 3 kappa^2)",
+         Scene(R_IN, R_OUT, D0, 0.023**2, load="rotation"), 1e-6),
+        ("kappa = 1e-8 (kappa -> 0)", Scene(R_IN, R_OUT, D0, 1e-16), 1e-6),
+        ("r_in/r_out = 1e-3", Scene(0.172, R_OUT, D0, 0.023**2), 1e-6),
+    ]
+    rows = []
+    for name, sc, tol in cases:
+        th = sc.closed_form()
+        rad = solve(sc)
+        r = np.geomspace(sc.r_in, sc.r_out, 2001)
+        ref = th.displacement(r)
+        rad_err = float(np.max(np.abs(rad.profile(r) - ref)) / np.max(np.abs(ref)))
+        row = {"case": name, "radial": {"n": rad.dofs, "time_s": rad.time_s["total"],
+                                        "max_rel_error": rad_err}}
+        try:
+            res = solve(sc, model="fem2d", tol=tol)
+            true = res.field.errors(fem.axisymmetric_field(th, sc.load)[0])["l2_rel"]
+            row["fem2d"] = {"tol": tol, "dofs": res.dofs, "time_s": res.time_s,
+                            "error_estimate": res.error_estimate, "l2_rel_true": true,
+                            "attempts": len(res.info["attempts"])}
+        except Exception as exc:  # report, do not hide, what failed
+            row["fem2d"] = {"tol": tol, "failed": f"{type(exc).__name__}: {exc}"}
+        rows.append(row)
+        print("hard", name, row, flush=True)
+    # off-centre hole: no closed form; convergence to a fine reference
+    sc = Scene(R_IN, R_OUT, D0, 0.023**2, offset=40.0, tol=1e-4)
+    old = mesh.CACHE_DIR
+    mesh.CACHE_DIR = Path(tmp)
+    try:
+        fine = solve(sc, h=0.5)
+        hole = {"case": "off-centre hole, offset = 40, kappa = 0.023",
+                "reference": {"h": 0.5, "dofs": fine.dofs}, "levels": []}
+        for h in (2.0, 1.4, 1.0):
+            c = solve(sc, h=h)
+            true = _l2_difference(fine.field, c.field)
+            hole["levels"].append({"h": h, "dofs": c.dofs, "time_s": c.time_s,
+                                   "richardson_estimate": c.error_estimate,
+                                   "l2_rel_vs_reference": true})
+            print("hole", h, c.dofs, f"{true:.2e}", f"{c.error_estimate:.2e}", flush=True)
+        auto = solve(sc)
+        hole["auto_tol_1e-4"] = {"dofs": auto.dofs, "time_s": auto.time_s,
+                                 "error_estimate": auto.error_estimate,
+                                 "l2_rel_vs_reference": _l2_difference(fine.field,
+                                                                       auto.field)}
+    finally:
+        mesh.CACHE_DIR = old
+    rows.append(hole)
+    return rows
+
+
+def plot(rows, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, label in zip(axes, KAPPAS):
+        for order in SWEEP:
+            rr = [r for r in rows if r["case"] == label and r["order"] == order]
+            ax.loglog([r["time_s"]["total"] for r in rr], [r["l2_rel"] for r in rr], "o-",
+                      label=f"P{order}")
+        ax.axhline(1e-6, color="k", lw=0.5)
+        ax.axvline(0.5, color="k", lw=0.5)
+        ax.set_title(f"r_in=5, r_out=172, {label}")
+        ax.set_xlabel("mesh + assembly + solve [s]")
+        ax.grid(True, which="both", lw=0.2)
+    axes[0].set_ylabel("relative L2 error of d")
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def _fmt_t(t):
+    return f"{t:.3f}"
+
+
+def markdown(res):
+    m = res["machine"]
+    L = ["# 2D FEM and radial model: speed against error", "",
+         f"Machine: {m['cpu']}, {m['cores']} cores; load average before "
+         f"{[round(v, 2) for v in res['load_before']]}, after "
+         f"{[round(v, 2) for v in res['load_after']]}; scikit-fem "
+         f"{res['versions']['scikit-fem']}, screening {res['versions']['screening']}. "
+         f"Times are the best of {REPEAT} runs.", "",
+         "## Targets (reference scene r_in = 5, r_out = 172, d0 = 1.25)", "",
+         "`solve(Scene(..., tol=1e-6), model=\"fem2d\")`; time = mesh + assembly + solve "
+         "(the error check against the radial model is extra, column *check*).", "",
+         "| case | order | dofs | mesh | assemble | solve | total | check | L2 error | "
+         "≤ 1e-6 | ≤ 0.5 s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for t in res["target"]:
+        ts = t["time_s"]
+        L.append(f"| {t['case']} | P{t['order']} | {t['dofs']} | {_fmt_t(ts['mesh'])} | "
+                 f"{_fmt_t(ts['assemble'])} | {_fmt_t(ts['solve'])} | "
+                 f"{_fmt_t(t['mesh_assemble_solve_s'])} | {_fmt_t(ts['estimate'])} | "
+                 f"{t['l2_rel_true']:.2e} | {'yes' if t['meets_1e-6'] else 'NO'} | "
+                 f"{'yes' if t['meets_0.5s'] else 'NO'} |")
+    L += ["", "Radial model (`solve_radial`, tol 1e-10):", "",
+          "| case | N | time [ms] | max rel. error vs closed form |", "|---|---|---|---|"]
+    L += [f"| {r['case']} | {r['n']} | {r['time_s'] * 1e3:.2f} | {r['max_rel_error']:.2e} |"
+          for r in res["radial"]]
+    L += ["", "## Sweep: polar-mapped structured mesh (what solve() uses)", "",
+          "| case | P | n_θ | h | dofs | mesh | assemble | solve | total | L2 | H1 | "
+          "rate L2 | rate H1 |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in res["sweep"]:
+        ts = r["time_s"]
+        L.append(f"| {r['case']} | {r['order']} | {r['n_theta']} | {r['h']:.3f} | {r['dofs']} | "
+                 f"{_fmt_t(ts['mesh'])} | {_fmt_t(ts['assemble'])} | {_fmt_t(ts['solve'])} | "
+                 f"{_fmt_t(ts['total'])} | {r['l2_rel']:.2e} | {r['h1_rel']:.2e} | "
+                 f"{r.get('rate_l2', float('nan')):.2f} | {r.get('rate_h1', float('nan')):.2f} |")
+    L += ["", "![error against time](fem.png)", "",
+          "## Linear solvers (P3, n_θ = 48, κ = 0.023)", "",
+          "| solver | dofs | solve [s] | L2 |", "|---|---|---|---|"]
+    L += [f"| {r['solver']} | {r['dofs']} | {_fmt_t(r['solve_s'])} | {r['l2_rel']:.2e} |"
+          for r in res["solvers"]]
+    L += ["", "## gmsh graded meshes, P3 (only boundary edges curved)", "",
+          "| case | h | dofs | mesh cold | mesh cached | assemble | solve | L2 |",
+          "|---|---|---|---|---|---|---|---|"]
+    L += [f"| {r['case']} | {r['h']} | {r['dofs']} | {_fmt_t(r['mesh_cold_s'])} | "
+          f"{_fmt_t(r['mesh_cached_s'])} | {_fmt_t(r['assemble_s'])} | {_fmt_t(r['solve_s'])} | "
+          f"{r['l2_rel']:.2e} |" for r in res["gmsh"]]
+    L += ["", "## Hard cases", "",
+          "`solve(scene)` (radial model) and `solve(scene, model=\"fem2d\", tol=...)`; the "
+          "fem2d total covers every attempt of the check-and-refine loop and the checks.",
+          "",
+          "| case | radial N | radial time [s] | radial max rel. err | fem2d tol | fem2d dofs | "
+          "attempts | fem2d total [s] | fem2d estimate | fem2d true L2 |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in res["hard"]:
+        if "radial" not in r:
+            continue
+        f = r["fem2d"]
+        if "failed" in f:
+            tail = f"| {f['tol']:g} | — | — | — | failed: {f['failed']} | — |"
+        else:
+            tail = (f"| {f['tol']:g} | {f['dofs']} | {f['attempts']} | "
+                    f"{_fmt_t(f['time_s']['total'])} | "
+                    f"{f['error_estimate']:.2e} | {f['l2_rel_true']:.2e} |")
+        L.append(f"| {r['case']} | {r['radial']['n']} | {r['radial']['time_s']:.4f} | "
+                 f"{r['radial']['max_rel_error']:.2e} " + tail)
+    hole = res["hard"][-1]
+    L += ["", f"{hole['case']}: convergence to a P3 reference with h = "
+          f"{hole['reference']['h']} ({hole['reference']['dofs']} dofs).", "",
+          "| h | dofs | total [s] | L2 vs reference | Richardson estimate |",
+          "|---|---|---|---|---|"]
+    L += [f"| {lv['h']} | {lv['dofs']} | {_fmt_t(lv['time_s']['total'])} | "
+          f"{lv['l2_rel_vs_reference']:.2e} | {lv['richardson_estimate']:.2e} |"
+          for lv in hole["levels"]]
+    a = hole["auto_tol_1e-4"]
+    L += ["", f"`solve(tol=1e-4)` on it: {a['dofs']} dofs, {a['time_s']['total']:.2f} s in "
+          f"all, estimate {a['error_estimate']:.2e}, L2 vs reference "
+          f"{a['l2_rel_vs_reference']:.2e}."]
+    return "\n".join(L) + "\n"
+
+
+def main():
+    import tempfile
+
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    # warm-up: imports, MKL and gmsh initialisation are not what we measure
+    solve(Scene(R_IN, R_OUT, D0, tol=1e-3), model="fem2d")
+    res = {"machine": machine(), "versions": versions(), "load_before": os.getloadavg()}
+    with tempfile.TemporaryDirectory() as tmp:
+        res["target"] = target()
+        res["radial"] = radial_model()
+        res["sweep"] = sweep()
+        res["solvers"] = solvers()
+        res["gmsh"] = gmsh_meshes(tmp)
+        res["hard"] = hard_cases(tmp)
+    res["load_after"] = os.getloadavg()
+    write_json(RESULTS / "fem.json", res)
+    plot(res["sweep"], RESULTS / "fem.png")
+    text = markdown(res)
+    write_text(RESULTS / "fem.md", text)
+    print(text)
+    worst = max(t["l2_rel_true"] for t in res["target"])
+    return worst
+
+
+if __name__ == "__main__":
+    main()
