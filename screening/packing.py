@@ -7,8 +7,9 @@ fixed central disk of radius ``r_c``; Hertz contacts (:mod:`screening.contacts`)
 How the pressure is reached.  The wall and the central disk stay fixed; the disk radii
 are scaled by ``s`` (the ratio 0.45 : 0.65 is kept; ``radius_scale`` is reported and
 stays within ~1 % of 1 at the paper's density).  Start from a random, overlap-free
-configuration (random sequential addition at φ = 0.4), jump to φ = 0.86 (jammed),
-then search ``s``: near jamming ``P^{2/3}`` is linear in φ, so a secant step on
+configuration (random sequential addition at φ = 0.4), compress in a few unjammed
+steps to the φ that the Hertz scaling ``P ≈ 0.2 kn (φ − 0.84)^{3/2}`` predicts, then
+search ``s``: near jamming ``P^{2/3}`` is linear in φ, so a secant step on
 ``P^{2/3}(φ)``, safeguarded by bisection between bracketing states, converges in a
 few stages even at low P, where P jumps steeply with ``s``.  Each stage relaxes to a
 loose force tolerance; the last ones to the requested tolerance.
@@ -46,7 +47,14 @@ from .provenance import versions, write_json, write_npz, write_text
 
 R_SMALL, R_LARGE = 0.45, 0.65
 PHI_START = 0.4   # random sequential addition is quick well below its limit φ ≈ 0.547
-PHI_JAMMED = 0.86  # safely above φ_J ≈ 0.84 of the 50:50, 1:1.44 mixture
+PHI_J_GUESS = 0.84  # φ_J of the 50:50, 1:1.44 mixture (physics.md); walls lower it a little
+HERTZ_A_PER_KN = 0.2  # P ≈ 0.2 kn (φ − φ_J)^{3/2}, measured on N = 500 (kn = 2e5: A ≈ 4e4)
+RAMP_PHI = (0.55, 0.7, 0.8)  # unjammed intermediate densities of the initial compression
+
+
+def first_phi(pressure: float, kn: float) -> float:
+    """Packing fraction of the first search stage, from the Hertz scaling near jamming."""
+    return PHI_J_GUESS + (pressure / (HERTZ_A_PER_KN * kn)) ** (2.0 / 3.0)
 
 
 def default_r_out(n: int) -> float:
@@ -463,51 +471,59 @@ def _phi_of_scale(s, r0, area):
 
 
 def next_scale(history, p: PackParams, r0, area):
-    """Next radius scale from the search history ``[(s, P), ...]`` (pure function).
+    """Next radius scale from the search history ``[(s, P, tol), ...]`` (pure function).
 
-    Secant on ``g = P^{2/3}`` versus φ (linear in φ above jamming for Hertz),
-    restricted to the current bracket; bisection when the secant leaves it or the
-    state is unjammed.
+    ``g = P^{2/3}`` is linear in φ above jamming (Hertz).  From above the target, step
+    down 50–80 % of the way the local slope of ``g(φ)`` predicts (never below the
+    target, where part of the packing unjams); from below, step up to 10 % past it,
+    inside the bracket.
     """
     target = p.pressure
-    phi = [(_phi_of_scale(s, r0, area), P) for s, P in history]
+    # Near jamming the packing creeps: relaxing further, or a rearrangement, changes P
+    # at a given scale.  Use only states relaxed as finely as the newest one, and the
+    # newest stretch of those in which P still increases with φ (older ones describe
+    # another packing); a state at (almost) the newest scale is superseded by it.
+    tol_now = history[-1][2] if len(history[-1]) > 2 else 0.0  # relative force tolerance
+    fine = [h for h in history if (h[2] if len(h) > 2 else 0.0) <= tol_now * (1 + 1e-9)]
+    recent = [fine[-1][:2]]
+    for h in reversed(fine[:-1]):
+        s_old, p_old = h[0], h[1]
+        if abs(s_old / recent[0][0] - 1) < 1e-6:
+            continue
+        if not all((s_old - s2) * (p_old - p2) > 0 for s2, p2 in recent):
+            break
+        recent.append((s_old, p_old))
+    recent.reverse()
+    phi = [(_phi_of_scale(s, r0, area), P) for s, P in recent]
+    g_t = target ** (2 / 3)
+    f_last, p_last = phi[-1]
+    g_last = p_last ** (2 / 3)
     below = [f for f, P in phi if P < target]
     above = [f for f, P in phi if P >= target]
-    lo = max(below) if below else None
-    hi = min(above) if above else None
-    f_last, p_last = phi[-1]
     jammed = [(f, P) for f, P in phi if P > 1e-3 * target]
-    if lo is not None and hi is not None:
-        guess = None
-        if len(jammed) >= 2:
-            (f1, p1), (f2, p2) = jammed[-2], jammed[-1]
-            g1, g2 = p1 ** (2 / 3), p2 ** (2 / 3)
-            if abs(g2 - g1) > 0 and f1 != f2:
-                guess = f2 + (target ** (2 / 3) - g2) * (f2 - f1) / (g2 - g1)
-        elif jammed:
-            f2, p2 = jammed[-1]
-            fj = max(lo, f2 - 0.02) if p_last < target else lo
-            guess = fj + (f2 - fj) * (target / p2) ** (2 / 3)
-        # keep clear of the bracket ends: a secant that lands on them stalls
-        w = hi - lo
-        if guess is None or not (lo + 0.05 * w < guess < hi - 0.05 * w):
-            guess = 0.5 * (lo + hi)
-        phi_new = guess
-    elif hi is None:  # every state so far is below the target: compress
-        if p_last > 1e-3 * target:
-            fj = f_last - 0.005
-            phi_new = fj + (f_last - fj) * (target / p_last) ** (2 / 3)
-            phi_new = min(max(phi_new, f_last + 1e-4), f_last + 0.02)
+    slope = None  # dg/dφ
+    if len(jammed) >= 2:
+        (f1, p1), (f2, p2) = jammed[-2], jammed[-1]
+        if f2 != f1 and p2 != p1:
+            slope = (p2 ** (2 / 3) - p1 ** (2 / 3)) / (f2 - f1)
+    if slope is None or slope <= 0:
+        slope = g_last / max(f_last - PHI_J_GUESS, 1e-4) if p_last > 1e-3 * target else None
+    if p_last >= target:
+        # decompress, conservatively: landing below the target unjams part of the
+        # packing, and compressing it back means a long rearrangement
+        frac = 0.8 if len(jammed) >= 2 else 0.5
+        phi_new = f_last - frac * (g_last - g_t) / slope
+        if below:
+            phi_new = max(phi_new, 0.5 * (max(below) + f_last))
+    else:
+        if above:
+            lo, hi = f_last, min(above)
+            phi_new = lo + (hi - lo) * 0.5 if slope is None else lo + 1.1 * (g_t - g_last) / slope
+            phi_new = min(max(phi_new, lo + 0.05 * (hi - lo)), hi - 0.05 * (hi - lo))
+        elif slope is not None:
+            phi_new = f_last + 1.2 * (g_t - g_last) / slope
         else:
-            phi_new = f_last + 0.01
-    else:  # every state is above the target: decompress towards φ_J ≈ 0.84
-        fj = min(0.84, f_last - 1e-4) if len(jammed) < 2 else None
-        if fj is None:
-            (f1, p1), (f2, p2) = sorted(jammed)[:2]
-            g1, g2 = p1 ** (2 / 3), p2 ** (2 / 3)
-            fj = f1 - g1 * (f2 - f1) / (g2 - g1) if g2 > g1 else f1 - 0.005
-        phi_new = fj + (f_last - fj) * (target / p_last) ** (2 / 3)
-        phi_new = max(phi_new, f_last - 0.03)
+            phi_new = f_last + 0.002
     if not (0.5 < phi_new < 0.99):
         raise ParameterError("pressure", f"the search left the physical range of φ (got {phi_new:.4f}); "
                              f"pressure {target} cannot be reached in this container")
@@ -594,7 +610,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
             tight = bool(z["tight"])
         progress(f"[pack] resuming {out} after {len(history)} stages")
     else:
-        s_cur = math.sqrt(PHI_JAMMED * area / np.sum(math.pi * r0 ** 2))
+        s_cur = math.sqrt(first_phi(20 * p.pressure, p.kn) * area / np.sum(math.pi * r0 ** 2))
     write_json(out / RUN_FILE, {**meta, "status": "running"})
     method = p.method_spec
     rx = Relaxer(method, ids, types, (s_cur if status == "resume" else s0) * r0, x0, p.r_out, p.r_c,
@@ -602,21 +618,38 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
     t0 = time.perf_counter()
     d_mean = float(2 * np.mean(r0))
     loose_tol = max(p.force_tol, 1e-3 * p.pressure * d_mean)
+    fire = method.integrator == "fire"
     try:
+        if status != "resume":
+            # unjammed ramp: a direct jump from φ = 0.4 overlaps disks by half a radius,
+            # which damped MD does not survive
+            phi0 = _phi_of_scale(1.0, r0, area)
+            for k, phi in enumerate(f for f in RAMP_PHI if f < first_phi(20 * p.pressure, p.kn)):
+                sk = math.sqrt(phi / phi0)
+                rx.set_radii(sk * R_SMALL, sk * R_LARGE)
+                rx.set_dynamics(1e-3 * p.kn)
+                relax(rx, max(loose_tol, 1e-2 * p.pressure * d_mean), max_evals=10_000_000,
+                      label=f"pack ramp phi={phi}", progress=progress)
         rx.set_radii(s_cur * R_SMALL, s_cur * R_LARGE)
         s = None
         for stage in range(len(history), max_stages):
             tol = p.force_tol if tight else loose_tol
-            # pressure the stage will sit at: the last one measured, or (first stage, at
-            # φ = 0.86) a generous guess; it sets the time step
-            p_here = max(p.pressure, history[-1][1]) if history else max(p.pressure, 1e-3 * p.kn)
-            if not history:
-                tol = max(tol, 1e-3 * p_here * d_mean)
+            # the pressure the stage relaxes at sets the time step: FIRE shrinks a step
+            # that proves too long, MD does not, so MD takes the last (higher) pressure
+            if history:
+                p_last = history[-1][1]
+                p_here = max(p.pressure, math.sqrt(p_last * p.pressure) if fire else p_last)
+            else:
+                p_last = 20 * p.pressure
+                p_here = max(p.pressure, 1e-3 * p.kn)
+            if not tight:  # search stages: relative accuracy 1e-3 of the forces at hand
+                tol = max(p.force_tol, 1e-3 * d_mean * max(p.pressure, p_last))
+            rel_tol = tol / (d_mean * max(p.pressure, p_last))
             rx.set_dynamics(p_here)
             s = relax(rx, tol, max_evals=10_000_000, label=f"pack stage {stage} s={s_cur:.6f}", progress=progress)
             if not s["converged"]:
                 raise ParameterError("force_tol", f"relaxation did not reach {tol:g}")
-            history.append((s_cur, s["pressure"]))
+            history.append((s_cur, s["pressure"], rel_tol))
             err = s["pressure"] / p.pressure - 1
             done = tight and abs(err) <= p.pressure_tol and s["fmax"] < p.force_tol
             if not done:
@@ -626,7 +659,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
                     s_cur = next_scale(history, p, r0, area)
                     rx.set_radii(s_cur * R_SMALL, s_cur * R_LARGE)
             x, _ = rx.gather()
-            write_npz(out / STATE_FILE, x=x, s=s_cur, history=np.asarray(history, float).reshape(-1, 2),
+            write_npz(out / STATE_FILE, x=x, s=s_cur, history=np.asarray(history, float).reshape(-1, 3),
                       force_evaluations=evals0 + rx.force_evaluations,
                       wall_time_s=wall0 + time.perf_counter() - t0,
                       iterations=iters0 + rx.iterations, tight=tight)
@@ -661,7 +694,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
               pressure_wall=summ["pressure_wall"], pressure_centre=summ["pressure_centre"],
               phi=summ["phi"], z=summ["z"], n_rattlers=summ["n_rattlers"], fmax=summ["fmax"],
               seed=p.seed, radius_scale=s_cur, target_pressure=p.pressure,
-              history=np.asarray(history, float).reshape(-1, 2),
+              history=np.asarray(history, float).reshape(-1, 3),
               provenance=_provenance_text(meta))
     write_json(out / SUMMARY_FILE, {**result, **meta})
     write_json(out / RUN_FILE, {**meta, "status": "done"})

@@ -1,0 +1,143 @@
+"""Inflate the central disk of a packing and record the displacement field.
+
+The central disk radius goes from ``r_c`` to ``r_c (1 + by)`` (the paper: ``by = 0.25``)
+in ``stages`` equal steps, each relaxed to the packing's force tolerance with the
+packing's method; the wall stays fixed.  The displacement of disk ``i`` is
+``d_i = x_i(after) − x_i(before)`` and the boundary condition of physics.md is
+``d0 = by · r_c`` at ``r = r_c``.
+
+A frictionless packing in a circular frictionless wall has a rigid-rotation zero mode
+(field notes).  ``x_after`` is stored as relaxed, unmodified; the best-fit rigid
+rotation angle is reported (``rigid_rotation``) so that analyses can remove it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import contacts as _contacts
+from .errors import ParameterError, require_positive
+from .packing import (PACKING_FILE, RUN_FILE, PackParams, Relaxer, _progress,
+                      load_packing, relax)
+from .provenance import to_json, versions, write_json, write_npz
+
+INFLATION_FILE, INFLATION_SUMMARY = "inflation.npz", "inflation.json"
+
+
+@dataclass(frozen=True)
+class InflateParams:
+    """Parameters of one inflation.
+
+    Attributes
+    ----------
+    by : float
+        Relative growth of the central-disk radius, ``r_c_after = r_c (1 + by)``;
+        0 < by <= 1.
+    stages : int
+        Number of equal radius steps, each relaxed to ``force_tol``.
+    force_tol : float or None
+        Max |net contact force| per disk after each stage; ``None``: the packing's.
+    """
+
+    by: float = 0.25
+    stages: int = 5
+    force_tol: float | None = None
+
+    def validated(self) -> "InflateParams":
+        by = require_positive("by", self.by)
+        if by > 1.0:
+            raise ParameterError("by", f"must be in (0, 1], got {self.by!r}")
+        if not isinstance(self.stages, (int, np.integer)) or not (1 <= self.stages <= 1000):
+            raise ParameterError("stages", f"must be an integer in 1..1000, got {self.stages!r}")
+        if self.force_tol is not None:
+            require_positive("force_tol", self.force_tol)
+        return self
+
+
+def rigid_rotation(x_before, x_after) -> float:
+    """Least-squares angle (radians) of a rigid rotation about the origin in the
+    displacement ``x_after − x_before`` (small-angle: Σ x × d / Σ |x|²)."""
+    d = x_after - x_before
+    return float(np.sum(x_before[:, 0] * d[:, 1] - x_before[:, 1] * d[:, 0]) / np.sum(x_before ** 2))
+
+
+def inflate(folder, params: InflateParams = InflateParams(), force: bool = False,
+            progress=_progress) -> dict:
+    """Inflate the central disk of the packing in ``folder``; writes ``inflation.npz``.
+
+    Returns the JSON summary (also ``folder/inflation.json``).
+    """
+    ip = params.validated()
+    folder = Path(folder)
+    if not (folder / PACKING_FILE).exists() or not (folder / RUN_FILE).exists():
+        raise ParameterError("DIR", f"{folder} holds no finished packing ({PACKING_FILE}); run "
+                             "'screening pack --out DIR' first")
+    run = json.loads((folder / RUN_FILE).read_text())
+    if run.get("status") != "done":
+        raise ParameterError("DIR", f"the packing in {folder} is not finished; rerun 'screening pack'")
+    pp = PackParams(**run["parameters"]).resolved()
+    force_tol = pp.force_tol if ip.force_tol is None else float(ip.force_tol)
+    ident = {"by": float(ip.by), "stages": int(ip.stages), "force_tol": force_tol}
+    if (folder / INFLATION_SUMMARY).exists() and not force:
+        done = json.loads((folder / INFLATION_SUMMARY).read_text())
+        if done.get("inflation_parameters") == ident:
+            done["reused"] = True
+            return done
+        raise ParameterError("DIR", f"{folder} already holds an inflation with different parameters "
+                             f"({done.get('inflation_parameters')}); pass --force to replace it")
+    d = load_packing(folder)
+    x0, radius = d["x"], d["radius"]
+    r_c0, r_out = float(d["r_c"]), float(d["r_out"])
+    s0 = _contacts.summary(x0, radius, r_out, r_c0, pp.kn, pp.kn_wall)
+    rx = Relaxer(pp.method_spec, d["ids"], d["types"], radius, x0, r_out, r_c0, pp.kn, pp.kn_wall,
+                 pp.omp_threads, workdir=folder, progress=progress)
+    t0 = time.perf_counter()
+    try:
+        p_est = max(s0["pressure"], s0["pressure_centre"])
+        for k in range(1, ip.stages + 1):
+            r_c = r_c0 * (1.0 + ip.by * k / ip.stages)
+            rx.set_r_c(r_c)
+            rx.set_dynamics(p_est)
+            s = relax(rx, force_tol, max_evals=20_000_000, label=f"inflate stage {k}/{ip.stages} r_c={r_c:.5g}",
+                      progress=progress)
+            if not s["converged"]:
+                raise ParameterError("force_tol", f"inflation stage {k} did not reach {force_tol:g}")
+            p_est = max(s["pressure"], s["pressure_centre"])
+        x1, _ = rx.gather()
+        evals, iters = rx.force_evaluations, rx.iterations
+    finally:
+        rx.close()
+    wall = time.perf_counter() - t0
+    r_c1 = r_c0 * (1.0 + ip.by)
+    s1 = _contacts.summary(x1, radius, r_out, r_c1, pp.kn, pp.kn_wall)
+    theta = rigid_rotation(x0, x1)
+    meta = {"kind": "inflate", "parameters": run["parameters"], "inflation_parameters": ident,
+            "versions": versions()}
+    result = {
+        "d0": ip.by * r_c0, "r_c": r_c0, "r_c_after": r_c1, "r_out": r_out,
+        "pressure_before": s0["pressure"], "pressure_after": s1["pressure"],
+        "pressure_wall_after": s1["pressure_wall"], "pressure_centre_after": s1["pressure_centre"],
+        "fmax": s1["fmax"], "z_after": s1["z"], "n_rattlers_after": s1["n_rattlers"],
+        "rigid_rotation": theta, "force_evaluations": int(evals), "iterations": int(iters),
+        "wall_time_s": wall, "n": int(len(radius)), "dir": str(folder), "loadavg": list(os.getloadavg()),
+    }
+    write_npz(folder / INFLATION_FILE, ids=d["ids"], x_before=x0, x_after=x1, radius=radius,
+              r_c=r_c0, r_c_after=r_c1, d0=ip.by * r_c0, r_out=r_out, kn=pp.kn, kn_wall=pp.kn_wall,
+              pressure_before=s0["pressure"], pressure_after=s1["pressure"], fmax=s1["fmax"],
+              rigid_rotation=theta, seed=pp.seed, provenance=np.array(to_json(meta)))
+    write_json(folder / INFLATION_SUMMARY, {**result, **meta})
+    return {**result, "reused": False}
+
+
+def load_inflation(folder) -> dict:
+    """Arrays and scalars of ``inflation.npz``."""
+    with np.load(Path(folder) / INFLATION_FILE) as z:
+        return {k: z[k] for k in z.files}
+
+
