@@ -360,6 +360,12 @@ def projection(x, d, evaluation, stiffness, mass_diagonal, interior, smoothing="
     return u, float(alpha * scale)
 
 
+def inside_annulus(x, r_in, r_out):
+    """Mask of the points with r_in <= |x| <= r_out (those a mesh of the annulus holds)."""
+    r = np.hypot(x[:, 0], x[:, 1])
+    return (r >= r_in) & (r <= r_out)
+
+
 def onto_mesh(x, d, mesh, order=2, method="kernel", width=3.0, smoothing="gcv"):
     r"""Coarse-grain particle displacements onto a finite-element space.
 

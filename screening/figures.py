@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["displacement_map", "save"]
+__all__ = ["displacement_map", "save", "fig1_maps", "fig2_profiles", "fig3_kappa",
+           "fig4_dipole", "fig5_sketch", "sweep_figures"]
 
 
 def _pyplot():
@@ -73,3 +74,178 @@ def displacement_map(field, r_in, r_out, path, n=400, title=None, vmax=None):
     if title:
         ax.set_title(title)
     return save(fig, path)
+
+
+# ----------------------------------------------------------------------------- sweep figures
+def _load_task(task_folder):
+    import json
+
+    task_folder = Path(task_folder)
+    k = json.loads((task_folder / "kappa.json").read_text())
+    with np.load(task_folder / "map.npz") as z:
+        m = {key: z[key] for key in z.files}
+    return k, m
+
+
+def fig1_maps(tasks, path):
+    """|d| maps (coarse-grained) of the given tasks, e.g. highest and lowest pressure.
+
+    ``tasks``: list of (label, task folder)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.6 * len(tasks), 4.0), squeeze=False)
+    for ax, (label, folder) in zip(axes[0], tasks):
+        k, m = _load_task(folder)
+        r_out = float(m["r_out"])
+        mag = m["magnitude"].astype(float)
+        im = ax.imshow(np.ma.masked_invalid(mag), origin="lower", cmap="viridis",
+                       extent=(-r_out, r_out, -r_out, r_out), vmin=0,
+                       vmax=np.nanpercentile(mag, 99))
+        fig.colorbar(im, ax=ax, label="|d|", shrink=0.85)
+        ax.set_title(f"{label}: {k['model']}")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x")
+    return save(fig, path)
+
+
+def fig2_profiles(tasks, path):
+    """d_r(r) with error bars and the Eq. 1 / Eq. 2 (or κ² < 0) fits."""
+    from .theory import RadialSolution
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.8 * len(tasks), 3.8), squeeze=False)
+    for ax, (label, folder) in zip(axes[0], tasks):
+        k, _ = _load_task(folder)
+        prof, fit = k["profile"], k["fit"]
+        r_in, r_out = k["r_in"], k["r_out"]
+        ax.errorbar(prof["r"], prof["d_r"], yerr=prof["d_r_err"], fmt="o", ms=3, color="k",
+                    label="particles (binned)")
+        rr = np.linspace(r_in, r_out, 400)
+        amp = fit["amplitude"]
+        ax.plot(rr, RadialSolution(r_in, r_out, amp["elastic"], 0.0).displacement(rr),
+                label=f"Eq. 1 (χ²/dof {fit['chi2_dof']['elastic']:.3g})")
+        km = fit["kappa_model"]
+        sol = RadialSolution(r_in, r_out, amp[km], fit["kappa2"], on_resonance="nan")
+        name = "Eq. 2" if fit["kappa2"] > 0 else "κ² < 0"
+        ax.plot(rr, sol.displacement(rr), "--",
+                label=f"{name}, κ² = {fit['kappa2']:.3g} (χ²/dof {fit['chi2_dof'][km]:.3g})")
+        ax.axhline(0, color="0.7", lw=0.8)
+        ax.set_xlabel("r")
+        ax.set_ylabel("d_r")
+        ax.set_title(f"{label}: {k['model']}")
+        ax.legend(fontsize=7)
+    return save(fig, path)
+
+
+def fig3_kappa(rows, trans, path):
+    """κ against ln(1/P): every sample, the per-pressure mean, and the P_c band."""
+    from .transition import screened_kappa
+
+    plt = _pyplot()
+    p = np.array([r["pressure_target"] for r in rows])
+    y = screened_kappa(rows)
+    err = np.array([r["kappa_err"] if (r.get("model") == "screened" and r.get("kappa_err"))
+                    else 0.0 for r in rows])
+    fig, ax = plt.subplots(figsize=(5.2, 3.8))
+    ax.errorbar(np.log(1 / p), y, yerr=err, fmt="o", ms=4, color="k", alpha=0.6,
+                label="samples (κ = 0 unless screened)")
+    for lv in np.unique(p):
+        ax.plot(np.log(1 / lv), y[p == lv].mean(), "s", color="C3", ms=7, mfc="none")
+    if trans.get("p_c"):
+        lo, hi = trans["p_c_low"], trans["p_c_high"]
+        ax.axvspan(np.log(1 / hi), np.log(1 / lo), color="C0", alpha=0.2,
+                   label=f"P_c = {trans['p_c']:.3g} [{lo:.3g}, {hi:.3g}]")
+        ax.axvline(np.log(1 / trans["p_c"]), color="C0")
+    ax.set_xlabel("ln(1/P)")
+    ax.set_ylabel("κ")
+    ax.legend(fontsize=7)
+    return save(fig, path)
+
+
+def fig4_dipole(folder, path):
+    """Window-averaged dipole flux ∮∇(∇·d)·n dl against r: data and the analytic curve
+    −κ² ∮d·n dl of the fitted profile."""
+    from .theory import RadialSolution
+
+    plt = _pyplot()
+    k, _ = _load_task(folder)
+    dip, fit = k["dipole"], k["fit"]
+    c = np.asarray(dip["window_centres"], float)
+    half = np.asarray(dip["window_half_width"], float)
+    norm = half * 32.0 / 35.0  # ∫(1 - u²)³ dr over a window
+    fig, ax = plt.subplots(figsize=(5.2, 3.8))
+    ax.plot(c, np.asarray(dip["dipole_flux"], float) / norm, "o", color="k",
+            label="coarse-grained particles")
+    rr = np.linspace(c.min() - half[0], c.max() + half[-1], 300)
+    rr = rr[(rr >= k["r_in"]) & (rr <= k["r_out"])]
+    km = fit["kappa_model"]
+    sol = RadialSolution(k["r_in"], k["r_out"], fit["amplitude"][km], fit["kappa2"],
+                         on_resonance="nan")
+    ax.plot(rr, sol.dipole_flux(rr), label=f"analytic, fitted κ² = {fit['kappa2']:.3g}")
+    ax.axhline(0, color="0.7", lw=0.8)
+    ax.set_xlabel("r")
+    ax.set_ylabel("∮ ∇(∇·d)·n dl")
+    ax.set_title(f"P = {k['pressure_target']:g}: dipole κ² = {dip['kappa2']:.3g}")
+    ax.legend(fontsize=7)
+    return save(fig, path)
+
+
+def fig5_sketch(rows, trans, path):
+    r"""The paper's sketch: plastic-blob size ℓ ~ P^(-1/3) against the screening length
+    1/κ_a; κ is observed where 1/κ_a > ℓ(P).  ℓ's prefactor is fixed by ℓ(P_c) = 1/κ_a;
+    the predicted κ(P) (a step at P_c) is drawn beside the measured points."""
+    from .transition import screened_kappa
+
+    plt = _pyplot()
+    p = np.array([r["pressure_target"] for r in rows])
+    y = screened_kappa(rows)
+    ka = trans.get("kappa_anomalous") or 0.0
+    pc = trans.get("p_c")
+    ps = np.geomspace(min(p) / 2, max(p) * 2, 200)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.5, 3.6))
+    if ka > 0 and pc:
+        ell0 = pc ** (1 / 3) / ka
+        a1.loglog(ps, ell0 * ps ** (-1 / 3), label="ℓ ~ P^(-1/3)")
+        a1.axhline(1 / ka, color="C3", label=f"1/κ_a = {1 / ka:.3g}")
+        a1.axvline(pc, color="0.5", ls=":")
+        a2.plot(np.log(1 / ps), np.where(ps < pc, ka, 0.0), color="C0", label="predicted κ(P)")
+    else:
+        a1.text(0.5, 0.5, "no screened phase measured", transform=a1.transAxes, ha="center")
+    a1.set_xlabel("P")
+    a1.set_ylabel("length")
+    a1.legend(fontsize=7)
+    a2.plot(np.log(1 / p), y, "o", color="k", label="measured")
+    a2.set_xlabel("ln(1/P)")
+    a2.set_ylabel("κ")
+    a2.legend(fontsize=7)
+    return save(fig, path)
+
+
+def sweep_figures(sweep_dir, out=None, formats=("png", "pdf")):
+    """All five figures from a sweep folder's small result files; returns their paths."""
+    import json
+
+    from .transition import transition
+
+    root = Path(sweep_dir)
+    table = json.loads((root / "results.json").read_text())
+    rows = table["rows"]
+    if not rows:
+        from .errors import ParameterError
+
+        raise ParameterError("DIR", f"{root} has no finished tasks")
+    out = Path(out) if out else root / "figures"
+    trans = transition(rows) if len({r["pressure_target"] for r in rows}) > 1 else {}
+    hi = max(rows, key=lambda r: (r["pressure_target"], -r["sample"]))
+    lo = min(rows, key=lambda r: (r["pressure_target"], r["sample"]))
+    from .sweep import task_dir
+
+    picks = [(f"P = {r['pressure_target']:g}", task_dir(root, r["pressure_target"], r["sample"]))
+             for r in ([hi, lo] if hi is not lo else [hi])]
+    paths = []
+    for fmt in formats:
+        paths.append(fig1_maps(picks, out / f"fig1_maps.{fmt}"))
+        paths.append(fig2_profiles(picks, out / f"fig2_profiles.{fmt}"))
+        paths.append(fig3_kappa(rows, trans, out / f"fig3_kappa.{fmt}"))
+        paths.append(fig4_dipole(picks[-1][1], out / f"fig4_dipole.{fmt}"))
+        paths.append(fig5_sketch(rows, trans, out / f"fig5_sketch.{fmt}"))
+    return paths

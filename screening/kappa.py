@@ -358,8 +358,9 @@ class KappaOptions:
     method : {"both", "fit", "dipole"}
     d0_mode : {"fixed", "free"}
         Amplitude of the fitted models: the imposed d0, or a free parameter.
-    bins : int
-        Bins of the fitted profile over [r_min, r_max].
+    bins : int or None
+        Bins of the fitted profile over [r_min, r_max]; None: as many as keep each bin
+        at least one disk diameter (1.1) wide and 30 particles full, at most 30.
     r_min, r_max : float or None
         Analysed range; default r_in + 2 disk diameters (the first layers next to the
         inflated disk are not linear-elastic) and r_out - 1.
@@ -382,7 +383,7 @@ class KappaOptions:
 
     method: str = "both"
     d0_mode: str = "fixed"
-    bins: int = 30
+    bins: int | None = None
     r_min: float | None = None
     r_max: float | None = None
     exclude_layers: tuple = (0.0, 5.0, 10.0)
@@ -400,7 +401,7 @@ class KappaOptions:
             raise ParameterError("method", f"must be fit, dipole or both, got {self.method!r}")
         if self.d0_mode not in ("fixed", "free"):
             raise ParameterError("d0", f"must be fixed or free, got {self.d0_mode!r}")
-        if int(self.bins) != self.bins or self.bins < 4:
+        if self.bins is not None and (int(self.bins) != self.bins or self.bins < 4):
             raise ParameterError("bins", f"must be an integer >= 4, got {self.bins!r}")
         if self.sectors < 4:
             raise ParameterError("sectors", f"must be >= 4, got {self.sectors}")
@@ -468,10 +469,12 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
     r, theta, d_r, d_t = coarse.polar(x_before, d)
     d0_fit = d0 if o.d0_mode == "fixed" else None
 
-    edges = coarse.bin_edges(r_min, r_max, bins=o.bins)
+    n_range = int(np.count_nonzero((r >= r_min) & (r <= r_max)))
+    bins = o.bins or int(max(4, min(30, (r_max - r_min) // 1.1, n_range // 30)))
+    edges = coarse.bin_edges(r_min, r_max, bins=bins)
     sums = coarse.sector_sums(r, theta, (d_r, d_t), edges, o.sectors)
     if np.any(sums[0].sum(axis=0) < 3):
-        raise ParameterError("bins", f"too many for the data: some of the {o.bins} bins in "
+        raise ParameterError("bins", f"too many for the data: some of the {bins} bins in "
                                      f"[{r_min:.3g}, {r_max:.3g}] hold fewer than 3 particles")
     prof = coarse.profile_from_sums(edges, *sums)
     fine = coarse.bin_edges(r_min, r_max, width=o.dipole_bin_width)
@@ -534,7 +537,7 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
         "bootstrap_model_frequency": {m: boot_choice.count(m) / max(len(boot_choice), 1)
                                       for m in MODELS},
         "range": [r_min, r_max],
-        "bins": o.bins,
+        "bins": bins,
         "d0": o.d0_mode,
     }
     dip_err = _signed_err(boot_dip)
@@ -579,9 +582,9 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
     scan = []
     for extra in o.exclude_layers:
         lo = r_min + extra
-        if lo >= r_max - 4 * (r_max - r_min) / o.bins:
+        if lo >= r_max - 4 * (r_max - r_min) / bins:
             continue
-        e2 = coarse.bin_edges(lo, r_max, bins=max(4, int(round(o.bins * (r_max - lo) / (r_max - r_min)))))
+        e2 = coarse.bin_edges(lo, r_max, bins=max(4, int(round(bins * (r_max - lo) / (r_max - r_min)))))
         p2 = coarse.profile_from_sums(e2, *coarse.sector_sums(r, theta, (d_r, d_t), e2, 1))
         f2 = ProfileFitter(e2, r_in, r_out).fit(p2.d_r, p2.d_r_err, d0_fit)
         m2, s2, _ = select_model(f2, o.alpha)
@@ -624,7 +627,8 @@ def fe_cross_check(x, d, r_in, r_out, kappa2, amplitude_screened, amplitude_elas
                    width=3.0, h=4.0, order=2):
     r"""Relative L2 residual between FE solutions and the coarse-grained particle field.
 
-    The particle displacements are coarse-grained onto a curved P2 mesh of the annulus
+    The displacements of the particles inside the annulus are coarse-grained onto a
+    curved P2 mesh of it
     (:func:`screening.coarse.onto_mesh`, kernel width ``width``); on the same mesh the
     screened problem with ``kappa2`` and amplitude ``amplitude_screened`` at r_in, and
     the classical one with ``amplitude_elastic``, are solved.  The residual of each is
@@ -641,7 +645,9 @@ def fe_cross_check(x, d, r_in, r_out, kappa2, amplitude_screened, amplitude_elas
     from . import fem
 
     mesh = coarse.cg_mesh(r_in, r_out, h)
-    cg, info = coarse.onto_mesh(x, d, mesh, order=order, method="kernel", width=width)
+    keep = coarse.inside_annulus(x, r_in, r_out)
+    cg, info = coarse.onto_mesh(x[keep], d[keep], mesh, order=order, method="kernel",
+                                width=width)
     M = asm(BilinearForm(lambda u, v, w: u * v), cg.basis)
 
     def norm2(u):

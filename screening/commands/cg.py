@@ -32,8 +32,9 @@ def run(args) -> dict:
     data = load_inflation(args.path)
     d, phi = coarse.remove_rigid_rotation(data["x_before"], data["x_after"])
     mesh = coarse.cg_mesh(data["r_in"], data["r_out"], args.h)
-    field, info = coarse.onto_mesh(data["x_before"], d, mesh, order=2, method=args.method,
-                                   width=args.width)
+    keep = coarse.inside_annulus(data["x_before"], data["r_in"], data["r_out"])
+    field, info = coarse.onto_mesh(data["x_before"][keep], d[keep], mesh, order=2,
+                                   method=args.method, width=args.width)
     field.export(out)
     result = {"out": str(out), "rotation_removed": phi, **info,
               "r_in": data["r_in"], "r_out": data["r_out"]}

@@ -16,7 +16,9 @@ def add_arguments(parser):
     parser.add_argument("--method", choices=("fit", "dipole", "both"), default="both")
     parser.add_argument("--d0", choices=("fixed", "free"), default="fixed",
                         help="fitted amplitude: the imposed d0 or a free parameter")
-    parser.add_argument("--bins", type=int, default=30, help="bins of the fitted profile (>= 4)")
+    parser.add_argument("--bins", type=int, default=None,
+                        help="bins of the fitted profile (>= 4; default: >= 1.1 wide, "
+                             ">= 30 particles each, at most 30)")
     parser.add_argument("--r-min", type=finite_float, help="inner end of the analysed range "
                         "(default r_in + 2.2: the first disk layers are excluded)")
     parser.add_argument("--r-max", type=finite_float, help="outer end (default r_out - 1)")

@@ -1,0 +1,341 @@
+r"""Pressure sweeps: pack, inflate and estimate κ for every (pressure, sample).
+
+A sweep folder holds ``sweep.json`` (the system: N, method, tolerances, inflation and
+κ settings — fixed for the folder) and one folder per task,
+``tasks/P<pressure>_s<sample>/``, with the packing and inflation files of
+:mod:`screening.packing` / :mod:`screening.inflation` and, written last and atomically,
+the task's small result files:
+
+``kappa.json``
+    the full :func:`screening.kappa.estimate` result (profile, fits, dipole curve);
+``map.npz``
+    a 160×160 grid of the coarse-grained |d| (for the paper's Fig. 1);
+``result.json``
+    the row of the results table — its presence marks the task done.
+
+Rerunning the same command skips done tasks and resumes unfinished ones (the packing
+resumes from its last saved stage); a killed sweep loses at most the tasks in flight.
+More pressures or samples can be added to an existing folder.  Only the small result
+files need to be kept (committed) for a later session to resume: the bulky
+``*.npz``/``*.data`` files of finished tasks are not read again.
+
+Seeds: sample ``s`` uses seed ``seed + s`` at every pressure, so adding pressures
+never changes an existing task.
+
+Parallelism uses existing executors, never a home-made scheduler: local worker
+processes (:class:`concurrent.futures.ProcessPoolExecutor`), a Dask distributed cluster
+(``executor="dask"``, ``scheduler`` = its address; needs ``dask[distributed]``) or MPI
+(``executor="mpi"``, :class:`mpi4py.futures.MPIPoolExecutor`, launched as
+``mpiexec -n K python -m mpi4py.futures -m screening sweep ...``).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError, require_positive
+from .provenance import versions, write_json, write_npz, write_text
+
+__all__ = ["SweepSpec", "task_dir", "run_task", "run_sweep", "collect", "COLUMNS"]
+
+COLUMNS = ["pressure_target", "sample", "seed", "n", "pressure", "pressure_wall", "phi", "z",
+           "n_rattlers", "model", "kappa", "kappa2", "kappa_err", "kappa2_err",
+           "kappa_fit", "kappa2_fit", "kappa2_fit_err", "kappa_dipole", "kappa2_dipole",
+           "kappa2_dipole_err", "fit_score", "chi2_dof_elastic", "chi2_dof_elastic_compliant",
+           "chi2_dof_screened", "chi2_dof_localised", "fe_residual_screened",
+           "fe_residual_elastic", "d0", "r_in", "r_out", "wall_time_s"]
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What a sweep computes.
+
+    Attributes
+    ----------
+    n : int
+        Disks per packing (>= 10).
+    pressures : tuple of float
+        Target pressures (> 0).
+    samples : int
+        Independent samples per pressure (>= 1).
+    seed : int
+        Seed of sample 0 (sample s uses seed + s).
+    method : str or None
+        Relaxation method of :mod:`screening.packing` (None: its default).
+    force_tol : float
+        Max |net contact force| per disk, packing and inflation.
+    by : float
+        Relative inflation of the central disk.
+    bootstrap : int
+        Bootstrap replicates of the κ estimate.
+    fe_check : bool
+        FE cross-check in the κ estimate.
+    """
+
+    n: int
+    pressures: tuple
+    samples: int = 1
+    seed: int = 0
+    method: str | None = None
+    force_tol: float = 1e-6
+    by: float = 0.25
+    bootstrap: int = 200
+    fe_check: bool = True
+
+    def __post_init__(self):
+        if isinstance(self.n, bool) or int(self.n) != self.n or self.n < 10:
+            raise ParameterError("--n", f"must be an integer >= 10, got {self.n!r}")
+        if len(self.pressures) == 0:
+            raise ParameterError("--pressures", "give at least one pressure")
+        for p in self.pressures:
+            if not (isinstance(p, (int, float)) and math.isfinite(p) and p > 0):
+                raise ParameterError("--pressures", f"must all be finite and > 0, got {p!r}")
+        if int(self.samples) != self.samples or self.samples < 1:
+            raise ParameterError("--samples", f"must be an integer >= 1, got {self.samples!r}")
+        require_positive("--force-tol", self.force_tol)
+        if not 0 < self.by <= 1:
+            raise ParameterError("--by", f"must be in (0, 1], got {self.by!r}")
+        object.__setattr__(self, "pressures", tuple(sorted({float(p) for p in self.pressures},
+                                                           reverse=True)))
+        object.__setattr__(self, "n", int(self.n))
+
+    def system(self) -> dict:
+        """The settings that must agree between a folder and a rerun."""
+        d = asdict(self)
+        for k in ("pressures", "samples"):
+            d.pop(k)
+        return d
+
+    def tasks(self):
+        return [(p, s) for p in self.pressures for s in range(self.samples)]
+
+
+def pressure_range(lo, hi, count):
+    """``count`` pressures log-spaced from ``lo`` to ``hi`` (both > 0)."""
+    lo, hi = require_positive("--pressure-range LO", lo), require_positive("--pressure-range HI", hi)
+    if not lo < hi:
+        raise ParameterError("--pressure-range", f"needs LO < HI, got {lo}, {hi}")
+    if int(count) != count or count < 2:
+        raise ParameterError("--count", f"must be an integer >= 2, got {count!r}")
+    return tuple(float(f"{p:.4g}") for p in np.geomspace(lo, hi, int(count)))
+
+
+def task_dir(root, pressure, sample) -> Path:
+    return Path(root) / "tasks" / f"P{pressure:.6g}_s{sample}"
+
+
+def _row(spec_sys, pressure, sample, seed, pack_summary, k):
+    fe = k.get("fe_residual") or {}
+    chi = k["fit"]["chi2_dof"]
+    return {
+        "pressure_target": pressure, "sample": sample, "seed": seed, "n": spec_sys["n"],
+        "pressure": pack_summary["pressure"], "pressure_wall": pack_summary["pressure_wall"],
+        "phi": pack_summary["phi"], "z": pack_summary["z"],
+        "n_rattlers": pack_summary.get("n_rattlers"),
+        "model": k["model"], "kappa": k["kappa"], "kappa2": k["kappa2"],
+        "kappa_err": k["kappa_err"], "kappa2_err": k["kappa2_err"],
+        "kappa_fit": k["fit"]["kappa"], "kappa2_fit": k["fit"]["kappa2"],
+        "kappa2_fit_err": k["fit"]["kappa2_err"],
+        "kappa_dipole": k["dipole"]["kappa"], "kappa2_dipole": k["dipole"]["kappa2"],
+        "kappa2_dipole_err": k["dipole"]["kappa2_err"], "fit_score": k["fit"]["score"],
+        **{f"chi2_dof_{m}": chi[m] for m in chi},
+        "fe_residual_screened": fe.get("screened"), "fe_residual_elastic": fe.get("elastic"),
+        "d0": k["d0"], "r_in": k["r_in"], "r_out": k["r_out"],
+    }
+
+
+def _map(x_before, d, r_in, r_out, n=160, width=3.0):
+    """|d| of the kernel-coarse-grained field on an n×n grid (NaN outside the annulus)."""
+    from .coarse import kernel_average
+
+    s = np.linspace(-r_out, r_out, n)
+    X, Y = np.meshgrid(s, s)
+    R = np.hypot(X, Y)
+    inside = (R > r_in) & (R < r_out)
+    mag = np.full(X.shape, np.nan, dtype=np.float32)
+    w = max(width, 2.5 * r_out / n)
+    v = kernel_average(x_before, d, np.column_stack([X[inside], Y[inside]]), w, conserve=False)
+    mag[inside] = np.hypot(v[:, 0], v[:, 1])
+    return mag
+
+
+def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_threads: int = 1,
+             log=None) -> dict:
+    """Pack, inflate and estimate κ for one (pressure, sample); returns the table row.
+
+    Idempotent: a task whose ``result.json`` exists is returned as it is.
+    """
+    from .coarse import remove_rigid_rotation
+    from .inflation import InflateParams, inflate
+    from .kappa import KappaOptions, estimate, load_inflation
+    from .packing import PackParams, pack
+
+    folder = task_dir(root, pressure, sample)
+    done = folder / "result.json"
+    if done.exists():
+        return json.loads(done.read_text())
+    folder.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    seed = int(spec_sys["seed"]) + int(sample)
+    kw = dict(n=spec_sys["n"], pressure=pressure, seed=seed, force_tol=spec_sys["force_tol"],
+              omp_threads=omp_threads)
+    if spec_sys.get("method"):
+        kw["method"] = spec_sys["method"]
+    quiet = log or (lambda msg: None)
+    ps = pack(PackParams(**kw), folder, progress=quiet)
+    inflate(folder, InflateParams(by=spec_sys["by"]), progress=quiet)
+    data = load_inflation(folder)
+    k = estimate(data["x_before"], data["x_after"], data["r_in"], data["r_out"], data["d0"],
+                 KappaOptions(bootstrap=spec_sys["bootstrap"], fe_check=spec_sys["fe_check"],
+                              seed=seed))
+    d, _ = remove_rigid_rotation(data["x_before"], data["x_after"])
+    write_json(folder / "kappa.json", {**k, "versions": versions(), "pressure_target": pressure,
+                                       "sample": sample, "seed": seed})
+    write_npz(folder / "map.npz", magnitude=_map(data["x_before"], d, data["r_in"],
+                                                 data["r_out"]),
+              r_in=data["r_in"], r_out=data["r_out"])
+    row = _row(spec_sys, pressure, sample, seed, ps, k)
+    row["wall_time_s"] = time.perf_counter() - t0
+    row["versions"] = versions()
+    write_json(done, row)
+    return row
+
+
+def _check_folder(root: Path, spec: SweepSpec):
+    meta = root / "sweep.json"
+    system = spec.system()
+    if meta.exists():
+        old = json.loads(meta.read_text())
+        if old.get("system") != system:
+            diff = {k: (old.get("system", {}).get(k), v) for k, v in system.items()
+                    if old.get("system", {}).get(k) != v}
+            name = next(iter(diff), "DIR")
+            raise ParameterError(f"--{name.replace('_', '-')}" if name != "DIR" else "--out",
+                                 f"{root} holds a sweep with different settings "
+                                 f"(folder, asked): {diff}; use another --out")
+        pressures = sorted(set(old.get("pressures", [])) | set(spec.pressures), reverse=True)
+        samples = max(int(old.get("samples", 1)), spec.samples)
+    else:
+        pressures, samples = list(spec.pressures), spec.samples
+    write_json(meta, {"system": system, "pressures": pressures, "samples": samples,
+                      "versions": versions()})
+
+
+def _executor(kind, workers, scheduler):
+    if kind == "local":
+        if workers == 1:
+            return None
+        from concurrent.futures import ProcessPoolExecutor
+
+        return ProcessPoolExecutor(max_workers=workers)
+    if kind == "dask":
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise ParameterError("--executor", "dask needs 'pip install dask[distributed]'") from None
+        return Client(scheduler) if scheduler else Client(n_workers=workers, threads_per_worker=1)
+    if kind == "mpi":
+        try:
+            from mpi4py.futures import MPIPoolExecutor
+        except ImportError:
+            raise ParameterError("--executor", "mpi needs 'pip install mpi4py'") from None
+        return MPIPoolExecutor()
+    raise ParameterError("--executor", f"must be local, dask or mpi, got {kind!r}")
+
+
+def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
+              progress=None, max_tasks=None) -> dict:
+    """Run (or resume) a sweep into folder ``out``; returns the collected table.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    out : path
+        Sweep folder.
+    workers : int
+        Local worker processes (``executor="local"``); LAMMPS in each gets
+        ``cores // workers`` OpenMP threads.
+    executor : {"local", "dask", "mpi"}
+    scheduler : str, optional
+        Dask scheduler address.
+    progress : callable, optional
+        ``progress(message)`` after each task: done/total, elapsed, estimate.
+    max_tasks : int, optional
+        Stop after this many newly computed tasks (used to test resuming).
+    """
+    if int(workers) != workers or workers < 1:
+        raise ParameterError("--workers", f"must be an integer >= 1, got {workers!r}")
+    root = Path(out)
+    root.mkdir(parents=True, exist_ok=True)
+    _check_folder(root, spec)
+    system = spec.system()
+    tasks = spec.tasks()
+    todo = [t for t in tasks if not (task_dir(root, *t) / "result.json").exists()]
+    if max_tasks is not None:
+        todo = todo[:max_tasks]
+    total, done0 = len(tasks), len(tasks) - len([t for t in tasks if not (task_dir(root, *t) /
+                                                                          "result.json").exists()])
+    omp = max(1, (os.cpu_count() or 1) // workers)
+    say = progress or (lambda msg: None)
+    t0 = time.perf_counter()
+    finished = 0
+
+    def report(p, s, row):
+        nonlocal finished
+        finished += 1
+        el = time.perf_counter() - t0
+        left = len(todo) - finished
+        eta = el / finished * left
+        say(f"[sweep] {done0 + finished}/{total} tasks done (P={p:g}, sample {s}: "
+            f"{row['model']}, kappa={row['kappa']}) elapsed {el:.0f} s, estimate {eta:.0f} s left")
+
+    say(f"[sweep] {done0}/{total} tasks already done, {len(todo)} to run")
+    ex = _executor(executor, workers, scheduler)
+    if ex is None:
+        for p, s in todo:
+            report(p, s, run_task(system, p, s, str(root), omp))
+    elif executor == "dask":
+        from dask.distributed import as_completed
+
+        futs = {ex.submit(run_task, system, p, s, str(root), omp, pure=False): (p, s)
+                for p, s in todo}
+        for f in as_completed(futs):
+            report(*futs[f], f.result())
+        ex.close()
+    else:
+        from concurrent.futures import as_completed
+
+        with ex:
+            futs = {ex.submit(run_task, system, p, s, str(root), omp): (p, s) for p, s in todo}
+            for f in as_completed(futs):
+                report(*futs[f], f.result())
+    return collect(root)
+
+
+def collect(out) -> dict:
+    """Gather the finished tasks' rows; write ``results.csv`` and ``results.json``."""
+    root = Path(out)
+    rows = []
+    for f in sorted((root / "tasks").glob("*/result.json")):
+        rows.append(json.loads(f.read_text()))
+    rows.sort(key=lambda r: (-r["pressure_target"], r["sample"]))
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=COLUMNS, extrasaction="ignore")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in COLUMNS})
+    write_text(root / "results.csv", buf.getvalue())
+    meta = json.loads((root / "sweep.json").read_text()) if (root / "sweep.json").exists() else {}
+    table = {"sweep": meta, "rows": rows, "versions": versions()}
+    write_json(root / "results.json", table)
+    return table
