@@ -45,7 +45,7 @@ MODELS = ("auto", "radial", "fem2d")
 _C_ELASTIC = 3e-3
 _C_SCREENED = 7e-3
 _C_HOLE = 3e-2
-_MAX_DOFS = 3_000_000
+_MAX_DOFS = 1_000_000  # keeps the direct factorisation within a few GB
 
 
 @dataclass(frozen=True)
@@ -253,7 +253,7 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
     ------
     ParameterError
         Bad input, a radial model for a non-axisymmetric scene, or a tol that no
-        affordable mesh reaches (> 3e6 dofs), with the error reached.
+        affordable mesh reaches (> 1e6 dofs), with the error reached.
     ResonanceError
         κ on a resonance of the concentric annulus.
     """
@@ -373,11 +373,15 @@ def _solve_fem2d(scene, tol, order, h, solver):
     attempts = []
     load = scene.load_function()
     for attempt in range(1 if fixed_mesh else 4):
-        if _estimate_dofs(scene, order, h, scale) > _MAX_DOFS:
-            reached = attempts[-1]["error_estimate"] if attempts else None
-            raise ParameterError("tol", f"unreachable with fem2d P{order} under "
-                                        f"{_MAX_DOFS:.0e} dofs (h would be {h:.3g}); "
-                                        f"reached {reached}; ask for a larger tol")
+        need = _estimate_dofs(scene, order, h, scale)
+        if need > _MAX_DOFS:
+            reached = (f"the last mesh reached {attempts[-1]['error_estimate']:.3g} with "
+                       f"{attempts[-1]['dofs']} dofs" if attempts else
+                       "no mesh was tried")
+            raise ParameterError("tol", f"{tol:g} is out of reach for fem2d P{order}: the "
+                                        f"next mesh (h = {h:.3g}) would need ~{need:.2g} "
+                                        f"dofs (limit {_MAX_DOFS:.0e}); {reached}; ask "
+                                        "for a larger tol or a higher order")
         m, t_mesh, params = _mesh_for(scene, order, h, scale)
         sol = fem.solve(m, order, scene.material, load, solver=solver)
         t0 = time.perf_counter()
