@@ -47,14 +47,21 @@ from .provenance import versions, write_json, write_npz, write_text
 
 R_SMALL, R_LARGE = 0.45, 0.65
 PHI_START = 0.4   # random sequential addition is quick well below its limit φ ≈ 0.547
-PHI_J_GUESS = 0.84  # φ_J of the 50:50, 1:1.44 mixture (physics.md); walls lower it a little
+PHI_J_GUESS = 0.84  # φ_J of the 50:50, 1:1.44 mixture (physics.md), bulk
 HERTZ_A_PER_KN = 0.2  # P ≈ 0.2 kn (φ − φ_J)^{3/2}, measured on N = 500 (kn = 2e5: A ≈ 4e4)
 RAMP_PHI = (0.55, 0.7, 0.8)  # unjammed intermediate densities of the initial compression
 
 
-def first_phi(pressure: float, kn: float) -> float:
+def phi_j_estimate(r_out: float, r_c: float) -> float:
+    """φ_J in the container: the bulk value lowered by the looser layer along the walls,
+    ``0.842 (1 − 0.1085 · perimeter / area)`` (fitted to N = 500 and 5000 runs here)."""
+    return 0.8422 * (1.0 - 0.1085 * 2.0 * (r_out + r_c) / (r_out ** 2 - r_c ** 2))
+
+
+def first_phi(pressure: float, kn: float, r_out: float = math.inf, r_c: float = 0.0) -> float:
     """Packing fraction of the first search stage, from the Hertz scaling near jamming."""
-    return PHI_J_GUESS + (pressure / (HERTZ_A_PER_KN * kn)) ** (2.0 / 3.0)
+    phi_j = PHI_J_GUESS if math.isinf(r_out) else phi_j_estimate(r_out, r_c)
+    return phi_j + (pressure / (HERTZ_A_PER_KN * kn)) ** (2.0 / 3.0)
 
 
 def default_r_out(n: int) -> float:
@@ -507,7 +514,8 @@ def next_scale(history, p: PackParams, r0, area):
         if f2 != f1 and p2 != p1:
             slope = (p2 ** (2 / 3) - p1 ** (2 / 3)) / (f2 - f1)
     if slope is None or slope <= 0:
-        slope = g_last / max(f_last - PHI_J_GUESS, 1e-4) if p_last > 1e-3 * target else None
+        phi_j = phi_j_estimate(p.r_out, p.r_c)
+        slope = g_last / max(f_last - phi_j, 1e-4) if p_last > 1e-3 * target else None
     if p_last >= target:
         # decompress, conservatively: landing below the target unjams part of the
         # packing, and compressing it back means a long rearrangement
@@ -610,7 +618,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
             tight = bool(z["tight"])
         progress(f"[pack] resuming {out} after {len(history)} stages")
     else:
-        s_cur = math.sqrt(first_phi(20 * p.pressure, p.kn) * area / np.sum(math.pi * r0 ** 2))
+        s_cur = math.sqrt(first_phi(20 * p.pressure, p.kn, p.r_out, p.r_c) * area / np.sum(math.pi * r0 ** 2))
     write_json(out / RUN_FILE, {**meta, "status": "running"})
     method = p.method_spec
     rx = Relaxer(method, ids, types, (s_cur if status == "resume" else s0) * r0, x0, p.r_out, p.r_c,
@@ -624,7 +632,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
             # unjammed ramp: a direct jump from φ = 0.4 overlaps disks by half a radius,
             # which damped MD does not survive
             phi0 = _phi_of_scale(1.0, r0, area)
-            for k, phi in enumerate(f for f in RAMP_PHI if f < first_phi(20 * p.pressure, p.kn)):
+            for k, phi in enumerate(f for f in RAMP_PHI if f < first_phi(20 * p.pressure, p.kn, p.r_out, p.r_c)):
                 sk = math.sqrt(phi / phi0)
                 rx.set_radii(sk * R_SMALL, sk * R_LARGE)
                 rx.set_dynamics(1e-3 * p.kn)

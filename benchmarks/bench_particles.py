@@ -1,0 +1,284 @@
+"""Benchmarks of the LAMMPS packings (issue 4): relaxation methods, cost vs N and 1/P,
+the research group's protocol side by side, OpenMP speed-up.
+
+Run sections separately (each appends to ``benchmarks/results/particles.json``,
+written atomically, and re-renders ``particles.md`` and ``particles.png``)::
+
+    python benchmarks/bench_particles.py methods      # fire vs md vs fire-lepton, full pack, N=2000
+    python benchmarks/bench_particles.py relax        # same state relaxed by every method + group (capped)
+    python benchmarks/bench_particles.py scaling      # fire packs, N x P grid
+    python benchmarks/bench_particles.py omp          # 1 vs 2 OpenMP threads
+    python benchmarks/bench_particles.py report       # re-render markdown + plot only
+
+Every record carries ``os.getloadavg()``: another engineer's FEM benchmarks share the
+2 cores, so only ratios measured in the same section are compared.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from screening import contacts as C
+from screening import lammps_input as li
+from screening.packing import (R_LARGE, R_SMALL, PackParams, Relaxer, load_packing, pack, relax)
+from screening.provenance import versions, write_json, write_text
+
+RESULTS = Path(__file__).resolve().parent / "results"
+JSON_PATH = RESULTS / "particles.json"
+WORK = Path(os.environ.get("SCREENING_BENCH_WORK", tempfile.gettempdir())) / "screening-bench-particles"
+
+
+def _log(msg):
+    sys.stderr.write(f"[bench {time.strftime('%H:%M:%S')}] {msg}\n")
+    sys.stderr.flush()
+
+
+def _load():
+    if JSON_PATH.exists():
+        return json.loads(JSON_PATH.read_text())
+    return {"versions": versions(), "records": []}
+
+
+def _save(rec):
+    db = _load()
+    db["versions"] = versions()
+    db["records"].append(rec)
+    write_json(JSON_PATH, db)
+    render(db)
+
+
+def _pack_record(section, n, pressure, method, seed=1, **kw):
+    out = WORK / f"{section}_n{n}_p{pressure}_{method}_s{seed}"
+    t = time.perf_counter()
+    load0 = os.getloadavg()
+    r = pack(PackParams(n=n, pressure=pressure, seed=seed, method=method, **kw), out, force=True,
+             progress=lambda m: _log(m) if "stage" in m and "step" not in m else None)
+    rec = {"section": section, "n": n, "target_pressure": pressure, "method": method, "seed": seed,
+           "pressure": r["pressure"], "pressure_wall": r["pressure_wall"], "fmax": r["fmax"], "phi": r["phi"],
+           "z": r["z"], "force_evaluations": r["force_evaluations"], "wall_time_s": r["wall_time_s"],
+           "stages": r["stages"], "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg()),
+           "elapsed_s": time.perf_counter() - t, "dir": str(out), **kw}
+    rec["atom_evals_per_s"] = n * r["force_evaluations"] / r["wall_time_s"]
+    _log(f"{section} n={n} P={pressure} {method}: evals {rec['force_evaluations']} "
+         f"wall {rec['wall_time_s']:.1f}s P {rec['pressure']:.5g}")
+    _save(rec)
+    return out
+
+
+def section_methods(ns=(2000,), pressures=(30.0, 3.0, 0.4), methods=("fire", "md")):
+    """Full pack runs with each method (same seed) at each pressure."""
+    for n in ns:
+        for p in pressures:
+            for m in methods:
+                _pack_record("methods", n, p, m)
+
+
+def _relax_once(method_name, d, s_factor, tol, max_evals, dt=None, kn_wall=None):
+    m = li.METHODS[method_name]
+    if dt is not None:
+        m = dataclasses.replace(m, dt=dt)
+    kn_wall = 2e5 if kn_wall is None else kn_wall
+    rx = Relaxer(m, d["ids"], d["types"], d["radius"], d["x"], float(d["r_out"]), float(d["r_c"]),
+                 2e5, kn_wall, workdir=WORK)
+    trace = []
+    try:
+        s = float(d["radius_scale"]) * s_factor
+        rx.set_radii(s * R_SMALL, s * R_LARGE)
+        rx.set_dynamics(float(d["pressure"]) * 1.5)
+        t = time.perf_counter()
+        block = 20000 if m.integrator == "md" else max_evals
+        while True:
+            r = relax(rx, tol, block, progress=None, block=block)
+            trace.append((rx.force_evaluations, r["fmax"], r["pressure"]))
+            if r["converged"] or rx.force_evaluations >= max_evals:
+                break
+        wall = time.perf_counter() - t
+    finally:
+        rx.close()
+    return r, rx.force_evaluations, wall, trace
+
+
+def section_relax(n=2000, pressures=(30.0, 3.0, 0.4), tol=1e-6, group_cap=300_000):
+    """The same packing, squeezed by 0.02 % in radius, relaxed to ``tol`` by every
+    method; the group's protocol (dt 1e-5, γn 500, viscous 0.4) is capped at
+    ``group_cap`` steps and its remaining cost extrapolated from the exponential decay
+    of max|F| over the capped run."""
+    for p in pressures:
+        src = WORK / f"methods_n{n}_p{p}_fire_s1"
+        if not (src / "packing.npz").exists():
+            src = _pack_record("methods", n, p, "fire")
+        d = load_packing(src)
+        for m in ("fire", "md", "fire-lepton", "group"):
+            load0 = os.getloadavg()
+            cap = group_cap if m == "group" else 5_000_000
+            r, evals, wall, trace = _relax_once(m, d, 1.0002, tol, cap)
+            rec = {"section": "relax", "n": n, "target_pressure": p, "method": m, "tol": tol,
+                   "converged": r["converged"], "force_evaluations": evals, "wall_time_s": wall,
+                   "pressure": r["pressure"], "fmax": r["fmax"], "loadavg_before": list(load0),
+                   "loadavg_after": list(os.getloadavg()), "trace": trace}
+            if not r["converged"] and len(trace) >= 2:
+                # log-linear decay of max|F| over the second half of the capped run
+                e = np.array([t[0] for t in trace], float)
+                f = np.log(np.array([t[1] for t in trace], float))
+                half = e >= e[-1] / 2
+                rate = np.polyfit(e[half], f[half], 1)[0] if half.sum() >= 2 else (f[-1] - f[0]) / (e[-1] - e[0])
+                rec["decay_rate_per_eval"] = rate
+                rec["extrapolated_evaluations"] = (evals + (math.log(tol) - f[-1]) / rate) if rate < 0 else None
+                rec["extrapolated"] = True
+            _log(f"relax n={n} P={p} {m}: evals {evals} conv {r['converged']} P {r['pressure']:.6g} "
+                 f"extrap {rec.get('extrapolated_evaluations')}")
+            _save(rec)
+
+
+def section_scaling(ns=(1000, 2000, 5000, 10000, 20000), pressures=(30.0, 3.0, 0.4), method="fire"):
+    for p in pressures:
+        for n in ns:
+            _pack_record("scaling", n, p, method)
+
+
+def section_omp(n=20000, pressure=3.0, evals=3000):
+    """Fixed number of force evaluations with 1 and 2 OpenMP threads (same state)."""
+    src = WORK / f"scaling_n{n}_p{pressure}_fire_s1"
+    if not (src / "packing.npz").exists():
+        src = _pack_record("scaling", n, pressure, "fire")
+    d = load_packing(src)
+    for threads in (1, 2):
+        m = li.METHODS["fire"]
+        rx = Relaxer(m, d["ids"], d["types"], d["radius"], d["x"], float(d["r_out"]), float(d["r_c"]),
+                     2e5, 2e5, omp_threads=threads, workdir=WORK)
+        try:
+            s = float(d["radius_scale"]) * 1.0002
+            rx.set_radii(s * R_SMALL, s * R_LARGE)
+            rx.set_dynamics(pressure)
+            load0 = os.getloadavg()
+            t = time.perf_counter()
+            rx._cmd([f"minimize 0.0 1e-30 {evals} {evals}"])
+            wall = time.perf_counter() - t
+            ev = rx.force_evaluations
+        finally:
+            rx.close()
+        rec = {"section": "omp", "n": n, "target_pressure": pressure, "threads": threads, "force_evaluations": ev,
+               "wall_time_s": wall, "ms_per_eval": 1e3 * wall / ev, "loadavg_before": list(load0),
+               "loadavg_after": list(os.getloadavg())}
+        _log(f"omp threads={threads}: {rec['ms_per_eval']:.3f} ms/eval")
+        _save(rec)
+
+
+# ------------------------------------------------------------------------ report
+
+def render(db=None):
+    db = db or _load()
+    recs = db["records"]
+    lines = ["# Particle benchmarks (issue 4)", "",
+             "Generated by `benchmarks/bench_particles.py` on this machine (2 cores, shared with FEM "
+             "benchmarks: compare only ratios within a table; load averages are in particles.json).",
+             f"Versions: {db.get('versions')}", ""]
+    meth = [r for r in recs if r["section"] == "methods"]
+    if meth:
+        lines += ["## Full `pack` runs per method", "",
+                  "| N | P target | method | P (virial) | P wall | max F | force evals | wall s | stages |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for r in meth:
+            lines.append(f"| {r['n']} | {r['target_pressure']} | {r['method']} | {r['pressure']:.5g} | "
+                         f"{r['pressure_wall']:.5g} | {r['fmax']:.2g} | {r['force_evaluations']} | "
+                         f"{r['wall_time_s']:.1f} | {r['stages']} |")
+        lines.append("")
+    rel = [r for r in recs if r["section"] == "relax"]
+    if rel:
+        lines += ["## Same state relaxed by each method (radius x 1.0002 on a finished packing, to max|F| < tol)", "",
+                  "| N | P | method | converged | force evals | (extrapolated) | wall s | P after |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in rel:
+            ex = r.get("extrapolated_evaluations")
+            lines.append(f"| {r['n']} | {r['target_pressure']} | {r['method']} | {r['converged']} | "
+                         f"{r['force_evaluations']} | {'' if ex is None else f'{ex:.3g}'} | "
+                         f"{r['wall_time_s']:.1f} | {r['pressure']:.7g} |")
+        lines.append("")
+    sc = [r for r in recs if r["section"] == "scaling"]
+    if sc:
+        lines += ["## Cost of `pack` (fire) vs N and P", "",
+                  "| N | P target | P | force evals | wall s | atom-evals/s | stages |", "|---|---|---|---|---|---|---|"]
+        for r in sorted(sc, key=lambda r: (r["target_pressure"], r["n"])):
+            lines.append(f"| {r['n']} | {r['target_pressure']} | {r['pressure']:.5g} | {r['force_evaluations']} | "
+                         f"{r['wall_time_s']:.1f} | {r['atom_evals_per_s']:.3g} | {r['stages']} |")
+        lines.append("")
+        fit = _extrapolate(sc)
+        if fit:
+            lines += ["Power-law fit of wall time vs N (P = 0.4) and the N = 80 000 extrapolation:", "",
+                      f"    wall ~ {fit['a']:.3g} N^{fit['b']:.3f} s  ->  N = 80000: {fit['t80000']:.0f} s "
+                      f"(extrapolated from N = {fit['ns']})", ""]
+    om = [r for r in recs if r["section"] == "omp"]
+    if om:
+        lines += ["## OpenMP", "", "| N | threads | ms / force evaluation |", "|---|---|---|"]
+        for r in om:
+            lines.append(f"| {r['n']} | {r['threads']} | {r['ms_per_eval']:.3f} |")
+        lines.append("")
+    write_text(RESULTS / "particles.md", "\n".join(lines) + "\n")
+    _plot(sc)
+
+
+def _extrapolate(sc):
+    pts = sorted((r["n"], r["wall_time_s"]) for r in sc if r["target_pressure"] == 0.4 and r["n"] >= 5000)
+    if len(pts) < 2:
+        return None
+    n, t = np.array(pts, float).T
+    b, loga = np.polyfit(np.log(n), np.log(t), 1)
+    return {"a": math.exp(loga), "b": b, "t80000": math.exp(loga) * 80000 ** b, "ns": [int(v) for v in n]}
+
+
+def _plot(sc):
+    if not sc:
+        return
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for p in sorted({r["target_pressure"] for r in sc}):
+        rs = sorted((r for r in sc if r["target_pressure"] == p), key=lambda r: r["n"])
+        ax[0].loglog([r["n"] for r in rs], [r["force_evaluations"] for r in rs], "o-", label=f"P = {p}")
+        ax[1].loglog([r["n"] for r in rs], [r["wall_time_s"] for r in rs], "o-", label=f"P = {p}")
+    ax[0].set_xlabel("N")
+    ax[0].set_ylabel("force evaluations (whole pack)")
+    ax[1].set_xlabel("N")
+    ax[1].set_ylabel("wall time (s)")
+    for a in ax:
+        a.legend()
+        a.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    tmp = RESULTS / ".particles.png.tmp.png"
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, RESULTS / "particles.png")
+    plt.close(fig)
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    WORK.mkdir(parents=True, exist_ok=True)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    for name in argv or ["report"]:
+        if name == "report":
+            render()
+        elif name.startswith("scaling"):
+            # scaling or scaling:N1,N2:P1,P2
+            parts = name.split(":")
+            ns = tuple(int(v) for v in parts[1].split(",")) if len(parts) > 1 else (1000, 2000, 5000, 10000, 20000)
+            ps = tuple(float(v) for v in parts[2].split(",")) if len(parts) > 2 else (30.0, 3.0, 0.4)
+            section_scaling(ns, ps)
+        else:
+            globals()[f"section_{name}"]()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
