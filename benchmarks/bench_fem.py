@@ -116,13 +116,16 @@ def target():
 
 def solvers():
     rows = []
-    for name in fem.SOLVERS[1:]:
-        if name == "pardiso" and not fem._have_pardiso():
-            continue
-        row = _structured_run(0.023**2, 3, 48, solver=name)
-        rows.append({"solver": name, "dofs": row["dofs"], "solve_s": row["time_s"]["solve"],
-                     "l2_rel": row["l2_rel"]})
-        print("solver", name, row["time_s"]["solve"], flush=True)
+    for n in (48, 96, 160):
+        for name in fem.SOLVERS[1:]:
+            if name == "pardiso" and not fem._have_pardiso():
+                continue
+            if name == "superlu-colamd" and n > 96:
+                continue  # minutes; the trend is clear below
+            row = _structured_run(0.023**2, 3, n, solver=name)
+            rows.append({"solver": name, "n_theta": n, "dofs": row["dofs"],
+                         "solve_s": row["time_s"]["solve"], "l2_rel": row["l2_rel"]})
+            print("solver", n, name, row["time_s"]["solve"], flush=True)
     return rows
 
 
@@ -185,11 +188,11 @@ def hard_cases(tmp):
     rows = []
     for name, sc, tol in cases:
         th = sc.closed_form()
-        rad = solve(sc)
+        t_rad, rad = _best(lambda: solve(sc))
         r = np.geomspace(sc.r_in, sc.r_out, 2001)
         ref = th.displacement(r)
         rad_err = float(np.max(np.abs(rad.profile(r) - ref)) / np.max(np.abs(ref)))
-        row = {"case": name, "radial": {"n": rad.dofs, "time_s": rad.time_s["total"],
+        row = {"case": name, "radial": {"n": rad.dofs, "time_s": t_rad,
                                         "max_rel_error": rad_err}}
         try:
             res = solve(sc, model="fem2d", tol=tol)
@@ -288,10 +291,10 @@ def markdown(res):
                  f"{_fmt_t(ts['total'])} | {r['l2_rel']:.2e} | {r['h1_rel']:.2e} | "
                  f"{r.get('rate_l2', float('nan')):.2f} | {r.get('rate_h1', float('nan')):.2f} |")
     L += ["", "![error against time](fem.png)", "",
-          "## Linear solvers (P3, n_θ = 48, κ = 0.023)", "",
-          "| solver | dofs | solve [s] | L2 |", "|---|---|---|---|"]
-    L += [f"| {r['solver']} | {r['dofs']} | {_fmt_t(r['solve_s'])} | {r['l2_rel']:.2e} |"
-          for r in res["solvers"]]
+          "## Linear solvers (P3, κ = 0.023, structured polar mesh)", "",
+          "| solver | n_θ | dofs | solve [s] | L2 |", "|---|---|---|---|---|"]
+    L += [f"| {r['solver']} | {r['n_theta']} | {r['dofs']} | {_fmt_t(r['solve_s'])} | "
+          f"{r['l2_rel']:.2e} |" for r in res["solvers"]]
     L += ["", "## gmsh graded meshes, P3 (only boundary edges curved)", "",
           "| case | h | dofs | mesh cold | mesh cached | assemble | solve | L2 |",
           "|---|---|---|---|---|---|---|---|"]

@@ -44,7 +44,7 @@ MODELS = ("auto", "radial", "fem2d")
 # (benchmarks/results/fem.md); the check-and-refine loop makes them non-critical
 _C_ELASTIC = 3e-3
 _C_SCREENED = 7e-3
-_C_HOLE = 3e-2
+_C_HOLE = 5e-3  # off-centre hole, offset 40 (benchmarks: 1e-4 at h = 2)
 _MAX_DOFS = 1_000_000  # keeps the direct factorisation within a few GB
 
 
@@ -107,6 +107,14 @@ class Scene:
             raise ParameterError("material", "must be a screening.fem.Material")
         else:
             m = self.material
+            # kappa2/kappa_t2 are derived from an explicit material; a different value
+            # given alongside it is a contradiction, not something to pick from
+            for name, given, have in (("kappa2", self.kappa2, m.kappa2),
+                                      ("kappa_t2", self.kappa_t2, m.kappa_t2)):
+                if given is not None and (name == "kappa_t2" or given != 0.0) and \
+                        not math.isclose(given, have, rel_tol=1e-12, abs_tol=0.0):
+                    raise ParameterError(name, f"contradicts material (which gives "
+                                               f"{have!r}); give one or the other")
         object.__setattr__(self, "material", m)
         object.__setattr__(self, "kappa2", m.kappa2)
         object.__setattr__(self, "kappa_t2", m.kappa_t2)

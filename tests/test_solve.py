@@ -181,3 +181,13 @@ def test_cli_stdout_is_pure_json_from_a_subprocess(tmp_path):
     assert p.returncode == 0, p.stderr
     res = json.loads(p.stdout)
     assert res["model"] == "fem2d" and len(res["d"]) == 2
+
+
+def test_explicit_material():
+    mat = fem.Material(lam=1.0, mu=1.0, gamma=0.009)
+    sc = Scene(**REF, material=mat)
+    assert sc.kappa2 == pytest.approx(0.003) and sc.kappa_t2 == pytest.approx(0.009)
+    th = RadialSolution(5.0, 172.0, 1.25, 0.003)
+    assert solve(sc).profile([20.0])[0] == pytest.approx(th.displacement(20.0), rel=1e-11)
+    with pytest.raises(ParameterError, match="kappa2"):
+        Scene(**REF, kappa2=0.5, material=mat)
