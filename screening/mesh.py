@@ -391,11 +391,15 @@ def _gmsh_generate(kind, r_in, r_out, h, grading, offset, h_max=None):
     import gmsh
     import meshio
 
-    # "-v 0" keeps gmsh from writing to stdout (the CLI owns stdout with --json)
-    gmsh.initialize(["", "-v", "0"], readConfigFiles=False, interruptible=False)
+    # share a gmsh session the caller (e.g. pygmsh) may have open: only initialise and
+    # finalise one we own; "-v 0" keeps gmsh off stdout (the CLI owns it with --json)
+    own = not gmsh.isInitialized()
+    if own:
+        gmsh.initialize(["", "-v", "0"], readConfigFiles=False, interruptible=False)
+    previous = gmsh.model.getCurrent() if not own else None
     try:
         gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.model.add("scene")
+        gmsh.model.add("screening-scene")
         occ = gmsh.model.occ
         cx = offset if kind == "hole" else 0.0
         outer = occ.addDisk(0, 0, 0, r_out, r_out)
@@ -438,7 +442,12 @@ def _gmsh_generate(kind, r_in, r_out, h, grading, offset, h_max=None):
             cells.append((ctype, conn))
             phys.append(np.full(len(conn), _TAGS[name], dtype=np.int32))
     finally:
-        gmsh.finalize()
+        if own:
+            gmsh.finalize()
+        else:
+            gmsh.model.remove()
+            if previous:
+                gmsh.model.setCurrent(previous)
     return meshio.Mesh(
         p, cells,
         cell_data={"gmsh:physical": phys, "gmsh:geometrical": phys},
