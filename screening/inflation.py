@@ -97,6 +97,10 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
     s0 = _contacts.summary(x0, radius, r_out, r_c0, pp.kn, pp.kn_wall)
     rx = Relaxer(pp.method_spec, d["ids"], d["types"], radius, x0, r_out, r_c0, pp.kn, pp.kn_wall,
                  pp.omp_threads, workdir=folder, progress=progress)
+    root = rx.rank == 0
+    if not root:
+        progress = None
+        rx.boundary.progress = None
     t0 = time.perf_counter()
     try:
         p_est = max(s0["pressure"], s0["pressure_centre"])
@@ -127,6 +131,8 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
         "rigid_rotation": theta, "force_evaluations": int(evals), "iterations": int(iters),
         "wall_time_s": wall, "n": int(len(radius)), "dir": str(folder), "loadavg": list(os.getloadavg()),
     }
+    if not root:
+        return {**result, "reused": False}
     write_npz(folder / INFLATION_FILE, ids=d["ids"], x_before=x0, x_after=x1, radius=radius,
               r_c=r_c0, r_c_after=r_c1, d0=ip.by * r_c0, r_out=r_out, kn=pp.kn, kn_wall=pp.kn_wall,
               pressure_before=s0["pressure"], pressure_after=s1["pressure"], fmax=s1["fmax"],

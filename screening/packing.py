@@ -356,20 +356,23 @@ class Relaxer:
         self.r_c = r_c
         self.boundary.r_c = r_c
 
+    @property
+    def rank(self) -> int:
+        """MPI rank of this process (0 when serial); only rank 0 writes files."""
+        return int(self.lmp.extract_setting("world_rank"))
+
     def gather(self):
-        """Positions and radii of all disks, sorted by atom id (arrays are local and
-        reordered in LAMMPS)."""
-        ids = np.asarray(self.lmp.numpy.extract_atom("id")[: self.n]).copy()
-        x = np.asarray(self.lmp.numpy.extract_atom("x")[: self.n, :2]).copy()
-        r = np.asarray(self.lmp.numpy.extract_atom("radius")[: self.n]).copy()
-        o = np.argsort(ids)
-        return x[o], r[o]
+        """Positions and radii of all disks, ordered by atom id, on every MPI rank
+        (LAMMPS's own per-atom arrays are local and reordered)."""
+        x = np.ctypeslib.as_array(self.lmp.gather_atoms("x", 1, 3)).reshape(self.n, 3)[:, :2].copy()
+        r = np.ctypeslib.as_array(self.lmp.gather_atoms("radius", 1, 1)).copy()
+        return x, r
 
     def scatter_x(self, x_sorted):
-        ids = np.asarray(self.lmp.numpy.extract_atom("id")[: self.n])
-        xl = self.lmp.numpy.extract_atom("x")
-        xl[: self.n, 0] = x_sorted[ids - 1, 0]
-        xl[: self.n, 1] = x_sorted[ids - 1, 1]
+        """Set all positions (ordered by id; every MPI rank passes the same array)."""
+        x3 = np.ctypeslib.as_array(self.lmp.gather_atoms("x", 1, 3)).reshape(self.n, 3)
+        x3[:, :2] = x_sorted
+        self.lmp.scatter_atoms("x", 1, 3, np.ctypeslib.as_ctypes(x3.reshape(-1)))
 
     def relax_block(self, force_tol: float, max_steps: int, first: bool) -> None:
         """One block of FIRE iterations or MD steps (stops early at ``force_tol``)."""
@@ -616,13 +619,21 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
             history = [tuple(h) for h in z["history"].tolist()]
             evals0, wall0, iters0 = int(z["force_evaluations"]), float(z["wall_time_s"]), int(z["iterations"])
             tight = bool(z["tight"])
-        progress(f"[pack] resuming {out} after {len(history)} stages")
     else:
         s_cur = math.sqrt(first_phi(20 * p.pressure, p.kn, p.r_out, p.r_c) * area / np.sum(math.pi * r0 ** 2))
-    write_json(out / RUN_FILE, {**meta, "status": "running"})
     method = p.method_spec
     rx = Relaxer(method, ids, types, (s_cur if status == "resume" else s0) * r0, x0, p.r_out, p.r_c,
                  p.kn, p.kn_wall, p.omp_threads, workdir=out, progress=progress)
+    # under mpiexec every rank runs this function on identical gathered data; only
+    # rank 0 reports and writes
+    root = rx.rank == 0
+    if not root:
+        progress = None
+        rx.boundary.progress = None
+    if root:
+        if status == "resume":
+            progress and progress(f"[pack] resuming {out} after {len(history)} stages")
+        write_json(out / RUN_FILE, {**meta, "status": "running"})
     t0 = time.perf_counter()
     d_mean = float(2 * np.mean(r0))
     loose_tol = max(p.force_tol, 1e-3 * p.pressure * d_mean)
@@ -667,7 +678,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
                     s_cur = next_scale(history, p, r0, area)
                     rx.set_radii(s_cur * R_SMALL, s_cur * R_LARGE)
             x, _ = rx.gather()
-            write_npz(out / STATE_FILE, x=x, s=s_cur, history=np.asarray(history, float).reshape(-1, 3),
+            root and write_npz(out / STATE_FILE, x=x, s=s_cur, history=np.asarray(history, float).reshape(-1, 3),
                       force_evaluations=evals0 + rx.force_evaluations,
                       wall_time_s=wall0 + time.perf_counter() - t0,
                       iterations=iters0 + rx.iterations, tight=tight)
@@ -693,6 +704,8 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
         "kn": p.kn, "kn_wall": p.kn_wall, "target_pressure": p.pressure, "method": p.method,
         "seed": p.seed, "dir": str(out), "loadavg": list(os.getloadavg()),
     }
+    if not root:
+        return {**result, "reused": False}
     write_text(out / DATA_FILE, li.render_data(ids, types, radius, x, box_half=p.r_out + 2.0,
                                                title=f"screening packing N={p.n} P={summ['pressure']:.6g} "
                                                      f"seed={p.seed} r_out={p.r_out} r_c={p.r_c} (wall and "

@@ -46,7 +46,8 @@ import numpy as np
 from .errors import ParameterError, require_positive
 from .provenance import versions, write_json, write_npz, write_text
 
-__all__ = ["SweepSpec", "task_dir", "run_task", "run_sweep", "collect", "COLUMNS"]
+__all__ = ["SweepSpec", "task_dir", "analyse", "table_row", "run_task", "run_sweep",
+           "collect", "COLUMNS"]
 
 COLUMNS = ["pressure_target", "sample", "seed", "n", "pressure", "pressure_wall", "phi", "z",
            "n_rattlers", "model", "kappa", "kappa2", "kappa_err", "kappa2_err",
@@ -134,11 +135,12 @@ def task_dir(root, pressure, sample) -> Path:
     return Path(root) / "tasks" / f"P{pressure:.6g}_s{sample}"
 
 
-def _row(spec_sys, pressure, sample, seed, pack_summary, k):
+def table_row(n, pressure, sample, seed, pack_summary, k):
+    """One row of the results table (see :data:`COLUMNS`)."""
     fe = k.get("fe_residual") or {}
     chi = k["fit"]["chi2_dof"]
     return {
-        "pressure_target": pressure, "sample": sample, "seed": seed, "n": spec_sys["n"],
+        "pressure_target": pressure, "sample": sample, "seed": seed, "n": n,
         "pressure": pack_summary["pressure"], "pressure_wall": pack_summary["pressure_wall"],
         "phi": pack_summary["phi"], "z": pack_summary["z"],
         "n_rattlers": pack_summary.get("n_rattlers"),
@@ -169,15 +171,31 @@ def _map(x_before, d, r_in, r_out, n=160, width=3.0):
     return mag
 
 
+def analyse(data, folder, bootstrap=200, fe_check=True, seed=0, extra=None):
+    """κ estimate of one inflation (``data`` as from :func:`screening.kappa.load_inflation`)
+    written to ``folder/kappa.json`` with the |d| map ``folder/map.npz``; returns it."""
+    from .coarse import remove_rigid_rotation
+    from .kappa import KappaOptions, estimate
+
+    folder = Path(folder)
+    k = estimate(data["x_before"], data["x_after"], data["r_in"], data["r_out"], data["d0"],
+                 KappaOptions(bootstrap=bootstrap, fe_check=fe_check, seed=seed))
+    d, _ = remove_rigid_rotation(data["x_before"], data["x_after"])
+    write_json(folder / "kappa.json", {**k, "versions": versions(), **(extra or {})})
+    write_npz(folder / "map.npz", magnitude=_map(data["x_before"], d, data["r_in"],
+                                                 data["r_out"]),
+              r_in=data["r_in"], r_out=data["r_out"])
+    return {**k, **(extra or {})}
+
+
 def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_threads: int = 1,
              log=None) -> dict:
     """Pack, inflate and estimate κ for one (pressure, sample); returns the table row.
 
     Idempotent: a task whose ``result.json`` exists is returned as it is.
     """
-    from .coarse import remove_rigid_rotation
     from .inflation import InflateParams, inflate
-    from .kappa import KappaOptions, estimate, load_inflation
+    from .kappa import load_inflation
     from .packing import PackParams, pack
 
     folder = task_dir(root, pressure, sample)
@@ -194,17 +212,9 @@ def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_thread
     quiet = log or (lambda msg: None)
     ps = pack(PackParams(**kw), folder, progress=quiet)
     inflate(folder, InflateParams(by=spec_sys["by"]), progress=quiet)
-    data = load_inflation(folder)
-    k = estimate(data["x_before"], data["x_after"], data["r_in"], data["r_out"], data["d0"],
-                 KappaOptions(bootstrap=spec_sys["bootstrap"], fe_check=spec_sys["fe_check"],
-                              seed=seed))
-    d, _ = remove_rigid_rotation(data["x_before"], data["x_after"])
-    write_json(folder / "kappa.json", {**k, "versions": versions(), "pressure_target": pressure,
-                                       "sample": sample, "seed": seed})
-    write_npz(folder / "map.npz", magnitude=_map(data["x_before"], d, data["r_in"],
-                                                 data["r_out"]),
-              r_in=data["r_in"], r_out=data["r_out"])
-    row = _row(spec_sys, pressure, sample, seed, ps, k)
+    k = analyse(load_inflation(folder), folder, spec_sys["bootstrap"], spec_sys["fe_check"],
+                seed, {"pressure_target": pressure, "sample": sample, "seed": seed})
+    row = table_row(spec_sys["n"], pressure, sample, seed, ps, k)
     row["wall_time_s"] = time.perf_counter() - t0
     row["versions"] = versions()
     write_json(done, row)
@@ -254,7 +264,7 @@ def _executor(kind, workers, scheduler):
 
 
 def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
-              progress=None, max_tasks=None) -> dict:
+              progress=None, max_tasks=None, omp_threads=None) -> dict:
     """Run (or resume) a sweep into folder ``out``; returns the collected table.
 
     Parameters
@@ -263,8 +273,9 @@ def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
     out : path
         Sweep folder.
     workers : int
-        Local worker processes (``executor="local"``); LAMMPS in each gets
-        ``cores // workers`` OpenMP threads.
+        Local worker processes (``executor="local"``).
+    omp_threads : int, optional
+        OpenMP threads of LAMMPS in each worker; default ``cores // workers``.
     executor : {"local", "dask", "mpi"}
     scheduler : str, optional
         Dask scheduler address.
@@ -285,7 +296,7 @@ def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
         todo = todo[:max_tasks]
     total, done0 = len(tasks), len(tasks) - len([t for t in tasks if not (task_dir(root, *t) /
                                                                           "result.json").exists()])
-    omp = max(1, (os.cpu_count() or 1) // workers)
+    omp = omp_threads or max(1, (os.cpu_count() or 1) // workers)
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
     finished = 0

@@ -21,6 +21,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> dict:
+    from .pack import _quiet_if_not_mpi_root
+
+    if _quiet_if_not_mpi_root():
+        args.quiet = True
     from ..inflation import InflateParams, inflate
     from .pack import _stderr
 

@@ -35,9 +35,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
+def _quiet_if_not_mpi_root() -> bool:
+    """Under ``mpiexec`` (the mpich wheel's, which sets PMI_RANK) only rank 0 speaks."""
+    import os
+    import sys
+
+    if os.environ.get("PMI_RANK", "0") != "0":
+        sys.stdout = open(os.devnull, "w")
+        return True
+    return False
+
+
 def run(args) -> dict:
     from ..packing import PackParams, pack
 
+    if _quiet_if_not_mpi_root():
+        args.quiet = True
     p = PackParams(n=args.n, pressure=args.pressure, seed=args.seed, r_out=args.r_out, r_c=args.r_c,
                    kn=args.kn, kn_wall=args.kn_wall, method=args.method, force_tol=args.force_tol,
                    pressure_tol=args.pressure_tol, dt=args.dt, omp_threads=args.omp_threads)

@@ -21,6 +21,8 @@ def add_arguments(parser):
     parser.add_argument("--seed", type=int, default=0, help="seed of sample 0 (sample s: seed+s)")
     parser.add_argument("--out", required=True, help="sweep folder (resumed when rerun)")
     parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
+    parser.add_argument("--omp-threads", type=int, default=None,
+                        help="LAMMPS OpenMP threads per worker (default cores // workers)")
     parser.add_argument("--executor", choices=("local", "dask", "mpi"), default="local")
     parser.add_argument("--scheduler", help="Dask scheduler address (with --executor dask)")
     parser.add_argument("--method", default=None, help="relaxation method (see 'pack')")
@@ -48,7 +50,7 @@ def run(args) -> dict:
 
     spec = spec_from_args(args)
     table = run_sweep(spec, args.out, workers=args.workers, executor=args.executor,
-                      scheduler=args.scheduler,
+                      scheduler=args.scheduler, omp_threads=args.omp_threads,
                       progress=lambda m: (sys.stderr.write(m + "\n"), sys.stderr.flush()))
     return {"dir": args.out, "tasks": len(table["rows"]), "rows": table["rows"]}
 
