@@ -514,6 +514,7 @@ class Solution:
         self.timings = dict(timings or {})
         self.ndofs = ndofs if ndofs is not None else 2 * basis.N
         self._finder = None
+        self._curved = None
         self._divergence_dofs = None
 
     @property
@@ -550,18 +551,48 @@ class Solution:
         r = x - p0
         X = np.vstack([(A[1, 1] * r[0] - A[0, 1] * r[1]) / det,
                        (-A[1, 0] * r[0] + A[0, 0] * r[1]) / det])[:, :, None]
+        ok = np.ones(len(cells), dtype=bool)
         if mapping.__class__.__name__ == "MappingAffine":
-            return X, np.ones(len(cells), dtype=bool)
-        ok = np.zeros(len(cells), dtype=bool)
+            return X, ok
+        # cells whose nodes sit at their affine positions (the interior of gmsh
+        # meshes) need no Newton step
+        curved = self._curved_cells()[cells]
+        if not curved.any():
+            return X, ok
+        idx = np.nonzero(curved)[0]
+        Xc, xc, cc = X[:, idx], x[:, idx], cells[idx]
+        okc = np.zeros(len(idx), dtype=bool)
         for _ in range(iters):
-            F = mapping.F(X, tind=cells)
-            invDF = mapping.invDF(X, tind=cells)
-            dX = np.einsum("ijkl,jkl->ikl", invDF, x[:, :, None] - F)
-            X = X + dX
-            ok = np.abs(dX).max(axis=(0, 2)) < 1e-13
-            if ok.all():
+            F = mapping.F(Xc, tind=cc)
+            invDF = mapping.invDF(Xc, tind=cc)
+            dX = np.einsum("ijkl,jkl->ikl", invDF, xc[:, :, None] - F)
+            Xc = Xc + dX
+            okc = np.abs(dX).max(axis=(0, 2)) < 1e-13
+            if okc.all():
                 break
+        X[:, idx] = Xc
+        ok[idx] = okc
         return X, ok
+
+    def _curved_cells(self):
+        """Boolean per cell: is its isoparametric map not affine?"""
+        if getattr(self, "_curved", None) is None:
+            m = self.mesh
+            if not hasattr(m, "doflocs") or m.doflocs.shape[1] == m.nvertices:
+                self._curved = np.zeros(m.t.shape[1], dtype=bool)
+            else:
+                elem = m.elem()
+                X = np.asarray(elem.doflocs, dtype=float).T  # (2, nb)
+                p0 = m.p[:, m.t[0]]
+                A1 = m.p[:, m.t[1]] - p0
+                A2 = m.p[:, m.t[2]] - p0
+                affine = p0[:, None, :] + A1[:, None, :] * X[0][:, None] \
+                    + A2[:, None, :] * X[1][:, None]  # (2, nb, nel)
+                actual = m.doflocs[:, m.dofs.element_dofs]  # (2, nb, nel)
+                size = np.hypot(*A1)
+                dev = np.abs(actual - affine).max(axis=(0, 1))
+                self._curved = dev > 1e-12 * size
+        return self._curved
 
     def locate(self, x):
         """Cell index (-1 outside) and reference coordinates of points ``x`` (2, n).

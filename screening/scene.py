@@ -451,7 +451,7 @@ def _l2_difference(fine, coarse):
     """|u_fine - u_coarse|_L2 / |u_fine|_L2 by quadrature on the fine mesh."""
     from skfem import Basis
 
-    b = Basis(fine.mesh, fine.basis.elem, intorder=2 * fine.order + 2)
+    b = Basis(fine.mesh, fine.basis.elem, intorder=2 * fine.order)
     x = b.mapping.F(b.X)  # (2, nel, nq)
     uf = np.array([np.asarray(b.interpolate(fine.u[0])),
                    np.asarray(b.interpolate(fine.u[1]))])
