@@ -770,7 +770,7 @@ class Solution:
                                                                    centre)
 
     # ------------------------------------------------------------------ errors
-    def errors(self, exact, exact_grad=None, intorder=None):
+    def errors(self, exact, exact_grad=None, intorder=None, per_cell=False):
         r"""Absolute and relative L2 (and H1-seminorm) errors against a field.
 
         Parameters
@@ -781,6 +781,8 @@ class Solution:
             ``x -> ∂_j d_i`` of shape (2, 2, ...).
         intorder : int
             Quadrature degree (default ``2 order + 4``).
+        per_cell : bool
+            Also return ``l2_cells``, the squared L2 error of each cell.
 
         Returns
         -------
@@ -795,6 +797,8 @@ class Solution:
         ex = exact(x)
         e2 = (np.asarray(du) - ex[0]) ** 2 + (np.asarray(dv) - ex[1]) ** 2
         out = {"l2": float(np.sqrt(np.sum(e2 * b.dx)))}
+        if per_cell:
+            out["l2_cells"] = np.sum(e2 * b.dx, axis=1)
         out["l2_rel"] = out["l2"] / float(np.sqrt(np.sum((ex[0] ** 2 + ex[1] ** 2) * b.dx)))
         if exact_grad is not None:
             g = exact_grad(x)
