@@ -191,3 +191,16 @@ def test_explicit_material():
     assert solve(sc).profile([20.0])[0] == pytest.approx(th.displacement(20.0), rel=1e-11)
     with pytest.raises(ParameterError, match="kappa2"):
         Scene(**REF, kappa2=0.5, material=mat)
+
+
+def test_cli_out_for_the_radial_model(capsys, tmp_path):
+    import meshio
+
+    rc, out, _ = _cli(capsys, "solve", "--r-in", "5", "--r-out", "172", "--d0", "1.25",
+                      "--kappa", "0.023", "--out", str(tmp_path), "--json")
+    assert rc == 0 and json.loads(out)["model"] == "radial"
+    m = meshio.read(tmp_path / "field.vtu")
+    r = np.hypot(m.points[:, 0], m.points[:, 1])
+    dr = (m.point_data["d"][:, 0] * m.points[:, 0] + m.point_data["d"][:, 1] * m.points[:, 1]) / r
+    th = RadialSolution(5.0, 172.0, 1.25, 0.023**2)
+    assert np.allclose(dr, th.displacement(np.clip(r, 5.0, 172.0)), atol=1e-10)
