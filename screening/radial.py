@@ -21,14 +21,16 @@ barycentric formula (stable for any N).
 Accuracy control.  ``N`` grows geometrically (×1.5 from 24) until two successive
 solutions agree to ``tol`` in max norm relative to :math:`\max|f|`; the finer one is
 returned with that difference as its error estimate (an upper bound in practice: the
-coarser solution's error dominates it, and both the truncation and the rounding
-error, which grows like :math:`N^2\epsilon` and like :math:`1/\delta` near a
-resonance, show up in it).  ``N`` stops at 4096; a tol not met by then raises
+coarser solution's error dominates it), floored by :math:`4\epsilon N A`, the
+rounding error of the solve amplified by a resonance :math:`\kappa_n` nearby,
+:math:`A = 1/\min_n|1-\kappa^2/\kappa_n^2|` (both resolutions share that error, so
+their difference misses it).  ``N`` stops at 4096; a tol not met by then raises
 :class:`~screening.errors.ParameterError` naming ``tol``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -36,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ParameterError, require_finite
-from .theory import LOADS, RadialSolution
+from .theory import LOADS, RadialSolution, _resonances
 
 __all__ = ["RadialField", "solve_radial", "chebyshev"]
 
@@ -192,6 +194,23 @@ class RadialField:
         return 2 * np.pi * r_ * self.displacement(r)
 
 
+_BLAS = []
+
+
+def _single_thread_blas():
+    """Context limiting BLAS to one thread: the matrices here (N <= a few hundred) are
+    too small to share, and with another job on the cores a multithreaded OpenBLAS
+    was measured 25x slower (spinning threads), 1 thread 1-2x faster either way."""
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:  # pragma: no cover - optional speed-up
+        return contextlib.nullcontext()
+    if not _BLAS:
+        np.linalg.solve(np.eye(2), np.ones(2))  # make sure LAPACK is loaded and seen
+        _BLAS.append(ThreadpoolController())
+    return _BLAS[0].limit(limits=1, user_api="blas")
+
+
 def _collocate(n, a, b, variable, kappa2, d0, clock):
     """Nodal f, f_s, f_ss on n+1 Chebyshev points of [a, b] in the variable s;
     ``clock`` accumulates the seconds spent building and solving."""
@@ -282,10 +301,39 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
             degrees.append(d)
             d = int(math.ceil(d * 1.5))
     require = tol if require is None else require_finite("require", require)
+    clock = {"assemble": 0.0, "solve": 0.0}
+    amp = _resonance_amplification(r_in, r_out, kappa2)
+    with _single_thread_blas():
+        result = _adapt(degrees, a, b, variable, kappa2, d0, clock, n, tol, require, amp)
+    est, s, vals, deg = result
+    return RadialField(r_in=r_in, r_out=r_out, d0=d0, kappa2=kappa2, load=load, n=deg,
+                       variable=variable, error_estimate=est,
+                       time_s=time.perf_counter() - t0, timings=clock, nodes=s,
+                       values=vals)
+
+
+def _resonance_amplification(r_in, r_out, kappa2):
+    r""":math:`A = \max(1, 1/\min_n |1 - \kappa^2/\kappa_n^2|)`: how much a resonance
+    amplifies rounding errors of the solve."""
+    if kappa2 <= 0:
+        return 1.0
+    k = math.sqrt(kappa2)
+    roots = _resonances(r_in, r_out, below=1.5 * k)
+    if len(roots) == 0:
+        return 1.0
+    return max(1.0, 1.0 / float(np.min(np.abs(1.0 - kappa2 / roots**2))))
+
+
+def _adapt(degrees, a, b, variable, kappa2, d0, clock, n, tol, require, amp):
+    """Solve at growing degrees until the estimate meets tol (module docstring).
+
+    The estimate is max(|f_N - f_N'|, 4 eps N A): two resolutions share the rounding
+    error of a solve amplified by a nearby resonance (A), so their difference alone
+    was measured to underestimate it 30x at 1 % from the first resonance; the floor
+    term bounds it there (measured 0.5-2x the true error)."""
     prev, est = None, math.inf
     best = None  # (est, s, vals, deg)
     stalled = 0
-    clock = {"assemble": 0.0, "solve": 0.0}
     for deg in degrees:
         s, vals = _collocate(deg, a, b, variable, kappa2, d0, clock)
         if prev is not None:
@@ -295,6 +343,7 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
             coarse = _barycentric(xn, _bary_weights(pdeg), pv[0], x)
             scale = max(np.max(np.abs(vals[0])), np.finfo(float).tiny)
             est = float(np.max(np.abs(coarse - vals[0])) / scale)
+            est = max(est, 4.0 * _EPS * deg * amp)
             if best is None or est < best[0]:
                 best, stalled = (est, s, vals, deg), 0
             else:
@@ -310,7 +359,4 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
             raise ParameterError("tol", f"not reached: the radial model got {est:.3g} "
                                         f"(N = {deg}, limit {_N_MAX}); ask for "
                                         f"tol >= {max(est, 1e-14) * 10:.1g}")
-    return RadialField(r_in=r_in, r_out=r_out, d0=d0, kappa2=kappa2, load=load, n=deg,
-                       variable=variable, error_estimate=est,
-                       time_s=time.perf_counter() - t0, timings=clock, nodes=s,
-                       values=vals)
+    return est, s, vals, deg

@@ -34,13 +34,14 @@ CASES = {
 @pytest.mark.parametrize("name", CASES)
 def test_against_closed_form(name):
     r_in, r_out, k2, load = CASES[name]
-    f = solve_radial(r_in, r_out, D0, k2, load=load, tol=1e-12)
+    f = solve_radial(r_in, r_out, D0, k2, load=load, tol=1e-10)
     th = RadialSolution(r_in, r_out, D0, k2, load=load)
     r = np.geomspace(r_in, r_out, 3001)
     err = _err(f, th, r)
     assert err < 1e-10
-    # the estimate is an upper bound up to a small factor
-    assert err < 20 * f.error_estimate + 1e-13
+    # the estimate bounds the error (truncation and resonance-amplified rounding)
+    assert err <= f.error_estimate + 1e-14
+    assert f.error_estimate <= 1e-10
     dref = th.derivative(r)
     assert np.max(np.abs(f.derivative(r) - dref)) < 1e-9 * np.max(np.abs(dref))
     assert np.allclose(f.dipole_flux(r), th.dipole_flux(r),
@@ -81,8 +82,8 @@ def test_unreachable_tol():
     with pytest.raises(ParameterError, match="tol"):
         solve_radial(R_IN, R_OUT, D0, 0.0, tol=1e-16)
     with pytest.raises(ParameterError, match="tol"):
-        # 1e-4 from a resonance the rounding floor is ~1e-12: the estimate stalls
-        solve_radial(R_IN, R_OUT, D0, (1.0001 * K1) ** 2, tol=1e-14)
+        # 1e-4 from a resonance the rounding floor is ~1e-10: the estimate says so
+        solve_radial(R_IN, R_OUT, D0, (1.0001 * K1) ** 2, tol=1e-12)
 
 
 def test_bad_inputs():
