@@ -8,6 +8,8 @@ written atomically, and re-renders ``particles.md`` and ``particles.png``)::
     python benchmarks/bench_particles.py relax        # same state relaxed by every method + group (capped)
     python benchmarks/bench_particles.py scaling      # fire packs, N x P grid
     python benchmarks/bench_particles.py omp          # 1 vs 2 OpenMP threads
+    python benchmarks/bench_particles.py mpi          # serial vs mpiexec -n 2
+    python benchmarks/bench_particles.py relax:20000:fire,md   # same-state relaxation at N = 20000
     python benchmarks/bench_particles.py report       # re-render markdown + plot only
 
 Every record carries ``os.getloadavg()``: another engineer's FEM benchmarks share the
@@ -139,10 +141,69 @@ def section_relax(n=2000, pressures=(30.0, 3.0, 0.4), tol=1e-6, group_cap=300_00
             _save(rec)
 
 
+def section_relax_methods(n, methods, pressures=(30.0, 3.0, 0.4), tol=1e-6):
+    """Same-state relaxation at larger N with the given methods (packings from scaling)."""
+    for p in pressures:
+        src = WORK / f"scaling_n{n}_p{p}_fire_s1"
+        if not (src / "packing.npz").exists():
+            src = _pack_record("scaling", n, p, "fire")
+        d = load_packing(src)
+        for m in methods:
+            load0 = os.getloadavg()
+            r, evals, wall, trace = _relax_once(m, d, 1.0002, tol, 3_000_000)
+            rec = {"section": "relax", "n": n, "target_pressure": p, "method": m, "tol": tol,
+                   "converged": r["converged"], "force_evaluations": evals, "wall_time_s": wall,
+                   "pressure": r["pressure"], "fmax": r["fmax"], "loadavg_before": list(load0),
+                   "loadavg_after": list(os.getloadavg()), "trace": trace}
+            _log(f"relax n={n} P={p} {m}: evals {evals} conv {r['converged']} P {r['pressure']:.6g}")
+            _save(rec)
+
+
 def section_scaling(ns=(1000, 2000, 5000, 10000, 20000), pressures=(30.0, 3.0, 0.4), method="fire"):
     for p in pressures:
         for n in ns:
             _pack_record("scaling", n, p, method)
+
+
+def fixed_evals_ms(src, evals=2000, threads=1, pressure=3.0):
+    """ms per force evaluation of FIRE on the packing in ``src`` (squeezed 0.02 %),
+    for exactly ``evals`` iterations; MPI-aware (prints only on rank 0)."""
+    d = load_packing(src)
+    rx = Relaxer(li.METHODS["fire"], d["ids"], d["types"], d["radius"], d["x"], float(d["r_out"]),
+                 float(d["r_c"]), 2e5, 2e5, omp_threads=threads, workdir=WORK)
+    try:
+        s = float(d["radius_scale"]) * 1.0002
+        rx.set_radii(s * R_SMALL, s * R_LARGE)
+        rx.set_dynamics(pressure)
+        t = time.perf_counter()
+        rx._cmd([f"minimize 0.0 1e-30 {evals} {evals}"])
+        wall = time.perf_counter() - t
+        return 1e3 * wall / rx.force_evaluations, rx.force_evaluations, rx.rank
+    finally:
+        rx.close()
+
+
+def section_mpi(n=20000, pressure=3.0, evals=2000):
+    """Serial vs ``mpiexec -n 2`` (the mpich wheel's) on the same state."""
+    import subprocess
+
+    from screening.lammps_runtime import mpiexec
+
+    src = WORK / f"scaling_n{n}_p{pressure}_fire_s1"
+    if not (src / "packing.npz").exists():
+        src = _pack_record("scaling", n, pressure, "fire")
+    code = ("import sys; sys.path.insert(0, %r); import bench_particles as b; "
+            "ms, ev, rank = b.fixed_evals_ms(%r, %d); rank == 0 and print('RESULT', ms, ev)"
+            % (str(Path(__file__).parent), str(src), evals))
+    for ranks in (1, 2):
+        load0 = os.getloadavg()
+        cmd = [sys.executable, "-c", code] if ranks == 1 else [mpiexec(), "-n", "2", sys.executable, "-c", code]
+        out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+        ms, ev = [float(v) for v in out.split("RESULT")[1].split()]
+        rec = {"section": "mpi", "n": n, "target_pressure": pressure, "ranks": ranks, "force_evaluations": ev,
+               "ms_per_eval": ms, "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg())}
+        _log(f"mpi ranks={ranks}: {ms:.3f} ms/eval")
+        _save(rec)
 
 
 def section_omp(n=20000, pressure=3.0, evals=3000):
@@ -216,11 +277,13 @@ def render(db=None):
             lines += ["Power-law fit of wall time vs N (P = 0.4) and the N = 80 000 extrapolation:", "",
                       f"    wall ~ {fit['a']:.3g} N^{fit['b']:.3f} s  ->  N = 80000: {fit['t80000']:.0f} s "
                       f"(extrapolated from N = {fit['ns']})", ""]
-    om = [r for r in recs if r["section"] == "omp"]
+    om = [r for r in recs if r["section"] in ("omp", "mpi")]
     if om:
-        lines += ["## OpenMP", "", "| N | threads | ms / force evaluation |", "|---|---|---|"]
+        lines += ["## Parallel: OpenMP threads and MPI ranks (same state, fixed number of FIRE iterations)", "",
+                  "| N | OpenMP threads | MPI ranks | ms / force evaluation | load avg before |", "|---|---|---|---|---|"]
         for r in om:
-            lines.append(f"| {r['n']} | {r['threads']} | {r['ms_per_eval']:.3f} |")
+            lines.append(f"| {r['n']} | {r.get('threads', 1)} | {r.get('ranks', 1)} | {r['ms_per_eval']:.3f} | "
+                         f"{r['loadavg_before'][0]:.2f} |")
         lines.append("")
     write_text(RESULTS / "particles.md", "\n".join(lines) + "\n")
     _plot(sc)
@@ -269,6 +332,10 @@ def main(argv=None):
     for name in argv or ["report"]:
         if name == "report":
             render()
+        elif name.startswith("relax:"):
+            # relax:N:method1,method2  (same-state relaxation at N for P = 30, 3, 0.4)
+            _, n, ms = name.split(":")
+            section_relax_methods(int(n), tuple(ms.split(",")))
         elif name.startswith("scaling"):
             # scaling or scaling:N1,N2:P1,P2
             parts = name.split(":")
