@@ -183,7 +183,7 @@ def fixed_evals_ms(src, evals=2000, threads=1, pressure=3.0):
         rx.close()
 
 
-def section_mpi(n=20000, pressure=3.0, evals=2000):
+def section_mpi(n=20000, pressure=0.4, evals=2000):
     """Serial vs ``mpiexec -n 2`` (the mpich wheel's) on the same state."""
     import subprocess
 
@@ -206,7 +206,7 @@ def section_mpi(n=20000, pressure=3.0, evals=2000):
         _save(rec)
 
 
-def section_omp(n=20000, pressure=3.0, evals=3000):
+def section_omp(n=20000, pressure=0.4, evals=3000):
     """Fixed number of force evaluations with 1 and 2 OpenMP threads (same state)."""
     src = WORK / f"scaling_n{n}_p{pressure}_fire_s1"
     if not (src / "packing.npz").exists():
@@ -333,9 +333,10 @@ def main(argv=None):
         if name == "report":
             render()
         elif name.startswith("relax:"):
-            # relax:N:method1,method2  (same-state relaxation at N for P = 30, 3, 0.4)
-            _, n, ms = name.split(":")
-            section_relax_methods(int(n), tuple(ms.split(",")))
+            # relax:N:method1,method2[:P1,P2]  (same-state relaxation at N; default P = 30, 3, 0.4)
+            parts = name.split(":")
+            ps = tuple(float(v) for v in parts[3].split(",")) if len(parts) > 3 else (30.0, 3.0, 0.4)
+            section_relax_methods(int(parts[1]), tuple(parts[2].split(",")), ps)
         elif name.startswith("scaling"):
             # scaling or scaling:N1,N2:P1,P2
             parts = name.split(":")

@@ -47,3 +47,22 @@ def test_param_error_exit_2(tmp_path, capsys):
 def test_inflate_without_packing(tmp_path, capsys):
     assert main(["inflate", str(tmp_path), "--json"]) == 2
     assert "no finished packing" in capsys.readouterr().err
+
+
+def test_mpiexec_two_ranks_same_packing(tmp_path):
+    """`mpiexec -n 2` (the mpich wheel's) gives the serial packing; rank 0 alone speaks."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from screening.lammps_runtime import mpiexec
+
+    exe = str(Path(sys.executable).with_name("screening"))
+    args = ["pack", "--n", "100", "--pressure", "10", "--seed", "1", "--json", "--quiet"]
+    ser = subprocess.run([exe, *args, "--out", str(tmp_path / "s")], capture_output=True, text=True, check=True)
+    par = subprocess.run([mpiexec(), "-n", "2", exe, *args, "--out", str(tmp_path / "p")],
+                         capture_output=True, text=True, check=True, timeout=300)
+    assert len(par.stdout.strip().splitlines()) == 1
+    a, b = json.loads(ser.stdout), json.loads(par.stdout)
+    assert b["pressure"] == pytest.approx(a["pressure"], rel=1e-6)
+    assert b["fmax"] < 1e-6
