@@ -20,6 +20,7 @@ def main():
     radial = solve(scene)  # axisymmetric: the 1D radial model
     fe = solve(scene, model="fem2d")  # forced 2D cross-check
     r = np.array([5.0, 10.0, 20.0, 50.0, 100.0, 150.0])
+    # first calls: the times include one-off start-up (LAPACK/MKL loading)
     print(f"radial model: N = {radial.dofs}, {radial.time_s['total'] * 1e3:.2f} ms, "
           f"estimate {radial.error_estimate:.1e}")
     print(f"fem2d P{fe.info['order']}: {fe.dofs} dofs, mesh+assembly+solve "
@@ -30,9 +31,12 @@ def main():
     exact = fem.axisymmetric_field(scene.closed_form())[0]
     err = fe.field.errors(exact)["l2_rel"]
     print(f"relative L2 error of the FE field against Eq. 2: {err:.2e}")
-    flux = fe.field.dipole_flux([20.0, 50.0]) / fe.field.displacement_flux([20.0, 50.0])
-    print(f"dipole ratio on r = 20, 50 (should be -kappa^2 = {-scene.kappa2:.3e}): "
-          f"{flux[0]:.4e}, {flux[1]:.4e}")
+    # the paper's second estimator; away from the sign change of d_r (r ~ 19), where
+    # both fluxes vanish and their ratio is ill-conditioned
+    rr = [50.0, 100.0]
+    ratio = fe.field.dipole_flux(rr) / fe.field.displacement_flux(rr)
+    print(f"dipole ratio on r = 50, 100 (should be -kappa^2 = {-scene.kappa2:.4e}): "
+          f"{ratio[0]:.4e}, {ratio[1]:.4e}")
     return err
 
 
