@@ -206,3 +206,18 @@ def test_gmsh_leaves_a_callers_session_open(tmp_path, monkeypatch):
         assert gmsh.isInitialized() and gmsh.model.getCurrent() == "mine"
     finally:
         gmsh.finalize()
+
+
+def test_p3_on_a_quadratic_file_is_conforming(tmp_path):
+    # MeshTri2 is built unsorted by scikit-fem; P3 edge dofs then disagree between the
+    # two cells of an edge (H1 error stuck near 0.1). Ours is rebuilt sorted.
+    from screening.theory import RadialSolution
+
+    path = tmp_path / "q.msh"
+    _gmsh_file(path, 2)
+    m = mesh.load(path)
+    assert np.all(np.diff(m.t, axis=0) > 0)
+    th = RadialSolution(1.0, 4.0, 0.1, 0.0)
+    s = fem.solve(m, 3, fem.Material(), fem.radial_load(0.1))
+    e = s.errors(*fem.axisymmetric_field(th))
+    assert e["h1_rel"] < 1e-2 and e["l2_rel"] < 1e-3
