@@ -173,8 +173,10 @@ def fig4_dipole(folder, path):
     half = np.asarray(dip["window_half_width"], float)
     norm = half * 32.0 / 35.0  # ∫(1 - u²)³ dr over a window
     fig, ax = plt.subplots(figsize=(5.2, 3.8))
-    ax.plot(c, np.asarray(dip["dipole_flux"], float) / norm, "o", color="k",
-            label="coarse-grained particles")
+    err = dip.get("dipole_flux_err")
+    err = None if err is None else np.asarray([np.nan if e is None else e for e in err]) / norm
+    ax.errorbar(c, np.asarray(dip["dipole_flux"], float) / norm, yerr=err, fmt="o", color="k",
+                label="coarse-grained particles (window average, bootstrap 1σ)")
     rr = np.linspace(c.min() - half[0], c.max() + half[-1], 300)
     rr = rr[(rr >= k["r_in"]) & (rr <= k["r_out"])]
     km = fit["kappa_model"]

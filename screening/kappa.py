@@ -499,7 +499,7 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
     # Bootstrap over angular sectors.
     rng = np.random.default_rng(o.seed)
     boot_fit = {m: [] for m in ("screened", "localised")}
-    boot_choice, boot_dip = [], []
+    boot_choice, boot_dip, boot_slide = [], [], []
     for i in range(o.bootstrap):
         wts = np.bincount(rng.integers(0, o.sectors, o.sectors), minlength=o.sectors)
         if o.method in ("both", "fit"):
@@ -510,8 +510,9 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
                 for m in boot_fit:
                     boot_fit[m].append(bf[m].kappa2)
         if o.method in ("both", "dipole"):
-            boot_dip.append(windows.kappa2(coarse.profile_from_sums(fine, *fsums,
-                                                                     weights=wts).d_r)[0])
+            g = coarse.profile_from_sums(fine, *fsums, weights=wts).d_r
+            boot_dip.append(windows.kappa2(g)[0])
+            boot_slide.append(sliding.fluxes(g)[0])
         if progress:
             progress(i + 1, o.bootstrap)
 
@@ -546,6 +547,8 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
         "kappa_err": _kappa_err(dip_k2, dip_err), "range": [r_min, r_max],
         "window_centres": sliding.centres, "window_half_width": sliding.halves,
         "local_kappa2": dip_local, "dipole_flux": dip_N, "displacement_flux": dip_P,
+        "dipole_flux_err": np.std(boot_slide, axis=0, ddof=1) if len(boot_slide) > 1
+        else np.full(len(dip_N), np.nan),
         "method": "weak-form ratio of window-weighted dipole and displacement fluxes; "
                   "aggregate over one full-range and two half-range windows",
     }

@@ -11,7 +11,7 @@ from screening.theory import RadialSolution
 
 from .synthetic import SCENE, inflation
 
-FAST = K.KappaOptions(bootstrap=60, exclude_layers=())
+FAST = K.KappaOptions(bootstrap=60, exclude_layers=(), fe_check=False)
 
 
 @pytest.mark.parametrize("kappa", [0.015, 0.023, 0.04])
@@ -47,13 +47,14 @@ def test_compliant_wall_elastic_field_is_elastic_compliant():
     d_r = A * r + B / r + (0.1 + 0.5 * np.exp(-(r - r_in) / 39)) * rng.standard_normal(n)
     xa = x + d_r[:, None] * x / r[:, None]
     res = K.estimate(x, xa, r_in, r_out, A * r_in + B / r_in,
-                     options=K.KappaOptions(bootstrap=20, d0_mode="free", exclude_layers=()))
+                     options=K.KappaOptions(bootstrap=20, d0_mode="free", exclude_layers=(),
+                                                fe_check=False))
     assert res["model"] == "elastic_compliant"
     assert res["kappa"] == 0.0
 
 
 def test_elastic_data_classified_elastic_for_95_percent_of_seeds():
-    opts = K.KappaOptions(bootstrap=0, exclude_layers=())
+    opts = K.KappaOptions(bootstrap=0, exclude_layers=(), fe_check=False)
     verdicts = []
     for seed in range(40):
         x, xa = inflation(0.0, n=40000, seed=100 + seed)
@@ -69,8 +70,8 @@ def test_fit_error_bar_covers_truth_at_about_nominal_rate():
     for seed in range(trials):
         x, xa = inflation(kappa**2, n=40000, seed=200 + seed)
         res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=40, seed=seed,
-                                                                 exclude_layers=(),
-                                                                 method="fit"))
+                                                                 exclude_layers=(), method="fit",
+                                                                 fe_check=False))
         hits += abs(res["fit"]["kappa"] - kappa) <= res["fit"]["kappa_err"]
     # Binomial(16, 0.68): mean 10.9, std 1.9; accept [6, 16].
     assert 6 <= hits <= 16, hits
@@ -78,7 +79,8 @@ def test_fit_error_bar_covers_truth_at_about_nominal_rate():
 
 def test_exact_data_gives_exact_kappa_both_ways():
     x, xa = inflation(0.023**2, seed=1, noise=0.0, rotation=0.0)
-    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=()))
+    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=(),
+                                                                 fe_check=False))
     assert res["fit"]["kappa"] == pytest.approx(0.023, rel=1e-6)
     # The dipole ratio uses bin means of a curved profile: second-order binning error.
     assert res["dipole"]["kappa"] == pytest.approx(0.023, rel=2e-3)
@@ -100,20 +102,22 @@ def test_dipole_windows_are_exact_on_the_closed_form():
 def test_fitter_handles_resonance_poles_with_fixed_amplitude():
     """κ right at the first resonance's shoulder (paper: 0.023 vs κ₁ = 0.02233)."""
     x, xa = inflation(0.0226**2, seed=2)
-    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=()))
+    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=(),
+                                                                 fe_check=False))
     assert res["fit"]["kappa"] == pytest.approx(0.0226, rel=0.01)
 
 
 def test_range_scan_reports_verdict_with_inner_layers_excluded():
     x, xa = inflation(0.023**2, seed=4)
-    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0))
+    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, fe_check=False))
     assert [s["r_min"] for s in res["range_scan"]] == pytest.approx([7.2, 12.2, 17.2])
     assert all(s["model"] == "screened" for s in res["range_scan"])
 
 
 def test_rigid_rotation_is_removed():
     x, xa = inflation(0.0, seed=9, rotation=3e-3)
-    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=()))
+    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=(),
+                                                                 fe_check=False))
     assert res["rotation_removed"]["angle"] == pytest.approx(3e-3, abs=2e-5)
     assert abs(res["rotation_removed"]["mean_d_theta"]) < 0.01
 
@@ -139,3 +143,16 @@ def test_bad_inputs():
         K.estimate(x[:50], xa[:50], 5.0, 172.0, 1.25, K.KappaOptions(bins=40))
     with pytest.raises(ParameterError, match="x_after"):
         K.estimate(x, xa[:-1], 5.0, 172.0, 1.25)
+
+
+def test_fe_cross_check_prefers_the_true_model():
+    """The screened FE solution with the estimated κ matches the coarse-grained field of
+    screened data far better than the elastic one; for elastic data neither is better."""
+    x, xa = inflation(0.023**2, n=40000, seed=6)
+    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=()))
+    fe = res["fe_residual"]
+    assert fe["screened"] < 0.2 < 0.8 < fe["elastic"]
+    x, xa = inflation(0.0, n=40000, seed=6)
+    fe = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=()))[
+        "fe_residual"]
+    assert fe["elastic"] == pytest.approx(fe["screened"], rel=0.2)
