@@ -204,3 +204,42 @@ def test_cli_out_for_the_radial_model(capsys, tmp_path):
     dr = (m.point_data["d"][:, 0] * m.points[:, 0] + m.point_data["d"][:, 1] * m.points[:, 1]) / r
     th = RadialSolution(5.0, 172.0, 1.25, 0.023**2)
     assert np.allclose(dr, th.displacement(np.clip(r, 5.0, 172.0)), atol=1e-10)
+
+
+# hard cases on a small annulus (the paper-scale ones are in benchmarks/results/fem.md)
+SMALL = dict(r_in=1.0, r_out=3.0, d0=0.1)
+K1_SMALL = resonances(1.0, 3.0, 1)[0]
+
+
+def _true_error(res):
+    sc = res.scene
+    return res.field.errors(fem.axisymmetric_field(sc.closed_form(), sc.load)[0])["l2_rel"]
+
+
+@pytest.mark.parametrize("name, kw, tol", [
+    ("1% above resonance", dict(kappa2=(1.01 * K1_SMALL) ** 2), 1e-5),
+    ("1% below resonance", dict(kappa2=(0.99 * K1_SMALL) ** 2), 1e-5),
+    ("kappa^2 < 0, q r_out = 50", dict(kappa2=-(50 / 3.0) ** 2), 1e-4),
+    ("kappa r_out = 60", dict(kappa2=(60 / 3.0) ** 2), 1e-3),
+    ("rotation", dict(kappa2=2.0, load="rotation"), 1e-6),
+])
+def test_hard_cases_fem2d(name, kw, tol):
+    res = solve(Scene(**SMALL, **kw), model="fem2d", tol=tol)
+    true = _true_error(res)
+    assert true <= tol
+    assert true == pytest.approx(res.error_estimate, rel=1e-3)
+
+
+def test_thin_annulus_fem2d():
+    sc = Scene(r_in=0.95 * 4.0, r_out=4.0, d0=0.1, kappa2=0.3)
+    res = solve(sc, model="fem2d", tol=1e-6)
+    assert _true_error(res) <= 1e-6
+    assert np.allclose(res.profile([3.85, 3.9, 3.95]),
+                       sc.closed_form().displacement(np.array([3.85, 3.9, 3.95])),
+                       atol=1e-7)
+
+
+@pytest.mark.slow
+def test_pollution_kappa_r_out_200_fem2d():
+    res = solve(Scene(**SMALL, kappa2=(200 / 3.0) ** 2), model="fem2d", tol=1e-2)
+    assert _true_error(res) <= 1e-2
