@@ -239,7 +239,7 @@ def test_thin_annulus_fem2d():
                        atol=1e-7)
 
 
-@pytest.mark.slow
 def test_pollution_kappa_r_out_200_fem2d():
+    # ~5 s: many wavelengths need a fine radial mesh (pollution)
     res = solve(Scene(**SMALL, kappa2=(200 / 3.0) ** 2), model="fem2d", tol=1e-2)
     assert _true_error(res) <= 1e-2
