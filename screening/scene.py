@@ -413,11 +413,13 @@ def _solve_fem2d(scene, tol, order, h, solver):
 def _estimate(scene, sol, order, h, scale, solver):
     """Relative L2 error estimate of a fem2d solution."""
     if scene.axisymmetric:
+        # the reference must be far more accurate than what it checks
         ref = solve_radial(scene.r_in, scene.r_out, scene.d0, scene.profile_kappa2,
-                           load=scene.load, tol=1e-12, require=min(1e-3 * sol_tol(scene), 1e-8))
+                           load=scene.load, tol=1e-12, require=min(1e-3 * scene.tol, 1e-8))
         exact = _radial_field_function(ref, scene.load)
-        return sol.errors(exact)["l2_rel"], \
-            "fem2d: relative L2 error against the radial model (tol 1e-12)"
+        return sol.errors(exact)["l2_rel"], (
+            "fem2d: relative L2 error against the radial model (its own estimate "
+            f"{ref.error_estimate:.1e})")
     # Richardson: the same scene on a mesh 1.5x coarser (less if the inner circle
     # would get under 8 edges)
     c = min(1.5, 0.999 * 2 * math.pi * scene.r_in / 8 / h)
@@ -430,10 +432,6 @@ def _estimate(scene, sol, order, h, scale, solver):
     ratio = c ** (order + 1)
     return diff / (ratio - 1.0), ("fem2d: Richardson, |u_h - u_ch|_L2 / |u_h|_L2 / "
                                   f"(c^{order + 1} - 1), c = {c:.3g}")
-
-
-def sol_tol(scene):
-    return scene.tol
 
 
 def _radial_field_function(f, load):
