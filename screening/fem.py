@@ -25,21 +25,18 @@ equivalent used by :func:`solve`.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from skfem import Basis, BilinearForm, MeshTri1, MeshTri2
+from skfem import Basis, BilinearForm
 from skfem.element import ElementTriP1, ElementTriP2, ElementTriP3
 from skfem.helpers import ddot, dot, sym_grad, trace
 
 from .errors import ParameterError, require_finite, require_positive
-from .mesh import MeshTri3
 
 __all__ = [
     "Material",

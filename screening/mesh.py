@@ -377,8 +377,6 @@ def _gmsh_cached(params, cache):
         return load(path, _straight=True)
     mesh_io = _gmsh_generate(**params)
     if cache:
-        import meshio  # noqa: F401 - imported for the writer
-
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.msh")
         mesh_io.write(tmp, file_format="gmsh22", binary=True)

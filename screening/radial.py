@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ParameterError, require_finite
-from .theory import LOADS, RadialSolution, _resonances
+from .theory import RadialSolution, _resonances
 
 __all__ = ["RadialField", "solve_radial", "chebyshev"]
 
