@@ -6,8 +6,10 @@ tagged ``inner`` (the circle of radius :math:`r_{in}` carrying the load) and
 
 Geometry order.  ``geometry=1`` gives straight-sided triangles (polygonal circles,
 which limits any element to :math:`O(h^2)` in L2).  ``geometry=2`` and ``3`` are
-isoparametric :class:`MeshTri2` / :class:`MeshTri3`: the nodes of boundary edges are
-placed *on the circles* (equal angles along the arc), interior edges stay straight.
+isoparametric :class:`MeshTri2` / :class:`MeshTri3`.  On gmsh meshes and loaded files
+the nodes of boundary edges are placed *on the circles* (equal angles along the arc)
+and interior edges stay straight; on the structured annulus every node is the exact
+polar image of its (ln r, θ) position, so interior edges are arcs and rays too.
 Use ``geometry >= order`` of the field element for optimal rates (P2 on
 ``geometry=2``: L2 :math:`O(h^3)`; P3 on ``geometry=3``: :math:`O(h^4)`).
 
@@ -23,9 +25,10 @@ with :math:`\rho` the distance to the hole centre.  ``g = 0`` is uniform; ``g = 
 Generators.
 
 ``"structured"`` (annulus only, ``grading=1``)
-    a log-polar grid: radii :math:`r_k = r_{in} (r_{out}/r_{in})^{k/n_r}` and
-    :math:`n_\theta = \lceil 2\pi r_{in}/h \rceil` angles, each cell cut into two
-    triangles.  Built in microseconds, so it is never cached.
+    a log-polar grid: :math:`n_\theta = \lceil 2\pi r_{in}/h \rceil` angles and
+    geometric radii :math:`r_{k+1}/r_k = e^{a\,2\pi/n_\theta}` (``aspect`` a), uniform
+    beyond the radius where that step would exceed ``h_max``; each cell cut into two
+    triangles with alternating diagonals.  Built in milliseconds, never cached.
 ``"gmsh"``
     unstructured Frontal-Delaunay meshes from the gmsh API with the size field above;
     the straight-sided mesh is cached in ``meshes/`` (gmsh 2.2 ``.msh`` written by
