@@ -243,3 +243,14 @@ def test_pollution_kappa_r_out_200_fem2d():
     # ~5 s: many wavelengths need a fine radial mesh (pollution)
     res = solve(Scene(**SMALL, kappa2=(200 / 3.0) ** 2), model="fem2d", tol=1e-2)
     assert _true_error(res) <= 1e-2
+
+
+def test_hole_path_tends_to_the_concentric_closed_form():
+    # the off-centre (gmsh) code path with a negligible offset must reproduce Eq. 2
+    sc = Scene(**SMALL, kappa2=2.0, offset=1e-7, tol=1e-5)
+    res = solve(sc)
+    assert res.model == "fem2d" and "Richardson" in res.error_kind
+    th = RadialSolution(1.0, 3.0, 0.1, 2.0)
+    true = res.field.errors(fem.axisymmetric_field(th, centre=(1e-7, 0.0))[0])["l2_rel"]
+    assert true < 3e-5
+    assert 0.2 * true < res.error_estimate < 5 * true
