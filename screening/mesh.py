@@ -70,9 +70,20 @@ __all__ = [
     "CACHE_DIR",
 ]
 
-#: Folder of cached gmsh meshes (override with the ``SCREENING_MESH_CACHE`` variable).
-CACHE_DIR = Path(os.environ.get("SCREENING_MESH_CACHE",
-                                Path(__file__).resolve().parent.parent / "meshes"))
+def _default_cache():
+    if "SCREENING_MESH_CACHE" in os.environ:
+        return Path(os.environ["SCREENING_MESH_CACHE"])
+    checkout = Path(__file__).resolve().parent.parent / "meshes"
+    if checkout.is_dir():  # a source checkout: the repository's meshes/
+        return checkout
+    # an installed package: never write into site-packages
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    return base / "screening" / "meshes"
+
+
+#: Folder of cached gmsh meshes: ``$SCREENING_MESH_CACHE``, else the checkout's
+#: ``meshes/``, else ``~/.cache/screening/meshes``.
+CACHE_DIR = _default_cache()
 BOUNDARIES = ("inner", "outer")
 # gmsh physical tags used in cached files
 _TAGS = {"inner": 1, "outer": 2, "domain": 3}
