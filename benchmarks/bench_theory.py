@@ -6,31 +6,23 @@ references on the hard cases.  Writes ``benchmarks/results/theory.json`` and
 ``theory.md``.  Run: ``python benchmarks/bench_theory.py``.
 """
 
+import sys
 import time
 from pathlib import Path
 
-import mpmath as mp
 import numpy as np
 
-from screening import theory
-from screening.provenance import machine, versions, write_json, write_text
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from screening import theory  # noqa: E402
+from screening.provenance import machine, versions, write_json, write_text  # noqa: E402
+from tests.reference import profile as ref_profile  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
 
 
 def reference(r, r_in, r_out, d0, k2):
-    with mp.workdps(50):
-        r_in_m, r_out_m, k2m = mp.mpf(r_in), mp.mpf(r_out), mp.mpf(k2)
-        if k2 > 0:
-            k = mp.sqrt(k2m)
-            F = lambda x: mp.bessely(1, k * x) * mp.besselj(1, k * r_out_m) - mp.besselj(1, k * x) * mp.bessely(1, k * r_out_m)
-        elif k2 < 0:
-            q = mp.sqrt(-k2m)
-            F = lambda x: mp.besselk(1, q * x) * mp.besseli(1, q * r_out_m) - mp.besseli(1, q * x) * mp.besselk(1, q * r_out_m)
-        else:
-            F = lambda x: (r_out_m**2 - x**2) / x
-        D = F(r_in_m)
-        return np.array([float(d0 * F(mp.mpf(x)) / D) for x in r])
+    return ref_profile(r, r_in, r_out, d0, k2)[0]
 
 
 def timing(repeat=7):

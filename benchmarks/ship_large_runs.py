@@ -1,0 +1,49 @@
+"""Copy the highest- and lowest-pressure finished tasks of a sweep into the package
+(``screening/data/large_N<N>_P<P>.npz``: positions before inflation and displacements
+as float32, ~0.7 MB per 45 000 disks compressed) and the sweep's results table
+(``screening/data/sweep_N<N>.json``), for ``screening demo``.
+
+Run: ``python benchmarks/ship_large_runs.py benchmarks/results/sweep_N45000``.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from screening.kappa import load_inflation
+from screening.provenance import to_json, versions, write_json, write_npz
+from screening.sweep import collect, task_dir
+
+DATA = Path(__file__).resolve().parents[1] / "screening" / "data"
+
+
+def main(sweep_dir):
+    root = Path(sweep_dir)
+    rows = [r for r in collect(root)["rows"]
+            if (task_dir(root, r["pressure_target"], r["sample"]) / "inflation.npz").exists()]
+    if not rows:
+        raise SystemExit(f"{root}: no finished task with its inflation.npz")
+    picks = {id(r): r for r in (max(rows, key=lambda r: r["pressure_target"]),
+                                min(rows, key=lambda r: r["pressure_target"]))}.values()
+    for r in picks:
+        folder = task_dir(root, r["pressure_target"], r["sample"])
+        d = load_inflation(folder)
+        name = DATA / f"large_N{r['n']}_P{r['pressure_target']:g}.npz"
+        write_npz(name, x_before=d["x_before"].astype(np.float32),
+                  d=(d["x_after"] - d["x_before"]).astype(np.float32),
+                  r_in=d["r_in"], r_out=d["r_out"], d0=d["d0"],
+                  pressure_target=r["pressure_target"], pressure=r["pressure"],
+                  pressure_wall=r["pressure_wall"], phi=r["phi"], z=r["z"],
+                  n_rattlers=r["n_rattlers"], n=r["n"], seed=r["seed"],
+                  provenance=np.array(to_json({"source": str(folder), "row": r,
+                                               "versions": versions()})))
+        print(f"wrote {name} ({name.stat().st_size / 1e6:.2f} MB)")
+    table = json.loads((root / "results.json").read_text())
+    write_json(DATA / f"sweep_N{rows[0]['n']}.json", table)
+    print(f"wrote {DATA / f'sweep_N{rows[0]['n']}.json'} ({len(table['rows'])} rows)")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "benchmarks/results/sweep_N45000")
