@@ -485,9 +485,9 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
     fitter = ProfileFitter(edges, r_in, r_out)
 
     def run_fit(p):
-        ok = np.isfinite(p.d_r) & (p.d_r_err > 0)
-        fits = fitter.fit(p.d_r[ok], p.d_r_err[ok], d0_fit) if ok.all() else None
-        return fits
+        # A bin with identical values (exact synthetic data) has zero scatter: floor it.
+        err = np.maximum(p.d_r_err, 1e-12 * max(np.max(np.abs(p.d_r)), 1e-300))
+        return fitter.fit(p.d_r, err, d0_fit)
 
     fits = run_fit(prof)
     model, score, pvals = select_model(fits, o.alpha)
@@ -503,10 +503,10 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
     for i in range(o.bootstrap):
         wts = np.bincount(rng.integers(0, o.sectors, o.sectors), minlength=o.sectors)
         if o.method in ("both", "fit"):
-            bf = run_fit(coarse.profile_from_sums(edges, *sums, weights=wts))
-            if bf is not None:
-                bm, _, _ = select_model(bf, o.alpha)
-                boot_choice.append(bm)
+            bp = coarse.profile_from_sums(edges, *sums, weights=wts)
+            if np.all(np.isfinite(bp.d_r)):  # every bin still populated
+                bf = run_fit(bp)
+                boot_choice.append(select_model(bf, o.alpha)[0])
                 for m in boot_fit:
                     boot_fit[m].append(bf[m].kappa2)
         if o.method in ("both", "dipole"):
