@@ -51,11 +51,16 @@ def _load():
 
 
 def _save(rec):
-    db = _load()
-    db["versions"] = versions()
-    db["records"].append(rec)
-    write_json(JSON_PATH, db)
-    render(db)
+    import fcntl
+
+    # several sections may run at once: read-modify-write under an exclusive lock
+    with open(RESULTS / ".particles.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        db = _load()
+        db["versions"] = versions()
+        db["records"].append(rec)
+        write_json(JSON_PATH, db)
+        render(db)
 
 
 def _pack_record(section, n, pressure, method, seed=1, **kw):
@@ -306,11 +311,18 @@ def _plot(sc):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4))
     for p in sorted({r["target_pressure"] for r in sc}):
         rs = sorted((r for r in sc if r["target_pressure"] == p), key=lambda r: r["n"])
         ax[0].loglog([r["n"] for r in rs], [r["force_evaluations"] for r in rs], "o-", label=f"P = {p}")
         ax[1].loglog([r["n"] for r in rs], [r["wall_time_s"] for r in rs], "o-", label=f"P = {p}")
+    for n in sorted({r["n"] for r in sc}):
+        rs = sorted((r for r in sc if r["n"] == n), key=lambda r: -r["target_pressure"])
+        if len(rs) >= 2:
+            ax[2].loglog([1 / r["target_pressure"] for r in rs], [r["force_evaluations"] for r in rs], "o-",
+                         label=f"N = {n}")
+    ax[2].set_xlabel("1 / P")
+    ax[2].set_ylabel("force evaluations (whole pack)")
     ax[0].set_xlabel("N")
     ax[0].set_ylabel("force evaluations (whole pack)")
     ax[1].set_xlabel("N")
