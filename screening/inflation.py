@@ -23,6 +23,7 @@ import numpy as np
 
 from . import contacts as _contacts
 from .errors import ParameterError, require_positive
+from .lammps_input import D_MEAN
 from .packing import (PACKING_FILE, RUN_FILE, PackParams, Relaxer, _progress,
                       load_packing, relax)
 from .provenance import to_json, versions, write_json, write_npz
@@ -67,6 +68,32 @@ def rigid_rotation(x_before, x_after) -> float:
     return float(np.sum(x_before[:, 0] * d[:, 1] - x_before[:, 1] * d[:, 0]) / np.sum(x_before ** 2))
 
 
+def _relax_cascade(rx, force_tol, p_est, label, progress):
+    """Relax after a boundary step, with a time step matched to the force scale.
+
+    Growing the central disk pushes the disks touching it deep into it: their contact
+    forces are orders of magnitude above the packing's ``P d̄``, and a time step tuned for
+    P is unstable for them (FIRE then halves and regrows its step again and again).
+    Relax in levels instead — each with the time step of its current largest force,
+    down to a tenth of it — until the forces are back to the packing's scale.
+    """
+    x, r = rx.gather()
+    f = _contacts.summary(x, r, rx.r_out, rx.r_c, rx.kn, rx.kn_wall)["fmax"]
+    while f > 10 * p_est * D_MEAN:
+        rx.set_dynamics(f / D_MEAN)
+        s = relax(rx, max(force_tol, 0.1 * f), max_evals=20_000_000, label=label + f" (force level {f:.3g})",
+                  progress=progress)
+        if not s["converged"]:
+            return s
+        f = s["fmax"]
+    # the disks around the grown disk now sit at a far higher local pressure than the
+    # packing did: the central-disk pressure sets the stable step of the last level
+    x, r = rx.gather()
+    s = _contacts.summary(x, r, rx.r_out, rx.r_c, rx.kn, rx.kn_wall)
+    rx.set_dynamics(max(p_est, s["pressure"], s["pressure_centre"]))
+    return relax(rx, force_tol, max_evals=20_000_000, label=label, progress=progress)
+
+
 def inflate(folder, params: InflateParams = InflateParams(), force: bool = False,
             progress=_progress) -> dict:
     """Inflate the central disk of the packing in ``folder``; writes ``inflation.npz``.
@@ -107,9 +134,7 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
         for k in range(1, ip.stages + 1):
             r_c = r_c0 * (1.0 + ip.by * k / ip.stages)
             rx.set_r_c(r_c)
-            rx.set_dynamics(p_est)
-            s = relax(rx, force_tol, max_evals=20_000_000, label=f"inflate stage {k}/{ip.stages} r_c={r_c:.5g}",
-                      progress=progress)
+            s = _relax_cascade(rx, force_tol, p_est, f"inflate stage {k}/{ip.stages} r_c={r_c:.5g}", progress)
             if not s["converged"]:
                 raise ParameterError("force_tol", f"inflation stage {k} did not reach {force_tol:g}")
             p_est = max(s["pressure"], s["pressure_centre"])
