@@ -279,9 +279,12 @@ def render(db=None):
         lines.append("")
         fit = _extrapolate(sc)
         if fit:
-            lines += ["Power-law fit of wall time vs N (P = 0.4) and the N = 80 000 extrapolation:", "",
-                      f"    wall ~ {fit['a']:.3g} N^{fit['b']:.3f} s  ->  N = 80000: {fit['t80000']:.0f} s "
-                      f"(extrapolated from N = {fit['ns']})", ""]
+            lines += ["N = 80 000, P = 0.4 **extrapolated** (not measured) from N = "
+                      f"{fit['ns']} (power-law fits; the wall times carry the machine's varying load):", "",
+                      f"    force evaluations ~ N^{fit['be']:.2f}  ->  {fit['e80000']:.3g} evaluations",
+                      f"    wall time ~ N^{fit['b']:.2f}  ->  {fit['t80000']:.0f} s",
+                      f"    evaluations x ({fit['ms80000']:.1f} ms/evaluation, the N = {fit['ns'][-1]} cost scaled "
+                      f"to N = 80000)  ->  {fit['e80000'] * fit['ms80000'] / 1e3:.0f} s", ""]
     om = [r for r in recs if r["section"] in ("omp", "mpi")]
     if om:
         lines += ["## Parallel: OpenMP threads and MPI ranks (same state, fixed number of FIRE iterations)", "",
@@ -295,12 +298,17 @@ def render(db=None):
 
 
 def _extrapolate(sc):
-    pts = sorted((r["n"], r["wall_time_s"]) for r in sc if r["target_pressure"] == 0.4 and r["n"] >= 5000)
+    """Power-law fits over N = 5000, 20000, 40000 at P = 0.4 (the issue's recipe)."""
+    pts = sorted((r["n"], r["wall_time_s"], r["force_evaluations"]) for r in sc
+                 if r["target_pressure"] == 0.4 and r["n"] in (5000, 20000, 40000))
     if len(pts) < 2:
         return None
-    n, t = np.array(pts, float).T
+    n, t, e = np.array(pts, float).T
     b, loga = np.polyfit(np.log(n), np.log(t), 1)
-    return {"a": math.exp(loga), "b": b, "t80000": math.exp(loga) * 80000 ** b, "ns": [int(v) for v in n]}
+    be, logae = np.polyfit(np.log(n), np.log(e), 1)
+    ms = 1e3 * t[-1] / e[-1] * 80000 / n[-1]  # per-evaluation cost grows linearly in N
+    return {"a": math.exp(loga), "b": b, "t80000": math.exp(loga) * 80000 ** b, "ns": [int(v) for v in n],
+            "be": be, "e80000": math.exp(logae) * 80000 ** be, "ms80000": ms}
 
 
 def _plot(sc):
