@@ -172,3 +172,29 @@ def load_inflation(folder) -> dict:
         return {k: z[k] for k in z.files}
 
 
+
+
+def displacement(folder, remove_rotation: bool = True):
+    """Positions before inflation and displacements ``d_i = x_after − x_before``.
+
+    Parameters
+    ----------
+    folder : path
+        A folder holding ``inflation.npz``.
+    remove_rotation : bool
+        Subtract the best-fit rigid rotation about the origin (the zero mode of a
+        frictionless packing in a circular wall), see :func:`rigid_rotation`.
+
+    Returns
+    -------
+    x : (N, 2) array
+        Disk centres before inflation (length units).
+    d : (N, 2) array
+        Displacements (length units).
+    """
+    z = load_inflation(folder)
+    x, d = z["x_before"], z["x_after"] - z["x_before"]
+    if remove_rotation:
+        theta = rigid_rotation(z["x_before"], z["x_after"])
+        d = d - theta * np.column_stack([-x[:, 1], x[:, 0]])
+    return x, d

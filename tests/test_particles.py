@@ -269,3 +269,19 @@ def test_inflation_moves_touching_disks_by_d0(packed):
     assert np.hypot(*c.force.T).max() < 1e-6 and res["fmax"] < 1e-6
     assert res["pressure_after"] > res["pressure_before"]
     assert inflate(out, InflateParams(by=0.25, stages=3), progress=None)["reused"] is True
+
+
+def test_displacement_with_rotation_removed(tmp_path):
+    from screening.inflation import displacement
+    from screening.provenance import write_npz
+
+    rng = np.random.default_rng(4)
+    x = rng.normal(size=(300, 2)) * 5
+    t = 2e-3
+    d_true = rng.normal(size=(300, 2)) * 1e-3
+    x_after = x + d_true + t * np.column_stack([-x[:, 1], x[:, 0]])
+    write_npz(tmp_path / "inflation.npz", x_before=x, x_after=x_after)
+    _, d = displacement(tmp_path)
+    assert rigid_rotation(x, x + d) == pytest.approx(0.0, abs=1e-12)
+    _, d_raw = displacement(tmp_path, remove_rotation=False)
+    assert np.allclose(d_raw, x_after - x)
