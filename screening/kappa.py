@@ -26,7 +26,10 @@ of the χ² reduction per extra parameter against the residual variance of the
 alternative (:math:`F = \Delta\chi^2/\Delta k \,/\, (\chi^2/\nu)`, which stays valid
 when the bin errors are under- or over-estimated); alternatives significant at
 ``alpha`` (default 0.01) compete on χ² (all have the same number of parameters) and the
-best one is the verdict, otherwise ``"elastic"``.  The score is the F-test p-value of
+best one is the verdict, otherwise ``"elastic"``.  With at least 20 bootstrap
+replicates a κ model must also have :math:`|\kappa^2|` at least 2.58 (for α = 0.01)
+times its bootstrap error: the F-test treats bins as independent, while real non-affine
+noise is correlated over angular sectors.  The score is the F-test p-value of
 the verdict against ``"elastic"`` (for ``"elastic"``: the smallest p of the
 alternatives).
 
@@ -248,8 +251,16 @@ class ProfileFitter:
         return out
 
 
-def select_model(fits, alpha=0.01):
-    """Verdict and score (see the module docstring): (model, p_value, p_values)."""
+def select_model(fits, alpha=0.01, kappa2_err=None):
+    r"""Verdict and score (see the module docstring): (model, p_value, p_values).
+
+    ``kappa2_err`` (optional, per κ family: {"screened": σ, "localised": σ}) are
+    bootstrap errors of κ²; a κ family then also needs :math:`|\kappa^2| \ge z\sigma`
+    with z the two-sided normal quantile of ``alpha`` (2.58 for 0.01).  The F-test treats
+    the bins as independent; the sector bootstrap keeps the angular correlations of
+    real non-affine noise, which can make a χ² improvement look far more significant
+    than the scatter between sectors allows.
+    """
     null = fits["elastic"]
     pvals = {}
     for name in ("elastic_compliant", "screened", "localised"):
@@ -260,7 +271,15 @@ def select_model(fits, alpha=0.01):
             continue
         F = max(null.chi2 - alt.chi2, 0.0) / dk / max(alt.chi2 / alt.dof, 1e-300)
         pvals[name] = float(stats.f.sf(F, dk, alt.dof))
-    significant = [m for m, p in pvals.items() if p < alpha]
+    z = stats.norm.isf(alpha / 2)
+    significant = []
+    for m, p in pvals.items():
+        if p >= alpha:
+            continue
+        err = (kappa2_err or {}).get(m)
+        if err is not None and np.isfinite(err) and abs(fits[m].kappa2) < z * err:
+            continue
+        significant.append(m)
     if not significant:
         return "elastic", min(pvals.values()), pvals
     best = min(significant, key=lambda m: fits[m].chi2)
@@ -356,8 +375,12 @@ class KappaOptions:
     Attributes
     ----------
     method : {"both", "fit", "dipole"}
-    d0_mode : {"fixed", "free"}
-        Amplitude of the fitted models: the imposed d0, or a free parameter.
+    d0_mode : {"free", "fixed"}
+        Amplitude of the fitted models: a free parameter (default: the first disk layers
+        next to the inflated disk are not linear-elastic, so the imposed d0 at r_in is
+        not the amplitude of the linear far field — measured on an N = 45 000, P = 50
+        run, fixing it pushes Eq. 1 to χ²/dof = 54 where a free amplitude gives 2.1), or
+        the imposed d0.
     bins : int or None
         Bins of the fitted profile over [r_min, r_max]; None: as many as keep each bin
         at least one disk diameter (1.1) wide and 30 particles full, at most 30.
@@ -382,7 +405,7 @@ class KappaOptions:
     """
 
     method: str = "both"
-    d0_mode: str = "fixed"
+    d0_mode: str = "free"
     bins: int | None = None
     r_min: float | None = None
     r_max: float | None = None
@@ -490,7 +513,6 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
         return fitter.fit(p.d_r, err, d0_fit)
 
     fits = run_fit(prof)
-    model, score, pvals = select_model(fits, o.alpha)
     fprof = coarse.profile_from_sums(fine, *fsums)
     dip_k2, _ = windows.kappa2(fprof.d_r)
     _, dip_local = sliding.kappa2(fprof.d_r)
@@ -516,6 +538,8 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
         if progress:
             progress(i + 1, o.bootstrap)
 
+    family_err = {m: _signed_err(v) for m, v in boot_fit.items()} if o.bootstrap >= 20 else None
+    model, score, pvals = select_model(fits, o.alpha, family_err)
     best_kappa_model = model if model in ("screened", "localised") else min(
         ("screened", "localised"), key=lambda m: fits[m].chi2)
     fit_k2 = fits[best_kappa_model].kappa2
@@ -529,7 +553,8 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
         "kappa_model": best_kappa_model,
         "kappa_at_search_edge": bool(fitter.at_edge[best_kappa_model]),
         "score": score,
-        "test": f"F-test against 'elastic', alpha={o.alpha}",
+        "test": f"F-test against 'elastic', alpha={o.alpha}"
+                + (", and |kappa2| >= z(alpha) x bootstrap error" if family_err else ""),
         "p_values": pvals,
         "chi2": {m: f.chi2 for m, f in fits.items()},
         "chi2_dof": {m: f.chi2_dof for m, f in fits.items()},

@@ -14,10 +14,12 @@ from .synthetic import SCENE, inflation
 FAST = K.KappaOptions(bootstrap=60, exclude_layers=(), fe_check=False)
 
 
+@pytest.mark.parametrize("d0_mode", ["free", "fixed"])
 @pytest.mark.parametrize("kappa", [0.015, 0.023, 0.04])
-def test_screened_kappa_recovered_by_fit_and_dipole(kappa):
+def test_screened_kappa_recovered_by_fit_and_dipole(kappa, d0_mode):
     x, xa = inflation(kappa**2, seed=11)
-    res = K.estimate(x, xa, **SCENE, options=FAST)
+    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=60, exclude_layers=(),
+                                                             fe_check=False, d0_mode=d0_mode))
     assert res["model"] == "screened"
     assert abs(res["fit"]["kappa"] / kappa - 1) < 0.05
     assert abs(res["dipole"]["kappa"] / kappa - 1) < 0.10
@@ -53,8 +55,9 @@ def test_compliant_wall_elastic_field_is_elastic_compliant():
     assert res["kappa"] == 0.0
 
 
-def test_elastic_data_classified_elastic_for_95_percent_of_seeds():
-    opts = K.KappaOptions(bootstrap=0, exclude_layers=(), fe_check=False)
+@pytest.mark.parametrize("d0_mode", ["free", "fixed"])
+def test_elastic_data_classified_elastic_for_95_percent_of_seeds(d0_mode):
+    opts = K.KappaOptions(bootstrap=0, exclude_layers=(), fe_check=False, d0_mode=d0_mode)
     verdicts = []
     for seed in range(40):
         x, xa = inflation(0.0, n=40000, seed=100 + seed)
@@ -80,10 +83,26 @@ def test_fit_error_bar_covers_truth_at_about_nominal_rate():
 def test_exact_data_gives_exact_kappa_both_ways():
     x, xa = inflation(0.023**2, seed=1, noise=0.0, rotation=0.0)
     res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=(),
-                                                                 fe_check=False))
+                                                             d0_mode="fixed", fe_check=False))
     assert res["fit"]["kappa"] == pytest.approx(0.023, rel=1e-6)
     # The dipole ratio uses bin means of a curved profile: second-order binning error.
     assert res["dipole"]["kappa"] == pytest.approx(0.023, rel=2e-3)
+
+
+@pytest.mark.parametrize("kappa2", [0.023**2, 0.04**2, -(0.02**2)])
+@pytest.mark.parametrize("d0", [None, 1.25])
+def test_fitter_is_exact_on_exact_bin_averages(kappa2, d0):
+    """Bin averages of the exact profile (no sampling noise) give κ² to 1e-7."""
+    from screening import coarse
+    edges = coarse.bin_edges(7.2, 171.0, bins=30)
+    fitter = K.ProfileFitter(edges, 5.0, 172.0)
+    y = fitter.bins.average(RadialSolution(5.0, 172.0, 1.25, kappa2).displacement(
+        fitter.bins.nodes.ravel()))
+    fits = fitter.fit(y, np.full(len(y), 1e-3), d0)
+    name = "screened" if kappa2 > 0 else "localised"
+    assert fits[name].kappa2 == pytest.approx(kappa2, rel=1e-7)
+    assert fits[name].amplitude == pytest.approx(1.25, rel=1e-7)
+    assert fits[name].chi2 < 1e-6  # rounding of the variable-projection χ² (yWy ~ 1e7)
 
 
 def test_dipole_windows_are_exact_on_the_closed_form():
@@ -103,6 +122,7 @@ def test_fitter_handles_resonance_poles_with_fixed_amplitude():
     """κ right at the first resonance's shoulder (paper: 0.023 vs κ₁ = 0.02233)."""
     x, xa = inflation(0.0226**2, seed=2)
     res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=(),
+                                                             d0_mode="fixed",
                                                                  fe_check=False))
     assert res["fit"]["kappa"] == pytest.approx(0.0226, rel=0.01)
 
@@ -156,3 +176,20 @@ def test_fe_cross_check_prefers_the_true_model():
     fe = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=0, exclude_layers=()))[
         "fe_residual"]
     assert fe["elastic"] == pytest.approx(fe["screened"], rel=0.2)
+
+
+def test_correlated_noise_does_not_fake_screening():
+    """Sector-correlated noise: each angular sector's profile is offset by a smooth
+    random elastic-like field.  The F-test alone (independent bins) would call it
+    significant; the bootstrap condition keeps the verdict elastic-like."""
+    rng = np.random.default_rng(12)
+    x, xa = inflation(0.0, seed=12)
+    r = np.hypot(x[:, 0], x[:, 1])
+    th = np.arctan2(x[:, 1], x[:, 0])
+    sector = ((th + np.pi) / (2 * np.pi) * 16).astype(int) % 16
+    amp = 0.05 * rng.standard_normal(16)
+    bump = amp[sector] * np.sin(np.pi * (r - 5) / 167) ** 2
+    xa = xa + (bump / r)[:, None] * x
+    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=100, fe_check=False,
+                                                             exclude_layers=()))
+    assert res["model"] in ("elastic", "elastic_compliant"), res["fit"]["p_values"]

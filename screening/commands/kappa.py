@@ -14,8 +14,8 @@ def add_arguments(parser):
     parser.add_argument("path", metavar="PATH",
                         help="inflation folder, or .npz with x_before, x_after, r_in, r_out, d0")
     parser.add_argument("--method", choices=("fit", "dipole", "both"), default="both")
-    parser.add_argument("--d0", choices=("fixed", "free"), default="fixed",
-                        help="fitted amplitude: the imposed d0 or a free parameter")
+    parser.add_argument("--d0", choices=("fixed", "free"), default="free",
+                        help="fitted amplitude: a free parameter (default) or the imposed d0")
     parser.add_argument("--bins", type=int, default=None,
                         help="bins of the fitted profile (>= 4; default: >= 1.1 wide, "
                              ">= 30 particles each, at most 30)")
