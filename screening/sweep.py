@@ -47,7 +47,7 @@ from .errors import ParameterError, require_positive
 from .provenance import versions, write_json, write_npz, write_text
 
 __all__ = ["SweepSpec", "task_dir", "analyse", "table_row", "run_task", "run_sweep",
-           "collect", "COLUMNS"]
+           "reanalyse", "collect", "COLUMNS"]
 
 COLUMNS = ["pressure_target", "sample", "seed", "n", "pressure", "pressure_wall", "phi", "z",
            "n_rattlers", "model", "kappa", "kappa2", "kappa_err", "kappa2_err",
@@ -331,6 +331,35 @@ def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
             for f in as_completed(futs):
                 report(*futs[f], f.result())
     return collect(root)
+
+
+def reanalyse(out, progress=None) -> dict:
+    """Recompute κ (``kappa.json``, ``map.npz``, ``result.json``) of every done task
+    whose ``inflation.npz`` is still present — after a change of the estimator — keeping
+    its packing.  Tasks without their inflation file are left as they are (and listed)."""
+    from .kappa import load_inflation
+
+    root = Path(out)
+    system = json.loads((root / "sweep.json").read_text())["system"]
+    skipped = []
+    for f in sorted((root / "tasks").glob("*/result.json")):
+        row = json.loads(f.read_text())
+        folder = f.parent
+        if not (folder / "inflation.npz").exists():
+            skipped.append(folder.name)
+            continue
+        if progress:
+            progress(f"[sweep] reanalysing {folder.name}")
+        k = analyse(load_inflation(folder), folder, system["bootstrap"], system["fe_check"],
+                    row["seed"], {"pressure_target": row["pressure_target"],
+                                  "sample": row["sample"], "seed": row["seed"]})
+        new = table_row(row["n"], row["pressure_target"], row["sample"], row["seed"], row, k)
+        new["wall_time_s"] = row.get("wall_time_s")
+        new["versions"] = versions()
+        write_json(f, new)
+    table = collect(root)
+    table["not_reanalysed"] = skipped
+    return table
 
 
 def collect(out) -> dict:

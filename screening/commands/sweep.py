@@ -30,6 +30,8 @@ def add_arguments(parser):
     parser.add_argument("--by", type=finite_float, default=0.25, help="relative inflation")
     parser.add_argument("--bootstrap", type=int, default=200, help="kappa bootstrap replicates")
     parser.add_argument("--no-fe", action="store_true", help="skip the FE cross-check")
+    parser.add_argument("--reanalyse", action="store_true",
+                        help="only recompute kappa of the done tasks (after an estimator change)")
 
 
 def spec_from_args(args):
@@ -46,12 +48,16 @@ def spec_from_args(args):
 
 
 def run(args) -> dict:
-    from ..sweep import run_sweep
+    from ..sweep import reanalyse, run_sweep
 
+    say = lambda m: (sys.stderr.write(m + "\n"), sys.stderr.flush())  # noqa: E731
+    if args.reanalyse:
+        table = reanalyse(args.out, progress=say)
+        return {"dir": args.out, "tasks": len(table["rows"]), "rows": table["rows"]}
     spec = spec_from_args(args)
     table = run_sweep(spec, args.out, workers=args.workers, executor=args.executor,
                       scheduler=args.scheduler, omp_threads=args.omp_threads,
-                      progress=lambda m: (sys.stderr.write(m + "\n"), sys.stderr.flush()))
+                      progress=say)
     return {"dir": args.out, "tasks": len(table["rows"]), "rows": table["rows"]}
 
 
