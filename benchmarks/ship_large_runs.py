@@ -41,8 +41,9 @@ def main(sweep_dir):
                                                "versions": versions()})))
         print(f"wrote {name} ({name.stat().st_size / 1e6:.2f} MB)")
     table = json.loads((root / "results.json").read_text())
-    write_json(DATA / f"sweep_N{rows[0]['n']}.json", table)
-    print(f"wrote {DATA / f'sweep_N{rows[0]['n']}.json'} ({len(table['rows'])} rows)")
+    target = DATA / f"sweep_N{rows[0]['n']}.json"
+    write_json(target, table)
+    print(f"wrote {target} ({len(table['rows'])} rows)")
 
 
 if __name__ == "__main__":
