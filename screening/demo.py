@@ -109,16 +109,15 @@ def demo(out="demo-output", n_live=2000, live_pressures=(20.0, 1.0), bootstrap=1
     figs = out / "figures"
     paths = []
     if large_rows:
-        hi, lo = large_rows[0], large_rows[-1]
-        picks = [(f"N={hi['n']}, P = {hi['pressure_target']:g}",
-                  task_dir(large_root, hi["pressure_target"], 0)),
-                 (f"N={lo['n']}, P = {lo['pressure_target']:g}",
-                  task_dir(large_root, lo["pressure_target"], 0))]
+        ends = [large_rows[0]] + ([large_rows[-1]] if len(large_rows) > 1 else [])
+        picks = [(f"N={r['n']}, P = {r['pressure_target']:g}",
+                  task_dir(large_root, r["pressure_target"], 0)) for r in ends]
         fig_source = "large"
     else:
         rows = live["rows"]
+        ends = [rows[0]] + ([rows[-1]] if len(rows) > 1 else [])
         picks = [(f"N={r['n']}, P = {r['pressure_target']:g}",
-                  task_dir(out / "live", r["pressure_target"], 0)) for r in (rows[0], rows[-1])]
+                  task_dir(out / "live", r["pressure_target"], 0)) for r in ends]
         fig_source = "live (no shipped large run found)"
     if sweep and sweep.get("rows"):
         kappa_rows, kappa_source = sweep["rows"], "shipped measured sweep"
