@@ -214,7 +214,8 @@ def fig5_sketch(rows, trans, path):
         a1.text(0.5, 0.5, "no screened phase measured", transform=a1.transAxes, ha="center")
     a1.set_xlabel("P")
     a1.set_ylabel("length")
-    a1.legend(fontsize=7)
+    if a1.get_legend_handles_labels()[0]:
+        a1.legend(fontsize=7)
     a2.plot(np.log(1 / p), y, "o", color="k", label="measured")
     a2.set_xlabel("ln(1/P)")
     a2.set_ylabel("κ")
