@@ -122,15 +122,6 @@ class RadialProfile:
     d_theta_err: np.ndarray
     count: np.ndarray
 
-    def select(self, r_min=-np.inf, r_max=np.inf):
-        """The bins lying entirely within [r_min, r_max]."""
-        keep = (self.edges[:-1] >= r_min - 1e-12) & (self.edges[1:] <= r_max + 1e-12)
-        idx = np.nonzero(keep)[0]
-        edges = self.edges[idx[0]:idx[-1] + 2] if idx.size else self.edges[:1]
-        return RadialProfile(edges, *(getattr(self, k)[keep] for k in
-                                      ("r", "d_r", "d_r_err", "d_theta", "d_theta_err",
-                                       "count")))
-
 
 def bin_edges(r_in, r_out, bins=None, width=None):
     """Equal-width radial bin edges on [r_in, r_out], by count or by width [length]."""

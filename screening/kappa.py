@@ -114,15 +114,6 @@ class ModelFit:
     def chi2_dof(self):
         return self.chi2 / self.dof if self.dof > 0 else math.nan
 
-    def predict(self, r, r_in, r_out):
-        """The fitted d_r at radii r (continuum, not bin-averaged) [length]."""
-        r = np.asarray(r, dtype=float)
-        if self.model == "elastic_compliant":
-            A, B = self.coefficients
-            return A * r + B / r
-        return RadialSolution(r_in, r_out, self.amplitude, self.kappa2,
-                              on_resonance="nan").displacement(r)
-
 
 class _Bins:
     """Bin-averaging operator: model values at Gauss nodes → area-weighted bin means."""
