@@ -456,7 +456,8 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
     r_in : float
         Radius where d0 is imposed (for an inflation run: r_c + mean disk radius).
     r_out : float
-        Wall radius [length].
+        Radius where d = 0 [length] (for an inflation run: wall radius − mean disk
+        radius, the layer of centres touching the wall).
     d0 : float
         Imposed radial displacement at r_in [length].
     options : KappaOptions
@@ -468,8 +469,9 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
     -------
     dict
         JSON-able result (see the ``screening kappa`` contract): ``model``, ``kappa``,
-        ``kappa2``, ``kappa_err``, ``fit``, ``dipole``, plus ``profile``,
-        ``rotation_removed``, ``range_scan`` and the settings.
+        ``kappa2``, ``kappa_err``, ``fit``, ``dipole``, ``fe_residual``, plus
+        ``combined``, ``profile``, ``rotation_removed``, ``range_scan``, ``fe_check`` and
+        the settings.
     """
     o = options or KappaOptions()
     r_in, r_out = require_finite("r_in", r_in), require_finite("r_out", r_out)
