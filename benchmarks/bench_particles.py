@@ -29,7 +29,6 @@ from pathlib import Path
 
 import numpy as np
 
-from screening import contacts as C
 from screening import lammps_input as li
 from screening.packing import (R_LARGE, R_SMALL, PackParams, Relaxer, load_packing, pack, relax)
 from screening.provenance import versions, write_json, write_text

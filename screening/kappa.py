@@ -64,7 +64,7 @@ because those are the material points whose displacement is the imposed
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize, stats

@@ -36,9 +36,8 @@ import io
 import json
 import math
 import os
-import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -291,11 +290,9 @@ def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
     _check_folder(root, spec)
     system = spec.system()
     tasks = spec.tasks()
-    todo = [t for t in tasks if not (task_dir(root, *t) / "result.json").exists()]
-    if max_tasks is not None:
-        todo = todo[:max_tasks]
-    total, done0 = len(tasks), len(tasks) - len([t for t in tasks if not (task_dir(root, *t) /
-                                                                          "result.json").exists()])
+    pending = [t for t in tasks if not (task_dir(root, *t) / "result.json").exists()]
+    total, done0 = len(tasks), len(tasks) - len(pending)
+    todo = pending if max_tasks is None else pending[:max_tasks]
     omp = omp_threads or max(1, (os.cpu_count() or 1) // workers)
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()

@@ -3,8 +3,6 @@
 import importlib.util
 from pathlib import Path
 
-import pytest
-
 
 def test_pack_and_inflate_example(tmp_path):
     path = Path(__file__).resolve().parents[1] / "examples" / "pack_and_inflate.py"

@@ -9,7 +9,7 @@ import pytest
 
 from screening.cli import main
 from screening.errors import ParameterError
-from screening.sweep import SweepSpec, collect, run_sweep, task_dir
+from screening.sweep import SweepSpec, run_sweep, task_dir
 from screening.transition import step_fit, transition
 
 DATA = Path(__file__).parent / "data" / "tiny_sweep"

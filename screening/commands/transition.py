@@ -12,7 +12,6 @@ def add_arguments(parser):
 
 
 def run(args) -> dict:
-    import json
     from pathlib import Path
 
     from ..errors import ParameterError
