@@ -87,6 +87,15 @@ def _load_task(task_folder):
     return k, m
 
 
+def _fitted(k):
+    """The fitted κ model of a ``kappa.json`` result as a closed-form solution."""
+    from .theory import RadialSolution
+
+    fit = k["fit"]
+    return RadialSolution(k["r_in"], k["r_out"], fit["amplitude"][fit["kappa_model"]],
+                          fit["kappa2"], on_resonance="nan")
+
+
 def fig1_maps(tasks, path):
     """|d| maps (coarse-grained) of the given tasks, e.g. highest and lowest pressure.
 
@@ -124,9 +133,8 @@ def fig2_profiles(tasks, path):
         ax.plot(rr, RadialSolution(r_in, r_out, amp["elastic"], 0.0).displacement(rr),
                 label=f"Eq. 1 (χ²/dof {fit['chi2_dof']['elastic']:.3g})")
         km = fit["kappa_model"]
-        sol = RadialSolution(r_in, r_out, amp[km], fit["kappa2"], on_resonance="nan")
         name = "Eq. 2" if fit["kappa2"] > 0 else "κ² < 0"
-        ax.plot(rr, sol.displacement(rr), "--",
+        ax.plot(rr, _fitted(k).displacement(rr), "--",
                 label=f"{name}, κ² = {fit['kappa2']:.3g} (χ²/dof {fit['chi2_dof'][km]:.3g})")
         ax.axhline(0, color="0.7", lw=0.8)
         ax.set_xlabel("r")
@@ -164,8 +172,6 @@ def fig3_kappa(rows, trans, path):
 def fig4_dipole(folder, path):
     """Window-averaged dipole flux ∮∇(∇·d)·n dl against r: data and the analytic curve
     −κ² ∮d·n dl of the fitted profile."""
-    from .theory import RadialSolution
-
     plt = _pyplot()
     k, _ = _load_task(folder)
     dip, fit = k["dipole"], k["fit"]
@@ -179,10 +185,7 @@ def fig4_dipole(folder, path):
                 label="coarse-grained particles (window average, bootstrap 1σ)")
     rr = np.linspace(c.min() - half[0], c.max() + half[-1], 300)
     rr = rr[(rr >= k["r_in"]) & (rr <= k["r_out"])]
-    km = fit["kappa_model"]
-    sol = RadialSolution(k["r_in"], k["r_out"], fit["amplitude"][km], fit["kappa2"],
-                         on_resonance="nan")
-    ax.plot(rr, sol.dipole_flux(rr), label=f"analytic, fitted κ² = {fit['kappa2']:.3g}")
+    ax.plot(rr, _fitted(k).dipole_flux(rr), label=f"analytic, fitted κ² = {fit['kappa2']:.3g}")
     ax.axhline(0, color="0.7", lw=0.8)
     ax.set_xlabel("r")
     ax.set_ylabel("∮ ∇(∇·d)·n dl")
