@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import contacts as _contacts
+from .coarse import remove_rigid_rotation
 from .errors import ParameterError, require_positive
 from .lammps_input import D_MEAN
 from .packing import (PACKING_FILE, RUN_FILE, PackParams, Relaxer, _progress,
@@ -62,10 +63,10 @@ class InflateParams:
 
 
 def rigid_rotation(x_before, x_after) -> float:
-    """Least-squares angle (radians) of a rigid rotation about the origin in the
-    displacement ``x_after − x_before`` (small-angle: Σ x × d / Σ |x|²)."""
-    d = x_after - x_before
-    return float(np.sum(x_before[:, 0] * d[:, 1] - x_before[:, 1] * d[:, 0]) / np.sum(x_before ** 2))
+    """Least-squares angle (radians) of the rigid rotation about the origin that best
+    maps ``x_before`` onto ``x_after`` (exact 2D Procrustes, the same estimator as
+    :func:`screening.coarse.remove_rigid_rotation`)."""
+    return remove_rigid_rotation(x_before, x_after)[1]
 
 
 def _relax_cascade(rx, force_tol, p_est, label, progress):
@@ -193,8 +194,7 @@ def displacement(folder, remove_rotation: bool = True):
         Displacements (length units).
     """
     z = load_inflation(folder)
-    x, d = z["x_before"], z["x_after"] - z["x_before"]
+    x = z["x_before"]
     if remove_rotation:
-        theta = rigid_rotation(z["x_before"], z["x_after"])
-        d = d - theta * np.column_stack([-x[:, 1], x[:, 0]])
-    return x, d
+        return x, remove_rigid_rotation(x, z["x_after"])[0]
+    return x, z["x_after"] - x

@@ -63,7 +63,7 @@ def test_rigid_rotation_recovers_angle():
     x = rng.normal(size=(500, 2)) * 10
     t = 1e-4
     rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
-    assert rigid_rotation(x, x @ rot.T) == pytest.approx(t, rel=1e-3)
+    assert rigid_rotation(x, x @ rot.T) == pytest.approx(t, rel=1e-9)
 
 
 # ----------------------------------------------------------------- pure input rendering
