@@ -187,11 +187,22 @@ def analyse(data, folder, bootstrap=200, fe_check=True, seed=0, extra=None):
     return {**k, **(extra or {})}
 
 
+def _file_log(path):
+    """A progress callback appending time-stamped lines to ``path`` — a task runs for
+    up to hours, and its worker has no terminal: ``tail -f`` this file to follow it."""
+    def log(msg):
+        with open(path, "a") as f:
+            f.write(f"{time.strftime('%Y-%m-%d %H:%M:%S')} {msg}\n")
+    return log
+
+
 def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_threads: int = 1,
              log=None) -> dict:
     """Pack, inflate and estimate κ for one (pressure, sample); returns the table row.
 
-    Idempotent: a task whose ``result.json`` exists is returned as it is.
+    Idempotent: a task whose ``result.json`` exists is returned as it is.  ``log`` is
+    the progress callback of the packing and inflation; by default their lines go to
+    ``tasks/P<pressure>_s<sample>/progress.log``.
     """
     from .inflation import InflateParams, inflate
     from .kappa import load_inflation
@@ -208,9 +219,9 @@ def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_thread
               omp_threads=omp_threads)
     if spec_sys.get("method"):
         kw["method"] = spec_sys["method"]
-    quiet = log or (lambda msg: None)
-    ps = pack(PackParams(**kw), folder, progress=quiet)
-    inflate(folder, InflateParams(by=spec_sys["by"]), progress=quiet)
+    log = log or _file_log(folder / "progress.log")
+    ps = pack(PackParams(**kw), folder, progress=log)
+    inflate(folder, InflateParams(by=spec_sys["by"]), progress=log)
     k = analyse(load_inflation(folder), folder, spec_sys["bootstrap"], spec_sys["fe_check"],
                 seed, {"pressure_target": pressure, "sample": sample, "seed": seed})
     row = table_row(spec_sys["n"], pressure, sample, seed, ps, k)
@@ -307,7 +318,8 @@ def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
         say(f"[sweep] {done0 + finished}/{total} tasks done (P={p:g}, sample {s}: "
             f"{row['model']}, kappa={row['kappa']}) elapsed {el:.0f} s, estimate {eta:.0f} s left")
 
-    say(f"[sweep] {done0}/{total} tasks already done, {len(todo)} to run")
+    say(f"[sweep] {done0}/{total} tasks already done, {len(todo)} to run "
+        f"(each task logs its progress to {root / 'tasks'}/P*_s*/progress.log)")
     ex = _executor(executor, workers, scheduler)
     if ex is None:
         for p, s in todo:

@@ -39,6 +39,8 @@ def test_tiny_sweep_end_to_end(uninterrupted):
     assert len(csv) == 3 and csv[0].startswith("pressure_target,sample,seed")
     assert json.loads((out / "results.json").read_text())["rows"] == json.loads(
         json.dumps(rows))
+    log = (task_dir(out, 2.0, 0) / "progress.log").read_text().splitlines()
+    assert any("[pack" in line for line in log) and any("[inflate" in line for line in log)
 
 
 def test_resume_skips_finished_tasks_and_matches_uninterrupted(uninterrupted, tmp_path):
