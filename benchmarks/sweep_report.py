@@ -1,0 +1,123 @@
+"""Report of a measured sweep: the table, P_c, the five figures, costs, and the paper.
+
+Reads only the small result files of a sweep folder (``result.json``, ``kappa.json``,
+``map.npz``, ``packing.json``, ``inflation.json``), so it runs on a fresh checkout.
+Writes ``DIR/results.csv``/``results.json`` (via :func:`screening.sweep.collect`),
+``DIR/figures/fig1..5.{png,pdf}``, ``DIR/transition.json`` and ``DIR/report.md``.
+
+For the comparison with the paper, each pressure's fitted κ² (Eq. 2 fit with its
+sector-bootstrap error) is set against the paper's κ = 0.023 (κ² = 5.29e-4) and against
+0: ``z_paper = (κ²_fit − 0.023²)/err`` and ``z_zero = κ²_fit/err``.
+
+Run: ``python benchmarks/sweep_report.py benchmarks/results/sweep_N45000``.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+from screening.figures import sweep_figures
+from screening.provenance import machine, versions, write_json, write_text
+from screening.sweep import collect, task_dir
+from screening.transition import transition
+
+PAPER = {"n": 80000, "r_out": 172.0, "p_c": 3.5, "p_c_err": 0.3, "kappa": 0.023,
+         "kappa_pressure": 0.394, "elastic_pressure": 29.35}
+
+
+def _json(path):
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def _costs(folder):
+    pk, inf = _json(folder / "packing.json"), _json(folder / "inflation.json")
+    return {"pack_evals": pk.get("force_evaluations"), "pack_s": pk.get("wall_time_s"),
+            "inflate_evals": inf.get("force_evaluations"), "inflate_s": inf.get("wall_time_s"),
+            "pressure_after": inf.get("pressure_after"),
+            "loadavg": inf.get("loadavg") or pk.get("loadavg")}
+
+
+def _fmt(v, spec=".3g"):
+    return "—" if v is None else format(v, spec)
+
+
+def report(sweep_dir):
+    root = Path(sweep_dir)
+    table = collect(root)
+    rows = table["rows"]
+    if not rows:
+        raise SystemExit(f"{root}: no finished task")
+    trans = transition(rows) if len({r["pressure_target"] for r in rows}) > 1 else None
+    figures = [str(p) for p in sweep_figures(root)] if trans else []
+    k2p = PAPER["kappa"] ** 2
+    lines = []
+    for r in rows:
+        c = _costs(task_dir(root, r["pressure_target"], r["sample"]))
+        err = r["kappa2_fit_err"]
+        lines.append({**{k: r[k] for k in ("pressure_target", "sample", "pressure", "phi", "z",
+                                           "model", "kappa", "kappa2_fit", "kappa2_fit_err",
+                                           "kappa2_dipole", "kappa2_dipole_err",
+                                           "chi2_dof_elastic", "chi2_dof_elastic_compliant",
+                                           "chi2_dof_screened")},
+                      "z_zero": r["kappa2_fit"] / err if err else None,
+                      "z_paper": (r["kappa2_fit"] - k2p) / err if err else None, **c})
+    n = rows[0]["n"]
+    sweep = table["sweep"]
+    out = {"sweep": sweep, "rows": lines, "transition": trans, "paper": PAPER,
+           "figures": figures, "machine": machine(), "versions": versions()}
+    write_json(root / "transition.json", trans or {})
+    write_json(root / "report.json", out)
+
+    pressures = " ".join(f"{p:g}" for p in sweep.get("pressures", []))
+    done = sorted({r["pressure_target"] for r in rows}, reverse=True)
+    missing = [p for p in sweep.get("pressures", []) if p not in done]
+    md = [f"# Measured sweep, N = {n}", "",
+          f"Machine: {out['machine'].get('cpu')}, {out['machine'].get('cores')} cores.  "
+          f"Versions: " + ", ".join(f"{k} {v}" for k, v in out["versions"].items()) + ".", "",
+          "Commands (resumable; rerun to continue; two processes on disjoint pressure "
+          "lists share the folder):", "", "```",
+          f"screening sweep --n {n} --pressures {pressures} --samples "
+          f"{sweep.get('samples', 1)} --seed {sweep['system']['seed']} --out {root} "
+          "--omp-threads 1",
+          f"python benchmarks/sweep_report.py {root}", "```", "",
+          f"Finished pressures: {', '.join(f'{p:g}' for p in done)}"
+          + (f"; still to run: {', '.join(f'{p:g}' for p in missing)}." if missing else "."),
+          "",
+          "| P target | P virial | φ | Z | verdict | κ²_fit ± err | κ²_dipole ± err | "
+          "χ²/dof Eq.1 / Ar+B/r / Eq.2 | κ²_fit vs 0, vs 0.023² [σ] | "
+          "pack evals, s | inflate evals, s | P after inflation |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for l in lines:
+        md.append(
+            f"| {l['pressure_target']:g} | {l['pressure']:.4g} | {l['phi']:.4f} | {l['z']:.3f} | "
+            f"{l['model']} | {l['kappa2_fit']:.2e} ± {l['kappa2_fit_err']:.1e} | "
+            f"{l['kappa2_dipole']:.2e} ± {l['kappa2_dipole_err']:.1e} | "
+            f"{_fmt(l['chi2_dof_elastic'])} / {_fmt(l['chi2_dof_elastic_compliant'])} / "
+            f"{_fmt(l['chi2_dof_screened'])} | {_fmt(l['z_zero'], '+.1f')}, "
+            f"{_fmt(l['z_paper'], '+.1f')} | {_fmt(l['pack_evals'], 'd')}, "
+            f"{_fmt(l['pack_s'], '.0f')} | {_fmt(l['inflate_evals'], 'd')}, "
+            f"{_fmt(l['inflate_s'], '.0f')} | {_fmt(l['pressure_after'], '.3g')} |")
+    total = sum((l["pack_s"] or 0) + (l["inflate_s"] or 0) for l in lines)
+    md += ["", f"Particle time of the finished tasks: {total / 3600:.1f} core-hours "
+               f"(one LAMMPS rank per task, two tasks at a time, load ~2–5).", ""]
+    if trans:
+        pc = trans["p_c"]
+        md += ["## Transition", "",
+               (f"P_c = {pc:.3g}, 68 % interval [{trans['p_c_low']:.3g}, "
+                f"{trans['p_c_high']:.3g}] ({trans['method']}); κ of the anomalous phase "
+                f"{trans['kappa_anomalous']:.3g}" if pc is not None else
+                "No step within the sampled pressures: no pressure was judged screened "
+                "(`p_c` null)."), "",
+               f"Paper (N = {PAPER['n']}, r_out = {PAPER['r_out']:g}): P_c = "
+               f"{PAPER['p_c']} ± {PAPER['p_c_err']}, κ = {PAPER['kappa']} at P = "
+               f"{PAPER['kappa_pressure']}.", ""]
+    if figures:
+        md += ["## Figures", ""] + [f"![]({Path(p).relative_to(root)})" for p in figures
+                                    if p.endswith(".png")] + [""]
+    write_text(root / "report.md", "\n".join(md))
+    print("\n".join(md))
+    return out
+
+
+if __name__ == "__main__":
+    report(sys.argv[1] if len(sys.argv) > 1 else "benchmarks/results/sweep_N45000")
