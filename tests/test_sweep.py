@@ -105,6 +105,26 @@ def test_transition_and_figures_cli_on_stored_tiny_result(tmp_path, capsys):
     assert {Path(f).name for f in figs} >= {"fig1_maps.png", "fig3_kappa.pdf", "fig5_sketch.png"}
 
 
+def test_sweep_report_on_stored_tiny_result(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "sweep_report", Path(__file__).parents[1] / "benchmarks" / "sweep_report.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    root = tmp_path / "tiny"
+    shutil.copytree(DATA, root)
+    out = mod.report(root)
+    rows = json.loads((DATA / "results.json").read_text())["rows"]
+    assert [r["pressure_target"] for r in out["rows"]] == [r["pressure_target"] for r in rows]
+    for got, r in zip(out["rows"], rows):
+        assert got["z_zero"] == pytest.approx(r["kappa2_fit"] / r["kappa2_fit_err"])
+        assert got["z_paper"] == pytest.approx((r["kappa2_fit"] - 0.023**2) / r["kappa2_fit_err"])
+    md = (root / "report.md").read_text()
+    assert md.count("\n| 20 |") == 1 and md.count("\n| 2 |") == 1
+    assert (root / "figures" / "fig3_kappa.png").stat().st_size > 5000
+
+
 @pytest.mark.parametrize("argv,needle", [
     (["sweep", "--n", "300", "--out", "x"], "--pressures/--pressure-range"),
     (["sweep", "--n", "300", "--pressures", "-1", "2", "--out", "x"], "--pressures"),
