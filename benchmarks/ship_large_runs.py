@@ -27,6 +27,7 @@ def main(sweep_dir):
         raise SystemExit(f"{root}: no finished task with its inflation.npz")
     picks = {id(r): r for r in (max(rows, key=lambda r: r["pressure_target"]),
                                 min(rows, key=lambda r: r["pressure_target"]))}.values()
+    keep = set()
     for r in picks:
         folder = task_dir(root, r["pressure_target"], r["sample"])
         d = load_inflation(folder)
@@ -40,6 +41,12 @@ def main(sweep_dir):
                   provenance=np.array(to_json({"source": str(folder), "row": r,
                                                "versions": versions()})))
         print(f"wrote {name} ({name.stat().st_size / 1e6:.2f} MB)")
+        keep.add(name)
+    # the demo analyses every shipped run: drop those no longer at either end
+    for old in DATA.glob(f"large_N{rows[0]['n']}_P*.npz"):
+        if old not in keep:
+            old.unlink()
+            print(f"removed {old}")
     table = json.loads((root / "results.json").read_text())
     target = DATA / f"sweep_N{rows[0]['n']}.json"
     write_json(target, table)
