@@ -9,6 +9,10 @@ packing's method; the wall stays fixed.  The displacement of disk ``i`` is
 A frictionless packing in a circular frictionless wall has a rigid-rotation zero mode
 (field notes).  ``x_after`` is stored as relaxed, unmodified; the best-fit rigid
 rotation angle is reported (``rigid_rotation``) so that analyses can remove it.
+
+An inflation at low pressure takes up to hours: every relaxed stage is saved to
+``inflation_state.npz`` (atomically), and calling :func:`inflate` again resumes after
+the last saved stage.
 """
 
 from __future__ import annotations
@@ -30,6 +34,8 @@ from .packing import (PACKING_FILE, RUN_FILE, PackParams, Relaxer, _progress,
 from .provenance import to_json, versions, write_json, write_npz
 
 INFLATION_FILE, INFLATION_SUMMARY = "inflation.npz", "inflation.json"
+# the last relaxed stage of an unfinished inflation
+INFLATION_STATE = "inflation_state.npz"
 
 
 @dataclass(frozen=True)
@@ -96,10 +102,29 @@ def _relax_cascade(rx, force_tol, p_est, label, progress):
 
 
 def inflate(folder, params: InflateParams = InflateParams(), force: bool = False,
-            progress=_progress) -> dict:
+            progress=_progress, max_stages: int | None = None) -> dict:
     """Inflate the central disk of the packing in ``folder``; writes ``inflation.npz``.
 
-    Returns the JSON summary (also ``folder/inflation.json``).
+    Each relaxed stage is saved (``inflation_state.npz``, atomically), so a killed
+    inflation resumes after its last finished stage when called again.
+
+    Parameters
+    ----------
+    folder : path
+        A finished packing folder.
+    params : InflateParams
+    force : bool
+        Replace a finished or unfinished inflation with other parameters.
+    progress : callable or None
+        ``progress(message)`` for periodic log lines.
+    max_stages : int, optional
+        Stop after this many stages in this call (the state is kept for a later call);
+        then returns ``{"finished": False, "stages_done": k, "dir": ...}``.
+
+    Returns
+    -------
+    dict
+        The JSON summary (also ``folder/inflation.json``).
     """
     ip = params.validated()
     folder = Path(folder)
@@ -123,27 +148,46 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
     x0, radius = d["x"], d["radius"]
     r_c0, r_out = float(d["r_c"]), float(d["r_out"])
     s0 = _contacts.summary(x0, radius, r_out, r_c0, pp.kn, pp.kn_wall)
-    rx = Relaxer(pp.method_spec, d["ids"], d["types"], radius, x0, r_out, r_c0, pp.kn, pp.kn_wall,
-                 pp.omp_threads, workdir=folder, progress=progress)
+    p_est = max(s0["pressure"], s0["pressure_centre"])
+    k0, x_start, evals0, iters0, wall0 = 0, x0, 0, 0, 0.0
+    state = folder / INFLATION_STATE
+    if state.exists() and not force:
+        with np.load(state) as z:
+            if json.loads(str(z["identity"])) != ident:
+                raise ParameterError("DIR", f"{folder} holds an unfinished inflation with different "
+                                     f"parameters ({z['identity']}); pass --force to restart it")
+            k0, x_start = int(z["stage"]), z["x"]
+            evals0, iters0, wall0 = int(z["force_evaluations"]), int(z["iterations"]), float(z["wall_time_s"])
+            p_est = float(z["p_est"])
+    r_c_start = r_c0 * (1.0 + ip.by * k0 / ip.stages)
+    rx = Relaxer(pp.method_spec, d["ids"], d["types"], radius, x_start, r_out, r_c_start, pp.kn,
+                 pp.kn_wall, pp.omp_threads, workdir=folder, progress=progress)
     root = rx.rank == 0
     if not root:
         progress = None
         rx.boundary.progress = None
+    if k0 and progress:
+        progress(f"[inflate] resuming {folder} after {k0} of {ip.stages} stages")
     t0 = time.perf_counter()
     try:
-        p_est = max(s0["pressure"], s0["pressure_centre"])
-        for k in range(1, ip.stages + 1):
+        for k in range(k0 + 1, ip.stages + 1):
             r_c = r_c0 * (1.0 + ip.by * k / ip.stages)
             rx.set_r_c(r_c)
             s = _relax_cascade(rx, force_tol, p_est, f"inflate stage {k}/{ip.stages} r_c={r_c:.5g}", progress)
             if not s["converged"]:
                 raise ParameterError("force_tol", f"inflation stage {k} did not reach {force_tol:g}")
             p_est = max(s["pressure"], s["pressure_centre"])
-        x1, _ = rx.gather()
-        evals, iters = rx.force_evaluations, rx.iterations
+            x1, _ = rx.gather()
+            evals, iters = evals0 + rx.force_evaluations, iters0 + rx.iterations
+            if root and k < ip.stages:
+                write_npz(state, x=x1, stage=k, identity=np.array(json.dumps(ident)), p_est=p_est,
+                          force_evaluations=evals, iterations=iters,
+                          wall_time_s=wall0 + time.perf_counter() - t0)
+            if max_stages is not None and k - k0 >= max_stages and k < ip.stages:
+                return {"finished": False, "stages_done": k, "dir": str(folder)}
     finally:
         rx.close()
-    wall = time.perf_counter() - t0
+    wall = wall0 + time.perf_counter() - t0
     r_c1 = r_c0 * (1.0 + ip.by)
     s1 = _contacts.summary(x1, radius, r_out, r_c1, pp.kn, pp.kn_wall)
     theta = rigid_rotation(x0, x1)
@@ -164,6 +208,7 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
               pressure_before=s0["pressure"], pressure_after=s1["pressure"], fmax=s1["fmax"],
               rigid_rotation=theta, seed=pp.seed, provenance=np.array(to_json(meta)))
     write_json(folder / INFLATION_SUMMARY, {**result, **meta})
+    state.unlink(missing_ok=True)
     return {**result, "reused": False}
 
 

@@ -271,6 +271,34 @@ def test_inflation_moves_touching_disks_by_d0(packed):
     assert inflate(out, InflateParams(by=0.25, stages=3), progress=None)["reused"] is True
 
 
+def test_killed_inflation_resumes_after_its_last_stage(packed, tmp_path):
+    import shutil
+
+    src, _ = packed
+    a, b = tmp_path / "a", tmp_path / "b"
+    for dst in (a, b):
+        dst.mkdir()
+        for name in ("run.json", "packing.npz", "packing.json"):
+            shutil.copy(src / name, dst / name)
+    params = InflateParams(by=0.25, stages=3)
+    whole = inflate(a, params, progress=None)
+    part = inflate(b, params, progress=None, max_stages=1)
+    assert part == {"finished": False, "stages_done": 1, "dir": str(b)}
+    assert (b / "inflation_state.npz").exists() and not (b / "inflation.npz").exists()
+    with pytest.raises(ParameterError, match="unfinished inflation with different"):
+        inflate(b, InflateParams(by=0.25, stages=4), progress=None)
+    msgs = []
+    res = inflate(b, params, progress=msgs.append)
+    assert any("resuming" in m and "after 1 of 3 stages" in m for m in msgs)
+    assert not any("stage 1/3" in m for m in msgs) and any("stage 3/3" in m for m in msgs)
+    assert not (b / "inflation_state.npz").exists() and res["fmax"] < 1e-6
+    xa, xb = load_inflation(a)["x_after"], load_inflation(b)["x_after"]
+    # the same relaxed state: the saved stage is exact (float64)
+    assert np.abs(xa - xb).max() < 1e-7  # 1.1e-9 measured
+    # the resumed run counts the evaluations of all its stages, not only this call's
+    assert res["force_evaluations"] == pytest.approx(whole["force_evaluations"], rel=0.1)
+
+
 def test_displacement_with_rotation_removed(tmp_path):
     from screening.inflation import displacement
     from screening.provenance import write_npz
