@@ -146,7 +146,8 @@ def summary_text(s):
         k = "-" if r["kappa"] is None else f"{r['kappa']:.4g}"
         return (f"  N={r['n']:>6} P={r['pressure_target']:<7g} (virial {r['pressure']:.4g}, "
                 f"phi {r['phi']:.4f}): {r['model']:<17} kappa={k:<8} "
-                f"kappa2 fit {r['kappa2_fit']:.3g}, dipole {r['kappa2_dipole']:.3g}; "
+                f"kappa2 fit {r['kappa2_fit']:.3g} ± {r['kappa2_fit_err']:.2g}, dipole "
+                f"{r['kappa2_dipole']:.3g} ± {r['kappa2_dipole_err']:.2g}; "
                 f"chi2/dof Eq.1 {r['chi2_dof_elastic']:.3g}, screened "
                 f"{r['chi2_dof_screened']:.3g}, localised {r['chi2_dof_localised']:.3g}")
 

@@ -24,3 +24,5 @@ def test_demo_end_to_end(tmp_path, capsys):
         ["maps", "profiles", "kappa", "dipole", "sketch"], start=1) for e in ("png", "pdf")}
     text = (out / "summary.txt").read_text()
     assert "live (computed now" in text and "large (shipped" in text
+    # every κ² is shown with its error bar
+    assert text.count("±") == 2 * (len(s["live"]["rows"]) + len(s["large"]["rows"]))
