@@ -500,10 +500,10 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
 
     fitter = ProfileFitter(edges, r_in, r_out)
 
-    def run_fit(p):
+    def run_fit(p, f=fitter):
         # A bin with identical values (exact synthetic data) has zero scatter: floor it.
         err = np.maximum(p.d_r_err, 1e-12 * max(np.max(np.abs(p.d_r)), 1e-300))
-        return fitter.fit(p.d_r, err, d0_fit)
+        return f.fit(p.d_r, err, d0_fit)
 
     fits = run_fit(prof)
     fprof = coarse.profile_from_sums(fine, *fsums)
@@ -511,12 +511,13 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
     _, dip_local = sliding.kappa2(fprof.d_r)
     dip_N, dip_P = sliding.fluxes(fprof.d_r)
 
-    # Bootstrap over angular sectors.
+    # Bootstrap over angular sectors (the same draws serve the range scan below).
     rng = np.random.default_rng(o.seed)
+    draws = [np.bincount(rng.integers(0, o.sectors, o.sectors), minlength=o.sectors)
+             for _ in range(o.bootstrap)]
     boot_fit = {m: [] for m in ("screened", "localised")}
     boot_choice, boot_dip, boot_slide = [], [], []
-    for i in range(o.bootstrap):
-        wts = np.bincount(rng.integers(0, o.sectors, o.sectors), minlength=o.sectors)
+    for i, wts in enumerate(draws):
         if o.method in ("both", "fit"):
             bp = coarse.profile_from_sums(edges, *sums, weights=wts)
             if np.all(np.isfinite(bp.d_r)):  # every bin still populated
@@ -606,9 +607,22 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
         if lo >= r_max - 4 * (r_max - r_min) / bins:
             continue
         e2 = coarse.bin_edges(lo, r_max, bins=max(4, int(round(bins * (r_max - lo) / (r_max - r_min)))))
-        p2 = coarse.profile_from_sums(e2, *coarse.sector_sums(r, theta, (d_r, d_t), e2, 1))
-        f2 = ProfileFitter(e2, r_in, r_out).fit(p2.d_r, p2.d_r_err, d0_fit)
-        m2, s2, _ = select_model(f2, o.alpha)
+        sums2 = coarse.sector_sums(r, theta, (d_r, d_t), e2, o.sectors)
+        fitter2 = ProfileFitter(e2, r_in, r_out)
+        p2 = coarse.profile_from_sums(e2, *sums2)
+        f2 = run_fit(p2, fitter2)
+        err2 = None
+        if family_err is not None:
+            # the verdict rule of the full range, bootstrap condition included
+            b2 = {m: [] for m in ("screened", "localised")}
+            for wts in draws:
+                bp = coarse.profile_from_sums(e2, *sums2, weights=wts)
+                if np.all(np.isfinite(bp.d_r)):
+                    bf = run_fit(bp, fitter2)
+                    for m in b2:
+                        b2[m].append(bf[m].kappa2)
+            err2 = {m: _signed_err(v) for m, v in b2.items()}
+        m2, s2, _ = select_model(f2, o.alpha, err2)
         scan.append({"r_min": lo, "model": m2, "score": s2,
                      "kappa2": f2[m2].kappa2 if m2 in ("screened", "localised") else 0.0,
                      "chi2_dof": {m: f.chi2_dof for m, f in f2.items()}})

@@ -193,3 +193,22 @@ def test_correlated_noise_does_not_fake_screening():
     res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=100, fe_check=False,
                                                              exclude_layers=()))
     assert res["model"] in ("elastic", "elastic_compliant"), res["fit"]["p_values"]
+
+
+def test_range_scan_applies_the_bootstrap_condition():
+    """With sector-correlated noise the F-test alone calls screening; the verdict and
+    every range of the robustness scan also require |κ²| >= 2.58 bootstrap errors.  With
+    nothing more excluded, the scan's range is the full one: the same verdict."""
+    rng = np.random.default_rng(13)
+    x, xa = inflation(0.0, seed=13)
+    r = np.hypot(x[:, 0], x[:, 1])
+    th = np.arctan2(x[:, 1], x[:, 0])
+    sector = ((th + np.pi) / (2 * np.pi) * 16).astype(int) % 16
+    amp = 0.1 * rng.standard_normal(16)
+    bump = amp[sector] * np.sin(np.pi * (r - 5) / 167) ** 2 * (1 - (r - 5) / 167)
+    xa = xa + (bump / r)[:, None] * x
+    res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=100, fe_check=False,
+                                                             exclude_layers=(0.0, 5.0)))
+    assert res["fit"]["p_values"]["screened"] < 1e-3  # the F-test alone says screened
+    assert res["model"] == "elastic"
+    assert [s["model"] for s in res["range_scan"]] == ["elastic", "elastic"]
