@@ -35,7 +35,6 @@ import csv
 import io
 import json
 import math
-import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -274,7 +273,7 @@ def _executor(kind, workers, scheduler):
 
 
 def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
-              progress=None, max_tasks=None, omp_threads=None) -> dict:
+              progress=None, max_tasks=None, omp_threads=1) -> dict:
     """Run (or resume) a sweep into folder ``out``; returns the collected table.
 
     Parameters
@@ -284,8 +283,12 @@ def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
         Sweep folder.
     workers : int
         Local worker processes (``executor="local"``).
-    omp_threads : int, optional
-        OpenMP threads of LAMMPS in each worker; default ``cores // workers``.
+    omp_threads : int
+        OpenMP threads of LAMMPS in each worker.  Default 1: when the cores are shared
+        (other workers, other jobs) OpenMP threads spin-wait at every barrier — measured
+        6.4× slower with 2 threads than 1 at N = 20 000 on this 2-core machine under
+        load (``benchmarks/results/particles.md``).  More cores are better used by more
+        workers (independent tasks) or by MPI ranks.
     executor : {"local", "dask", "mpi"}
     scheduler : str, optional
         Dask scheduler address.
@@ -296,6 +299,8 @@ def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
     """
     if int(workers) != workers or workers < 1:
         raise ParameterError("--workers", f"must be an integer >= 1, got {workers!r}")
+    if int(omp_threads) != omp_threads or omp_threads < 1:
+        raise ParameterError("--omp-threads", f"must be an integer >= 1, got {omp_threads!r}")
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     _check_folder(root, spec)
@@ -304,7 +309,7 @@ def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
     pending = [t for t in tasks if not (task_dir(root, *t) / "result.json").exists()]
     total, done0 = len(tasks), len(tasks) - len(pending)
     todo = pending if max_tasks is None else pending[:max_tasks]
-    omp = omp_threads or max(1, (os.cpu_count() or 1) // workers)
+    omp = int(omp_threads)
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
     finished = 0

@@ -133,6 +133,8 @@ def test_sweep_report_on_stored_tiny_result(tmp_path):
     (["sweep", "--n", "300", "--pressures", "1", "--samples", "0", "--out", "x"], "--samples"),
     (["sweep", "--n", "300", "--pressure-range", "5", "1", "--out", "x"], "--pressure-range"),
     (["sweep", "--n", "300", "--pressures", "1", "--workers", "0", "--out", "x"], "--workers"),
+    (["sweep", "--n", "300", "--pressures", "1", "--omp-threads", "0", "--out", "x"],
+     "--omp-threads"),
     (["transition", "/nonexistent"], "DIR"),
     (["figures", "/nonexistent"], "DIR"),
 ])

@@ -21,8 +21,10 @@ def add_arguments(parser):
     parser.add_argument("--seed", type=int, default=0, help="seed of sample 0 (sample s: seed+s)")
     parser.add_argument("--out", required=True, help="sweep folder (resumed when rerun)")
     parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
-    parser.add_argument("--omp-threads", type=int, default=None,
-                        help="LAMMPS OpenMP threads per worker (default cores // workers)")
+    parser.add_argument("--omp-threads", type=int, default=1,
+                        help="LAMMPS OpenMP threads per worker (default 1: on shared cores "
+                             "OpenMP threads spin-wait and run many times slower; use "
+                             "--workers or mpiexec to use more cores)")
     parser.add_argument("--executor", choices=("local", "dask", "mpi"), default="local")
     parser.add_argument("--scheduler", help="Dask scheduler address (with --executor dask)")
     parser.add_argument("--method", default=None, help="relaxation method (see 'pack')")
