@@ -145,27 +145,42 @@ def fig2_profiles(tasks, path):
 
 
 def fig3_kappa(rows, trans, path):
-    """κ against ln(1/P): every sample, the per-pressure mean, and the P_c band."""
+    """κ against ln(1/P): every sample, the per-pressure mean, and the P_c band (left);
+    the signed κ² of both estimators with their bootstrap errors (right), which shows how
+    far an elastic verdict bounds κ, beside the paper's κ = 0.023."""
     from .transition import screened_kappa
 
     plt = _pyplot()
     p = np.array([r["pressure_target"] for r in rows])
+    x = np.log(1 / p)
     y = screened_kappa(rows)
     err = np.array([r["kappa_err"] if (r.get("model") == "screened" and r.get("kappa_err"))
                     else 0.0 for r in rows])
-    fig, ax = plt.subplots(figsize=(5.2, 3.8))
-    ax.errorbar(np.log(1 / p), y, yerr=err, fmt="o", ms=4, color="k", alpha=0.6,
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 3.8))
+    ax.errorbar(x, y, yerr=err, fmt="o", ms=4, color="k", alpha=0.6,
                 label="samples (κ = 0 unless screened)")
-    for lv in np.unique(p):
-        ax.plot(np.log(1 / lv), y[p == lv].mean(), "s", color="C3", ms=7, mfc="none")
+    levels = np.unique(p)
+    ax.plot(np.log(1 / levels), [y[p == lv].mean() for lv in levels], "s", color="C3", ms=7,
+            mfc="none", label="mean per pressure")
     if trans.get("p_c"):
         lo, hi = trans["p_c_low"], trans["p_c_high"]
-        ax.axvspan(np.log(1 / hi), np.log(1 / lo), color="C0", alpha=0.2,
-                   label=f"P_c = {trans['p_c']:.3g} [{lo:.3g}, {hi:.3g}]")
-        ax.axvline(np.log(1 / trans["p_c"]), color="C0")
+        for a in (ax, bx):
+            a.axvspan(np.log(1 / hi), np.log(1 / lo), color="C0", alpha=0.2,
+                      label=f"P_c = {trans['p_c']:.3g} [{lo:.3g}, {hi:.3g}]" if a is ax else None)
+            a.axvline(np.log(1 / trans["p_c"]), color="C0")
     ax.set_xlabel("ln(1/P)")
     ax.set_ylabel("κ")
     ax.legend(fontsize=7)
+    for key, dx, lab, c in (("fit", -0.04, "Eq. 2 fit", "C1"), ("dipole", 0.04, "dipole ratio", "C2")):
+        v = np.array([r.get(f"kappa2_{key}", np.nan) for r in rows], float)
+        e = np.array([r.get(f"kappa2_{key}_err", np.nan) for r in rows], float)
+        bx.errorbar(x + dx, v, yerr=e, fmt="o", ms=4, color=c, label=f"κ² {lab} ± bootstrap")
+    bx.axhline(0.0, color="0.6", lw=0.8)
+    bx.axhline(0.023**2, color="k", ls="--", lw=1, label="paper: κ = 0.023 (N = 80 000)")
+    bx.set_xlabel("ln(1/P)")
+    bx.set_ylabel("κ² (signed)")
+    bx.legend(fontsize=7)
+    fig.tight_layout()
     return save(fig, path)
 
 
