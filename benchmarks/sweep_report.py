@@ -58,7 +58,7 @@ def report(sweep_dir):
                                            "model", "kappa", "kappa2_fit", "kappa2_fit_err",
                                            "kappa2_dipole", "kappa2_dipole_err",
                                            "chi2_dof_elastic", "chi2_dof_elastic_compliant",
-                                           "chi2_dof_screened")},
+                                           "chi2_dof_screened", "chi2_dof_localised")},
                       "z_zero": r["kappa2_fit"] / err if err else None,
                       "z_paper": (r["kappa2_fit"] - k2p) / err if err else None, **c})
     n = rows[0]["n"]
@@ -84,7 +84,7 @@ def report(sweep_dir):
           + (f"; still to run: {', '.join(f'{p:g}' for p in missing)}." if missing else "."),
           "",
           "| P target | P virial | φ | Z | verdict | κ²_fit ± err | κ²_dipole ± err | "
-          "χ²/dof Eq.1 / Ar+B/r / Eq.2 | κ²_fit vs 0, vs 0.023² [σ] | "
+          "χ²/dof Eq.1 / Ar+B/r / Eq.2 / κ²<0 | κ²_fit vs 0, vs 0.023² [σ] | "
           "pack evals, s | inflate evals, s | P after inflation |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for l in lines:
@@ -93,7 +93,8 @@ def report(sweep_dir):
             f"{l['model']} | {l['kappa2_fit']:.2e} ± {l['kappa2_fit_err']:.1e} | "
             f"{l['kappa2_dipole']:.2e} ± {l['kappa2_dipole_err']:.1e} | "
             f"{_fmt(l['chi2_dof_elastic'])} / {_fmt(l['chi2_dof_elastic_compliant'])} / "
-            f"{_fmt(l['chi2_dof_screened'])} | {_fmt(l['z_zero'], '+.1f')}, "
+            f"{_fmt(l['chi2_dof_screened'])} / {_fmt(l['chi2_dof_localised'])} | "
+            f"{_fmt(l['z_zero'], '+.1f')}, "
             f"{_fmt(l['z_paper'], '+.1f')} | {_fmt(l['pack_evals'], 'd')}, "
             f"{_fmt(l['pack_s'], '.0f')} | {_fmt(l['inflate_evals'], 'd')}, "
             f"{_fmt(l['inflate_s'], '.0f')} | {_fmt(l['pressure_after'], '.3g')} |")
