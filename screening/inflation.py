@@ -127,6 +127,8 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
         The JSON summary (also ``folder/inflation.json``).
     """
     ip = params.validated()
+    if max_stages is not None and (int(max_stages) != max_stages or max_stages < 1):
+        raise ParameterError("max_stages", f"must be an integer >= 1 or None, got {max_stages!r}")
     folder = Path(folder)
     if not (folder / PACKING_FILE).exists() or not (folder / RUN_FILE).exists():
         raise ParameterError("DIR", f"{folder} holds no finished packing ({PACKING_FILE}); run "
