@@ -37,6 +37,22 @@ def _costs(folder):
             "loadavg": inf.get("loadavg") or pk.get("loadavg")}
 
 
+def _stage(root, pressure):
+    """How far an unfinished task (sample 0) got, from the files it saved."""
+    import numpy as np
+
+    folder = task_dir(root, pressure, 0)
+    if (folder / "inflation_state.npz").exists():
+        with np.load(folder / "inflation_state.npz") as z:
+            stages = json.loads(str(z["identity"]))["stages"]
+            return f"packed, inflation stage {int(z['stage'])}/{stages} saved"
+    if (folder / "packing.json").exists():
+        return "packed"
+    if (folder / "state.npz").exists():
+        return "packing, stages saved"
+    return "not started"
+
+
 def _fmt(v, spec=".3g"):
     return "—" if v is None else format(v, spec)
 
@@ -81,7 +97,8 @@ def report(sweep_dir):
           "--omp-threads 1",
           f"python benchmarks/sweep_report.py {root}", "```", "",
           f"Finished pressures: {', '.join(f'{p:g}' for p in done)}"
-          + (f"; still to run: {', '.join(f'{p:g}' for p in missing)}." if missing else "."),
+          + (f"; still to run: {', '.join(f'{p:g} ({_stage(root, p)})' for p in missing)}."
+             if missing else "."),
           "",
           "| P target | P virial | φ | Z | verdict | κ²_fit ± err | κ²_dipole ± err | "
           "χ²/dof Eq.1 / Ar+B/r / Eq.2 / κ²<0 | κ²_fit vs 0, vs 0.023² [σ] | "
