@@ -32,7 +32,9 @@ def save(fig, path):
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
     os.close(fd)
     try:
-        fig.savefig(tmp, dpi=150, bbox_inches="tight")
+        # no creation date in PDFs: the same results give the same file
+        meta = {"CreationDate": None} if path.suffix == ".pdf" else None
+        fig.savefig(tmp, dpi=150, bbox_inches="tight", metadata=meta)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
