@@ -16,6 +16,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from screening.figures import sweep_figures
 from screening.provenance import machine, versions, write_json, write_text
 from screening.sweep import collect, task_dir
@@ -39,8 +41,6 @@ def _costs(folder):
 
 def _stage(root, pressure):
     """How far an unfinished task (sample 0) got, from the files it saved."""
-    import numpy as np
-
     folder = task_dir(root, pressure, 0)
     if (folder / "inflation_state.npz").exists():
         with np.load(folder / "inflation_state.npz") as z:
