@@ -178,18 +178,27 @@ def test_fe_cross_check_prefers_the_true_model():
     assert fe["elastic"] == pytest.approx(fe["screened"], rel=0.2)
 
 
+def sector_noise_inflation(seed, amplitude, taper):
+    """Elastic data plus sector-correlated noise: each of 16 angular sectors is offset by
+    a smooth random radial field ``amplitude·N(0,1)·sin²(π(r−5)/167)``, times
+    ``1 − (r−5)/167`` when ``taper``."""
+    rng = np.random.default_rng(seed)
+    x, xa = inflation(0.0, seed=seed)
+    r = np.hypot(x[:, 0], x[:, 1])
+    th = np.arctan2(x[:, 1], x[:, 0])
+    sector = ((th + np.pi) / (2 * np.pi) * 16).astype(int) % 16
+    amp = amplitude * rng.standard_normal(16)
+    bump = amp[sector] * np.sin(np.pi * (r - 5) / 167) ** 2
+    if taper:
+        bump = bump * (1 - (r - 5) / 167)
+    return x, xa + (bump / r)[:, None] * x
+
+
 def test_correlated_noise_does_not_fake_screening():
     """Sector-correlated noise: each angular sector's profile is offset by a smooth
     random elastic-like field.  The F-test alone (independent bins) would call it
     significant; the bootstrap condition keeps the verdict elastic-like."""
-    rng = np.random.default_rng(12)
-    x, xa = inflation(0.0, seed=12)
-    r = np.hypot(x[:, 0], x[:, 1])
-    th = np.arctan2(x[:, 1], x[:, 0])
-    sector = ((th + np.pi) / (2 * np.pi) * 16).astype(int) % 16
-    amp = 0.05 * rng.standard_normal(16)
-    bump = amp[sector] * np.sin(np.pi * (r - 5) / 167) ** 2
-    xa = xa + (bump / r)[:, None] * x
+    x, xa = sector_noise_inflation(12, 0.05, taper=False)
     res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=100, fe_check=False,
                                                              exclude_layers=()))
     assert res["model"] in ("elastic", "elastic_compliant"), res["fit"]["p_values"]
@@ -199,14 +208,7 @@ def test_range_scan_applies_the_bootstrap_condition():
     """With sector-correlated noise the F-test alone calls screening; the verdict and
     every range of the robustness scan also require |κ²| >= 2.58 bootstrap errors.  With
     nothing more excluded, the scan's range is the full one: the same verdict."""
-    rng = np.random.default_rng(13)
-    x, xa = inflation(0.0, seed=13)
-    r = np.hypot(x[:, 0], x[:, 1])
-    th = np.arctan2(x[:, 1], x[:, 0])
-    sector = ((th + np.pi) / (2 * np.pi) * 16).astype(int) % 16
-    amp = 0.1 * rng.standard_normal(16)
-    bump = amp[sector] * np.sin(np.pi * (r - 5) / 167) ** 2 * (1 - (r - 5) / 167)
-    xa = xa + (bump / r)[:, None] * x
+    x, xa = sector_noise_inflation(13, 0.1, taper=True)
     res = K.estimate(x, xa, **SCENE, options=K.KappaOptions(bootstrap=100, fe_check=False,
                                                              exclude_layers=(0.0, 5.0)))
     assert res["fit"]["p_values"]["screened"] < 1e-3  # the F-test alone says screened
