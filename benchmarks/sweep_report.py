@@ -39,9 +39,8 @@ def _costs(folder):
             "loadavg": inf.get("loadavg") or pk.get("loadavg")}
 
 
-def _stage(root, pressure):
-    """How far an unfinished task (sample 0) got, from the files it saved."""
-    folder = task_dir(root, pressure, 0)
+def _stage(folder):
+    """How far an unfinished task got, from the files it saved."""
     if (folder / "inflation_state.npz").exists():
         with np.load(folder / "inflation_state.npz") as z:
             stages = json.loads(str(z["identity"]))["stages"]
@@ -50,7 +49,19 @@ def _stage(root, pressure):
         return "packed"
     if (folder / "state.npz").exists():
         return "packing, stages saved"
-    return "not started"
+    return "nothing saved yet"
+
+
+def _unfinished(root, sweep):
+    """(P, sample, stage) of each unfinished task: sample 0 of every pressure, and the
+    further samples that were started (they are added pressure by pressure)."""
+    out = []
+    for p in sweep.get("pressures", []):
+        for s in range(int(sweep.get("samples", 1))):
+            folder = task_dir(root, p, s)
+            if not (folder / "result.json").exists() and (s == 0 or folder.exists()):
+                out.append((p, s, _stage(folder)))
+    return out
 
 
 def _fmt(v, spec=".3g"):
@@ -86,27 +97,31 @@ def report(sweep_dir):
 
     pressures = " ".join(f"{p:g}" for p in sweep.get("pressures", []))
     done = sorted({r["pressure_target"] for r in rows}, reverse=True)
-    missing = [p for p in sweep.get("pressures", []) if p not in done]
+    missing = _unfinished(root, sweep)
+    ran_on = sorted({(r.get("machine") or {}).get("cpu") or "not recorded" for r in rows})
     md = [f"# Measured sweep, N = {n}", "",
-          f"Machine: {out['machine'].get('cpu')}, {out['machine'].get('cores')} cores.  "
+          f"Report written on: {out['machine'].get('cpu')}, {out['machine'].get('cores')} "
+          f"cores.  Tasks ran on (2-core machines, one per session; compare wall times "
+          f"only within one machine): {'; '.join(ran_on)}.  "
           f"Versions: " + ", ".join(f"{k} {v}" for k, v in out["versions"].items()) + ".", "",
-          "Commands (resumable; rerun to continue; two processes on disjoint pressure "
-          "lists share the folder):", "", "```",
+          "Commands (resumable: rerunning the first continues unfinished tasks and adds "
+          "missing samples; it was run as two processes on disjoint pressure lists, "
+          "the same command with fewer pressures or samples each):", "", "```",
           f"screening sweep --n {n} --pressures {pressures} --samples "
           f"{sweep.get('samples', 1)} --seed {sweep['system']['seed']} --out {root} "
           "--omp-threads 1",
           f"python benchmarks/sweep_report.py {root}", "```", "",
           f"Finished pressures: {', '.join(f'{p:g}' for p in done)}"
-          + (f"; still to run: {', '.join(f'{p:g} ({_stage(root, p)})' for p in missing)}."
+          + (f"; still to run: {', '.join(f'P = {p:g} sample {s} ({st})' for p, s, st in missing)}."
              if missing else "."),
           "",
-          "| P target | P virial | φ | Z | verdict | κ²_fit ± err | κ²_dipole ± err | "
+          "| P target | sample | P virial | φ | Z | verdict | κ²_fit ± err | κ²_dipole ± err | "
           "χ²/dof Eq.1 / Ar+B/r / Eq.2 / κ²<0 | κ²_fit vs 0, vs 0.023² [σ] | "
           "pack evals, s | inflate evals, s | P after inflation |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for l in lines:
         md.append(
-            f"| {l['pressure_target']:g} | {l['pressure']:.4g} | {l['phi']:.4f} | {l['z']:.3f} | "
+            f"| {l['pressure_target']:g} | {l['sample']} | {l['pressure']:.4g} | {l['phi']:.4f} | {l['z']:.3f} | "
             f"{l['model']} | {l['kappa2_fit']:.2e} ± {l['kappa2_fit_err']:.1e} | "
             f"{l['kappa2_dipole']:.2e} ± {l['kappa2_dipole_err']:.1e} | "
             f"{_fmt(l['chi2_dof_elastic'])} / {_fmt(l['chi2_dof_elastic_compliant'])} / "

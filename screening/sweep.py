@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ParameterError, require_positive
-from .provenance import versions, write_json, write_npz, write_text
+from .provenance import machine, versions, write_json, write_npz, write_text
 
 __all__ = ["SweepSpec", "task_dir", "analyse", "table_row", "run_task", "run_sweep",
            "reanalyse", "collect", "COLUMNS"]
@@ -225,6 +225,9 @@ def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_thread
                 seed, {"pressure_target": pressure, "sample": sample, "seed": seed})
     row = table_row(spec_sys["n"], pressure, sample, seed, ps, k)
     row["wall_time_s"] = time.perf_counter() - t0
+    # Wall times are only comparable on the same machine; a sweep resumed across
+    # sessions may finish its tasks on different ones.
+    row["machine"] = machine()
     row["versions"] = versions()
     write_json(done, row)
     return row
@@ -369,6 +372,7 @@ def reanalyse(out, progress=None) -> dict:
                                   "sample": row["sample"], "seed": row["seed"]})
         new = table_row(row["n"], row["pressure_target"], row["sample"], row["seed"], row, k)
         new["wall_time_s"] = row.get("wall_time_s")
+        new["machine"] = row.get("machine")
         new["versions"] = versions()
         write_json(f, new)
     table = collect(root)

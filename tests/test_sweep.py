@@ -17,7 +17,7 @@ TINY = dict(n=300, pressures=(20.0, 2.0), samples=1, seed=1, bootstrap=10, fe_ch
 
 
 def strip(rows):
-    return [{k: v for k, v in r.items() if k not in ("wall_time_s", "versions")} for r in rows]
+    return [{k: v for k, v in r.items() if k not in ("wall_time_s", "machine", "versions")} for r in rows]
 
 
 @pytest.fixture(scope="module")
