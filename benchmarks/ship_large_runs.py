@@ -1,7 +1,8 @@
 """Copy the highest- and lowest-pressure finished tasks of a sweep into the package
 (``screening/data/large_N<N>_P<P>.npz``: positions before inflation and displacements
 as float32, ~0.7 MB per 45 000 disks compressed) and the sweep's results table
-(``screening/data/sweep_N<N>.json``), for ``screening demo``.
+(``screening/data/sweep_N<N>.json``), for ``screening demo``.  Sample 0 of each end is
+shipped.
 
 Run: ``python benchmarks/ship_large_runs.py benchmarks/results/sweep_N45000``.
 """
@@ -21,17 +22,28 @@ DATA = Path(__file__).resolve().parents[1] / "screening" / "data"
 
 def main(sweep_dir):
     root = Path(sweep_dir)
-    rows = [r for r in collect(root)["rows"]
-            if (task_dir(root, r["pressure_target"], r["sample"]) / "inflation.npz").exists()]
+    rows = [r for r in collect(root)["rows"] if r["sample"] == 0]
     if not rows:
-        raise SystemExit(f"{root}: no finished task with its inflation.npz")
+        raise SystemExit(f"{root}: no finished task")
     picks = {id(r): r for r in (max(rows, key=lambda r: r["pressure_target"]),
                                 min(rows, key=lambda r: r["pressure_target"]))}.values()
-    keep = set()
+    # Raw inflation.npz files are not kept in git, so a fresh checkout can rebuild only
+    # the tasks it ran itself; an end whose shipped file already exists keeps that file.
+    plan = []
     for r in picks:
         folder = task_dir(root, r["pressure_target"], r["sample"])
-        d = load_inflation(folder)
         name = DATA / f"large_N{r['n']}_P{r['pressure_target']:g}.npz"
+        if not (folder / "inflation.npz").exists() and not name.exists():
+            raise SystemExit(f"{folder}/inflation.npz is missing and {name.name} was never "
+                             "shipped: rerun that task here first (nothing was changed)")
+        plan.append((r, folder, name))
+    keep = set()
+    for r, folder, name in plan:
+        keep.add(name)
+        if not (folder / "inflation.npz").exists():
+            print(f"kept {name} (no raw inflation.npz here to rebuild it from)")
+            continue
+        d = load_inflation(folder)
         write_npz(name, x_before=d["x_before"].astype(np.float32),
                   d=(d["x_after"] - d["x_before"]).astype(np.float32),
                   r_in=d["r_in"], r_out=d["r_out"], d0=d["d0"],
@@ -41,7 +53,6 @@ def main(sweep_dir):
                   provenance=np.array(to_json({"source": str(folder), "row": r,
                                                "versions": versions()})))
         print(f"wrote {name} ({name.stat().st_size / 1e6:.2f} MB)")
-        keep.add(name)
     # the demo analyses every shipped run: drop those no longer at either end
     for old in DATA.glob(f"large_N{rows[0]['n']}_P*.npz"):
         if old not in keep:
