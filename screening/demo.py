@@ -29,7 +29,7 @@ import numpy as np
 
 from .provenance import versions, write_json, write_text
 
-__all__ = ["shipped_large_runs", "shipped_sweep", "demo"]
+__all__ = ["shipped_large_runs", "shipped_sweep", "load_shipped_run", "demo"]
 
 
 def _data_dir():
@@ -53,7 +53,10 @@ def shipped_sweep():
     return json.loads(files[-1].read_text()) if files else None
 
 
-def _load_large(path):
+def load_shipped_run(path):
+    """A shipped large run as (data, scalars): ``data`` as from
+    :func:`screening.kappa.load_inflation` (positions [length], ``r_in``, ``r_out``,
+    ``d0``); ``scalars`` the run's pressure, φ, Z, N and seed."""
     with np.load(path) as z:
         x = z["x_before"].astype(float)
         data = {"x_before": x, "x_after": x + z["d"].astype(float)}
@@ -87,7 +90,7 @@ def demo(out="demo-output", n_live=2000, live_pressures=(20.0, 1.0), bootstrap=1
     large_root = out / "large"
     large_rows = []
     for f in shipped_large_runs():
-        data, sc = _load_large(f)
+        data, sc = load_shipped_run(f)
         p = sc["pressure_target"]
         say(f"[demo] large: analysing shipped N={int(sc['n'])} at P={p:g} ({f.name})")
         folder = task_dir(large_root, p, 0)

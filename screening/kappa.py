@@ -74,7 +74,7 @@ from .errors import ParameterError, require_finite, require_positive
 from .theory import RadialSolution
 
 __all__ = ["MODELS", "ModelFit", "ProfileFitter", "select_model", "DipoleWindows",
-           "KappaOptions", "estimate", "fe_cross_check", "load_inflation"]
+           "KappaOptions", "estimate", "fe_cross_check", "load_inflation", "inject_screened"]
 
 MODELS = ("elastic", "elastic_compliant", "screened", "localised")
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(4)
@@ -698,6 +698,45 @@ def fe_cross_check(x, d, r_in, r_out, kappa2, amplitude_screened, amplitude_elas
         except ParameterError:  # e.g. exactly on a resonance
             out[name] = None
     return out
+
+
+def inject_screened(x_before, x_after, r_in, r_out, amplitude, kappa2):
+    r"""``x_after`` plus a screened radial signal, for testing an estimator on real noise.
+
+    Adds :math:`[u_{\kappa}(r) - u_0(r)]\,\hat r` at each disk's initial position, with
+    :math:`u_\kappa` Eq. 2 (:math:`\kappa^2 < 0`: the localised form) and :math:`u_0`
+    Eq. 1, both of amplitude ``amplitude`` at ``r_in``.  A run that answers like Eq. 1
+    then answers like Eq. 2 with the given κ², keeping its own non-affine noise; disks
+    outside ``[r_in, r_out]`` are not moved.
+
+    Parameters
+    ----------
+    x_before, x_after : (N, 2) arrays
+        Positions before and after inflation [length], centre at the origin.
+    r_in, r_out : float
+        Radii of the scene [length], as given to :func:`estimate`.
+    amplitude : float
+        Amplitude of both fields at r_in [length]: the run's fitted Eq. 1 amplitude
+        (``estimate(...)["fit"]["amplitude"]["elastic"]``) makes the sum an Eq. 2 field.
+    kappa2 : float
+        Signed κ² of the injected field [1/length²]; not on a resonance.
+
+    Returns
+    -------
+    (N, 2) array: the new ``x_after``.
+    """
+    x_before = np.asarray(x_before, float)
+    r_in, r_out = require_finite("r_in", r_in), require_finite("r_out", r_out)
+    if not 0 < r_in < r_out:
+        raise ParameterError("r_in", f"must satisfy 0 < r_in < r_out, got {r_in}, {r_out}")
+    amplitude = require_finite("amplitude", amplitude)
+    kappa2 = require_finite("kappa2", kappa2)
+    r = np.hypot(x_before[:, 0], x_before[:, 1])
+    inside = (r >= r_in) & (r <= r_out)
+    du = np.zeros_like(r)
+    du[inside] = (RadialSolution(r_in, r_out, amplitude, kappa2).displacement(r[inside])
+                  - RadialSolution(r_in, r_out, amplitude, 0.0).displacement(r[inside]))
+    return np.asarray(x_after, float) + du[:, None] * x_before / np.where(r > 0, r, 1.0)[:, None]
 
 
 def load_inflation(path):

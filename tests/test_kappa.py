@@ -214,3 +214,27 @@ def test_range_scan_applies_the_bootstrap_condition():
     assert res["fit"]["p_values"]["screened"] < 1e-3  # the F-test alone says screened
     assert res["model"] == "elastic"
     assert [s["model"] for s in res["range_scan"]] == ["elastic", "elastic"]
+
+
+@pytest.mark.parametrize("kappa2", [0.023**2, -(0.01**2)])
+def test_inject_screened_turns_an_eq1_field_into_eq2_exactly(kappa2):
+    rng = np.random.default_rng(3)
+    r_in, r_out, amplitude = 5.5, 128.0, 1.2
+    r = np.sqrt(rng.uniform(1.0, 135.0**2, 2000))  # some disks outside [r_in, r_out]
+    t = rng.uniform(-np.pi, np.pi, r.size)
+    x = np.column_stack([r * np.cos(t), r * np.sin(t)])
+    inside = (r >= r_in) & (r <= r_out)
+    u0 = np.where(inside, RadialSolution(r_in, r_out, amplitude, 0.0).displacement(
+        np.clip(r, r_in, r_out)), 0.0)
+    x_after = x + u0[:, None] * x / r[:, None]
+    got = K.inject_screened(x, x_after, r_in, r_out, amplitude, kappa2)
+    u = RadialSolution(r_in, r_out, amplitude, kappa2).displacement(r[inside])
+    np.testing.assert_allclose(got[inside], x[inside] + u[:, None] * x[inside] / r[inside, None],
+                               rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(got[~inside], x_after[~inside])
+
+
+def test_inject_screened_rejects_a_bad_annulus():
+    x = np.ones((3, 2))
+    with pytest.raises(ParameterError, match="r_in"):
+        K.inject_screened(x, x, 10.0, 5.0, 1.0, 1e-4)

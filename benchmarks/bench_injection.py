@@ -1,0 +1,91 @@
+"""Could the measured N = 45 000 runs have shown κ = 0.023?  Signal injection on real noise.
+
+Each shipped large run (``screening/data/large_*.npz``, made by the measured sweep) is
+analysed as measured, then again with a screened radial field added to its particle
+displacements::
+
+    d  →  d + [u_κ(r) − u_0(r)] r̂,     u_κ = Eq. 2 (u_0 = Eq. 1) with amplitude A,
+
+evaluated at each disk's initial position (:func:`screening.kappa.inject_screened`),
+where A is the Eq. 1 amplitude fitted to the run itself.  The particle noise (non-affine motion, plastic events, sector-to-sector
+correlations) is the run's own, so the recovered κ and the verdict show what the
+estimator does with a screened response in this system, in this noise, at r_out = 129.
+Reported per (run, injected κ): the verdict, κ² by fit and by dipole ratio with their
+sector-bootstrap errors, and the time.  Writes ``benchmarks/results/injection.json`` and
+``injection.md``.
+
+Run: ``python benchmarks/bench_injection.py``  (≈ 1 min per case on one core).
+"""
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from screening.demo import load_shipped_run, shipped_large_runs  # noqa: E402
+from screening.kappa import KappaOptions, estimate, inject_screened  # noqa: E402
+from screening.provenance import machine, versions, write_json, write_text  # noqa: E402
+
+RESULTS = Path(__file__).parent / "results"
+KAPPAS = [0.0, 0.01, 0.015, 0.02, 0.023]
+OPTIONS = KappaOptions(bootstrap=200, fe_check=False, seed=0)
+
+
+def run_case(data, kappa, amplitude):
+    t = time.perf_counter()
+    xa = (inject_screened(data["x_before"], data["x_after"], data["r_in"], data["r_out"],
+                          amplitude, kappa**2) if kappa else data["x_after"])
+    k = estimate(data["x_before"], xa, data["r_in"], data["r_out"], data["d0"], OPTIONS)
+    return {"kappa_injected": kappa, "model": k["model"], "kappa": k["kappa"],
+            "kappa2_fit": k["fit"]["kappa2"], "kappa2_fit_err": k["fit"]["kappa2_err"],
+            "kappa2_dipole": k["dipole"]["kappa2"],
+            "kappa2_dipole_err": k["dipole"]["kappa2_err"],
+            "amplitude_elastic": k["fit"]["amplitude"]["elastic"],
+            "time_s": time.perf_counter() - t}
+
+
+def main():
+    runs = []
+    for f in shipped_large_runs():
+        data, sc = load_shipped_run(f)
+        cases = [run_case(data, 0.0, None)]
+        amplitude = cases[0]["amplitude_elastic"]
+        for kappa in KAPPAS[1:]:
+            cases.append(run_case(data, kappa, amplitude))
+            c = cases[-1]
+            print(f"{f.name}: kappa {kappa:g} -> {c['model']}, kappa2 fit "
+                  f"{c['kappa2_fit']:.3g} ± {c['kappa2_fit_err']:.2g} ({c['time_s']:.0f} s)",
+                  flush=True)
+        runs.append({"file": f.name, "pressure_target": float(sc["pressure_target"]),
+                     "n": int(sc["n"]), "r_in": data["r_in"], "r_out": data["r_out"],
+                     "amplitude": amplitude, "cases": cases})
+    result = {"machine": machine(), "versions": versions(), "kappas": KAPPAS,
+              "options": {k: v for k, v in OPTIONS.__dict__.items()
+                          if isinstance(v, (int, float, str, type(None)))},
+              "runs": runs}
+    write_json(RESULTS / "injection.json", result)
+    lines = ["# Signal injection into the measured N = 45 000 runs", "",
+             f"Machine: {result['machine']['cpu']}, {result['machine']['cores']} cores "
+             f"(load {result['machine']['loadavg'][0]:.1f}).  "
+             "Command: `python benchmarks/bench_injection.py`.", "",
+             "A·(Eq. 2 − Eq. 1) r̂ added to each run's own particle displacements; A is the "
+             "run's fitted Eq. 1 amplitude.  Errors: sector bootstrap, 1σ.", "",
+             "| run | κ injected | κ² injected | verdict | κ² fit ± err | κ² dipole ± err | s |",
+             "|---|---|---|---|---|---|---|"]
+    for run in runs:
+        for c in run["cases"]:
+            lines.append(
+                f"| P = {run['pressure_target']:g} | {c['kappa_injected']:g} | "
+                f"{c['kappa_injected'] ** 2:.2e} | {c['model']} | "
+                f"{c['kappa2_fit']:.2e} ± {c['kappa2_fit_err']:.1e} | "
+                f"{c['kappa2_dipole']:.2e} ± {c['kappa2_dipole_err']:.1e} | "
+                f"{c['time_s']:.0f} |")
+    write_text(RESULTS / "injection.md", "\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
