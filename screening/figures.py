@@ -16,6 +16,10 @@ __all__ = ["displacement_map", "save", "fig1_maps", "fig2_profiles", "fig3_kappa
            "fig4_dipole", "fig5_sketch", "sweep_figures"]
 
 
+#: κ measured by the paper at P = 0.394 (N = 80 000); drawn for reference in Fig. 2 and 3.
+PAPER_KAPPA = 0.023
+
+
 def _pyplot():
     import matplotlib
 
@@ -138,6 +142,10 @@ def fig2_profiles(tasks, path):
         name = "Eq. 2" if fit["kappa2"] > 0 else "κ² < 0"
         ax.plot(rr, _fitted(k).displacement(rr), "--",
                 label=f"{name}, κ² = {fit['kappa2']:.3g} (χ²/dof {fit['chi2_dof'][km]:.3g})")
+        # What the paper's κ would look like in this annulus, at the same amplitude.
+        ref = RadialSolution(r_in, r_out, amp["elastic"], PAPER_KAPPA**2, on_resonance="nan")
+        ax.plot(rr, ref.displacement(rr), ":", color="0.4",
+                label=f"Eq. 2 with the paper's κ = {PAPER_KAPPA}")
         ax.axhline(0, color="0.7", lw=0.8)
         ax.set_xlabel("r")
         ax.set_ylabel("d_r")
@@ -178,7 +186,8 @@ def fig3_kappa(rows, trans, path):
         e = np.array([r.get(f"kappa2_{key}_err", np.nan) for r in rows], float)
         bx.errorbar(x + dx, v, yerr=e, fmt="o", ms=4, color=c, label=f"κ² {lab} ± bootstrap")
     bx.axhline(0.0, color="0.6", lw=0.8)
-    bx.axhline(0.023**2, color="k", ls="--", lw=1, label="paper: κ = 0.023 (N = 80 000)")
+    bx.axhline(PAPER_KAPPA**2, color="k", ls="--", lw=1,
+               label=f"paper: κ = {PAPER_KAPPA} (N = 80 000)")
     bx.set_xlabel("ln(1/P)")
     bx.set_ylabel("κ² (signed)")
     bx.legend(fontsize=7)
