@@ -7,21 +7,20 @@ displacements::
     d  →  d + [u_κ(r) − u_0(r)] r̂,     u_κ = Eq. 2 (u_0 = Eq. 1) with amplitude A,
 
 evaluated at each disk's initial position (:func:`screening.kappa.inject_screened`),
-where A is the Eq. 1 amplitude fitted to the run itself.  The particle noise (non-affine motion, plastic events, sector-to-sector
-correlations) is the run's own, so the recovered κ and the verdict show what the
-estimator does with a screened response in this system, in this noise, at r_out = 129.
+where A is the Eq. 1 amplitude fitted to the run itself.  The particle noise (non-affine
+motion, plastic events, sector-to-sector correlations) is the run's own, so the
+recovered κ and the verdict show what the estimator does with a screened response in
+this system, in this noise, at r_out = 129.
 Reported per (run, injected κ): the verdict, κ² by fit and by dipole ratio with their
 sector-bootstrap errors, and the time.  Writes ``benchmarks/results/injection.json`` and
 ``injection.md``.
 
-Run: ``python benchmarks/bench_injection.py``  (≈ 1 min per case on one core).
+Run: ``python benchmarks/bench_injection.py``  (≈ 5 s per case on one core).
 """
 
 import sys
 import time
 from pathlib import Path
-
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 

@@ -112,16 +112,19 @@ def report(sweep_dir):
           "--omp-threads 1",
           f"python benchmarks/sweep_report.py {root}", "```", "",
           f"Finished pressures: {', '.join(f'{p:g}' for p in done)}"
-          + (f"; still to run: {', '.join(f'P = {p:g} sample {s} ({st})' for p, s, st in missing)}."
+          + ("; still to run: " + ", ".join(f"P = {p:g} sample {s} ({st})"
+                                            for p, s, st in missing) + "."
              if missing else "."),
           "",
-          "| P target | sample | P virial | φ | Z | verdict | κ²_fit ± err | κ²_dipole ± err | "
+          "| P target | sample | P virial | φ | Z | verdict | κ²_fit ± err | "
+          "κ²_dipole ± err | "
           "χ²/dof Eq.1 / Ar+B/r / Eq.2 / κ²<0 | κ²_fit vs 0, vs 0.023² [σ] | "
           "pack evals, s | inflate evals, s | P after inflation |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for l in lines:
         md.append(
-            f"| {l['pressure_target']:g} | {l['sample']} | {l['pressure']:.4g} | {l['phi']:.4f} | {l['z']:.3f} | "
+            f"| {l['pressure_target']:g} | {l['sample']} | {l['pressure']:.4g} | "
+            f"{l['phi']:.4f} | {l['z']:.3f} | "
             f"{l['model']} | {l['kappa2_fit']:.2e} ± {l['kappa2_fit_err']:.1e} | "
             f"{l['kappa2_dipole']:.2e} ± {l['kappa2_dipole_err']:.1e} | "
             f"{_fmt(l['chi2_dof_elastic'])} / {_fmt(l['chi2_dof_elastic_compliant'])} / "
