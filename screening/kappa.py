@@ -71,7 +71,7 @@ from scipy import optimize, stats
 
 from . import coarse
 from .errors import ParameterError, require_finite, require_positive
-from .theory import RadialSolution
+from .theory import RadialSolution, _validate_annulus
 
 __all__ = ["MODELS", "ModelFit", "ProfileFitter", "select_model", "DipoleWindows",
            "KappaOptions", "estimate", "fe_cross_check", "load_inflation", "inject_screened"]
@@ -474,9 +474,7 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
         the settings.
     """
     o = options or KappaOptions()
-    r_in, r_out = require_finite("r_in", r_in), require_finite("r_out", r_out)
-    if not 0 < r_in < r_out:
-        raise ParameterError("r_in", f"must satisfy 0 < r_in < r_out, got {r_in}, {r_out}")
+    r_in, r_out = _validate_annulus(r_in, r_out)
     d0 = require_finite("d0", d0)
     r_min = r_in + 2.2 if o.r_min is None else float(o.r_min)
     r_max = r_out - 1.0 if o.r_max is None else float(o.r_max)
@@ -726,9 +724,7 @@ def inject_screened(x_before, x_after, r_in, r_out, amplitude, kappa2):
     (N, 2) array: the new ``x_after``.
     """
     x_before = np.asarray(x_before, float)
-    r_in, r_out = require_finite("r_in", r_in), require_finite("r_out", r_out)
-    if not 0 < r_in < r_out:
-        raise ParameterError("r_in", f"must satisfy 0 < r_in < r_out, got {r_in}, {r_out}")
+    r_in, r_out = _validate_annulus(r_in, r_out)
     amplitude = require_finite("amplitude", amplitude)
     kappa2 = require_finite("kappa2", kappa2)
     r = np.hypot(x_before[:, 0], x_before[:, 1])
