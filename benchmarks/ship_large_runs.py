@@ -33,14 +33,15 @@ def main(sweep_dir):
     for r in picks:
         folder = task_dir(root, r["pressure_target"], r["sample"])
         name = DATA / f"large_N{r['n']}_P{r['pressure_target']:g}.npz"
-        if not (folder / "inflation.npz").exists() and not name.exists():
+        raw = (folder / "inflation.npz").exists()
+        if not raw and not name.exists():
             raise SystemExit(f"{folder}/inflation.npz is missing and {name.name} was never "
                              "shipped: rerun that task here first (nothing was changed)")
-        plan.append((r, folder, name))
+        plan.append((r, folder, name, raw))
     keep = set()
-    for r, folder, name in plan:
+    for r, folder, name, raw in plan:
         keep.add(name)
-        if not (folder / "inflation.npz").exists():
+        if not raw:
             print(f"kept {name} (no raw inflation.npz here to rebuild it from)")
             continue
         d = load_inflation(folder)
