@@ -81,7 +81,8 @@ def transition(rows, bootstrap=1000, seed=0):
         ``p_c``, ``p_c_low``, ``p_c_high`` (68 % interval; None when no step lies
         within the sampled pressures), ``kappa_anomalous`` and
         ``kappa_anomalous_err`` (standard error of the mean κ of the screened samples
-        below P_c), ``n_rows``, ``pressures``, ``method``.
+        below P_c; both None when no sample below P_c is screened), ``n_rows``,
+        ``pressures``, ``method``.
     """
     rows = [r for r in rows if r.get("pressure_target", r.get("pressure")) is not None]
     if len(rows) < 2:
@@ -118,7 +119,8 @@ def transition(rows, bootstrap=1000, seed=0):
         "p_c_low": bounds[0] if bounds and to_p(x_c) is not None else None,
         "p_c_high": bounds[-1] if bounds and to_p(x_c) is not None else None,
         "bootstrap_fraction_with_step": float(len(finite) / len(boot)) if len(boot) else None,
-        "kappa_anomalous": float(np.mean(anomalous)) if len(anomalous) else 0.0,
+        # No screened sample below P_c: there is no anomalous κ to report, not κ = 0.
+        "kappa_anomalous": float(np.mean(anomalous)) if len(anomalous) else None,
         "kappa_anomalous_err": float(np.std(anomalous, ddof=1) / math.sqrt(len(anomalous)))
         if len(anomalous) > 1 else None,
         "n_rows": len(rows),

@@ -89,6 +89,7 @@ def test_step_fit_exact_and_no_step():
     t = transition([{"pressure_target": p, "model": "elastic", "kappa": 0.0}
                     for p in (50, 10, 1)])
     assert t["p_c"] is None
+    assert t["kappa_anomalous"] is None and t["kappa_anomalous_err"] is None
 
 
 def test_transition_and_figures_cli_on_stored_tiny_result(tmp_path, capsys):
