@@ -1,8 +1,9 @@
 """How small a κ could your run have shown?  Inject a screened signal into real noise.
 
-Takes the shipped N = 45 000, P = 0.25 inflation (made by this package's measured sweep),
-fits it as measured, then adds A·(Eq. 2 − Eq. 1) r̂ with the run's own Eq. 1 amplitude A
-(`screening.kappa.inject_screened`) for a few κ, and prints what `estimate` recovers.
+Takes the lowest-pressure shipped N = 45 000 inflation (made by this package's measured
+sweep), fits it as measured, then adds A·(Eq. 2 − Eq. 1) r̂ with the run's own Eq. 1
+amplitude A (`screening.kappa.inject_screened`) for a few κ, and prints what `estimate`
+recovers.
 The particle noise stays the run's own, so this is the detection threshold of the
 estimator in this system.  Replace the shipped arrays by your own `x_before`, `x_after`
 (and `r_in`, `r_out`, `d0`) to test your simulation.

@@ -16,8 +16,10 @@ __all__ = ["displacement_map", "save", "fig1_maps", "fig2_profiles", "fig3_kappa
            "fig4_dipole", "fig5_sketch", "sweep_figures"]
 
 
-#: κ measured by the paper at P = 0.394 (N = 80 000); drawn for reference in Fig. 2 and 3.
+#: κ measured by the paper at P = 0.394 (N = 80 000); drawn for reference in Fig. 2, 3, 5.
 PAPER_KAPPA = 0.023
+#: The paper's transition pressure (N = 80 000); drawn for reference in Fig. 5.
+PAPER_P_C = 3.5
 
 
 def _pyplot():
@@ -222,30 +224,31 @@ def fig4_dipole(folder, path):
 
 def fig5_sketch(rows, trans, path):
     r"""The paper's sketch: plastic-blob size ℓ ~ P^(-1/3) against the screening length
-    1/κ_a; κ is observed where 1/κ_a > ℓ(P).  ℓ's prefactor is fixed by ℓ(P_c) = 1/κ_a;
-    the predicted κ(P) (a step at P_c) is drawn beside the measured points."""
+    1/κ_a; κ is observed where 1/κ_a > ℓ(P).  ℓ's prefactor is fixed by ℓ(P_c) = 1/κ_a.
+    Drawn for the measured (P_c, κ_a) when the sweep has a step, and always for the
+    paper's (3.5, 0.023), so a sweep without a step still shows what it is tested
+    against; the predicted κ(P) (a step at P_c) is drawn beside the measured points."""
     from .transition import screened_kappa
 
     plt = _pyplot()
     p = np.array([r["pressure_target"] for r in rows])
     y = screened_kappa(rows)
-    ka = trans.get("kappa_anomalous") or 0.0
-    pc = trans.get("p_c")
-    ps = np.geomspace(min(p) / 2, max(p) * 2, 200)
+    ps = np.geomspace(min(min(p), PAPER_P_C) / 2, max(max(p), PAPER_P_C) * 2, 200)
+    sketches = [(PAPER_P_C, PAPER_KAPPA, "paper (N = 80 000)", "0.5", "--")]
+    if trans.get("p_c") and (trans.get("kappa_anomalous") or 0) > 0:
+        sketches.insert(0, (trans["p_c"], trans["kappa_anomalous"], "this sweep", "C0", "-"))
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.5, 3.6))
-    if ka > 0 and pc:
-        ell0 = pc ** (1 / 3) / ka
-        a1.loglog(ps, ell0 * ps ** (-1 / 3), label="ℓ ~ P^(-1/3)")
-        a1.axhline(1 / ka, color="C3", label=f"1/κ_a = {1 / ka:.3g}")
-        a1.axvline(pc, color="0.5", ls=":")
-        a2.plot(np.log(1 / ps), np.where(ps < pc, ka, 0.0), color="C0", label="predicted κ(P)")
-    else:
-        a1.text(0.5, 0.5, "no screened phase measured", transform=a1.transAxes, ha="center")
+    for pc, ka, name, color, ls in sketches:
+        a1.loglog(ps, pc ** (1 / 3) / ka * ps ** (-1 / 3), color=color, ls=ls,
+                  label=f"ℓ ~ P^(-1/3), {name}")
+        a1.axhline(1 / ka, color=color, ls=":", label=f"1/κ_a = {1 / ka:.3g}, {name}")
+        a1.axvline(pc, color=color, ls=":", lw=0.8)
+        a2.plot(np.log(1 / ps), np.where(ps < pc, ka, 0.0), color=color, ls=ls,
+                label=f"predicted κ(P), {name}")
     a1.set_xlabel("P")
     a1.set_ylabel("length")
-    if a1.get_legend_handles_labels()[0]:
-        a1.legend(fontsize=7)
-    a2.plot(np.log(1 / p), y, "o", color="k", label="measured")
+    a1.legend(fontsize=7)
+    a2.plot(np.log(1 / p), y, "o", color="k", label="measured (κ = 0 unless screened)")
     a2.set_xlabel("ln(1/P)")
     a2.set_ylabel("κ")
     a2.legend(fontsize=7)
