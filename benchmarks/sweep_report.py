@@ -7,7 +7,9 @@ Writes ``DIR/results.csv``/``results.json`` (via :func:`screening.sweep.collect`
 
 For the comparison with the paper, each pressure's fitted κ² (Eq. 2 fit with its
 sector-bootstrap error) is set against the paper's κ = 0.023 (κ² = 5.29e-4) and against
-0: ``z_paper = (κ²_fit − 0.023²)/err`` and ``z_zero = κ²_fit/err``.
+0: ``z_paper = (κ²_fit − 0.023²)/err`` and ``z_zero = κ²_fit/err``; the samples on each
+side of the paper's P_c are also combined (inverse-variance mean of κ²_fit, with the
+χ²/dof of their scatter about it, which tells whether the bootstrap errors are honest).
 
 Run: ``python benchmarks/sweep_report.py benchmarks/results/sweep_N45000``.
 """
@@ -64,6 +66,27 @@ def _unfinished(root, sweep):
     return out
 
 
+def _combined(lines, low):
+    """Inverse-variance mean of κ²_fit over the samples below (``low``) or at and above
+    the paper's P_c, the χ²/dof of their scatter about it, and how many samples the
+    κ² < 0 form fits best (lowest χ²/dof of the four models)."""
+    sel = [l for l in lines if (l["pressure_target"] < PAPER["p_c"]) == low
+           and l["kappa2_fit_err"]]
+    if not sel:
+        return None
+    k = np.array([l["kappa2_fit"] for l in sel])
+    w = 1 / np.array([l["kappa2_fit_err"] for l in sel]) ** 2
+    mean, err = float((w * k).sum() / w.sum()), float(w.sum() ** -0.5)
+    chi2 = [[l[c] for c in ("chi2_dof_elastic", "chi2_dof_elastic_compliant",
+                            "chi2_dof_screened", "chi2_dof_localised")] for l in sel]
+    return {"side": "P < P_c(paper)" if low else "P >= P_c(paper)", "samples": len(sel),
+            "kappa2_fit_mean": mean, "kappa2_fit_mean_err": err,
+            "scatter_chi2_dof": float((w * (k - mean) ** 2).sum() / (len(sel) - 1))
+            if len(sel) > 1 else None,
+            "z_zero": mean / err, "z_paper": (mean - PAPER["kappa"] ** 2) / err,
+            "localised_best": sum(1 for c in chi2 if None not in c and min(c) == c[3])}
+
+
 def _fmt(v, spec=".3g"):
     return "—" if v is None else format(v, spec)
 
@@ -90,7 +113,9 @@ def report(sweep_dir):
                       "z_paper": (r["kappa2_fit"] - k2p) / err if err else None, **c})
     n = rows[0]["n"]
     sweep = table["sweep"]
-    out = {"sweep": sweep, "rows": lines, "transition": trans, "paper": PAPER,
+    combined = [c for c in (_combined(lines, False), _combined(lines, True)) if c]
+    out = {"sweep": sweep, "rows": lines, "combined": combined, "transition": trans,
+           "paper": PAPER,
            "figures": figures, "machine": machine(), "versions": versions()}
     write_json(root / "transition.json", trans or {})
     write_json(root / "report.json", out)
@@ -105,7 +130,8 @@ def report(sweep_dir):
           f"only within one machine): {'; '.join(ran_on)}.  "
           f"Versions: " + ", ".join(f"{k} {v}" for k, v in out["versions"].items()) + ".", "",
           "Commands (resumable: rerunning the first continues unfinished tasks and adds "
-          "missing samples; it was run as two processes on disjoint pressure lists, "
+          "missing samples; it was run as two or three processes on disjoint pressure "
+          "lists, "
           "the same command with fewer pressures or samples each):", "", "```",
           f"screening sweep --n {n} --pressures {pressures} --samples "
           f"{sweep.get('samples', 1)} --seed {sweep['system']['seed']} --out {root} "
@@ -135,7 +161,18 @@ def report(sweep_dir):
             f"{_fmt(l['inflate_s'], '.0f')} | {_fmt(l['pressure_after'], '.3g')} |")
     total = sum((l["pack_s"] or 0) + (l["inflate_s"] or 0) for l in lines)
     md += ["", f"Particle time of the finished tasks: {total / 3600:.1f} core-hours "
-               f"(one LAMMPS rank per task, two tasks at a time, load ~2–5).", ""]
+               f"(one LAMMPS rank per task, two or three tasks at a time, load ~2–5).", ""]
+    if combined:
+        md += ["Combined samples on each side of the paper's P_c "
+               "(inverse-variance mean of κ²_fit; scatter χ²/dof < 1 means the "
+               "bootstrap errors are larger than the sample-to-sample scatter):", "",
+               "| side | samples | κ²_fit mean ± err | scatter χ²/dof | vs 0, vs 0.023² [σ] "
+               "| κ² < 0 form fits best |", "|---|---|---|---|---|---|"]
+        md += [f"| {c['side']} | {c['samples']} | {c['kappa2_fit_mean']:.2e} ± "
+               f"{c['kappa2_fit_mean_err']:.1e} | {_fmt(c['scatter_chi2_dof'], '.2f')} | "
+               f"{c['z_zero']:+.1f}, {c['z_paper']:+.1f} | {c['localised_best']} of "
+               f"{c['samples']} |" for c in combined]
+        md += [""]
     if trans:
         pc = trans["p_c"]
         md += ["## Transition", "",
