@@ -180,6 +180,10 @@ def fig3_kappa(rows, trans, path):
             a.axvspan(np.log(1 / hi), np.log(1 / lo), color="C0", alpha=0.2,
                       label=f"P_c = {trans['p_c']:.3g} [{lo:.3g}, {hi:.3g}]" if a is ax else None)
             a.axvline(np.log(1 / trans["p_c"]), color="C0")
+    ax.axhline(PAPER_KAPPA, color="k", ls="--", lw=1,
+               label=f"paper: κ = {PAPER_KAPPA} (N = 80 000)")
+    # κ ≥ 0 by construction; keep the paper's value in view even when nothing is screened.
+    ax.set_ylim(-0.002, max(1.3 * PAPER_KAPPA, 1.1 * float(np.max(y + err))))
     ax.set_xlabel("ln(1/P)")
     ax.set_ylabel("κ")
     ax.legend(fontsize=7)
