@@ -20,12 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from screening.figures import sweep_figures
+from screening.figures import PAPER_KAPPA, PAPER_P_C, sweep_figures
 from screening.provenance import machine, versions, write_json, write_text
 from screening.sweep import collect, task_dir
 from screening.transition import transition
 
-PAPER = {"n": 80000, "r_out": 172.0, "p_c": 3.5, "p_c_err": 0.3, "kappa": 0.023,
+PAPER = {"n": 80000, "r_out": 172.0, "p_c": PAPER_P_C, "p_c_err": 0.3, "kappa": PAPER_KAPPA,
          "kappa_pressure": 0.394, "elastic_pressure": 29.35}
 
 
