@@ -26,7 +26,7 @@ import numpy as np
 from scipy import sparse
 from scipy.spatial import cKDTree
 
-from .errors import ParameterError, require_positive
+from .errors import ParameterError, require_annulus, require_positive
 
 __all__ = [
     "RadialProfile",
@@ -125,9 +125,7 @@ class RadialProfile:
 
 def bin_edges(r_in, r_out, bins=None, width=None):
     """Equal-width radial bin edges on [r_in, r_out], by count or by width [length]."""
-    r_in, r_out = float(r_in), float(r_out)
-    if not 0 < r_in < r_out:
-        raise ParameterError("r_in", f"must satisfy 0 < r_in < r_out, got {r_in}, {r_out}")
+    r_in, r_out = require_annulus(r_in, r_out)
     if (bins is None) == (width is None):
         raise ParameterError("bins/width", "give exactly one of bins (>= 2) or width (> 0)")
     if width is not None:

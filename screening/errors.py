@@ -53,3 +53,14 @@ def require_positive(name: str, value: float) -> float:
     if v <= 0:
         raise ParameterError(name, f"must be > 0, got {v!r}")
     return v
+
+
+def require_annulus(r_in: float, r_out: float) -> tuple[float, float]:
+    """Return ``(float(r_in), float(r_out))`` or raise unless both are finite and
+    ``0 < r_in < r_out`` [length]."""
+    r_in = require_positive("r_in", r_in)
+    r_out = require_finite("r_out", r_out)
+    if not r_in < r_out:
+        raise ParameterError("r_in", f"must satisfy 0 < r_in < r_out, got r_in={r_in!r}, "
+                                     f"r_out={r_out!r}")
+    return r_in, r_out

@@ -70,8 +70,8 @@ import numpy as np
 from scipy import optimize, stats
 
 from . import coarse
-from .errors import ParameterError, require_finite, require_positive
-from .theory import RadialSolution, _validate_annulus
+from .errors import ParameterError, require_annulus, require_finite, require_positive
+from .theory import RadialSolution
 
 __all__ = ["MODELS", "ModelFit", "ProfileFitter", "select_model", "DipoleWindows",
            "KappaOptions", "estimate", "fe_cross_check", "load_inflation", "inject_screened"]
@@ -474,7 +474,7 @@ def estimate(x_before, x_after, r_in, r_out, d0, options: KappaOptions | None = 
         the settings.
     """
     o = options or KappaOptions()
-    r_in, r_out = _validate_annulus(r_in, r_out)
+    r_in, r_out = require_annulus(r_in, r_out)
     d0 = require_finite("d0", d0)
     r_min = r_in + 2.2 if o.r_min is None else float(o.r_min)
     r_max = r_out - 1.0 if o.r_max is None else float(o.r_max)
@@ -724,7 +724,7 @@ def inject_screened(x_before, x_after, r_in, r_out, amplitude, kappa2):
     (N, 2) array: the new ``x_after``.
     """
     x_before = np.asarray(x_before, float)
-    r_in, r_out = _validate_annulus(r_in, r_out)
+    r_in, r_out = require_annulus(r_in, r_out)
     amplitude = require_finite("amplitude", amplitude)
     kappa2 = require_finite("kappa2", kappa2)
     r = np.hypot(x_before[:, 0], x_before[:, 1])

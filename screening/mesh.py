@@ -57,7 +57,7 @@ import numpy as np
 from skfem import MeshTri1, MeshTri2
 from skfem.element import Element, ElementTriP3
 
-from .errors import ParameterError, require_finite, require_positive
+from .errors import ParameterError, require_annulus, require_finite, require_positive
 
 __all__ = [
     "MeshTri3",
@@ -104,11 +104,7 @@ class MeshTri3(MeshTri2):
 
 
 def _check_geometry(r_in, r_out, h, geometry, grading, offset=0.0):
-    r_in = require_positive("r_in", r_in)
-    r_out = require_positive("r_out", r_out)
-    if not r_in < r_out:
-        raise ParameterError("r_in", f"must satisfy 0 < r_in < r_out, got r_in={r_in!r}, "
-                                     f"r_out={r_out!r}")
+    r_in, r_out = require_annulus(r_in, r_out)
     h = require_positive("h", h)
     if h > r_out - r_in:
         raise ParameterError("h", f"must be <= r_out - r_in = {r_out - r_in!r}, got {h!r}")

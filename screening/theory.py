@@ -54,7 +54,7 @@ from typing import Literal
 import numpy as np
 from scipy import optimize, special
 
-from .errors import ParameterError, ResonanceError, require_finite
+from .errors import ParameterError, ResonanceError, require_annulus, require_finite
 
 __all__ = [
     "RadialSolution",
@@ -69,17 +69,6 @@ _EPS = np.finfo(float).eps
 # D is "zero to rounding" when below this many times its rounding estimate
 # (see _bessel_terms).
 _RESONANCE_ULPS = 8.0
-
-
-def _validate_annulus(r_in, r_out):
-    r_in = require_finite("r_in", r_in)
-    r_out = require_finite("r_out", r_out)
-    if r_in <= 0:
-        raise ParameterError("r_in", f"must be > 0, got {r_in!r}")
-    if not r_in < r_out:
-        raise ParameterError("r_in", f"must satisfy 0 < r_in < r_out, got r_in={r_in!r}, "
-                                     f"r_out={r_out!r}")
-    return r_in, r_out
 
 
 def _bessel_terms(kappa, r_in, r_out):
@@ -117,7 +106,7 @@ def resonance_determinant(kappa, r_in, r_out):
         :math:`D = Y_1(\kappa r_{in}) J_1(\kappa r_{out}) - J_1(\kappa r_{in})
         Y_1(\kappa r_{out})`, whose positive zeros are the resonances.
     """
-    r_in, r_out = _validate_annulus(r_in, r_out)
+    r_in, r_out = require_annulus(r_in, r_out)
     t1, t2, _ = _bessel_terms(kappa, r_in, r_out)
     return t1 - t2
 
@@ -149,7 +138,7 @@ def resonances(r_in, r_out, count):
     for thin annuli the rounding of :math:`\kappa r` in double precision limits it to
     about :math:`\epsilon\, r_{in}/(r_{out}-r_{in})`.
     """
-    r_in, r_out = _validate_annulus(r_in, r_out)
+    r_in, r_out = require_annulus(r_in, r_out)
     if isinstance(count, bool) or int(count) != count or count < 1:
         raise ParameterError("count", f"must be an integer >= 1, got {count!r}")
     count = int(count)
@@ -283,7 +272,7 @@ class RadialSolution:
     _scale: float = field(init=False, repr=False, default=1.0)
 
     def __post_init__(self):
-        r_in, r_out = _validate_annulus(self.r_in, self.r_out)
+        r_in, r_out = require_annulus(self.r_in, self.r_out)
         object.__setattr__(self, "r_in", r_in)
         object.__setattr__(self, "r_out", r_out)
         object.__setattr__(self, "d0", require_finite("d0", self.d0))

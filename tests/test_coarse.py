@@ -105,3 +105,7 @@ def test_bad_inputs(mesh):
         coarse.polar(np.zeros((3, 3)), np.zeros((3, 3)))
     with pytest.raises(ParameterError, match="bins"):
         coarse.angular_profile(x, x, 5.0, 40.0, bins=1)
+    with pytest.raises(ParameterError, match="r_in"):
+        coarse.bin_edges(40.0, 5.0, bins=4)
+    with pytest.raises(ParameterError, match="r_out"):
+        coarse.bin_edges(5.0, np.inf, bins=4)  # infinite edges, not a silent nan profile
