@@ -115,8 +115,7 @@ def report(sweep_dir):
     sweep = table["sweep"]
     combined = [c for c in (_combined(lines, False), _combined(lines, True)) if c]
     out = {"sweep": sweep, "rows": lines, "combined": combined, "transition": trans,
-           "paper": PAPER,
-           "figures": figures, "machine": machine(), "versions": versions()}
+           "paper": PAPER, "figures": figures, "machine": machine(), "versions": versions()}
     write_json(root / "transition.json", trans or {})
     write_json(root / "report.json", out)
 
@@ -131,8 +130,7 @@ def report(sweep_dir):
           f"Versions: " + ", ".join(f"{k} {v}" for k, v in out["versions"].items()) + ".", "",
           "Commands (resumable: rerunning the first continues unfinished tasks and adds "
           "missing samples; it was run as two or three processes on disjoint pressure "
-          "lists, "
-          "the same command with fewer pressures or samples each):", "", "```",
+          "lists, the same command with fewer pressures or samples each):", "", "```",
           f"screening sweep --n {n} --pressures {pressures} --samples "
           f"{sweep.get('samples', 1)} --seed {sweep['system']['seed']} --out {root} "
           "--omp-threads 1",
