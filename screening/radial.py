@@ -26,6 +26,28 @@ rounding error of the solve amplified by a resonance :math:`\kappa_n` nearby,
 :math:`A = 1/\min_n|1-\kappa^2/\kappa_n^2|` (both resolutions share that error, so
 their difference misses it).  ``N`` stops at 4096; a tol not met by then raises
 :class:`~screening.errors.ParameterError` naming ``tol``.
+
+Graded materials.  With :math:`\lambda(r), \mu(r), \Gamma(r)`
+(:class:`screening.material.Material` with callables) there is no closed form.  The
+radial load :math:`f\hat r` obeys, with :math:`M = \lambda + 2\mu`,
+
+.. math::  \bigl(M f' + \lambda f/r\bigr)' + \frac{2\mu}{r}\Bigl(f' - \frac fr\Bigr)
+           + \Gamma f + b = 0,
+
+(the bracket is :math:`\sigma_{rr}`, the second term :math:`(\sigma_{rr} -
+\sigma_{\theta\theta})/r`), and the rotational load :math:`g\hat\theta`
+
+.. math::  \tau' + 2\tau/r + \Gamma g + b = 0, \qquad \tau = \sigma_{r\theta} =
+           \mu\,(g' - g/r),
+
+with an optional body force density :math:`b(r)` [force/area] along
+:math:`\hat r` or :math:`\hat\theta`.  Both are collocated in this *flux form*
+(a differentiation matrix applied to the nodal fluxes), so no derivative of the
+coefficients is needed; constant coefficients reduce to the ODE above.  The
+resonance floor uses :math:`A = 1/\min_n|1 - 1/t_n|` with :math:`t_n` the
+generalised eigenvalues of (elastic operator, :math:`-\Gamma` part) on the first
+resolution: the scalings of Γ at which the graded problem is singular (for a
+homogeneous material :math:`t_n = \kappa_n^2/\kappa^2`, the formula above).
 """
 
 from __future__ import annotations
@@ -37,7 +59,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ParameterError, require_finite
+from .errors import ParameterError, ResonanceError, require_finite
 from .theory import RadialSolution, _resonances
 
 __all__ = ["RadialField", "solve_radial", "chebyshev"]
@@ -104,6 +126,11 @@ class RadialField:
     timings : dict
         Seconds spent building the collocation matrices and solving, summed over
         the resolutions tried.
+    material : screening.material.Material or None
+        The graded material (``kappa2`` is then None), or None for the homogeneous
+        ODE.
+    body_force : callable or None
+        :math:`b(r)` [force/area] of a graded solve.
     """
 
     r_in: float
@@ -117,7 +144,13 @@ class RadialField:
     time_s: float
     timings: dict = field(repr=False)  # seconds: "assemble" (matrices), "solve"
     nodes: np.ndarray = field(repr=False)  # s at the Chebyshev points (descending)
-    values: np.ndarray = field(repr=False)  # f, f_s, f_ss at the nodes (3, n+1)
+    values: np.ndarray = field(repr=False)  # f, f_s, f_ss (, q, q_s) at the nodes
+    material: object = None
+    body_force: object = field(default=None, repr=False)
+
+    @property
+    def graded(self) -> bool:
+        return self.material is not None
 
     def _s(self, r):
         r = np.asarray(r, dtype=float)
@@ -134,7 +167,7 @@ class RadialField:
         x = (2 * s - (a + b)) / (b - a)
         xn = np.cos(np.pi * np.arange(self.n + 1) / self.n)
         v = _barycentric(xn, _bary_weights(self.n), self.values, x.ravel())
-        return v.T.reshape((3,) + np.shape(r)), r
+        return v.T.reshape((len(self.values),) + np.shape(r)), r
 
     def displacement(self, r):
         r"""Profile :math:`f(r)` (:math:`d_r` or :math:`d_\theta`) [length]."""
@@ -144,13 +177,28 @@ class RadialField:
 
     def derivative(self, r):
         r""":math:`f'(r)` [dimensionless]."""
-        (f, fs, _), r = self._eval(r)
+        (f, fs, *_), r = self._eval(r)
         return fs / r if self.variable == "log" else fs
 
     def second_derivative(self, r):
         r""":math:`f''(r)` [1/length]."""
-        (f, fs, fss), r = self._eval(r)
+        (f, fs, fss, *_), r = self._eval(r)
         return (fss - fs) / r**2 if self.variable == "log" else fss
+
+    def stress(self, r):
+        r"""Traction on circles: :math:`\sigma_{rr} = (\lambda+2\mu) f' + \lambda f/r`
+        (radial load) or :math:`\sigma_{r\theta} = \mu (f' - f/r)` (rotation)
+        [force/length in 2D].  Graded solves only (a homogeneous profile leaves the
+        moduli unspecified)."""
+        if not self.graded:
+            raise ParameterError("stress", "needs the material: solve with "
+                                           "material=Material(...)")
+        r_ = np.asarray(r, dtype=float)
+        lam, mu, _ = self.material.values(np.clip(r_, self.r_in, self.r_out))
+        f, fp = self.displacement(r), self.derivative(r)
+        if self.load == "rotation":
+            return mu * (fp - f / r_)
+        return (lam + 2 * mu) * fp + lam * f / r_
 
     def divergence(self, r):
         r""":math:`\nabla\cdot d = f' + f/r` (radial load; 0 for rotation)."""
@@ -171,13 +219,29 @@ class RadialField:
         f = self.displacement(r)
         if self.load == "rotation":
             return np.zeros(np.shape(f))
+        if self.graded:
+            # no constant kappa: the spectral derivatives (ODE only holds with the
+            # moduli's gradients)
+            r_ = np.asarray(r, dtype=float)
+            return self.second_derivative(r) + self.derivative(r) / r_ - f / r_**2
         return -self.kappa2 * f
 
     def residual(self, r):
-        r"""ODE residual :math:`f'' + f'/r - f/r^2 + \kappa^2 f` from the spectral
-        derivatives [1/length] (a check of the solution between the nodes)."""
+        r"""ODE residual from the spectral derivatives [1/length] (a check of the
+        solution between the nodes): :math:`f'' + f'/r - f/r^2 + \kappa^2 f`, or for a
+        graded material the flux form of the module docstring divided by
+        :math:`\lambda + 2\mu` (radial) or :math:`\mu` (rotation)."""
         r_ = np.asarray(r, dtype=float)
         f = self.displacement(r)
+        if self.graded:
+            (f, fs, _, q, qs), rc = self._eval(r)
+            lam, mu, gam = self.material.values(rc)
+            dq = qs / rc if self.variable == "log" else qs
+            b = _body(self.body_force, rc)
+            if self.load == "rotation":
+                return (dq + 2 * q / rc + gam * f + b) / mu
+            fp = fs / rc if self.variable == "log" else fs
+            return (dq + 2 * mu * (fp - f / rc) / rc + gam * f + b) / (lam + 2 * mu)
         return self.second_derivative(r) + self.derivative(r) / r_ - f / r_**2 \
             + self.kappa2 * f
 
@@ -239,7 +303,7 @@ def _collocate(n, a, b, variable, kappa2, d0, clock):
 
 
 def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
-                 variable="auto", n=None, require=None):
+                 variable="auto", n=None, require=None, material=None, body_force=None):
     r"""Solve the radial ODE to ``tol`` (module docstring).
 
     Parameters
@@ -261,6 +325,15 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
         Accept the best solution found if its estimate is below ``require`` (default
         ``tol``) when ``tol`` itself is out of reach: N stops growing once the
         estimate stalls (rounding plateau, e.g. next to a resonance).
+    material : screening.material.Material, optional
+        λ, μ, Γ (numbers or callables of r).  Replaces ``kappa2`` (which must then be
+        left at 0).  A homogeneous material without body force is solved as the ODE
+        with :math:`\kappa^2 = \kappa_L^2` (radial) or :math:`\kappa_T^2`
+        (rotation); a graded one in the flux form of the module docstring.
+    body_force : callable, optional
+        :math:`b(r)` [force/area], vectorised, along :math:`\hat r` (radial load)
+        or :math:`\hat\theta` (rotation); needs ``material``.  For manufactured
+        solutions and loaded media.
 
     Returns
     -------
@@ -269,15 +342,48 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
     Raises
     ------
     ResonanceError
-        κ on a resonance of the annulus (no solution).
+        κ (or the graded Γ) on a resonance of the annulus (no solution).
     ParameterError
         Bad input, or ``tol`` not reached at N = 4096.
+
+    Examples
+    --------
+    A graded elastic medium, moduli growing towards the hole like :math:`r^{-1/2}`:
+
+    >>> from screening.material import Material
+    >>> m = Material(lam=lambda r: r**-0.5, mu=lambda r: r**-0.5)
+    >>> f = solve_radial(5.0, 172.0, 1.25, material=m)
+    >>> round(float(f.displacement(5.0)), 12)
+    1.25
     """
     t0 = time.perf_counter()
+    if material is not None or body_force is not None:
+        kappa2, graded = _material_kappa2(material, kappa2, load, body_force)
+        if graded:
+            return _solve_graded(t0, r_in, r_out, d0, material, load, tol, variable, n,
+                                 require, body_force)
     # validates r_in, r_out, d0, kappa2, load and raises exactly on a resonance
     RadialSolution(r_in, r_out, d0, kappa2, load=load)
     r_in, r_out = float(r_in), float(r_out)
     d0, kappa2 = float(d0), float(kappa2)
+    tol, variable, a, b, degrees = _setup(r_in, r_out, tol, variable, n, abs(kappa2))
+    require = tol if require is None else require_finite("require", require)
+    clock = {"assemble": 0.0, "solve": 0.0}
+    amp = _resonance_amplification(r_in, r_out, kappa2)
+    with _single_thread_blas():
+        est, s, vals, deg = _adapt(
+            degrees, a, b,
+            lambda deg: _collocate(deg, a, b, variable, kappa2, d0, clock),
+            n, tol, require, lambda: amp)
+    return RadialField(r_in=r_in, r_out=r_out, d0=d0, kappa2=kappa2, load=load, n=deg,
+                       variable=variable, error_estimate=est,
+                       time_s=time.perf_counter() - t0, timings=clock, nodes=s,
+                       values=vals)
+
+
+def _setup(r_in, r_out, tol, variable, n, k2):
+    """Checked (tol, variable, a, b, degrees) of a solve; ``k2`` the largest
+    |kappa^2| (sets the starting degree)."""
     tol = require_finite("tol", tol)
     if not tol >= 1e-14:
         raise ParameterError("tol", f"must be >= 1e-14 (double precision), got {tol!r}")
@@ -290,26 +396,170 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
     if n is not None:
         if isinstance(n, bool) or int(n) != n or not 4 <= n <= _N_MAX:
             raise ParameterError("n", f"must be an integer in [4, {_N_MAX}], got {n!r}")
-        degrees = [max(4, math.ceil(int(n) / 1.5)), int(n)]
+        return tol, variable, a, b, [max(4, math.ceil(int(n) / 1.5)), int(n)]
+    # start where the oscillation is resolved: ~ (phase across the domain) points
+    start = max(_N_START, int(1.2 * math.sqrt(k2) * (r_out - r_in)) + 16)
+    degrees = []
+    d = start
+    while d <= _N_MAX:
+        degrees.append(d)
+        d = int(math.ceil(d * 1.5))
+    return tol, variable, a, b, degrees
+
+
+def _material_kappa2(material, kappa2, load, body_force):
+    """(kappa2 of the homogeneous ODE, graded?) for a solve with a material."""
+    from .material import Material
+
+    if not isinstance(material, Material):
+        raise ParameterError("material", "must be a screening.material.Material"
+                                         + (" (body_force needs one)"
+                                            if body_force is not None else ""))
+    if kappa2 != 0.0:
+        raise ParameterError("kappa2", "give either kappa2 or material, not both")
+    if body_force is not None and not callable(body_force):
+        raise ParameterError("body_force", "must be a vectorised callable of r")
+    if material.graded or body_force is not None:
+        return None, True
+    return (material.kappa_t2 if load == "rotation" else material.kappa2), False
+
+
+def _body(body_force, r):
+    if body_force is None:
+        return 0.0
+    b = np.asarray(body_force(r), dtype=float)
+    if b.shape != np.shape(r):
+        b = np.broadcast_to(b, np.shape(r))
+    if not np.all(np.isfinite(b)):
+        raise ParameterError("body_force", "must be finite on [r_in, r_out]")
+    return b
+
+
+def _graded_operator(n, a, b, variable, material, load, body_force):
+    """Collocation matrix and right-hand side of the graded flux form (module
+    docstring) at n+1 Chebyshev points of [a, b], rows scaled by r^2/M (log) or 1/M
+    (linear), M = lam + 2 mu (mu for rotation); Dirichlet rows not yet set.
+
+    Returns (s, r, D, L, L0, W, rhs, flux) with L = L0 + W (W the Gamma part) and
+    ``flux`` the matrix giving the nodal sigma_rr (or sigma_rtheta) times r (log)
+    or itself (linear) from f."""
+    x, D = chebyshev(n)
+    s = 0.5 * (a + b) + 0.5 * (b - a) * x
+    D = D * (2.0 / (b - a))
+    r = np.exp(s) if variable == "log" else s
+    lam, mu, gam = material.values(r)
+    bf = _body(body_force, r)
+    I = np.eye(n + 1)
+    if variable == "log":
+        # s = ln r: r q' = q_s, r f' = f_s; multiplied by r^2
+        if load == "rotation":
+            T = mu[:, None] * (D - I)  # r tau
+            L0 = D @ T + T
+        else:
+            Q = (lam + 2 * mu)[:, None] * D + np.diag(lam)  # r sigma_rr
+            L0 = D @ Q - lam[:, None] * D - np.diag(lam + 2 * mu)
+            T = Q
+        W = gam * r**2
+        rhs = -bf * r**2
     else:
-        # start where the oscillation is resolved: ~ (phase across the domain) points
-        k = math.sqrt(abs(kappa2))
-        start = max(_N_START, int(1.2 * k * (r_out - r_in)) + 16)
-        degrees = []
-        d = start
-        while d <= _N_MAX:
-            degrees.append(d)
-            d = int(math.ceil(d * 1.5))
+        Ri = np.diag(1.0 / r)
+        if load == "rotation":
+            T = mu[:, None] * (D - Ri)  # tau
+            L0 = D @ T + 2 * Ri @ T
+        else:
+            T = (lam + 2 * mu)[:, None] * D + np.diag(lam / r)  # sigma_rr
+            L0 = D @ T + (2 * mu / r)[:, None] * (D - Ri)
+        W = gam.copy()
+        rhs = -bf * np.ones(n + 1)
+    scale = 1.0 / (mu if load == "rotation" else lam + 2 * mu)
+    L0 *= scale[:, None]
+    W *= scale
+    rhs = rhs * scale
+    return s, r, D, L0, W, rhs, T
+
+
+def _dirichlet(L, rhs, d0):
+    L[0, :] = 0.0
+    L[0, 0] = 1.0
+    L[-1, :] = 0.0
+    L[-1, -1] = 1.0
+    rhs = np.array(rhs, dtype=float)
+    rhs[0], rhs[-1] = 0.0, d0
+    return L, rhs
+
+
+def _graded_amplification(L0, W):
+    r"""A = max(1, 1/min_n |1 - 1/t_n|) over the generalised eigenvalues t_n of
+    L0 v = -t diag(W) v on the interior nodes (module docstring); inf on a
+    resonance."""
+    if not np.any(W > 0):
+        return 1.0  # Gamma <= 0 only adds a positive term: no resonance
+    from scipy.linalg import eigvals
+
+    A0 = L0[1:-1, 1:-1]
+    B = -np.diag(W[1:-1])
+    with np.errstate(all="ignore"):
+        t = eigvals(A0, B)
+    t = t[np.isfinite(t) & (np.abs(t) > 0)]
+    if not len(t):
+        return 1.0
+    dist = float(np.min(np.abs(1.0 - 1.0 / t)))
+    return math.inf if dist == 0 else max(1.0, 1.0 / dist)
+
+
+def _solve_graded(t0, r_in, r_out, d0, material, load, tol, variable, n, require,
+                  body_force):
+    """Graded-material branch of :func:`solve_radial` (same adaptivity)."""
+    from .errors import require_annulus
+
+    r_in, r_out = require_annulus(r_in, r_out)
+    d0 = require_finite("d0", d0)
+    if load not in ("radial", "rotation"):
+        raise ParameterError("load", f"must be 'radial' or 'rotation', got {load!r}")
+    tol, variable, a, b, degrees = _setup(r_in, r_out, tol, variable, n,
+                                         material.max_abs_kappa2(r_in, r_out, load))
     require = tol if require is None else require_finite("require", require)
     clock = {"assemble": 0.0, "solve": 0.0}
-    amp = _resonance_amplification(r_in, r_out, kappa2)
+    amp = []
+
+    def collocate(deg):
+        t1 = time.perf_counter()
+        s, r, D, L0, W, rhs, T = _graded_operator(deg, a, b, variable, material, load,
+                                                  body_force)
+        # per degree: a coarse resolution places a resonance only to its own
+        # accuracy, which would hide one that the finer solve then hits
+        amp.append(_graded_amplification(L0, W))
+        L, rhs = _dirichlet(L0 + np.diag(W), rhs, d0)
+        t2 = time.perf_counter()
+        f = np.linalg.solve(L, rhs)
+        fs = D @ f
+        q = T @ f
+        clock["assemble"] += t2 - t1
+        clock["solve"] += time.perf_counter() - t2
+        if variable == "log":
+            q = q / r  # r sigma -> sigma
+        return s, np.vstack([f, fs, D @ fs, q, D @ q])
+
     with _single_thread_blas():
-        result = _adapt(degrees, a, b, variable, kappa2, d0, clock, n, tol, require, amp)
-    est, s, vals, deg = result
-    return RadialField(r_in=r_in, r_out=r_out, d0=d0, kappa2=kappa2, load=load, n=deg,
+        try:
+            est, s, vals, deg = _adapt(degrees, a, b, collocate, n, tol, require,
+                                       lambda: amp[-1])
+        except ParameterError:
+            # the rounding floor alone misses what is required: Gamma sits on (or
+            # within rounding of) a resonance
+            worst = max(amp)
+            if 4 * _EPS * degrees[len(amp) - 1] * worst > require or \
+                    not math.isfinite(worst):
+                raise ResonanceError("material", "Gamma(r) is within "
+                                                 f"{1 / worst:.1g} (relative) of a "
+                                                 "resonance of the annulus: the "
+                                                 "Dirichlet problem has no (stable) "
+                                                 "solution; move Gamma off it") from None
+            raise
+    return RadialField(r_in=r_in, r_out=r_out, d0=d0, kappa2=None, load=load, n=deg,
                        variable=variable, error_estimate=est,
                        time_s=time.perf_counter() - t0, timings=clock, nodes=s,
-                       values=vals)
+                       values=vals, material=material, body_force=body_force)
 
 
 def _resonance_amplification(r_in, r_out, kappa2):
@@ -324,18 +574,19 @@ def _resonance_amplification(r_in, r_out, kappa2):
     return max(1.0, 1.0 / float(np.min(np.abs(1.0 - kappa2 / roots**2))))
 
 
-def _adapt(degrees, a, b, variable, kappa2, d0, clock, n, tol, require, amp):
+def _adapt(degrees, a, b, collocate, n, tol, require, amplification):
     """Solve at growing degrees until the estimate meets tol (module docstring).
 
-    The estimate is max(|f_N - f_N'|, 4 eps N A): two resolutions share the rounding
-    error of a solve amplified by a nearby resonance (A), so their difference alone
-    was measured to underestimate it 30x at 1 % from the first resonance; the floor
+    ``collocate(deg) -> (s, values)`` solves at one degree; ``amplification()``
+    gives A.  The estimate is max(|f_N - f_N'|, 4 eps N A): two resolutions share
+    the rounding error of a solve amplified by a nearby resonance (A), so their
+    difference alone was measured to underestimate it 30x at 1 % from the first resonance; the floor
     term bounds it there (measured 0.5-2x the true error)."""
     prev, est = None, math.inf
     best = None  # (est, s, vals, deg)
     stalled = 0
     for deg in degrees:
-        s, vals = _collocate(deg, a, b, variable, kappa2, d0, clock)
+        s, vals = collocate(deg)
         if prev is not None:
             ps, pv, pdeg = prev
             x = (2 * s - (a + b)) / (b - a)
@@ -343,7 +594,7 @@ def _adapt(degrees, a, b, variable, kappa2, d0, clock, n, tol, require, amp):
             coarse = _barycentric(xn, _bary_weights(pdeg), pv[0], x)
             scale = max(np.max(np.abs(vals[0])), np.finfo(float).tiny)
             est = float(np.max(np.abs(coarse - vals[0])) / scale)
-            est = max(est, 4.0 * _EPS * deg * amp)
+            est = max(est, 4.0 * _EPS * deg * amplification())
             if best is None or est < best[0]:
                 best, stalled = (est, s, vals, deg), 0
             else:
