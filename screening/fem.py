@@ -36,7 +36,8 @@ from skfem import Basis, BilinearForm
 from skfem.element import ElementTriP1, ElementTriP2, ElementTriP3
 from skfem.helpers import ddot, dot, sym_grad, trace
 
-from .errors import ParameterError, require_finite, require_positive
+from .errors import ParameterError, require_finite
+from .material import Material
 
 __all__ = [
     "Material",
@@ -57,99 +58,42 @@ __all__ = [
 _ELEMENTS = {1: ElementTriP1, 2: ElementTriP2, 3: ElementTriP3}
 
 
-# --------------------------------------------------------------------------- material
-@dataclass(frozen=True)
-class Material:
-    r"""Isotropic screened material: Lamé :math:`\lambda, \mu` and screening
-    :math:`\Gamma` (signed).
-
-    Parameters
-    ----------
-    lam, mu : float
-        Lamé moduli [force/length in 2D]; ``mu > 0`` and ``lam + mu > 0`` (positive
-        2D bulk modulus), so that the unscreened operator is elliptic.
-    gamma : float
-        Dipole screening :math:`\Gamma = \mu_1^2/\mu_2` [force/length³]; 0 is
-        classical, ``< 0`` gives the localised (κ² < 0) response.
-    """
-
-    lam: float = 1.0
-    mu: float = 1.0
-    gamma: float = 0.0
-
-    def __post_init__(self):
-        lam = require_finite("lam", self.lam)
-        mu = require_positive("mu", self.mu)
-        if not lam + mu > 0:
-            raise ParameterError("lam", f"must satisfy lam + mu > 0, got lam={lam!r}, "
-                                        f"mu={mu!r}")
-        object.__setattr__(self, "lam", lam)
-        object.__setattr__(self, "mu", mu)
-        object.__setattr__(self, "gamma", require_finite("gamma", self.gamma))
-
-    @classmethod
-    def from_kappa(cls, kappa2, kappa_t2=None):
-        r"""Material with :math:`\kappa_L^2` (and optionally :math:`\kappa_T^2`).
-
-        Units are fixed by :math:`\lambda + 2\mu = 1`.  Without ``kappa_t2`` the
-        material has :math:`\lambda = \mu = 1/3`, so :math:`\kappa_T^2 =
-        3\kappa_L^2`.  With it, :math:`\mu = \kappa_L^2/\kappa_T^2`, which needs
-        :math:`\kappa_T^2` of the same sign as :math:`\kappa_L^2` and
-        :math:`|\kappa_T^2| > |\kappa_L^2|` (i.e. ``lam + mu > 0``).
-
-        Parameters
-        ----------
-        kappa2 : float
-            Signed :math:`\kappa_L^2 = \Gamma/(\lambda+2\mu)` [1/length²].
-        kappa_t2 : float, optional
-            Signed :math:`\kappa_T^2 = \Gamma/\mu` [1/length²].
-        """
-        k2 = require_finite("kappa2", kappa2)
-        if kappa_t2 is None:
-            return cls(lam=1.0 / 3.0, mu=1.0 / 3.0, gamma=k2)
-        kt2 = require_finite("kappa_t2", kappa_t2)
-        if k2 == 0.0:
-            if kt2 != 0.0:
-                raise ParameterError("kappa_t2", "must be 0 when kappa2 is 0 (both are "
-                                                 f"Gamma over a modulus), got {kt2!r}")
-            return cls(lam=1.0 / 3.0, mu=1.0 / 3.0, gamma=0.0)
-        if kt2 == 0.0 or (kt2 > 0) != (k2 > 0) or not abs(kt2) > abs(k2):
-            raise ParameterError("kappa_t2", "must have the sign of kappa2 and "
-                                             f"|kappa_t2| > |kappa2| = {abs(k2)!r} "
-                                             f"(lam + mu > 0), got {kt2!r}")
-        mu = k2 / kt2
-        return cls(lam=1.0 - 2.0 * mu, mu=mu, gamma=k2)
-
-    @property
-    def kappa2(self):
-        r""":math:`\kappa_L^2 = \Gamma/(\lambda + 2\mu)` [1/length²]."""
-        return self.gamma / (self.lam + 2 * self.mu)
-
-    @property
-    def kappa_t2(self):
-        r""":math:`\kappa_T^2 = \Gamma/\mu` [1/length²]."""
-        return self.gamma / self.mu
-
-
 # --------------------------------------------------------------------------- forms
 def linear_elasticity(lam=1.0, mu=1.0):
-    r"""Bilinear form :math:`\int \sigma(u):\varepsilon(v)` for vector elements."""
-    return screened_elasticity(lam, mu, 0.0)
+    r"""Bilinear form :math:`\int \sigma(u):\varepsilon(v)` for vector elements
+    (scikit-fem's own :func:`skfem.models.elasticity.linear_elasticity`)."""
+    from skfem.models.elasticity import linear_elasticity as skfem_elasticity
+
+    return skfem_elasticity(lam, mu)
 
 
-def screened_elasticity(lam=1.0, mu=1.0, gamma=0.0):
-    r"""Bilinear form :math:`\int \sigma(u):\varepsilon(v) - \Gamma\int u\cdot v`.
+def screened_elasticity(material):
+    r"""Bilinear form :math:`\int \sigma(u):\varepsilon(v) - \int \Gamma\,u\cdot v`
+    of ``material`` (constant or graded: coefficients evaluated at the quadrature
+    points' radius :math:`|x|`).
 
     For :class:`skfem.ElementVector` bases; the reference implementation that
-    :func:`assemble` is tested against.
+    :func:`assemble` is tested against (per-(i, j) form evaluation, slow for P3).
     """
+    if material.homogeneous:
+        from skfem.models.elasticity import linear_elasticity as skfem_elasticity
+
+        el = skfem_elasticity(material.lam, material.mu)
+        gamma = material.gamma
+
+        @BilinearForm
+        def weakform(u, v, w):
+            return el.form(u, v, w) - gamma * dot(u, v)
+
+        return weakform
 
     @BilinearForm
-    def weakform(u, v, w):
+    def graded(u, v, w):
+        lam, mu, gam = material.values(np.hypot(w.x[0], w.x[1]))
         eu, ev = sym_grad(u), sym_grad(v)
-        return lam * trace(eu) * trace(ev) + 2 * mu * ddot(eu, ev) - gamma * dot(u, v)
+        return lam * trace(eu) * trace(ev) + 2 * mu * ddot(eu, ev) - gam * dot(u, v)
 
-    return weakform
+    return graded
 
 
 # --------------------------------------------------------------------------- bases
@@ -173,29 +117,44 @@ def basis(mesh, order, intorder=None):
 
 def _local_matrices(b, material):
     """Element matrices (nel, 2 nb, 2 nb) and their global dofs (nel, 2 nb)."""
-    lam, mu, gam = material.lam, material.mu, material.gamma
     nb = b.Nbfun
     sw = np.sqrt(b.dx)  # (nel, nq): quadrature weight times |det DF|, > 0
     nel, nq = sw.shape
     gx = np.stack([b.basis[i][0].grad[0] for i in range(nb)], axis=2) * sw[:, :, None]
     gy = np.stack([b.basis[i][0].grad[1] for i in range(nb)], axis=2) * sw[:, :, None]
-    # three scalar products per element, then the 2x2 block pattern (module notes):
-    # 3 small products instead of one (2nb x 3nq) @ (3nq x 2nb) on a 50 MB operand
-    sxx = np.matmul(gx.transpose(0, 2, 1), gx)  # (nel, nb, nb)
-    sxy = np.matmul(gx.transpose(0, 2, 1), gy)
-    syy = np.matmul(gy.transpose(0, 2, 1), gy)
-    syx = sxy.transpose(0, 2, 1)
     K5 = np.empty((nel, nb, 2, nb, 2))
-    K5[:, :, 0, :, 0] = (lam + 2 * mu) * sxx + mu * syy
-    K5[:, :, 0, :, 1] = lam * sxy + mu * syx
-    K5[:, :, 1, :, 0] = lam * syx + mu * sxy
-    K5[:, :, 1, :, 1] = (lam + 2 * mu) * syy + mu * sxx
-    if gam != 0.0:
-        N = np.stack([np.broadcast_to(np.asarray(b.basis[i][0]), sw.shape) for i in range(nb)],
-                     axis=2) * sw[:, :, None]
-        M = np.matmul(N.transpose(0, 2, 1), N)
-        K5[:, :, 0, :, 0] -= gam * M
-        K5[:, :, 1, :, 1] -= gam * M
+    if material.homogeneous:
+        lam, mu, gam = material.lam, material.mu, material.gamma
+        # three scalar products per element, then the 2x2 block pattern (module
+        # notes): 3 small products instead of one (2nb x 3nq) @ (3nq x 2nb)
+        sxx = np.matmul(gx.transpose(0, 2, 1), gx)  # (nel, nb, nb)
+        sxy = np.matmul(gx.transpose(0, 2, 1), gy)
+        syy = np.matmul(gy.transpose(0, 2, 1), gy)
+        syx = sxy.transpose(0, 2, 1)
+        K5[:, :, 0, :, 0] = (lam + 2 * mu) * sxx + mu * syy
+        K5[:, :, 0, :, 1] = lam * sxy + mu * syx
+        K5[:, :, 1, :, 0] = lam * syx + mu * sxy
+        K5[:, :, 1, :, 1] = (lam + 2 * mu) * syy + mu * sxx
+    else:
+        # graded: lam, mu, Gamma at the quadrature points' radius (nel, nq)
+        x = b.mapping.F(b.X)
+        lam, mu, gam = material.values(np.hypot(x[0], x[1]))
+        M = lam + 2 * mu
+
+        def prod(c, p, q):  # sum_q c p_i q_j
+            return np.matmul((p * c[:, :, None]).transpose(0, 2, 1), q)
+
+        K5[:, :, 0, :, 0] = prod(M, gx, gx) + prod(mu, gy, gy)
+        K5[:, :, 0, :, 1] = prod(lam, gx, gy) + prod(mu, gy, gx)
+        K5[:, :, 1, :, 0] = prod(lam, gy, gx) + prod(mu, gx, gy)
+        K5[:, :, 1, :, 1] = prod(M, gy, gy) + prod(mu, gx, gx)
+    if np.any(gam != 0.0):
+        N = np.stack([np.broadcast_to(np.asarray(b.basis[i][0]), sw.shape)
+                      for i in range(nb)], axis=2) * sw[:, :, None]
+        G = N * np.broadcast_to(gam, sw.shape)[:, :, None]
+        Mg = np.matmul(G.transpose(0, 2, 1), N)  # sum_q Gamma N_i N_j w
+        K5[:, :, 0, :, 0] -= Mg
+        K5[:, :, 1, :, 1] -= Mg
     K = K5.reshape(nel, 2 * nb, 2 * nb)
     dofs = b.element_dofs.T  # (nel, nb)
     gd = (2 * dofs[:, :, None] + np.arange(2)[None, None, :]).reshape(nel, 2 * nb)
@@ -259,16 +218,12 @@ def _assemble_free(b, material, fixed, x, upper):
 
 
 def mass(b):
-    """Scalar mass matrix of ``b`` (for recovering :math:`\\nabla\\cdot d`)."""
-    dx = b.dx
-    V = np.stack([np.broadcast_to(np.asarray(b.basis[i][0]), dx.shape) for i in
-                  range(b.Nbfun)], axis=1)  # (nel, nb, nq)
-    M = np.matmul(V * dx[:, None, :], V.transpose(0, 2, 1))
-    dofs = b.element_dofs.T
-    nel, nb = dofs.shape
-    rows = np.broadcast_to(dofs[:, :, None], (nel, nb, nb)).ravel()
-    cols = np.broadcast_to(dofs[:, None, :], (nel, nb, nb)).ravel()
-    return sp.csr_matrix((M.ravel(), (rows, cols)), shape=(b.N, b.N))
+    r"""Scalar mass matrix of ``b`` (scikit-fem's :func:`skfem.models.poisson.mass`),
+    for recovering :math:`\nabla\cdot d`."""
+    from skfem import asm
+    from skfem.models.poisson import mass as mass_form
+
+    return asm(mass_form, b).tocsr()
 
 
 # --------------------------------------------------------------------------- loads

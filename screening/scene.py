@@ -4,10 +4,17 @@ A :class:`Scene` is the whole experiment: the domain (annulus, or disk with an
 off-centre hole), the load on the inner circle, the material and the accuracy asked.
 :func:`solve` picks the cheapest model that can reach that accuracy:
 
-``"radial"``
+``"closed-form"``
     concentric circles with a radial or rotational load on a homogeneous isotropic
-    material: the 1D radial ODE (:mod:`screening.radial`, Chebyshev collocation,
-    about 1 ms to 1e-12).  Its error estimate is the spectral self-convergence.
+    material: Eq. 1 / Eq. 2 / the I1-K1 form (:mod:`screening.theory`, tens of
+    microseconds).  Its error estimate is the rounding bound measured against
+    50-digit references, :math:`10\epsilon(1 + A + r_{in}/(r_{out}-r_{in}))` with
+    :math:`A = 1/\min_n|1-\kappa^2/\kappa_n^2|` the resonance amplification.
+``"radial"``
+    the same geometry on a *graded* material (λ, μ, Γ functions of r, which has no
+    closed form), or when forced: the 1D radial model (:mod:`screening.radial`,
+    Chebyshev collocation, a few ms to 1e-12).  Its error estimate is the spectral
+    self-convergence.
 ``"fem2d"``
     everything else (off-centre hole, a callable load), or when forced: P3
     isoparametric elements (:mod:`screening.fem`).  Concentric scenes use the
@@ -32,20 +39,24 @@ from typing import Callable, Literal, Union
 
 import numpy as np
 
-from . import fem, mesh as meshes
 from .errors import ParameterError, require_finite, require_positive
+from .material import Material
 from .radial import RadialField, solve_radial
 from .theory import RadialSolution
 
 __all__ = ["Scene", "Result", "solve", "MODELS"]
 
-MODELS = ("auto", "radial", "fem2d")
+MODELS = ("auto", "closed-form", "radial", "fem2d")
 # a priori constants of e = C (h / r_in)^4 for P3, measured on the reference scene
 # (benchmarks/results/fem.md); the check-and-refine loop makes them non-critical
 _C_ELASTIC = 3e-3
 _C_SCREENED = 7e-3
 _C_HOLE = 5e-3  # off-centre hole, offset 40 (benchmarks: 1e-4 at h = 2)
 _MAX_DOFS = 1_000_000  # keeps the direct factorisation within a few GB
+
+
+def _is_graded(material):
+    return isinstance(material, Material) and material.graded
 
 
 @dataclass(frozen=True)
@@ -62,14 +73,16 @@ class Scene:
         Signed :math:`\kappa_L^2 = \Gamma/(\lambda+2\mu)` [1/length²]; 0 is elastic.
     kappa_t2 : float, optional
         Signed :math:`\kappa_T^2 = \Gamma/\mu`; default :math:`3\kappa_L^2`
-        (:meth:`screening.fem.Material.from_kappa`).
+        (:meth:`screening.material.Material.from_kappa`).
     load : {"radial", "rotation"} or callable
         :math:`d_0\hat r`, :math:`d_0\hat\theta` about the hole centre, or
         ``x (2, n) -> d (2, n)`` (then ``d0`` only sets the scale of the output).
     offset : float
         x coordinate of the hole centre [length]; 0 is the concentric annulus.
-    material : screening.fem.Material, optional
-        Explicit :math:`(\lambda, \mu, \Gamma)`; replaces ``kappa2``/``kappa_t2``.
+    material : screening.material.Material, optional
+        Explicit :math:`(\lambda, \mu, \Gamma)`, constant or graded (callables of
+        :math:`r = |x|`); replaces ``kappa2``/``kappa_t2``, which are then derived
+        from it (None for a graded material).
     tol : float
         Accuracy asked (relative error), ``1e-13 <= tol < 1``.
     """
@@ -81,7 +94,7 @@ class Scene:
     kappa_t2: float | None = None
     load: Union[Literal["radial", "rotation"], Callable] = "radial"
     offset: float = 0.0
-    material: fem.Material | None = None
+    material: Material | None = None
     tol: float = 1e-6
 
     def __post_init__(self):
@@ -102,9 +115,19 @@ class Scene:
             raise ParameterError("load", "must be 'radial', 'rotation' or a callable, "
                                          f"got {self.load!r}")
         if self.material is None:
-            m = fem.Material.from_kappa(self.kappa2, self.kappa_t2)
-        elif not isinstance(self.material, fem.Material):
-            raise ParameterError("material", "must be a screening.fem.Material")
+            m = Material.from_kappa(self.kappa2, self.kappa_t2)
+        elif not isinstance(self.material, Material):
+            raise ParameterError("material", "must be a screening.material.Material")
+        elif _is_graded(self.material):
+            for name in ("kappa2", "kappa_t2"):
+                given = getattr(self, name)
+                if given is not None and given != 0.0:
+                    raise ParameterError(name, "contradicts a graded material (whose "
+                                               "kappa depends on r); give one or the "
+                                               "other")
+            m = self.material
+            object.__setattr__(self, "kappa2", None)
+            object.__setattr__(self, "kappa_t2", None)
         else:
             m = self.material
             # kappa2/kappa_t2 are derived from an explicit material; a different value
@@ -116,8 +139,9 @@ class Scene:
                     raise ParameterError(name, f"contradicts material (which gives "
                                                f"{have!r}); give one or the other")
         object.__setattr__(self, "material", m)
-        object.__setattr__(self, "kappa2", m.kappa2)
-        object.__setattr__(self, "kappa_t2", m.kappa_t2)
+        if m.homogeneous:
+            object.__setattr__(self, "kappa2", m.kappa2)
+            object.__setattr__(self, "kappa_t2", m.kappa_t2)
         tol = require_finite("tol", self.tol)
         if not 1e-13 <= tol < 1:
             raise ParameterError("tol", f"must be in [1e-13, 1), got {tol!r}")
@@ -133,9 +157,14 @@ class Scene:
         return self.concentric and self.load in ("radial", "rotation")
 
     @property
-    def profile_kappa2(self) -> float:
+    def graded(self) -> bool:
+        """The material varies with r (no closed form)."""
+        return self.material.graded
+
+    @property
+    def profile_kappa2(self) -> float | None:
         r""":math:`\kappa^2` seen by the load: :math:`\kappa_L^2` (radial) or
-        :math:`\kappa_T^2` (rotation)."""
+        :math:`\kappa_T^2` (rotation); None for a graded material."""
         return self.kappa_t2 if self.load == "rotation" else self.kappa2
 
     @property
@@ -143,6 +172,8 @@ class Scene:
         return (self.offset, 0.0)
 
     def load_function(self):
+        from . import fem
+
         if self.load == "radial":
             return fem.radial_load(self.d0, self.centre)
         if self.load == "rotation":
@@ -153,6 +184,9 @@ class Scene:
         """Closed form of an axisymmetric scene (:mod:`screening.theory`)."""
         if not self.axisymmetric:
             raise ParameterError("scene", "has no closed form: not axisymmetric")
+        if self.graded:
+            raise ParameterError("scene", "has no closed form: the material is graded "
+                                          "(use the radial model)")
         return RadialSolution(self.r_in, self.r_out, self.d0, self.profile_kappa2,
                               load=self.load)
 
@@ -163,9 +197,9 @@ class Result:
 
     Attributes
     ----------
-    model : {"radial", "fem2d"}
+    model : {"closed-form", "radial", "fem2d"}
     dofs : int
-        Unknowns of the final solve (collocation points, or free vector dofs).
+        Unknowns of the final solve (0, collocation points, or free vector dofs).
     time_s : dict
         Seconds: ``mesh``, ``assemble``, ``solve``, ``estimate`` and ``total``
         (``total`` covers every attempt of the refinement loop; the first four are
@@ -175,7 +209,7 @@ class Result:
     error_kind : str
         How it was obtained.
     tol : float
-    field : RadialField or screening.fem.Solution
+    field : RadialSolution, RadialField or screening.fem.Solution
     scene : Scene
     info : dict
         Order, mesh size, attempts, solver.
@@ -210,7 +244,7 @@ class Result:
             raise ParameterError("r", f"circles about the origin must lie in the domain: "
                                       f"{lo!r} <= r <= {hi!r}")
         r = np.clip(r, lo, hi)
-        if isinstance(self.field, RadialField):
+        if isinstance(self.field, (RadialField, RadialSolution)):
             return self.field.displacement(r)
         comp = "azimuthal" if sc.load == "rotation" else "radial"
         # nudge the end circles inside: points exactly on a boundary arc may fall a
@@ -242,9 +276,10 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
     scene : Scene
     tol : float, optional
         Overrides ``scene.tol``.
-    model : {"auto", "radial", "fem2d"}
-        ``"auto"``: radial when :attr:`Scene.axisymmetric` and neither ``order`` nor
-        ``h`` is given, else fem2d.
+    model : {"auto", "closed-form", "radial", "fem2d"}
+        ``"auto"``: when :attr:`Scene.axisymmetric` and neither ``order`` nor ``h``
+        is given, the closed form (homogeneous material) or the radial model
+        (graded material); else fem2d.
     order : {1, 2, 3}, optional
         fem2d element order (default 3).
     h : float, optional
@@ -276,25 +311,49 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
     if h is not None:
         h = require_positive("h", h)
     if model == "auto":
-        model = "radial" if scene.axisymmetric and order is None and h is None \
-            else "fem2d"
-    if model == "radial":
+        if scene.axisymmetric and order is None and h is None:
+            model = "radial" if scene.graded else "closed-form"
+        else:
+            model = "fem2d"
+    if model in ("closed-form", "radial"):
         if not scene.axisymmetric:
-            raise ParameterError("model", "radial needs concentric circles and a radial "
-                                          "or rotational load; use fem2d")
+            raise ParameterError("model", f"{model} needs concentric circles and a "
+                                          "radial or rotational load; use fem2d")
         if order is not None or h is not None:
             raise ParameterError("model", "--order/--h apply to fem2d only")
+        if model == "closed-form":
+            if scene.graded:
+                raise ParameterError("model", "closed-form needs a homogeneous "
+                                              "material; use radial for a graded one")
+            return _solve_closed_form(scene, tol)
         return _solve_radial(scene, tol)
-    if scene.axisymmetric:
+    if scene.axisymmetric and not scene.graded:
         scene.closed_form()  # raises ResonanceError exactly at a resonance
     return _solve_fem2d(scene, tol, order or 3, h, solver)
+
+
+def _solve_closed_form(scene, tol):
+    """Eq. 1 / Eq. 2 / I1-K1 with its measured rounding bound (module docstring)."""
+    from .radial import _resonance_amplification
+
+    t0 = time.perf_counter()
+    f = scene.closed_form()
+    amp = _resonance_amplification(scene.r_in, scene.r_out, scene.profile_kappa2)
+    est = 10 * np.finfo(float).eps * (1 + amp + scene.r_in / (scene.r_out - scene.r_in))
+    total = time.perf_counter() - t0
+    times = {"mesh": 0.0, "assemble": 0.0, "solve": total, "estimate": 0.0,
+             "total": total}
+    return Result(model="closed-form", dofs=0, time_s=times, error_estimate=est,
+                  error_kind="closed form: rounding bound 10 eps (1 + A + r_in/(r_out - "
+                             "r_in)), A the resonance amplification (measured against "
+                             "50-digit references)",
+                  tol=tol, field=f, scene=scene, info={"amplification": amp})
 
 
 def _solve_radial(scene, tol):
     t0 = time.perf_counter()
     # the radial model is so cheap that it always aims at 1e-12
-    f = solve_radial(scene.r_in, scene.r_out, scene.d0, scene.profile_kappa2,
-                     load=scene.load, tol=min(tol, 1e-12), require=tol)
+    f = _radial_reference(scene, min(tol, 1e-12), tol)
     total = time.perf_counter() - t0
     times = {"mesh": 0.0, "assemble": f.timings["assemble"], "solve": f.timings["solve"],
              "estimate": 0.0, "total": total}
@@ -305,12 +364,25 @@ def _solve_radial(scene, tol):
                   info={"n": f.n, "variable": f.variable})
 
 
+def _radial_reference(scene, tol, require):
+    """The radial model of an axisymmetric scene (homogeneous or graded)."""
+    if scene.graded:
+        return solve_radial(scene.r_in, scene.r_out, scene.d0, load=scene.load, tol=tol,
+                            require=require, material=scene.material)
+    return solve_radial(scene.r_in, scene.r_out, scene.d0, scene.profile_kappa2,
+                        load=scene.load, tol=tol, require=require)
+
+
 def _kappa_scale(scene):
     """The screening length the mesh must resolve: 1/kappa_L for a radial load on
     concentric circles (a curl-free field), 1/kappa_T for the rotational one
     (divergence-free), the shorter of the two otherwise; None when it exceeds the
     domain 10 times (the field is then elastic to the mesh)."""
-    if scene.axisymmetric:
+    if scene.graded:
+        k2 = scene.material.max_abs_kappa2(
+            scene.r_in if scene.concentric else 1e-3 * scene.r_in, scene.r_out,
+            scene.load if scene.axisymmetric else None)
+    elif scene.axisymmetric:
         k2 = abs(scene.profile_kappa2)
     else:
         k2 = max(abs(scene.kappa2), abs(scene.kappa_t2))
@@ -332,6 +404,8 @@ def _mesh_for(scene, order, h, scale):
     k = _kappa_scale(scene)
     # screened solutions oscillate/decay on 1/kappa: cap the size there
     h_max = _h_max(scene, h, scale)
+    from . import mesh as meshes
+
     t0 = time.perf_counter()
     if scene.concentric:
         # screened fields vary along r on 1/kappa and along theta only as a low
@@ -351,6 +425,8 @@ def _mesh_for(scene, order, h, scale):
 def _estimate_dofs(scene, order, h, scale):
     """Vector dofs of the mesh _mesh_for would build, to refuse unaffordable ones
     before building them."""
+    from . import mesh as meshes
+
     k = _kappa_scale(scene)
     h_max = _h_max(scene, h, scale)
     if scene.concentric:
@@ -391,6 +467,8 @@ def _solve_fem2d(scene, tol, order, h, solver):
                                         f"dofs (limit {_MAX_DOFS:.0e}); {reached}; ask "
                                         "for a larger tol or a higher order")
         m, t_mesh, params = _mesh_for(scene, order, h, scale)
+        from . import fem
+
         sol = fem.solve(m, order, scene.material, load, solver=solver)
         t0 = time.perf_counter()
         est, kind = _estimate(scene, sol, order, h, scale, solver)
@@ -414,8 +492,7 @@ def _estimate(scene, sol, order, h, scale, solver):
     """Relative L2 error estimate of a fem2d solution."""
     if scene.axisymmetric:
         # the reference must be far more accurate than what it checks
-        ref = solve_radial(scene.r_in, scene.r_out, scene.d0, scene.profile_kappa2,
-                           load=scene.load, tol=1e-12, require=min(1e-3 * scene.tol, 1e-8))
+        ref = _radial_reference(scene, 1e-12, min(1e-3 * scene.tol, 1e-8))
         exact = _radial_field_function(ref, scene.load)
         return sol.errors(exact)["l2_rel"], (
             "fem2d: relative L2 error against the radial model (its own estimate "
@@ -427,6 +504,8 @@ def _estimate(scene, sol, order, h, scale, solver):
         raise ParameterError("h", "too coarse for a Richardson error estimate: need h <= "
                                   f"{2 * math.pi * scene.r_in / 8 / 1.1:.4g}")
     m, _, _ = _mesh_for(scene, order, c * h, c * scale)
+    from . import fem
+
     coarse = fem.solve(m, order, scene.material, scene.load_function(), solver=solver)
     diff = _l2_difference(sol, coarse)
     ratio = c ** (order + 1)

@@ -29,16 +29,27 @@ def _rates(hs, errs):
     return np.diff(np.log(errs)) / np.diff(np.log(hs))
 
 
-def test_assembly_matches_scikit_fem_form():
+@pytest.mark.parametrize("graded", [False, True])
+def test_assembly_matches_scikit_fem_form(graded):
     m = mesh.annulus(R_IN, R_OUT, 0.8, geometry=3)
-    mat = fem.Material(lam=1.7, mu=0.6, gamma=0.9)
+    if graded:
+        mat = fem.Material(lam=lambda r: 1.7 + 0.3 * r, mu=lambda r: 0.6 * r**-0.5,
+                           gamma=lambda r: 0.9 * np.cos(r))
+    else:
+        mat = fem.Material(lam=1.7, mu=0.6, gamma=0.9)
     for p in (1, 2, 3):
         b = fem.basis(m, p)
         K = fem.assemble(b, mat)
         bv = Basis(m, ElementVector(fem.element(p)), intorder=2 * p)
-        ref = fem.screened_elasticity(mat.lam, mat.mu, mat.gamma).assemble(bv)
+        ref = fem.screened_elasticity(mat).assemble(bv)
         # scikit-fem's vector dofs are interleaved like ours
         assert abs(K - ref).max() < 1e-12 * abs(ref).max()
+    if not graded:
+        # the elastic part is scikit-fem's own linear_elasticity
+        el = fem.linear_elasticity(mat.lam, mat.mu).assemble(bv)
+        M = fem.screened_elasticity(fem.Material(lam=0.0, mu=1.0, gamma=-1.0))
+        mass = M.assemble(bv) - fem.linear_elasticity(0.0, 1.0).assemble(bv)
+        assert abs(K - (el - mat.gamma * mass)).max() < 1e-12 * abs(ref).max()
 
 
 @pytest.mark.parametrize("order", [1, 2, 3])

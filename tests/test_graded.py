@@ -216,3 +216,55 @@ def test_bad_graded_input():
         solve_radial(R_IN, R_OUT, D0, body_force=lambda r: r)
     with pytest.raises(ParameterError, match="kappa2"):
         _ = Material(mu=lambda r: 1 + 0 * r).kappa2
+
+
+# --------------------------------------------------------------------------- 2D FEM
+def _radial_vector(f, load):
+    def exact(x):
+        r = np.hypot(x[0], x[1])
+        v = f(np.clip(r, 1.0, 3.0))
+        if load == "rotation":
+            return np.array([-v * x[1] / r, v * x[0] / r])
+        return np.array([v * x[0] / r, v * x[1] / r])
+
+    return exact
+
+
+@pytest.mark.parametrize("load", ["radial", "rotation"])
+def test_fem2d_graded_against_power_law(load):
+    from screening import fem, mesh
+
+    alpha, nu, g0 = -0.5, 1 / 3, -0.3
+    x = lambda r: np.asarray(r) ** alpha  # r_in = 1
+    if load == "rotation":
+        mat = Material(lam=lambda r: 0.4 * x(r), mu=lambda r: x(r),
+                       gamma=lambda r: g0 * x(r) / np.asarray(r) ** 2)
+    else:
+        mat = Material(lam=lambda r: nu * x(r), mu=lambda r: 0.5 * (1 - nu) * x(r),
+                       gamma=lambda r: g0 * x(r) / np.asarray(r) ** 2)
+    exact = _radial_vector(_power_law(1.0, 3.0, 0.2, alpha, nu, g0, load), load)
+    drive = fem.radial_load(0.2) if load == "radial" else fem.rotation_load(0.2)
+    errs, hs = [], [2 * math.pi / 16, 2 * math.pi / 32]
+    for h in hs:
+        s = fem.solve(mesh.annulus(1.0, 3.0, h, geometry=3), 3, mat, drive)
+        errs.append(s.errors(exact)["l2_rel"])
+    # P3 isoparametric: O(h^4) with graded coefficients too
+    assert errs[-1] < 1e-5
+    assert math.log(errs[0] / errs[1]) / math.log(2) > 3.6
+
+
+def test_scene_graded_fem2d_agrees_with_radial():
+    from screening.scene import Scene, solve
+
+    mat = Material(lam=lambda r: (r / 5.0) ** -0.5, mu=lambda r: 0.5 * (r / 5.0) ** -0.5,
+                   gamma=lambda r: 4e-4 * (r / 5.0) ** -0.5)
+    sc = Scene(5.0, 60.0, 1.25, material=mat, tol=1e-5)
+    rad = solve(sc)
+    fe = solve(sc, model="fem2d")
+    assert rad.model == "radial" and fe.model == "fem2d"
+    assert fe.error_estimate <= 1e-5 and "radial model" in fe.error_kind
+    r = np.array([6.0, 20.0, 50.0])
+    assert np.allclose(fe.profile(r), rad.profile(r), rtol=0, atol=1e-5 * 1.25 * 10)
+    # and the graded answer is not the homogeneous one at r_in's moduli
+    hom = solve(Scene(5.0, 60.0, 1.25, material=Material(lam=1.0, mu=0.5, gamma=4e-4)))
+    assert np.max(np.abs(hom.profile(r) - rad.profile(r))) > 1e-2

@@ -16,13 +16,31 @@ from screening.theory import RadialSolution, resonances
 REF = dict(r_in=5.0, r_out=172.0, d0=1.25)
 
 
-def test_auto_picks_radial_for_axisymmetric():
+def test_auto_picks_closed_form_for_homogeneous_axisymmetric():
     res = solve(Scene(**REF, kappa2=0.023**2))
-    assert res.model == "radial"
-    assert res.error_estimate < 1e-10 and res.tol_met
+    assert res.model == "closed-form"
+    assert res.error_estimate < 1e-12 and res.tol_met
     r = np.array([5.0, 20.0, 100.0])
-    th = RadialSolution(5.0, 172.0, 1.25, 0.023**2)
-    assert np.allclose(res.profile(r), th.displacement(r), rtol=0, atol=1e-11)
+    # against the independent spectral solve of the ODE
+    rad = solve(Scene(**REF, kappa2=0.023**2), model="radial")
+    assert rad.model == "radial" and rad.error_estimate < 1e-10
+    assert np.allclose(res.profile(r), rad.profile(r), rtol=0, atol=1e-11)
+    # next to a resonance the bound grows with the amplification
+    k1 = resonances(5.0, 172.0, 1)[0]
+    near = solve(Scene(**REF, kappa2=(1.01 * k1) ** 2))
+    assert near.error_estimate > 10 * solve(Scene(**REF)).error_estimate
+
+
+def test_auto_picks_radial_for_graded_axisymmetric():
+    mat = fem.Material(lam=lambda r: (r / 5.0) ** -0.5, mu=lambda r: (r / 5.0) ** -0.5)
+    sc = Scene(**REF, material=mat)
+    assert sc.graded and sc.kappa2 is None
+    res = solve(sc)
+    assert res.model == "radial" and res.error_estimate < 1e-10
+    with pytest.raises(ParameterError, match="model"):
+        solve(sc, model="closed-form")
+    with pytest.raises(ParameterError, match="closed form"):
+        sc.closed_form()
 
 
 def test_auto_picks_fem2d_for_hole_and_callable_load():
@@ -103,7 +121,7 @@ def test_unreachable_tol_and_bad_inputs():
 
 def test_resonance_is_refused_by_both_models():
     k1 = resonances(5.0, 172.0, 1)[0]
-    for model in ("radial", "fem2d"):
+    for model in ("closed-form", "radial", "fem2d"):
         with pytest.raises(ResonanceError):
             solve(Scene(**REF, kappa2=k1**2), model=model)
 
@@ -119,7 +137,7 @@ def test_cli_contract_json(capsys, tmp_path):
                         "--kappa", "0.023", "--r", "5", "50", "172", "--json")
     assert rc == 0 and err == ""
     res = json.loads(out)
-    assert res["model"] == "radial"
+    assert res["model"] == "closed-form"
     assert set(res["time_s"]) >= {"mesh", "assemble", "solve", "total"}
     assert res["r"] == [5.0, 50.0, 172.0]
     th = RadialSolution(5.0, 172.0, 1.25, 0.023**2)
@@ -193,12 +211,12 @@ def test_explicit_material():
         Scene(**REF, kappa2=0.5, material=mat)
 
 
-def test_cli_out_for_the_radial_model(capsys, tmp_path):
+def test_cli_out_for_the_closed_form(capsys, tmp_path):
     import meshio
 
     rc, out, _ = _cli(capsys, "solve", "--r-in", "5", "--r-out", "172", "--d0", "1.25",
                       "--kappa", "0.023", "--out", str(tmp_path), "--json")
-    assert rc == 0 and json.loads(out)["model"] == "radial"
+    assert rc == 0 and json.loads(out)["model"] == "closed-form"
     m = meshio.read(tmp_path / "field.vtu")
     r = np.hypot(m.points[:, 0], m.points[:, 1])
     dr = (m.point_data["d"][:, 0] * m.points[:, 0] + m.point_data["d"][:, 1] * m.points[:, 1]) / r

@@ -38,8 +38,10 @@ def add_arguments(parser):
                         help="inner datum d0 r̂ or d0 θ̂ (default radial)")
     parser.add_argument("--offset", type=finite_float, default=0.0,
                         help="x of the hole centre [length] (default 0: concentric)")
-    parser.add_argument("--model", choices=("auto", "radial", "fem2d"), default="auto",
-                        help="auto: radial ODE when axisymmetric, else 2D FEM")
+    parser.add_argument("--model", choices=("auto", "closed-form", "radial", "fem2d"),
+                        default="auto",
+                        help="auto: the closed form when axisymmetric, else 2D FEM; "
+                             "radial: the 1D spectral model")
     parser.add_argument("--order", type=_int, help="FEM order 1-3 (default 3; implies fem2d)")
     parser.add_argument("--h", type=finite_float,
                         help="FEM element size at the inner circle [length] (fixes the mesh; "
