@@ -29,8 +29,8 @@ from . import contacts as _contacts
 from .coarse import remove_rigid_rotation
 from .errors import ParameterError, require_positive
 from .lammps_input import D_MEAN
-from .packing import (PACKING_FILE, RUN_FILE, PackParams, Relaxer, _progress,
-                      load_packing, relax)
+from .engine import Relaxer, _progress, relax
+from .packing import PACKING_FILE, RUN_FILE, PackParams, load_packing
 from .provenance import to_json, versions, write_json, write_npz
 
 INFLATION_FILE, INFLATION_SUMMARY = "inflation.npz", "inflation.json"

@@ -2,30 +2,36 @@
 
 Nothing here talks to LAMMPS: every function maps parameters to text (a data file or
 a list of commands), so the input of a run can be read, diffed and tested without
-running it.  :mod:`screening.packing` and :mod:`screening.inflation` send it.
+running it.  :mod:`screening.engine` sends it.
 
 Geometry.  The disks are LAMMPS atoms (``atom_style sphere``, 2D).  The wall (radius
 ``r_out``) and the fixed central disk (radius ``r_c``) are not atoms: their Hertz forces
-and energy come from a ``fix external`` callback (:class:`screening.packing.Boundary`),
-so the same boundary law is used by every relaxation method, works under
-``minimize``, and the central disk can be inflated by changing one number.
+and energy come either from the package's native fix ``screening/annulus`` (a LAMMPS
+plugin built by :mod:`screening.native`) or from a Python ``fix external`` callback
+(:class:`screening.engine.Boundary`); both carry the energy, so they work under
+``minimize``, and the central disk is inflated by changing one number.
 
-Relaxation methods (:data:`METHODS`):
+Relaxation methods (:data:`METHODS`); every one uses the same contact law:
 
-``fire``
+``fire`` (default)
     FIRE minimisation (``min_style fire``, FIRE 2.0, maximum step = the tuned stable
-    step scaled with the contact time at the current pressure) with the
-    ``gran/hertz/history`` pair style used only as a Hertz force field (kt = 0, no
-    damping, no friction).  FIRE needs forces only, so the missing pair energy does
-    not matter (``etol = 0``).
+    step scaled with the contact time at the current pressure) on the native Hertz pair
+    ``screening/hertz`` and the native boundary fix.  Measured ~2x cheaper per force
+    evaluation than ``fire-gran`` (``benchmarks/results/particles.md``).  Without a C++
+    compiler the plugin cannot be built and the engine falls back to the styles of
+    ``fire-gran`` (same forces; the result files record which engine ran).
+``fire-gran``
+    The same minimiser with ``gran/hertz/history`` used only as a Hertz force field
+    (kt = 0, no damping, no friction) and the Python boundary callback: the default
+    before the native plugin, kept as a cross-check and fallback.
 ``fire-lepton``
     The same minimiser on a conservative Hertz pair, ``pair_style lepton/sphere`` with
-    ``E = 0.4 kn √R_eff max(0, R_i+R_j−r)^{5/2}``; slower per evaluation, kept as a
-    cross-check that the force law is the one intended.
+    ``E = 0.4 kn √R_eff max(0, R_i+R_j−r)^{5/2}`` and the Python boundary callback;
+    slower, a cross-check that the force law is the one intended.
 ``md``
-    Damped dynamics: velocity Verlet (``fix nve``) with ``fix viscous``, Hertz pair
-    without contact damping; time step and drag tuned (benchmark) and scaled with the
-    contact time at the current pressure.
+    Damped dynamics: velocity Verlet (``fix nve``) with ``fix viscous``, native Hertz
+    pair without contact damping; time step and drag tuned (benchmark) and scaled with
+    the contact time at the current pressure.
 ``group``
     The research group's protocol: ``gran/hertz/history`` with ``γ_n = 500``,
     ``fix viscous 0.4``, time step ``1e-5``.
@@ -33,6 +39,7 @@ Relaxation methods (:data:`METHODS`):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -51,8 +58,12 @@ class Method:
         Key in :data:`METHODS`.
     integrator : {"fire", "md"}
         FIRE minimisation or damped molecular dynamics.
-    pair : {"gran/hertz/history", "lepton/sphere"}
-        LAMMPS pair style that evaluates the Hertz disk–disk force.
+    pair : {"screening/hertz", "gran/hertz/history", "lepton/sphere"}
+        LAMMPS pair style that evaluates the Hertz disk–disk force
+        (``screening/hertz``: the native plugin, :mod:`screening.native`).
+    boundary : {"native", "callback"}
+        Wall and central disk by the native fix ``screening/annulus`` or by the Python
+        ``fix external`` callback.
     dt : float
         Time step in units of the contact time :func:`contact_time` at the current
         pressure when ``adaptive``; else in LAMMPS time units (mass 1, length 1, force 1).
@@ -73,6 +84,7 @@ class Method:
     name: str
     integrator: str
     pair: str
+    boundary: str
     dt: float
     viscous: float = 0.0
     gamma_n: float = 0.0
@@ -84,12 +96,19 @@ class Method:
 # unstable above ~0.9 t_c, MD above ~1.2 t_c; the factors keep a margin for force
 # chains stiffer than the mean contact.
 METHODS = {
-    "fire": Method("fire", "fire", "gran/hertz/history", dt=0.6),
-    "fire-lepton": Method("fire-lepton", "fire", "lepton/sphere", dt=0.6),
-    "md": Method("md", "md", "gran/hertz/history", dt=0.8, viscous=0.034),
-    "group": Method("group", "md", "gran/hertz/history", dt=1e-5, viscous=0.4, gamma_n=500.0,
+    "fire": Method("fire", "fire", "screening/hertz", "native", dt=0.6),
+    "fire-gran": Method("fire-gran", "fire", "gran/hertz/history", "callback", dt=0.6),
+    "fire-lepton": Method("fire-lepton", "fire", "lepton/sphere", "callback", dt=0.6),
+    "md": Method("md", "md", "screening/hertz", "native", dt=0.8, viscous=0.034),
+    "group": Method("group", "md", "gran/hertz/history", "native", dt=1e-5, viscous=0.4, gamma_n=500.0,
                     adaptive=False),
 }
+
+
+def without_plugin(method: Method) -> Method:
+    """The same method on the styles that need no plugin (identical contact law)."""
+    pair = "gran/hertz/history" if method.pair == "screening/hertz" else method.pair
+    return dataclasses.replace(method, pair=pair, boundary="callback")
 
 R_EFF_TYPICAL = 0.45 * 0.65 / (0.45 + 0.65)
 D_MEAN = 0.45 + 0.65
@@ -159,11 +178,17 @@ def render_data(ids, types, radius, x, box_half: float, title: str = "screening 
     return head + rows + "\n"
 
 
-def render_pair(method: Method, kn: float, r_max: float) -> list[str]:
+def render_pair(method: Method, kn: float, r_max: float, plugin: str | None = None) -> list[str]:
     """Pair style commands for the Hertz disk–disk force ``kn √R_eff δ^{3/2}``.
 
-    ``r_max`` is the largest disk radius (sets the lepton cutoff ``2 r_max``).
+    ``r_max`` is the largest disk radius (sets the cutoff ``2 r_max`` of the styles that
+    need one); ``plugin`` the path of the native plugin (``screening/hertz``).
     """
+    if method.pair == "screening/hertz":
+        if plugin is None:
+            raise ValueError("pair screening/hertz needs the native plugin (screening.native.plugin_path)")
+        # the cutoff is 2 max(radius), re-taken by the plugin at every run
+        return [f"plugin load {plugin}", f"pair_style screening/hertz {kn:.17g}", "pair_coeff * *"]
     if method.pair == "gran/hertz/history":
         # gran/hertz/history: F = (kn δ − m_eff γn v_n) √(δ R_eff); kt = 0, μ = 0: frictionless
         return [f"pair_style gran/hertz/history {kn:.17g} 0.0 {method.gamma_n:.17g} 0.0 0.0 0",
@@ -174,12 +199,42 @@ def render_pair(method: Method, kn: float, r_max: float) -> list[str]:
     raise ValueError(f"unknown pair {method.pair!r}")
 
 
-def render_setup(data_path: str, method: Method, kn: float, r_max: float) -> list[str]:
+def render_boundary(method: Method, r_out: float, r_c: float, kn: float, kn_wall: float,
+                    plugin: str | None = None, progress_every: int = 1000) -> list[str]:
+    """The boundary fix (wall and central disk), then the progress hook.
+
+    ``native``: ``fix boundary all screening/annulus`` (plugin), plus a ``fix external``
+    whose Python callback only reports progress every ``progress_every`` steps and
+    adds no force.  ``callback``: ``fix external`` computes the boundary forces in
+    Python at every evaluation (:class:`screening.engine.Boundary`).
+    """
+    if method.boundary == "native":
+        if plugin is None:
+            raise ValueError("boundary native needs the native plugin (screening.native.plugin_path)")
+        load = [] if method.pair == "screening/hertz" else [f"plugin load {plugin}"]
+        return [*load,
+                f"fix boundary all screening/annulus {r_out:.17g} {r_c:.17g} {kn:.17g} {kn_wall:.17g}",
+                "fix_modify boundary energy yes",
+                f"fix progress all external pf/callback {int(progress_every)} {int(progress_every)}"]
+    if method.boundary == "callback":
+        return ["fix boundary all external pf/callback 1 1", "fix_modify boundary energy yes"]
+    raise ValueError(f"unknown boundary {method.boundary!r}")
+
+
+def render_r_c(method: Method, r_c: float) -> list[str]:
+    """Change the central-disk radius of the native boundary fix (the callback reads
+    it from Python)."""
+    return [f"fix_modify boundary r_c {r_c:.17g}"] if method.boundary == "native" else []
+
+
+def render_setup(data_path: str, method: Method, kn: float, r_max: float, r_out: float, r_c: float,
+                 kn_wall: float, plugin: str | None = None) -> list[str]:
     """Commands that read a packing and define the force field and fixes.
 
-    The fix order matters: ``fix external`` (boundary), then ``fix store/force``
-    (records the pure contact force, before the viscous drag is added — convergence is
-    judged on it, see field notes), then ``fix viscous``, then ``fix enforce2d``.
+    The fix order matters: the boundary (:func:`render_boundary`), then ``fix
+    store/force`` (records the pure contact force, before the viscous drag is added —
+    convergence is judged on it, see docs/particles.md), then ``fix viscous``, then
+    ``fix enforce2d``.
     """
     cmds = [
         "units lj",
@@ -190,12 +245,11 @@ def render_setup(data_path: str, method: Method, kn: float, r_max: float) -> lis
         "comm_modify vel yes",
         f"read_data {data_path}",
         "set group all mass 1.0",
-        *render_pair(method, kn, r_max),
+        *render_pair(method, kn, r_max, plugin),
         # skin ~ 1/3 of the smallest radius: rebuilds are rare in a quasi-static packing
         "neighbor 0.15 bin",
         "neigh_modify delay 0 every 1 check yes",
-        "fix boundary all external pf/callback 1 1",
-        "fix_modify boundary energy yes",
+        *render_boundary(method, r_out, r_c, kn, kn_wall, plugin),
         "fix contact all store/force",
     ]
     if method.integrator == "md":

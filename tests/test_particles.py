@@ -12,8 +12,8 @@ from screening import contacts as C
 from screening import lammps_input as li
 from screening.errors import ParameterError
 from screening.inflation import InflateParams, inflate, load_inflation, rigid_rotation
-from screening.packing import (PackParams, Relaxer, load_packing, next_scale, pack, R_SMALL,
-                               R_LARGE)
+from screening.engine import Relaxer, relax
+from screening.packing import PackParams, load_packing, next_scale, pack, R_SMALL, R_LARGE
 
 KN = 2e5
 
@@ -197,8 +197,6 @@ def test_fire_and_md_reach_the_same_state(packed):
             s = float(d["radius_scale"]) * 1.0002
             rx.set_radii(s * R_SMALL, s * R_LARGE)
             rx.set_dynamics(30.0)
-            from screening.packing import relax
-
             res[m] = relax(rx, 1e-7, 2_000_000, progress=None)
         finally:
             rx.close()
