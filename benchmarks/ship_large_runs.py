@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from screening.kappa import load_inflation
+from screening.kappa import read_inflation
 from screening.provenance import to_json, versions, write_json, write_npz
 from screening.sweep import collect, task_dir
 
@@ -44,10 +44,10 @@ def main(sweep_dir):
         if not raw:
             print(f"kept {name} (no raw inflation.npz here to rebuild it from)")
             continue
-        d = load_inflation(folder)
-        write_npz(name, x_before=d["x_before"].astype(np.float32),
-                  d=(d["x_after"] - d["x_before"]).astype(np.float32),
-                  r_in=d["r_in"], r_out=d["r_out"], d0=d["d0"],
+        d = read_inflation(folder)
+        write_npz(name, x_before=d.positions.astype(np.float32),
+                  d=d.displacements.astype(np.float32),
+                  r_in=d.r_in, r_out=d.r_out, d0=d.d0,
                   pressure_target=r["pressure_target"], pressure=r["pressure"],
                   pressure_wall=r["pressure_wall"], phi=r["phi"], z=r["z"],
                   n_rattlers=r["n_rattlers"], n=r["n"], seed=r["seed"],

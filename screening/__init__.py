@@ -1,6 +1,24 @@
 """screening — elastic or dipole-screened response of 2D athermal granular solids.
 
-Modules, one per concept of ``physics.md``:
+The public API (``from screening import …``; names resolve on first use, so
+``import screening`` stays light):
+
+Scene and solve
+    :class:`Scene`, :func:`solve`, :class:`Result` (:mod:`screening.scene`).
+Closed forms
+    :class:`RadialSolution`, :func:`radial_displacement`, :func:`resonances`,
+    :func:`resonance_determinant` (:mod:`screening.theory`).
+κ from a displacement field
+    :func:`estimate_kappa`, :class:`KappaOptions`, :class:`KappaResult`,
+    :func:`inject_screened` (:mod:`screening.kappa`).
+Readers
+    :func:`read`, :func:`read_lammps_dump`, :func:`read_dump_pair`,
+    :func:`read_inflation`, :class:`ParticleData` (:mod:`screening.kappa.readers`).
+Particle runs
+    :func:`pack`, :class:`PackParams`, :func:`inflate`, :class:`InflateParams`
+    (:mod:`screening.packing`, :mod:`screening.inflation`).
+
+Modules, one per concept of ``docs/physics.md``:
 
 ``theory``
     Closed-form radial solutions (Eq. 1 elastic, Eq. 2 Bessel, κ² < 0, κ → 0),
@@ -15,10 +33,40 @@ Modules, one per concept of ``physics.md``:
     central-disk inflation.
 ``coarse``, ``kappa``
     Coarse-graining particle displacements (profiles, kernel, projection) and the κ
-    estimators (profile fit with model selection, dipole ratio, FE cross-check).
+    estimators (a subpackage: models, dipole, selection rule, bootstrap, estimator,
+    readers).
 ``sweep``, ``transition``, ``figures``, ``demo``
     Resumable pressure sweeps, the transition pressure, the paper's figures and the
     main job.
 """
 
+from importlib import import_module
+
 __version__ = "0.1.0"
+
+_EXPORTS = {
+    "Scene": "scene", "Result": "scene", "solve": "scene",
+    "RadialSolution": "theory", "radial_displacement": "theory", "resonances": "theory",
+    "resonance_determinant": "theory",
+    "estimate_kappa": "kappa", "KappaOptions": "kappa", "KappaResult": "kappa",
+    "inject_screened": "kappa",
+    "read": "kappa", "read_lammps_dump": "kappa", "read_dump_pair": "kappa",
+    "read_inflation": "kappa", "ParticleData": "kappa",
+    "pack": "packing", "PackParams": "packing", "inflate": "inflation",
+    "InflateParams": "inflation",
+    "ParameterError": "errors", "ResonanceError": "errors",
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'screening' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

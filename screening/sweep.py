@@ -7,7 +7,7 @@ A sweep folder holds ``sweep.json`` (the system: N, method, tolerances, inflatio
 the task's small result files:
 
 ``kappa.json``
-    the full :func:`screening.kappa.estimate` result (profile, fits, dipole curve);
+    the full :func:`screening.kappa.estimate_kappa` result (profile, fits, dipole curve);
 ``map.npz``
     a 160×160 grid of the coarse-grained |d| (for the paper's Fig. 1);
 ``result.json``
@@ -135,7 +135,7 @@ def task_dir(root, pressure, sample) -> Path:
 
 def table_row(n, pressure, sample, seed, pack_summary, k):
     """One row of the results table (see :data:`COLUMNS`)."""
-    fe = k.get("fe_residual") or {}
+    fe = k.get("fe_check") or {}
     chi = k["fit"]["chi2_dof"]
     return {
         "pressure_target": pressure, "sample": sample, "seed": seed, "n": n,
@@ -170,19 +170,21 @@ def _map(x_before, d, r_in, r_out, n=160, width=3.0):
 
 
 def analyse(data, folder, bootstrap=200, fe_check=True, seed=0, extra=None):
-    """κ estimate of one inflation (``data`` as from :func:`screening.kappa.load_inflation`)
+    """κ estimate of one inflation (``data`` as from :func:`screening.kappa.read_inflation`)
     written to ``folder/kappa.json`` with the |d| map ``folder/map.npz``; returns it."""
     from .coarse import remove_rigid_rotation
-    from .kappa import KappaOptions, estimate
+    from .kappa import KappaOptions, estimate_kappa, particle_data
 
     folder = Path(folder)
-    k = estimate(data["x_before"], data["x_after"], data["r_in"], data["r_out"], data["d0"],
-                 KappaOptions(bootstrap=bootstrap, fe_check=fe_check, seed=seed))
-    d, _ = remove_rigid_rotation(data["x_before"], data["x_after"])
+    p = particle_data(data)
+    k = estimate_kappa(p.positions, p.displacements, r_in=p.r_in, r_out=p.r_out, centre=p.centre,
+                       d0=p.d0, mask=p.mask, options=KappaOptions(bootstrap=bootstrap,
+                                                                  fe_check=fe_check,
+                                                                  seed=seed)).to_dict()
+    d, _ = remove_rigid_rotation(p.positions, p.positions + p.displacements)
     write_json(folder / "kappa.json", {**k, "versions": versions(), **(extra or {})})
-    write_npz(folder / "map.npz", magnitude=_map(data["x_before"], d, data["r_in"],
-                                                 data["r_out"]),
-              r_in=data["r_in"], r_out=data["r_out"])
+    write_npz(folder / "map.npz", magnitude=_map(p.positions, d, p.r_in, p.r_out),
+              r_in=p.r_in, r_out=p.r_out)
     return {**k, **(extra or {})}
 
 
@@ -204,7 +206,7 @@ def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_thread
     ``tasks/P<pressure>_s<sample>/progress.log``.
     """
     from .inflation import InflateParams, inflate
-    from .kappa import load_inflation
+    from .kappa import read_inflation
     from .packing import PackParams, pack
 
     folder = task_dir(root, pressure, sample)
@@ -221,7 +223,7 @@ def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_thread
     log = log or _file_log(folder / "progress.log")
     ps = pack(PackParams(**kw), folder, progress=log)
     inflate(folder, InflateParams(by=spec_sys["by"]), progress=log)
-    k = analyse(load_inflation(folder), folder, spec_sys["bootstrap"], spec_sys["fe_check"],
+    k = analyse(read_inflation(folder), folder, spec_sys["bootstrap"], spec_sys["fe_check"],
                 seed, {"pressure_target": pressure, "sample": sample, "seed": seed})
     row = table_row(spec_sys["n"], pressure, sample, seed, ps, k)
     row["wall_time_s"] = time.perf_counter() - t0
@@ -354,7 +356,7 @@ def reanalyse(out, progress=None) -> dict:
     """Recompute κ (``kappa.json``, ``map.npz``, ``result.json``) of every done task
     whose ``inflation.npz`` is still present — after a change of the estimator — keeping
     its packing.  Tasks without their inflation file are left as they are (and listed)."""
-    from .kappa import load_inflation
+    from .kappa import read_inflation
 
     root = Path(out)
     system = json.loads((root / "sweep.json").read_text())["system"]
@@ -367,7 +369,7 @@ def reanalyse(out, progress=None) -> dict:
             continue
         if progress:
             progress(f"[sweep] reanalysing {folder.name}")
-        k = analyse(load_inflation(folder), folder, system["bootstrap"], system["fe_check"],
+        k = analyse(read_inflation(folder), folder, system["bootstrap"], system["fe_check"],
                     row["seed"], {"pressure_target": row["pressure_target"],
                                   "sample": row["sample"], "seed": row["seed"]})
         new = table_row(row["n"], row["pressure_target"], row["sample"], row["seed"], row, k)

@@ -1,17 +1,15 @@
 """Synthetic inflation data: the exact field of Eq. 2 at random disk positions plus
-non-affine noise of the size seen in real runs (field notes: per-disk std of d_r ~0.6
-next to the inflated disk falling to ~0.1 at the wall, azimuthal std ~0.26), and a
-small rigid rotation (the zero mode of the frictionless packing)."""
+non-affine noise of the size measured in real runs (docs/physics.md, field notes:
+per-disk std of d_r ~0.6 next to the inflated disk falling to ~0.1 at the wall,
+azimuthal std ~0.26; :mod:`screening.kappa.synthetic`), and a small rigid rotation (the
+zero mode of the frictionless packing)."""
 
 import numpy as np
 
+from screening.kappa.synthetic import NOISE_THETA, noise_std
 from screening.theory import RadialSolution
 
 SCENE = dict(r_in=5.0, r_out=172.0, d0=1.25)
-
-
-def noise_std(r, r_in=5.0):
-    return 0.1 + 0.5 * np.exp(-(r - r_in) / 39.0)
 
 
 def inflation(kappa2, n=80000, r_in=5.0, r_out=172.0, d0=1.25, seed=0, noise=1.0,
@@ -23,7 +21,7 @@ def inflation(kappa2, n=80000, r_in=5.0, r_out=172.0, d0=1.25, seed=0, noise=1.0
     x = np.column_stack([r * np.cos(th), r * np.sin(th)])
     d_r = RadialSolution(r_in, r_out, d0, kappa2).displacement(r)
     d_r = d_r + noise * noise_std(r, r_in) * rng.standard_normal(n)
-    d_t = noise * 0.26 * rng.standard_normal(n)
+    d_t = noise * NOISE_THETA * rng.standard_normal(n)
     d = np.column_stack([d_r * np.cos(th) - d_t * np.sin(th), d_r * np.sin(th) + d_t * np.cos(th)])
     after = x + d
     c, s = np.cos(rotation), np.sin(rotation)

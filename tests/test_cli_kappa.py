@@ -20,22 +20,23 @@ def npz(tmp_path_factory):
 
 
 def test_kappa_json_contract(npz, capsys):
-    code = main(["kappa", str(npz), "--bootstrap", "20", "--json"])
+    code = main(["kappa", str(npz), "--bootstrap", "200", "--json"])
     out, err = capsys.readouterr()
     assert code == 0
     data = json.loads(out)
-    for key in ("model", "kappa", "kappa2", "kappa_err", "fit", "dipole", "fe_residual"):
+    for key in ("model", "kappa", "kappa2", "kappa_err", "kappa2_err", "p_value", "fit",
+                "dipole", "combined", "sectors", "range_scan", "node_scan", "fe_check"):
         assert key in data
-    for key in ("kappa", "kappa2", "kappa_err", "score", "chi2_dof"):
+    for key in ("kappa", "kappa2", "kappa_err", "p_value", "chi2_dof", "goodness_p"):
         assert key in data["fit"]
     assert set(data["fit"]["chi2_dof"]) == {"elastic", "elastic_compliant", "screened", "localised"}
-    for key in ("kappa", "kappa2", "kappa_err"):
+    for key in ("kappa", "kappa2", "kappa_err", "p_value"):
         assert key in data["dipole"]
-    assert set(data["fe_residual"]) == {"screened", "elastic"}
     assert data["model"] == "screened"
     assert data["kappa"] == pytest.approx(0.023, rel=0.05)
     assert data["kappa2"] == pytest.approx(data["kappa"] ** 2)
-    assert data["fe_residual"]["screened"] < data["fe_residual"]["elastic"]
+    assert data["fe_check"]["screened"] < data["fe_check"]["elastic"]
+    assert len(data["sectors"]["rows"]) == 16
 
 
 def test_kappa_inflation_folder_uses_first_layer_radii(tmp_path, capsys):
@@ -43,12 +44,46 @@ def test_kappa_inflation_folder_uses_first_layer_radii(tmp_path, capsys):
     radius = np.where(np.arange(len(x)) % 2, 0.45, 0.65)
     np.savez(tmp_path / "inflation.npz", x_before=x, x_after=xa, radius=radius, r_c=5.0,
              r_c_after=6.25, d0=1.25, r_out=172.0)
-    code = main(["kappa", str(tmp_path), "--bootstrap", "0", "--no-fe", "--method", "fit",
+    # random positions, not a packing: nearly every disk would count as a rattler
+    code = main(["kappa", str(tmp_path), "--no-fe", "--method", "fit", "--keep-rattlers",
                  "--json"])
     data = json.loads(capsys.readouterr().out)
     assert code == 0
     assert data["r_in"] == pytest.approx(5.55) and data["r_out"] == pytest.approx(171.45)
     assert data["model"] == "elastic" and data["kappa"] == 0.0
+
+
+def write_dump(path, x, d, step=0):
+    rows = [f"{i + 1} 1 {a:.17g} {b:.17g} 0 {u:.17g} {v:.17g} 0 {np.hypot(u, v):.17g}"
+            for i, ((a, b), (u, v)) in enumerate(zip(x, d))]
+    path.write_text("\n".join(["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(len(x)),
+                               "ITEM: BOX BOUNDS ff ff pp", "0 400", "0 400", "-0.5 0.5",
+                               "ITEM: ATOMS id type x y z c_MyDisp[1] c_MyDisp[2] "
+                               "c_MyDisp[3] c_MyDisp[4]"] + rows) + "\n")
+    return path
+
+
+def test_kappa_of_a_lammps_dump_with_the_box_corner_at_the_origin(tmp_path, capsys):
+    x, xa = inflation(0.023**2, n=40000, seed=8)
+    shift = np.array([180.0, 175.0])
+    dump = write_dump(tmp_path / "run.dump", xa + shift, xa - x)
+    code = main(["kappa", str(dump), "--r-in", "5", "--r-out", "172", "--no-fe", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["model"] == "screened"
+    assert data["scene"]["centre"] == pytest.approx(list(shift), abs=0.05)
+    assert data["kappa"] == pytest.approx(0.023, rel=0.05)
+    code = main(["kappa", str(dump), "--r-in", "5", "--r-out", "172", "--centre", "180", "175",
+                 "--no-fe", "--json"])
+    given = json.loads(capsys.readouterr().out)
+    assert given["scene"]["centre_rule"] == "given"
+    assert given["kappa"] == pytest.approx(data["kappa"], rel=1e-3)
+
+
+def test_kappa_of_a_dump_needs_the_radii(tmp_path, capsys):
+    x, xa = inflation(0.0, n=500, seed=1)
+    dump = write_dump(tmp_path / "run.dump", xa, xa - x)
+    assert main(["kappa", str(dump), "--r-out", "172", "--json"]) == 2
+    assert "--r-in" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("argv,needle", [
@@ -57,6 +92,7 @@ def test_kappa_inflation_folder_uses_first_layer_radii(tmp_path, capsys):
     (["kappa", "{npz}", "--method", "spline"], "--method"),
     (["kappa", "{npz}", "--d0", "half"], "--d0"),
     (["kappa", "{npz}", "--r-min", "100", "--r-max", "50"], "r_min/r_max"),
+    (["kappa", "{npz}", "--bootstrap", "20"], "bootstrap"),
     (["cg", "{npz}", "--out", "x.png"], "--out"),
     (["cg", "{npz}", "--out", "x.vtu", "--width", "-1"], "--width"),
 ])
@@ -74,6 +110,12 @@ def test_bad_npz(tmp_path, capsys):
     np.savez(tmp_path / "bad.npz", x_before=np.zeros((3, 2)))
     assert main(["kappa", str(tmp_path / "bad.npz"), "--json"]) == 2
     assert "x_before and x_after" in capsys.readouterr().err
+
+
+def test_text_output_names_the_verdict_and_the_sectors(npz, capsys):
+    assert main(["kappa", str(npz), "--no-fe"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("verdict: screened") and out.count("\n  [") >= 16
 
 
 def test_cg_writes_vtu_and_map(npz, tmp_path, capsys):

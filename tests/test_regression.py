@@ -3,7 +3,8 @@
 The packing is chaotic in floating point, so a different machine or library version may
 give a different packing from the same seed; the comparison is statistical: every bin of
 the radial profile within 4 combined standard errors (and the χ² over bins not too
-large), φ and Z within the sample-to-sample spread, the same screened-or-not verdict.  A change that
+large), φ and Z within the sample-to-sample spread, an elastic verdict, and a screened
+one once a known κ is injected into the run's own noise.  A change that
 moves the physics (force law, pressure definition, inflation, r_in rule, estimators)
 fails it.  Regenerate deliberately with ``python -m tests.test_regression``.
 """
@@ -18,20 +19,31 @@ REFERENCE = Path(__file__).parent / "data" / "reference_N1000.json"
 SETTINGS = dict(n=1000, pressure=20.0, seed=0)
 
 
+INJECTED_KAPPA2 = 0.12**2  # kappa r_out ≈ 2.2: far below the first resonance (≈ 0.26)
+
+
 def compute(folder):
     from screening.inflation import InflateParams, inflate
-    from screening.kappa import KappaOptions, estimate, load_inflation
+    from screening.kappa import KappaOptions, estimate_kappa, inject_screened, read_inflation
     from screening.packing import PackParams, pack
 
     ps = pack(PackParams(**SETTINGS), folder, progress=None)
     inflate(folder, InflateParams(), progress=None)
-    d = load_inflation(folder)
-    k = estimate(d["x_before"], d["x_after"], d["r_in"], d["r_out"], d["d0"],
-                 KappaOptions(bootstrap=50, fe_check=False, bins=8, exclude_layers=()))
+    # the stored profile keeps every disk and the range r_in + 2.2 .. r_out - 1
+    d = read_inflation(folder, exclude_rattlers=False)
+    opts = KappaOptions(bootstrap=200, fe_check=False, bins=8, exclude_layers=(), node_offsets=(),
+                        r_min=d.r_in + 2.2, r_max=d.r_out - 1.0)
+    scene = dict(r_in=d.r_in, r_out=d.r_out, centre=d.centre, d0=d.d0, options=opts)
+    k = estimate_kappa(d.positions, d.displacements, **scene)
+    x_after = inject_screened(d.positions, d.positions + d.displacements, d.r_in, d.r_out,
+                              k.fit["amplitude"]["elastic"], INJECTED_KAPPA2)
+    inj = estimate_kappa(d.positions, x_after - d.positions, **scene)
     return {"settings": SETTINGS, "phi": ps["phi"], "z": ps["z"], "pressure": ps["pressure"],
-            "r_in": d["r_in"], "r_out": d["r_out"], "d0": d["d0"], "model": k["model"],
-            "kappa2_fit": k["fit"]["kappa2"], "kappa2_dipole": k["dipole"]["kappa2"],
-            "chi2_dof": k["fit"]["chi2_dof"], "profile": k["profile"]}
+            "r_in": d.r_in, "r_out": d.r_out, "d0": d.d0, "model": k.model,
+            "kappa2_fit": k.fit["kappa2"], "kappa2_dipole": k.dipole["kappa2"],
+            "chi2_dof": k.fit["chi2_dof"], "profile": k.to_dict()["profile"],
+            "injected": {"kappa2": INJECTED_KAPPA2, "model": inj.model,
+                         "kappa2_fit": inj.fit["kappa2"], "kappa2_fit_err": inj.fit["kappa2_err"]}}
 
 
 @pytest.fixture(scope="module")
@@ -48,8 +60,17 @@ def test_scene_and_state_match_reference(fresh):
     assert fresh["pressure"] == pytest.approx(ref["pressure"], rel=0.011)
     assert fresh["phi"] == pytest.approx(ref["phi"], abs=0.01)
     assert fresh["z"] == pytest.approx(ref["z"], abs=0.25)
-    # Elastic (either form) or screened: the finer verdict may flip with the packing.
-    assert (fresh["model"] == "screened") == (ref["model"] == "screened")
+    # The run is elastic (either form); at N = 1000 a screened verdict would be a false
+    # positive of the calibrated rule (rate alpha = 1 %).
+    assert fresh["model"] in ("elastic", "elastic_compliant")
+
+
+def test_injected_screening_is_detected_in_the_runs_own_noise(fresh):
+    """The same run with A (Eq. 2 - Eq. 1) added: the verdict must turn screened and the
+    fit recover the injected κ² within 3 bootstrap errors."""
+    inj = fresh["injected"]
+    assert inj["model"] == "screened"
+    assert inj["kappa2_fit"] == pytest.approx(inj["kappa2"], abs=3 * inj["kappa2_fit_err"])
 
 
 def test_profile_matches_reference(fresh):

@@ -9,11 +9,12 @@ import pytest
 
 from screening.cli import main
 from screening.errors import ParameterError
+from screening.kappa import KappaOptions, estimate_kappa, read_inflation
 from screening.sweep import SweepSpec, run_sweep, task_dir
 from screening.transition import step_fit, transition
 
 DATA = Path(__file__).parent / "data" / "tiny_sweep"
-TINY = dict(n=300, pressures=(20.0, 2.0), samples=1, seed=1, bootstrap=10, fe_check=False)
+TINY = dict(n=300, pressures=(20.0, 2.0), samples=1, seed=1, bootstrap=200, fe_check=False)
 
 
 def strip(rows):
@@ -34,7 +35,16 @@ def test_tiny_sweep_end_to_end(uninterrupted):
     for r in rows:
         assert abs(r["pressure"] / r["pressure_target"] - 1) < 0.011
         assert 0.75 < r["phi"] < 0.9
-        assert r["model"] in ("elastic", "elastic_compliant", "screened", "localised")
+        # the row is the estimator's verdict on the task's own files, rattlers excluded
+        task = task_dir(out, r["pressure_target"], 0)
+        data = read_inflation(task)
+        k = estimate_kappa(data.positions, data.displacements, r_in=data.r_in,
+                           r_out=data.r_out, centre=data.centre, d0=data.d0, mask=data.mask,
+                           options=KappaOptions(bootstrap=200, fe_check=False, seed=r["seed"]))
+        assert (r["model"], r["kappa2"], r["kappa2_err"]) == (k.model, k.kappa2, k.kappa2_err)
+        kj = json.loads((task / "kappa.json").read_text())
+        assert kj["model"] == r["model"]
+        assert kj["selection"]["masked_out"] == data.notes["rattlers"] > 0
     csv = (out / "results.csv").read_text().splitlines()
     assert len(csv) == 3 and csv[0].startswith("pressure_target,sample,seed")
     assert json.loads((out / "results.json").read_text())["rows"] == json.loads(

@@ -22,26 +22,27 @@ def add_arguments(parser):
 
 def run(args) -> dict:
     from .. import coarse
-    from ..kappa import load_inflation
+    from ..kappa import read_inflation
 
     out = Path(args.out)
     if out.suffix not in (".vtu", ".xdmf"):
         raise ParameterError("--out", f"must end in .vtu or .xdmf, got {out.name!r}")
     if args.width <= 0:
         raise ParameterError("--width", f"must be > 0, got {args.width}")
-    data = load_inflation(args.path)
-    d, phi = coarse.remove_rigid_rotation(data["x_before"], data["x_after"])
-    mesh = coarse.cg_mesh(data["r_in"], data["r_out"], args.h)
-    keep = coarse.inside_annulus(data["x_before"], data["r_in"], data["r_out"])
-    field, info = coarse.onto_mesh(data["x_before"][keep], d[keep], mesh, order=2,
+    data = read_inflation(args.path)
+    x = data.positions
+    d, phi = coarse.remove_rigid_rotation(x, x + data.displacements)
+    mesh = coarse.cg_mesh(data.r_in, data.r_out, args.h)
+    keep = coarse.inside_annulus(x, data.r_in, data.r_out)
+    field, info = coarse.onto_mesh(x[keep], d[keep], mesh, order=2,
                                    method=args.method, width=args.width)
     field.export(out)
     result = {"out": str(out), "rotation_removed": phi, **info,
-              "r_in": data["r_in"], "r_out": data["r_out"]}
+              "r_in": data.r_in, "r_out": data.r_out}
     if args.map:
         from ..figures import displacement_map
 
-        result["map"] = str(displacement_map(field, data["r_in"], data["r_out"], args.map))
+        result["map"] = str(displacement_map(field, data.r_in, data.r_out, args.map))
     return result
 
 

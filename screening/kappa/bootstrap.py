@@ -24,7 +24,7 @@ import numpy as np
 
 from .. import coarse
 
-__all__ = ["sector_draws", "Replicates", "combine", "signed_err"]
+__all__ = ["sector_draws", "Replicates", "profiles_many", "combine", "signed_err"]
 
 
 def sector_draws(sectors, replicates, seed):
@@ -67,6 +67,18 @@ class Replicates:
         """Replicate :class:`~screening.coarse.RadialProfile` of ``name``, valid draws only."""
         edges, sums = self.binnings[name]
         return [coarse.profile_from_sums(edges, *sums, weights=w) for w in self.draws[self.valid]]
+
+
+def profiles_many(draws, n, sr, s1, s2, *_):
+    """Replicate bin means and standard errors of the first value (d_r) for all draws at
+    once: (B, bins) arrays (NaN where a bin is empty), as
+    :func:`screening.coarse.profile_from_sums` per draw."""
+    w = np.asarray(draws, float)
+    N = w @ n
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = (w @ s1) / N
+        var = np.maximum((w @ s2) / N - mean**2, 0.0) * N / np.maximum(N - 1, 1)
+        return mean, np.sqrt(var / N)
 
 
 def signed_err(values):

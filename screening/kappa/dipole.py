@@ -104,3 +104,13 @@ class DipoleWindows:
         with np.errstate(invalid="ignore", divide="ignore"):
             local = -N / P
         return float(-np.sum(N * P) / np.sum(P * P)), local
+
+    def fluxes_many(self, G):
+        """:meth:`fluxes` of many profiles at once: (B, windows) arrays."""
+        G = np.asarray(G, dtype=float)
+        return 2 * np.pi * (G @ self.I_L.T), 2 * np.pi * (G @ self.I_phi.T)
+
+    def kappa2_many(self, G):
+        """Aggregate κ² of many profiles (rows of G) [1/length²]."""
+        N, P = self.fluxes_many(G)
+        return -np.sum(N * P, axis=1) / np.sum(P * P, axis=1)

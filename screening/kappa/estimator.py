@@ -46,11 +46,11 @@ from scipy.spatial import ConvexHull, cKDTree
 from .. import coarse
 from ..errors import ParameterError, require_annulus, require_finite, require_positive
 from ..theory import RadialSolution
-from .bootstrap import Replicates, combine, sector_draws, signed_err
+from .bootstrap import Replicates, combine, profiles_many, sector_draws, signed_err
 from .dipole import DipoleWindows
 from .models import KAPPA_MODELS, MODELS, Bins, ProfileFitter
-from .selection import (NO_FIT_P, RULE, decide, decide_dipole, goodness, min_replicates,
-                        null_world, statistics)
+from .selection import (ALTERNATIVES, NO_FIT_P, RULE, decide, decide_dipole, goodness,
+                        min_replicates, null_world)
 
 __all__ = ["KappaOptions", "KappaResult", "estimate_kappa", "analyse_binned", "fit_centre",
            "mean_spacing", "fe_cross_check", "inject_screened"]
@@ -86,7 +86,7 @@ class KappaOptions:
     windows : int
         Sliding windows for the local dipole ratio against r (Fig. 4).
     sectors, bootstrap, seed : int
-        Angular sectors, bootstrap replicates (at least ``1/alpha``), random seed.
+        Angular sectors, bootstrap replicates (at least ``2/alpha``), random seed.
     alpha : float
         Significance level of the rule (:mod:`~screening.kappa.selection`).
     fe_check : bool
@@ -134,7 +134,8 @@ class KappaOptions:
         if int(self.bootstrap) != self.bootstrap or self.bootstrap < need:
             raise ParameterError("bootstrap", f"must be an integer >= {need} for alpha = "
                                               f"{self.alpha} (the smallest bootstrap p is "
-                                              f"1/(1 + B)), got {self.bootstrap}")
+                                              f"1/(1 + B); it must stay below alpha), got "
+                                              f"{self.bootstrap}")
         for name in ("bin_layers", "dipole_bin_layers", "cg_width_layers", "fe_h_layers"):
             require_positive(name, getattr(self, name))
         for name in ("inner_layers", "outer_layers"):
@@ -291,8 +292,13 @@ def _kappa_err(kappa2, kappa2_err):
 
 
 def _err(p):
+    return _floor(p.d_r, p.d_r_err)
+
+
+def _floor(values, errors):
     # A bin with identical values (exact synthetic data) has zero scatter: floor it.
-    return np.maximum(p.d_r_err, 1e-12 * max(float(np.max(np.abs(p.d_r))), 1e-300))
+    scale = np.maximum(np.max(np.abs(values), axis=-1, keepdims=True), 1e-300)
+    return np.maximum(errors, 1e-12 * scale)
 
 
 def _fit_rule(prof, edges, sums, fitter, d0_fit, draws, sectors, alpha):
@@ -301,17 +307,14 @@ def _fit_rule(prof, edges, sums, fitter, d0_fit, draws, sectors, alpha):
     Returns fits, decision, the per-family replicate κ² (aligned with ``draws``)."""
     fits = fitter.fit(prof.d_r, _err(prof), d0_fit)
     mu0 = fitter.curve(fits["elastic"])
-    boot = {m: [] for m in KAPPA_MODELS}
-    null = []
-    for w in draws:
-        bp = coarse.profile_from_sums(edges, *sums, weights=w)
-        e = _err(bp)
-        bf = fitter.fit(bp.d_r, e, d0_fit, refine=False)
-        for m in boot:
-            boot[m].append(bf[m].kappa2)
-        z = null_world(bp.d_r, prof.d_r, mu0, sectors)
-        null.append(statistics(fitter.fit(z, e, d0_fit, refine=False)))
-    return fits, decide(fits, null, alpha), {m: np.asarray(v) for m, v in boot.items()}
+    Y, E = profiles_many(draws, *sums)
+    E = _floor(Y, E)
+    boot = fitter.fit_many(Y, E, d0_fit)
+    Z = null_world(Y, prof.d_r[None, :], mu0[None, :], sectors)
+    nf = fitter.fit_many(Z, E, d0_fit)
+    null = [{m: max(nf["elastic"][0][i] - nf[m][0][i], 0.0) for m in ALTERNATIVES}
+            for i in range(len(draws))]
+    return fits, decide(fits, null, alpha), {m: boot[m][1] for m in KAPPA_MODELS}
 
 
 def _sector_table(edges, sums, fitter, fits, model, d0_fit, sectors):
@@ -394,15 +397,12 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     dip_k2, _ = windows.kappa2(fprof.d_r)
     _, dip_local = sliding.kappa2(fprof.d_r)
     dip_N, dip_P = sliding.fluxes(fprof.d_r)
-    boot_dip, null_dip, boot_slide = [], [], []
-    for i, w in enumerate(valid):
-        g = coarse.profile_from_sums(fine, *fine_sums, weights=w).d_r
-        boot_dip.append(windows.kappa2(g)[0])
-        null_dip.append(windows.kappa2(null_world(g, fprof.d_r, mu0_fine, S))[0])
-        boot_slide.append(sliding.fluxes(g)[0])
-        if progress:
-            progress(i + 1, len(valid))
-    boot_dip = np.asarray(boot_dip)
+    G, _ = profiles_many(valid, *fine_sums)
+    boot_dip = windows.kappa2_many(G)
+    null_dip = windows.kappa2_many(null_world(G, fprof.d_r[None, :], mu0_fine[None, :], S))
+    boot_slide = sliding.fluxes_many(G)[0]
+    if progress:
+        progress(len(valid), len(valid))
     dip_model, dip_p = decide_dipole(dip_k2, null_dip, o.alpha)
 
     fam = dec.model if dec.model in KAPPA_MODELS else min(KAPPA_MODELS,

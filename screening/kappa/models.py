@@ -29,11 +29,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
+from scipy import optimize, special
 
 from ..theory import RadialSolution
 
-__all__ = ["MODELS", "KAPPA_MODELS", "ModelFit", "Bins", "ProfileFitter"]
+__all__ = ["MODELS", "KAPPA_MODELS", "ModelFit", "Bins", "ProfileFitter", "unit_shape",
+           "shape_grid"]
 
 MODELS = ("elastic", "elastic_compliant", "screened", "localised")
 KAPPA_MODELS = ("screened", "localised")
@@ -111,12 +112,12 @@ def unit_shape(kappa2, r_in, r_out, r):
     return RadialSolution(r_in, r_out, 1.0, kappa2, on_resonance="nan").displacement(r)
 
 
-def _chi2_rows(M, y, w, d0):
-    """χ² and amplitude for each row of M (bin-averaged unit shapes): amplitude d0, or
-    free (None)."""
+def _chi2_rows(M, y, w, d0, M2=None):
+    """χ² and amplitude for each row of M (bin-averaged unit shapes; M2 = M², if known):
+    amplitude d0, or free (None)."""
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         if d0 is None:
-            mwy, mwm = M @ (w * y), (M * M) @ w
+            mwy, mwm = M @ (w * y), (M * M if M2 is None else M2) @ w
             chi2 = np.sum(w * y * y) - mwy**2 / mwm
             amp = mwy / mwm
         else:
@@ -126,15 +127,38 @@ def _chi2_rows(M, y, w, d0):
     return chi2, amp
 
 
+def shape_grid(sign, kappa, r_in, r_out, r):
+    """Unit-amplitude profiles for many κ at once: (len(kappa), len(r)) array.
+
+    Eq. 2 (``sign`` +1) or its κ² = −q² form (``sign`` −1, exponentially scaled Bessel
+    functions, so large q r_out does not overflow); NaN where the denominator vanishes
+    (a resonance).  Agrees with :class:`~screening.theory.RadialSolution` (tested).
+    """
+    k = np.asarray(kappa, float)[:, None]
+    r = np.asarray(r, float)[None, :]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if sign > 0:
+            jo, yo = special.j1(k * r_out), special.y1(k * r_out)
+            num = special.y1(k * r) * jo - special.j1(k * r) * yo
+            den = special.y1(k * r_in) * jo - special.j1(k * r_in) * yo
+        else:
+            io, ko = special.ive(1, k * r_out), special.kve(1, k * r_out)
+            num = (special.kve(1, k * r) * io * np.exp(-k * (r - r_in))
+                   - special.ive(1, k * r) * ko * np.exp(-k * (2 * r_out - r - r_in)))
+            den = (special.kve(1, k * r_in) * io
+                   - special.ive(1, k * r_in) * ko * np.exp(-2 * k * (r_out - r_in)))
+        out = num / den
+    return np.where(np.isfinite(out), out, np.nan)
+
+
 class _Family:
     """Grid of bin-averaged unit shapes of one κ family (sign of κ²)."""
 
     def __init__(self, sign, s, bins, r_in, r_out):
         self.sign, self.s, self.bins = sign, s, bins
         self.r_in, self.r_out = r_in, r_out
-        nodes = bins.nodes.ravel()
-        self.M = np.array([bins.average(unit_shape(self.kappa2(si), r_in, r_out, nodes))
-                           for si in s])
+        self.M = bins.average(shape_grid(sign, s / r_out, r_in, r_out, bins.nodes.ravel()))
+        self.M2 = self.M * self.M
 
     def kappa2(self, s):
         return self.sign * (s / self.r_out) ** 2
@@ -145,7 +169,7 @@ class _Family:
         return float(c[0]), float(a[0])
 
     def best(self, y, w, d0, refine=True):
-        chi2, amp = _chi2_rows(self.M, y, w, d0)
+        chi2, amp = _chi2_rows(self.M, y, w, d0, self.M2)
         k = int(np.argmin(chi2))
         last = len(self.s) - 1
         if refine:
@@ -232,6 +256,63 @@ class ProfileFitter:
         for name, fam in self.families.items():
             k2, a, c, edge = fam.best(y, w, d0, refine)
             out[name] = ModelFit(name, k2, a, (), c, 1 + int(free), n - 1 - int(free), edge)
+        return out
+
+    def fit_many(self, Y, E, d0=None):
+        """Vectorised fit of many profiles (bootstrap replicates) on the κ grid.
+
+        Parameters
+        ----------
+        Y, E : (B, bins) arrays
+            Profile values and errors [length].
+        d0 : float or None
+            Imposed amplitude, or None (free).
+
+        Returns
+        -------
+        dict
+            model -> (chi2, kappa2) arrays of shape (B,); κ at the parabolic vertex of
+            the grid minimum (as ``fit(..., refine=False)``).
+        """
+        Y, W = np.asarray(Y, float), 1.0 / np.asarray(E, float) ** 2
+        yWy = np.sum(W * Y * Y, axis=1)
+        WY = W * Y
+        out = {}
+
+        def grid(M, M2):
+            a, b = WY @ M.T, W @ M2.T   # (B, G)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                c = yWy[:, None] - a**2 / b if d0 is None else yWy[:, None] - 2 * d0 * a + d0**2 * b
+            return np.where(np.isfinite(c), c, np.inf)
+
+        out["elastic"] = (grid(self.eq1[None, :], self.eq1[None, :] ** 2)[:, 0], np.zeros(len(Y)))
+        if d0 is None:
+            X0, X1 = self.lin
+            a00, a01, a11 = W @ (X0 * X0), W @ (X0 * X1), W @ (X1 * X1)
+            b0, b1 = WY @ X0, WY @ X1
+            det = a00 * a11 - a01**2
+            A, B = (a11 * b0 - a01 * b1) / det, (a00 * b1 - a01 * b0) / det
+        else:
+            base = d0 * self.r_in * self.lin[1]
+            dirn = self.lin[0] - self.r_in**2 * self.lin[1]
+            A = ((W * (Y - base)) @ dirn) / (W @ (dirn * dirn))
+            B = d0 * self.r_in - A * self.r_in**2
+        res = Y - A[:, None] * self.lin[0] - B[:, None] * self.lin[1]
+        out["elastic_compliant"] = (np.sum(W * res * res, axis=1), np.zeros(len(Y)))
+        rows = np.arange(len(Y))
+        for name, fam in self.families.items():
+            c = grid(fam.M, fam.M2)
+            k = np.argmin(c, axis=1)
+            last = c.shape[1] - 1
+            km, kp = np.clip(k - 1, 0, last), np.clip(k + 1, 0, last)
+            c0, c1, c2 = c[rows, km], c[rows, k], c[rows, kp]
+            curv = c0 - 2 * c1 + c2
+            inner = (k > 0) & (k < last) & np.isfinite(c0) & np.isfinite(c2) & (curv > 0)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                t = np.where(inner, 0.5 * (c0 - c2) / np.where(inner, curv, 1.0), 0.0)
+            step = fam.s[1] - fam.s[0]
+            out[name] = (np.where(inner, c1 - 0.25 * (c0 - c2) * t, c1),
+                         fam.kappa2(fam.s[k] + t * step))
         return out
 
     def curve(self, f: ModelFit, bins: Bins | None = None):

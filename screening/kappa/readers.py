@@ -315,8 +315,8 @@ def read_inflation(path, *, exclude_rattlers=True) -> ParticleData:
             notes["rattlers"] = int(np.count_nonzero(~mask))
         else:
             notes["rattlers"] = None  # no contact data: not excluded
-    return ParticleData(xb, d, np.asarray(z["ids"]) if "ids" in keys else None, radius,
-                        (0.0, 0.0), r_in, r_out, d0, mask, str(p), notes)
+        ids = np.asarray(z["ids"]) if "ids" in keys else None
+    return ParticleData(xb, d, ids, radius, (0.0, 0.0), r_in, r_out, d0, mask, str(p), notes)
 
 
 def _is_npz(path):
@@ -329,15 +329,16 @@ def _is_npz(path):
         return f.read(2) == b"PK"
 
 
-def read(path, path2=None, **scene) -> ParticleData:
+def read(path, path2=None, *, exclude_rattlers=True, **scene) -> ParticleData:
     """A run from an inflation folder or ``.npz``, a dump, or a before/after dump pair.
 
-    ``scene`` (``centre``, ``r_in``, ``r_out``) overrides what the file says.
+    ``scene`` (``centre``, ``r_in``, ``r_out``) overrides what the file says;
+    ``exclude_rattlers`` as in :func:`read_inflation`.
     """
     if path2 is not None:
         data = read_dump_pair(path, path2)
     elif _is_npz(path):
-        data = read_inflation(path)
+        data = read_inflation(path, exclude_rattlers=exclude_rattlers)
     elif not Path(path).exists():
         raise ParameterError("PATH", f"{path}: no such file or folder")
     else:

@@ -24,7 +24,8 @@ bootstrap's variance for S sectors.  Because :math:`\kappa^2 = 0` is the edge of
 replicates.  If :math:`p < \alpha` the verdict is the alternative with the smallest χ²
 (all alternatives have the same number of parameters), else ``"elastic"``.  The dipole
 verdict is the sign of :math:`\kappa^2` when its p is below α.  The smallest reachable
-p is :math:`1/(1+B)`, so B must exceed :math:`1/\alpha - 1`.
+p is :math:`1/(1+B)`, so at least :math:`2/\alpha` replicates are required (200 for
+α = 0.01).
 
 **Goodness of fit** is a separate question: the chosen model's χ² against the χ²
 distribution with its degrees of freedom.  Below :data:`NO_FIT_P` (1e-3) the verdict
@@ -79,8 +80,9 @@ class Decision:
 
 
 def min_replicates(alpha):
-    """Smallest number of bootstrap replicates for which p < alpha is reachable."""
-    return int(math.floor(1.0 / alpha))
+    """Fewest bootstrap replicates allowed: 2/alpha, so that the smallest p,
+    1/(1 + B), is half of alpha and stays below it when a few replicates are dropped."""
+    return int(math.ceil(2.0 / alpha - 1e-9))
 
 
 def statistics(fits):
