@@ -19,7 +19,8 @@ from ..errors import ParameterError, require_annulus
 from ..theory import RadialSolution
 from .models import Bins
 
-__all__ = ["noise_std", "NOISE_THETA", "DENSITY", "scene_for", "binned_sums"]
+__all__ = ["noise_std", "NOISE_THETA", "DENSITY", "scene_for", "default_binning",
+           "binned_sums"]
 
 NOISE_THETA = 0.26
 DENSITY = 0.856  # disks per unit area of the 50:50 0.45/0.65 mixture at phi = 0.84
@@ -35,6 +36,17 @@ def scene_for(n, r_c=5.0, mean_radius=0.55):
     r_out = R_wall − ā with π(R_wall² − r_c²) DENSITY = N."""
     wall = float(np.sqrt(n / (np.pi * DENSITY) + r_c**2))
     return r_c + mean_radius, wall - mean_radius
+
+
+def default_binning(r_in, r_out, spacing=1.0, max_bins=30, fine_layers=0.9):
+    """Fine (dipole) edges and fit-bin grouping as :func:`~screening.kappa.estimate_kappa`
+    chooses them by default for mean spacing ``spacing``: range [r_in + 2s, r_out - s],
+    fit bins at least s wide (at most ``max_bins``), fine bins about ``fine_layers`` s,
+    nested in the fit bins.  Returns (fine, group)."""
+    lo, hi = r_in + 2 * spacing, r_out - spacing
+    bins = int(max(4, min(max_bins, (hi - lo) // spacing)))
+    group = max(1, int(round((hi - lo) / bins / (fine_layers * spacing))))
+    return np.linspace(lo, hi, bins * group + 1), group
 
 
 def binned_sums(kappa2, n, r_in, r_out, fine, group, *, sectors=16, amplitude=1.25,
