@@ -55,12 +55,13 @@ from typing import Type
 
 import numpy as np
 from skfem import MeshTri1, MeshTri2
-from skfem.element import Element, ElementTriP3
+from skfem.element import Element, ElementTriP3, ElementTriP4
 
 from .errors import ParameterError, require_annulus, require_finite, require_positive
 
 __all__ = [
     "MeshTri3",
+    "MeshTri4",
     "annulus",
     "disk_with_hole",
     "load",
@@ -103,13 +104,23 @@ class MeshTri3(MeshTri2):
     sort_t: bool = True
 
 
+@dataclass(repr=False)
+class MeshTri4(MeshTri2):
+    """A quartic (15-node) isoparametric triangle mesh (as :class:`MeshTri3`, with
+    :class:`~skfem.element.ElementTriP4` as the mapping element and sorted
+    connectivity for P4 conformity)."""
+
+    elem: Type[Element] = ElementTriP4
+    sort_t: bool = True
+
+
 def _check_geometry(r_in, r_out, h, geometry, grading, offset=0.0):
     r_in, r_out = require_annulus(r_in, r_out)
     h = require_positive("h", h)
     if h > r_out - r_in:
         raise ParameterError("h", f"must be <= r_out - r_in = {r_out - r_in!r}, got {h!r}")
-    if isinstance(geometry, bool) or geometry not in (1, 2, 3):
-        raise ParameterError("geometry", f"must be 1, 2 or 3, got {geometry!r}")
+    if isinstance(geometry, bool) or geometry not in (1, 2, 3, 4):
+        raise ParameterError("geometry", f"must be 1, 2, 3 or 4, got {geometry!r}")
     grading = require_finite("grading", grading)
     if not 0 <= grading <= 1:
         raise ParameterError("grading", f"must be in [0, 1], got {grading!r}")
@@ -149,7 +160,7 @@ def annulus(r_in, r_out, h, geometry=2, grading=1.0, generator="structured",
     h : float
         Element size at the inner circle [length], ``0 < h <= r_out - r_in`` and at
         least 8 edges on the inner circle.
-    geometry : {1, 2, 3}
+    geometry : {1, 2, 3, 4}
         Order of the geometry (1 straight, 2 quadratic, 3 cubic isoparametric).
     grading : float
         Exponent :math:`g \in [0, 1]` of the size field (module docstring).
@@ -275,7 +286,7 @@ def _polar_curve(m1, param, radius, geometry):
     """
     if geometry == 1:
         return m1
-    cls = MeshTri2 if geometry == 2 else MeshTri3
+    cls = {2: MeshTri2, 3: MeshTri3, 4: MeshTri4}[geometry]
     m = cls.from_mesh(MeshTri1(m1.p, m1.t))
     m = replace(m, _boundaries=dict(m1.boundaries))
     P = param[:, m.t]  # (2, 3, nel): corner parameters
@@ -336,7 +347,7 @@ def curve(mesh, circles, geometry):
         Straight-sided mesh with the boundaries named in ``circles``.
     circles : dict
         ``name -> ((cx, cy), radius)``: the circle that boundary approximates.
-    geometry : {1, 2, 3}
+    geometry : {1, 2, 3, 4}
         Target order; 1 returns ``mesh`` unchanged.
 
     Notes
@@ -347,7 +358,7 @@ def curve(mesh, circles, geometry):
     """
     if geometry == 1:
         return mesh
-    cls = MeshTri2 if geometry == 2 else MeshTri3
+    cls = {2: MeshTri2, 3: MeshTri3, 4: MeshTri4}[geometry]
     m = cls.from_mesh(MeshTri1(mesh.p, np.ascontiguousarray(np.sort(mesh.t, axis=0))))
     m = replace(m, _boundaries=dict(mesh.boundaries or {}))
     x = m.doflocs.copy()
@@ -502,8 +513,8 @@ def load(path, geometry=None, circles=None, _straight=False):
     m = _from_meshio(mio, _straight=_straight)
     if geometry is None or geometry == 1 and not isinstance(m, MeshTri2):
         return m
-    if isinstance(geometry, bool) or geometry not in (1, 2, 3):
-        raise ParameterError("geometry", f"must be 1, 2 or 3, got {geometry!r}")
+    if isinstance(geometry, bool) or geometry not in (1, 2, 3, 4):
+        raise ParameterError("geometry", f"must be 1, 2, 3 or 4, got {geometry!r}")
     straight = MeshTri1(m.p, m.t)
     straight = replace(straight, _boundaries=dict(m.boundaries))
     if geometry == 1:

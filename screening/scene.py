@@ -53,6 +53,19 @@ _C_ELASTIC = 3e-3
 _C_SCREENED = 7e-3
 _C_HOLE = 5e-3  # off-centre hole, offset 40 (benchmarks: 1e-4 at h = 2)
 _MAX_DOFS = 1_000_000  # keeps the direct factorisation within a few GB
+# concentric scenes: P4 on the polar-mapped structured mesh, whose error splits into
+# an angular, a radial (log-step) and a screening-length part,
+#   e ~ A_theta (2 pi / n_theta)^5 + A_r s^5 + A_k (kappa dr)^5,
+# constants measured on the scene family (benchmarks/results/fem_family.md); the
+# check-and-refine loop catches the scenes they do not fit
+_POLAR_ORDER = 4
+# the degree-2p quadrature of the error check underestimates by up to 10 %
+_QUADRATURE_MARGIN = 1.15
+_A_THETA = 5e-5
+_A_R = 2.5e-5
+_A_R_LOCALISED = 2e-4  # kappa^2 < 0: the norm sits near the hole, where s acts
+_A_K = 2.5e-5
+_FIRST_MARGIN = 3.0
 
 
 def _is_graded(material):
@@ -280,7 +293,7 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
         ``"auto"``: when :attr:`Scene.axisymmetric` and neither ``order`` nor ``h``
         is given, the closed form (homogeneous material) or the radial model
         (graded material); else fem2d.
-    order : {1, 2, 3}, optional
+    order : {1, 2, 3, 4}, optional
         fem2d element order (default 3).
     h : float, optional
         fem2d element size at the inner circle [length]; fixes the mesh (no
@@ -306,8 +319,8 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
     if tol is not None:
         scene = replace(scene, tol=tol)
     tol = scene.tol
-    if order is not None and (isinstance(order, bool) or order not in (1, 2, 3)):
-        raise ParameterError("order", f"must be 1, 2 or 3, got {order!r}")
+    if order is not None and (isinstance(order, bool) or order not in (1, 2, 3, 4)):
+        raise ParameterError("order", f"must be 1, 2, 3 or 4, got {order!r}")
     if h is not None:
         h = require_positive("h", h)
     if model == "auto":
@@ -329,7 +342,7 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
         return _solve_radial(scene, tol)
     if scene.axisymmetric and not scene.graded:
         scene.closed_form()  # raises ResonanceError exactly at a resonance
-    return _solve_fem2d(scene, tol, order or 3, h, solver)
+    return _solve_fem2d(scene, tol, order, h, solver)
 
 
 def _solve_closed_form(scene, tol):
@@ -442,7 +455,86 @@ def _estimate_dofs(scene, order, h, scale):
     return 2 * nel * order**2 / 2
 
 
+def _polar_sizes(scene, tol):
+    """(angular step, log-radial step, kappa dr) whose modelled P4 error is ``tol``
+    (module constants: a third of it to each part), clamped to the coarsest useful
+    mesh (8 angles, steps of at most 1)."""
+    share = tol / 3.0
+    dtheta = min(2 * math.pi / 8, (share / _A_THETA) ** 0.2)
+    a_r = _A_R_LOCALISED if (scene.profile_kappa2 or 0.0) < 0 else _A_R
+    step = min(1.0, (share / a_r) ** 0.2)
+    kdr = min(2.0, (share / _A_K) ** 0.2)
+    return dtheta, step, kdr
+
+
+def _polar_layout(scene, sizes):
+    """(h, aspect, h_max) of the structured polar mesh for ``sizes``."""
+    dtheta, step, kdr = sizes
+    n_t = max(8, math.ceil(2 * math.pi / dtheta - 1e-9))
+    k = _kappa_scale(scene)
+    h_max = None if k is None else kdr / k
+    h = min(2 * math.pi * scene.r_in / n_t, scene.r_out - scene.r_in)
+    return h, step / (2 * math.pi / n_t), h_max
+
+
+def _solve_polar(scene, tol, solver):
+    """fem2d P4 on the polar map with the a priori sizes of :func:`_polar_sizes`,
+    checked against the exact profile and refined on a miss (every size times
+    ``clamp(0.85 (tol/e)^(1/5), 0.5, 0.85)``)."""
+    from . import fem
+    from . import mesh as meshes
+
+    t_start = time.perf_counter()
+    order = _POLAR_ORDER
+    # the constants are typical (not worst) values over the calibration family: aim
+    # the first mesh below tol so that most scenes need a single solve
+    sizes = _polar_sizes(scene, tol / _FIRST_MARGIN)
+    attempts = []
+    load = scene.load_function()
+    for attempt in range(4):
+        h, aspect, h_max = _polar_layout(scene, sizes)
+        need = meshes.structured_dofs(scene.r_in, scene.r_out, h, order, aspect=aspect,
+                                      h_max=h_max)
+        if need > _MAX_DOFS:
+            _refuse(tol, order, h, need, attempts)
+        t0 = time.perf_counter()
+        m = meshes.annulus(scene.r_in, scene.r_out, h, geometry=order, aspect=aspect,
+                           h_max=h_max, generator="structured")
+        t_mesh = time.perf_counter() - t0
+        sol = fem.solve(m, order, scene.material, load, solver=solver)
+        t0 = time.perf_counter()
+        est, kind = _estimate(scene, sol, order, h, 1.0, solver)
+        t_est = time.perf_counter() - t0
+        attempts.append({"h": h, "aspect": aspect, "h_max": h_max, "dofs": sol.ndofs,
+                         "error_estimate": est})
+        if est <= tol:
+            break
+        f = min(max(0.85 * (tol / est) ** 0.2, 0.5), 0.85)
+        sizes = tuple(f * v for v in sizes)
+    times = {"mesh": t_mesh, "assemble": sol.timings["assemble"],
+             "solve": sol.timings["solve"], "estimate": t_est,
+             "total": time.perf_counter() - t_start}
+    info = {"order": order, "solver": sol.solver, "attempts": attempts,
+            "generator": "structured-polar", "h": h, "aspect": aspect, "h_max": h_max,
+            "n_theta": max(8, math.ceil(2 * math.pi * scene.r_in / h - 1e-9)),
+            "elements": int(m.t.shape[1])}
+    return Result(model="fem2d", dofs=sol.ndofs, time_s=times, error_estimate=est,
+                  error_kind=kind, tol=tol, field=sol, scene=scene, info=info)
+
+
+def _refuse(tol, order, h, need, attempts):
+    reached = (f"the last mesh reached {attempts[-1]['error_estimate']:.3g} with "
+               f"{attempts[-1]['dofs']} dofs" if attempts else "no mesh was tried")
+    raise ParameterError("tol", f"{tol:g} is out of reach for fem2d P{order}: the "
+                                f"next mesh (h = {h:.3g}) would need ~{need:.2g} "
+                                f"dofs (limit {_MAX_DOFS:.0e}); {reached}; ask "
+                                "for a larger tol or a higher order")
+
+
 def _solve_fem2d(scene, tol, order, h, solver):
+    if scene.axisymmetric and order is None and h is None:
+        return _solve_polar(scene, tol, solver)
+    order = order or 3
     t_start = time.perf_counter()
     k = _kappa_scale(scene)
     fixed_mesh = h is not None
@@ -459,13 +551,7 @@ def _solve_fem2d(scene, tol, order, h, solver):
     for attempt in range(1 if fixed_mesh else 4):
         need = _estimate_dofs(scene, order, h, scale)
         if need > _MAX_DOFS:
-            reached = (f"the last mesh reached {attempts[-1]['error_estimate']:.3g} with "
-                       f"{attempts[-1]['dofs']} dofs" if attempts else
-                       "no mesh was tried")
-            raise ParameterError("tol", f"{tol:g} is out of reach for fem2d P{order}: the "
-                                        f"next mesh (h = {h:.3g}) would need ~{need:.2g} "
-                                        f"dofs (limit {_MAX_DOFS:.0e}); {reached}; ask "
-                                        "for a larger tol or a higher order")
+            _refuse(tol, order, h, need, attempts)
         m, t_mesh, params = _mesh_for(scene, order, h, scale)
         from . import fem
 
@@ -491,12 +577,21 @@ def _solve_fem2d(scene, tol, order, h, solver):
 def _estimate(scene, sol, order, h, scale, solver):
     """Relative L2 error estimate of a fem2d solution."""
     if scene.axisymmetric:
-        # the reference must be far more accurate than what it checks
-        ref = _radial_reference(scene, 1e-12, min(1e-3 * scene.tol, 1e-8))
+        # the reference must be far more accurate than what it checks: the closed
+        # form (homogeneous) or the radial model (graded); the L2 norm by the
+        # solve's own quadrature (degree 2p, no new basis), which was measured to
+        # underestimate the degree-(2p+4) value by up to 10 % on the scene family:
+        # hence the factor
+        if scene.graded:
+            ref = _radial_reference(scene, 1e-12, min(1e-3 * scene.tol, 1e-8))
+            what = f"the radial model (its own estimate {ref.error_estimate:.1e})"
+        else:
+            ref = scene.closed_form()
+            what = "the closed form"
         exact = _radial_field_function(ref, scene.load)
-        return sol.errors(exact)["l2_rel"], (
-            "fem2d: relative L2 error against the radial model (its own estimate "
-            f"{ref.error_estimate:.1e})")
+        est = _QUADRATURE_MARGIN * sol.errors(exact, intorder="solve")["l2_rel"]
+        return est, (f"fem2d: relative L2 error against {what}, degree-2p quadrature "
+                     f"x {_QUADRATURE_MARGIN}")
     # Richardson: the same scene on a mesh 1.5x coarser (less if the inner circle
     # would get under 8 edges)
     c = min(1.5, 0.999 * 2 * math.pi * scene.r_in / 8 / h)
