@@ -22,10 +22,12 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from screening.demo import load_shipped_run, shipped_large_runs  # noqa: E402
-from screening.kappa import KappaOptions, estimate, inject_screened  # noqa: E402
+from screening.demo import shipped_large_runs  # noqa: E402
+from screening.kappa import KappaOptions, estimate_kappa, inject_screened, read  # noqa: E402
 from screening.provenance import machine, versions, write_json, write_text  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
@@ -35,21 +37,26 @@ OPTIONS = KappaOptions(bootstrap=200, fe_check=False, seed=0)
 
 def run_case(data, kappa, amplitude):
     t = time.perf_counter()
-    xa = (inject_screened(data["x_before"], data["x_after"], data["r_in"], data["r_out"],
-                          amplitude, kappa**2) if kappa else data["x_after"])
-    k = estimate(data["x_before"], xa, data["r_in"], data["r_out"], data["d0"], OPTIONS)
-    return {"kappa_injected": kappa, "model": k["model"], "kappa": k["kappa"],
-            "kappa2_fit": k["fit"]["kappa2"], "kappa2_fit_err": k["fit"]["kappa2_err"],
-            "kappa2_dipole": k["dipole"]["kappa2"],
-            "kappa2_dipole_err": k["dipole"]["kappa2_err"],
-            "amplitude_elastic": k["fit"]["amplitude"]["elastic"],
+    x = data.positions
+    d = (inject_screened(x, x + data.displacements, data.r_in, data.r_out, amplitude,
+                         kappa**2, centre=data.centre) - x if kappa else data.displacements)
+    k = estimate_kappa(x, d, r_in=data.r_in, r_out=data.r_out, centre=data.centre,
+                       mask=data.mask, options=OPTIONS)
+    return {"kappa_injected": kappa, "model": k.model, "kappa": k.kappa,
+            "p_value": k.p_value, "goodness_p": k.goodness_p, "best_model": k.best_model,
+            "kappa2_fit": k.fit["kappa2"], "kappa2_fit_err": k.fit["kappa2_err"],
+            "kappa2_dipole": k.dipole["kappa2"],
+            "kappa2_dipole_err": k.dipole["kappa2_err"],
+            "amplitude_elastic": k.fit["amplitude"]["elastic"],
             "time_s": time.perf_counter() - t}
 
 
 def main():
     runs = []
     for f in shipped_large_runs():
-        data, sc = load_shipped_run(f)
+        data = read(f)
+        with np.load(f) as z:
+            sc = {k: float(z[k]) for k in ("pressure_target", "n")}
         cases = [run_case(data, 0.0, None)]
         amplitude = cases[0]["amplitude_elastic"]
         for kappa in KAPPAS[1:]:
@@ -58,8 +65,8 @@ def main():
             print(f"{f.name}: kappa {kappa:g} -> {c['model']}, kappa2 fit "
                   f"{c['kappa2_fit']:.3g} ± {c['kappa2_fit_err']:.2g} ({c['time_s']:.0f} s)",
                   flush=True)
-        runs.append({"file": f.name, "pressure_target": float(sc["pressure_target"]),
-                     "n": int(sc["n"]), "r_in": data["r_in"], "r_out": data["r_out"],
+        runs.append({"file": f.name, "pressure_target": sc["pressure_target"],
+                     "n": int(sc["n"]), "r_in": data.r_in, "r_out": data.r_out,
                      "amplitude": amplitude, "cases": cases})
     result = {"machine": machine(), "versions": versions(), "kappas": KAPPAS,
               "options": {k: v for k, v in OPTIONS.__dict__.items()
@@ -72,13 +79,15 @@ def main():
              "Command: `python benchmarks/bench_injection.py`.", "",
              "A·(Eq. 2 − Eq. 1) r̂ added to each run's own particle displacements; A is the "
              "run's fitted Eq. 1 amplitude.  Errors: sector bootstrap, 1σ.", "",
-             "| run | κ injected | κ² injected | verdict | κ² fit ± err | κ² dipole ± err | s |",
+             "| run | κ injected | κ² injected | verdict (p; χ² p of the model) | κ² fit ± err | "
+             "κ² dipole ± err | s |",
              "|---|---|---|---|---|---|---|"]
     for run in runs:
         for c in run["cases"]:
             lines.append(
                 f"| P = {run['pressure_target']:g} | {c['kappa_injected']:g} | "
-                f"{c['kappa_injected'] ** 2:.2e} | {c['model']} | "
+                f"{c['kappa_injected'] ** 2:.2e} | {c['model']} ({c['p_value']:.2g}; "
+                f"{c['goodness_p']:.1g}) | "
                 f"{c['kappa2_fit']:.2e} ± {c['kappa2_fit_err']:.1e} | "
                 f"{c['kappa2_dipole']:.2e} ± {c['kappa2_dipole_err']:.1e} | "
                 f"{c['time_s']:.0f} |")

@@ -17,7 +17,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from screening.kappa import KappaOptions, estimate  # noqa: E402
+from screening.kappa import KappaOptions, estimate_kappa  # noqa: E402
 from screening.provenance import machine, versions, write_json, write_text  # noqa: E402
 from tests.synthetic import SCENE, inflation  # noqa: E402
 
@@ -27,14 +27,15 @@ CASES = [0.0, 0.015**2, 0.023**2, 0.04**2, -(0.02**2)]
 
 
 def run_case(kappa2, noise):
-    opts = KappaOptions(bootstrap=100, fe_check=False, exclude_layers=())
+    opts = KappaOptions(fe_check=False, exclude_layers=(), node_offsets=())
     rows = []
     t = time.perf_counter()
     for seed in range(SEEDS):
         x, xa = inflation(kappa2, seed=1000 + seed, noise=noise)
-        res = estimate(x, xa, **SCENE, options=KappaOptions(**{**opts.__dict__, "seed": seed}))
-        rows.append((res["model"], res["fit"]["kappa2"], res["fit"]["kappa2_err"],
-                     res["dipole"]["kappa2"], res["dipole"]["kappa2_err"]))
+        res = estimate_kappa(x, xa - x, r_in=SCENE["r_in"], r_out=SCENE["r_out"],
+                             options=KappaOptions(**{**opts.__dict__, "seed": seed}))
+        rows.append((res.model, res.fit["kappa2"], res.fit["kappa2_err"],
+                     res.dipole["kappa2"], res.dipole["kappa2_err"]))
     elapsed = time.perf_counter() - t
     models = [r[0] for r in rows]
     fit_k2 = np.array([r[1] for r in rows])

@@ -48,11 +48,12 @@ def test_combination_keeps_the_correlation_of_the_two_estimates():
     c = combine(0.0, 0.0, a, b)
     assert c["correlation"] > 0.99
     assert c["kappa2_err"] == pytest.approx(np.std(a, ddof=1), rel=0.02)
-    # independent estimates of equal spread: the BLUE halves the variance
-    b = rng.normal(size=4000)
-    c = combine(1.0, 3.0, a, b)
-    assert c["kappa2_err"] == pytest.approx(1 / np.sqrt(2), rel=0.05)
+    # independent estimates of spread 1 and 2: weights 4:1, variance 1/(1 + 1/4)
+    b = 2 * rng.normal(size=4000)
+    c = combine(1.0, 6.0, a, b, scale=1.5)
+    assert c["weights"] == pytest.approx([0.8, 0.2], abs=0.02)
     assert c["kappa2"] == pytest.approx(2.0, abs=0.1)
+    assert c["kappa2_err"] == pytest.approx(1.5 * np.sqrt(0.8), rel=0.05)
 
 
 def test_combination_needs_paired_replicates():

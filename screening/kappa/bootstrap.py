@@ -8,12 +8,16 @@ fit profile and the fine dipole profile of one replicate come from the *same* dr
 a draw that leaves any bin of either too thin (:class:`Replicates`) is dropped from
 both, so the replicates of the two estimators line up.
 
-**Combination** (:func:`combine`): the best linear unbiased combination of the signed κ²
-of the two estimators with the bootstrap covariance :math:`\Sigma` of their replicate
-pairs, :math:`w = \Sigma^{-1}1/(1^T\Sigma^{-1}1)`.  The combined value of each replicate
-is :math:`w\cdot(\kappa^{2*}_{fit}, \kappa^{2*}_{dip})` and the error is the standard
-deviation of those values, which keeps the correlation of two estimates made from the
-same particles.
+**Combination** (:func:`combine`): the inverse-variance weighted mean of the signed κ²
+of the two estimators, :math:`w_i \propto 1/\sigma_i^2`.  The combined value of each
+replicate is :math:`w\cdot(\kappa^{2*}_{fit}, \kappa^{2*}_{dip})` and the error is the
+standard deviation of those values, which keeps the correlation of two estimates made
+from the same particles (about 0.7 here).  The full-covariance (BLUE) weights were
+measured to be optimistic with 16 sectors: on binned synthetic data (N = 45 000,
+κ r_out = 2, 150 seeds) the standardised error of the BLUE combination had a standard
+deviation of 1.17, of the inverse-variance one 1.09 (fit alone 1.10, dipole 0.99).
+Every bootstrap error is multiplied by :math:`\sqrt{S/(S-1)}`, the small-sample
+correction of a cluster bootstrap with S clusters.
 """
 
 from __future__ import annotations
@@ -87,8 +91,8 @@ def signed_err(values):
     return float(np.std(v, ddof=1)) if len(v) > 1 else math.nan
 
 
-def combine(value_fit, value_dip, reps_fit, reps_dip):
-    """BLUE combination of two estimates from their paired replicates.
+def combine(value_fit, value_dip, reps_fit, reps_dip, scale=1.0):
+    """Inverse-variance combination of two estimates, its error from their paired replicates.
 
     Parameters
     ----------
@@ -96,6 +100,8 @@ def combine(value_fit, value_dip, reps_fit, reps_dip):
         The two estimates on the data [1/length²].
     reps_fit, reps_dip : (B,) arrays
         Their values on the same replicates.
+    scale : float
+        Factor on the bootstrap spread (√(S/(S−1)) for S sectors).
 
     Returns
     -------
@@ -110,14 +116,10 @@ def combine(value_fit, value_dip, reps_fit, reps_dip):
         return {"kappa2": math.nan, "kappa2_err": math.nan, "weights": [math.nan, math.nan],
                 "correlation": math.nan, "replicates": int(len(a))}
     cov = np.cov(np.stack([a, b]))
-    try:
-        inv1 = np.linalg.solve(cov, np.ones(2))
-        w = inv1 / inv1.sum()
-    except np.linalg.LinAlgError:
-        w = np.array([0.5, 0.5])
-    comb = float(w[0] * value_fit + w[1] * value_dip)
-    err = float(np.std(w[0] * a + w[1] * b, ddof=1))
     sd = np.sqrt(np.diag(cov))
+    w = np.array([0.5, 0.5]) if not np.all(sd > 0) else (1 / sd**2) / np.sum(1 / sd**2)
+    comb = float(w[0] * value_fit + w[1] * value_dip)
+    err = float(scale * np.std(w[0] * a + w[1] * b, ddof=1))
     corr = float(cov[0, 1] / (sd[0] * sd[1])) if np.all(sd > 0) else math.nan
     return {"kappa2": comb, "kappa2_err": err, "weights": [float(w[0]), float(w[1])],
             "correlation": corr, "replicates": int(len(a))}

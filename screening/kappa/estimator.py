@@ -13,8 +13,8 @@ Pipeline (each step in its own module):
 3. **Fit** of the four models (:mod:`~screening.kappa.models`) and the **dipole**
    ratio (:mod:`~screening.kappa.dipole`).
 4. **Bootstrap** over angular sectors on shared draws
-   (:mod:`~screening.kappa.bootstrap`): errors, the per-replicate combination of fit
-   and dipole, and the null-world replicates of the significance rule
+   (:mod:`~screening.kappa.bootstrap`): errors (times √(S/(S−1))), the per-replicate
+   combination of fit and dipole, and the null-world replicates of the significance rule
    (:mod:`~screening.kappa.selection`).
 5. **Diagnostics**: goodness of fit, κ² and residual per angular sector, the verdict
    with more of the inner layers excluded (``range_scan``) and with the node r_out moved
@@ -407,18 +407,19 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
 
     fam = dec.model if dec.model in KAPPA_MODELS else min(KAPPA_MODELS,
                                                           key=lambda m: fits[m].chi2)
-    fit_k2, fit_err = fits[fam].kappa2, signed_err(boot[fam])
-    dip_err = signed_err(boot_dip)
+    scale = math.sqrt(S / (S - 1))  # cluster-bootstrap correction, S sectors
+    fit_k2, fit_err = fits[fam].kappa2, scale * signed_err(boot[fam])
+    dip_err = scale * signed_err(boot_dip)
     if o.method == "both":
-        comb = combine(fit_k2, dip_k2, boot[fam], boot_dip)
+        comb = combine(fit_k2, dip_k2, boot[fam], boot_dip, scale)
     elif o.method == "fit":
         comb = {"kappa2": fit_k2, "kappa2_err": fit_err, "weights": [1.0, 0.0],
                 "correlation": math.nan, "replicates": len(valid)}
     else:
         comb = {"kappa2": dip_k2, "kappa2_err": dip_err, "weights": [0.0, 1.0],
                 "correlation": math.nan, "replicates": len(valid)}
-    comb["rule"] = ("best linear unbiased combination of the signed kappa2 of fit and "
-                    "dipole with their bootstrap covariance, per replicate on shared draws")
+    comb["rule"] = ("inverse-variance mean of the signed kappa2 of fit and dipole; error "
+                    "from the combined values of the shared replicates, times sqrt(S/(S-1))")
 
     chosen, p_value = (dec.model, dec.p_value) if o.method != "dipole" else (dip_model, dip_p)
     gof = goodness(fits[chosen]) if o.method != "dipole" else goodness(fits["elastic"])
