@@ -79,6 +79,8 @@ class Method:
         evaluations on these packings (measured, benchmarks/results).
     adaptive : bool
         Scale ``dt`` and ``viscous`` with the contact time at the current pressure.
+    fire_modify : str
+        Further ``min_modify`` keywords of FIRE (e.g. ``"alpha0 0.1"``), FIRE only.
     """
 
     name: str
@@ -90,6 +92,7 @@ class Method:
     gamma_n: float = 0.0
     tmax: float = 1.0
     adaptive: bool = True
+    fire_modify: str = ""
 
 
 # Time steps measured at the stability edge (N = 500, P ≈ 1.6, benchmarks): FIRE is
@@ -266,7 +269,7 @@ def render_setup(data_path: str, method: Method, kn: float, r_max: float, r_out:
     if method.integrator == "fire":
         cmds += ["min_style fire",
                  # norm max: the largest per-atom force magnitude, i.e. max_i |F_i|
-                 f"min_modify norm max tmax {method.tmax:.17g}"]
+                 f"min_modify norm max tmax {method.tmax:.17g} {method.fire_modify}".rstrip()]
     return cmds
 
 

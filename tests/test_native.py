@@ -1,0 +1,118 @@
+"""The native LAMMPS plugin (pair screening/hertz, fix screening/annulus) against the
+independent numpy Hertz calculator, and the fallback when it cannot be built."""
+
+import shutil
+import warnings
+
+import numpy as np
+import pytest
+
+from screening import contacts as C
+from screening import lammps_input as li
+from screening import native
+from screening.engine import Relaxer
+from screening.packing import PackParams, initial_configuration
+
+KN, KN_WALL = 2e5, 1e6
+HAVE_CXX = any(shutil.which(c) for c in ("c++", "g++", "clang++"))
+
+
+@pytest.fixture(scope="module")
+def overlapping():
+    """N = 300 disks with many overlaps, wall and central-disk contacts included."""
+    p = PackParams(n=300, pressure=1.0, seed=5).resolved()
+    ids, types, r0, x, s = initial_configuration(p)
+    radius = 1.45 * s * r0  # φ 0.4 -> 0.84: deep overlaps everywhere
+    return ids, types, radius, x, p.r_out, p.r_c
+
+
+def _lammps_forces(rx):
+    rx._cmd(["run 0"])
+    ids = rx.lmp.numpy.extract_atom("id")[: rx.n]
+    f = np.asarray(rx.lmp.numpy.extract_atom("f")[: rx.n, :2])[np.argsort(ids)]
+    return f, rx.lmp.get_thermo("pe") * rx.n
+
+
+@pytest.mark.skipif(not HAVE_CXX, reason="no C++ compiler: the plugin cannot be built here")
+def test_plugin_builds_and_is_cached():
+    path = native.plugin_path()
+    assert path is not None, native.unavailable_reason()
+    assert path.endswith(".so") and native.plugin_path() == path
+
+
+@pytest.mark.skipif(not HAVE_CXX, reason="no C++ compiler: the plugin cannot be built here")
+@pytest.mark.parametrize("method", ["fire", "md"])
+def test_native_forces_and_energy_equal_numpy(overlapping, method):
+    ids, types, radius, x, r_out, r_c = overlapping
+    rx = Relaxer(li.METHODS[method], ids, types, radius, x, r_out, r_c, KN, KN_WALL)
+    try:
+        assert rx.engine == {"pair": "screening/hertz", "boundary": "native"}
+        f, e = _lammps_forces(rx)
+        c = C.contacts(x, radius, r_out, r_c, KN, KN_WALL)
+        assert len(c.wall) > 0 and len(c.centre) > 0 and len(c.pairs) > 300
+        assert np.abs(f - c.force).max() < 1e-12 * np.abs(c.force).max()
+        assert e == pytest.approx(c.energy, rel=1e-12)
+        # inflating the central disk in place (fix_modify r_c)
+        rx.set_r_c(1.25 * r_c)
+        f2, _ = _lammps_forces(rx)
+        c2 = C.contacts(x, radius, r_out, 1.25 * r_c, KN, KN_WALL)
+        assert len(c2.centre) > len(c.centre)
+        assert np.abs(f2 - c2.force).max() < 1e-12 * np.abs(c2.force).max()
+    finally:
+        rx.close()
+
+
+@pytest.mark.skipif(not HAVE_CXX, reason="no C++ compiler: the plugin cannot be built here")
+def test_native_counts_force_evaluations(overlapping):
+    ids, types, radius, x, r_out, r_c = overlapping
+    rx = Relaxer(li.METHODS["fire"], ids, types, 0.6 * radius, x, r_out, r_c, KN, KN_WALL)
+    try:
+        n0 = rx.force_evaluations
+        rx._cmd(["run 25 pre yes post no"])
+        assert rx.force_evaluations - n0 == 26  # setup + 25 steps
+    finally:
+        rx.close()
+
+
+def test_cutoff_follows_radii_changed_between_runs(overlapping):
+    """The pair cutoff is re-taken from the radii at each run: growing the disks by
+    40 % (beyond any fixed reserve) still gives the numpy forces."""
+    ids, types, radius, x, r_out, r_c = overlapping
+    rx = Relaxer(li.METHODS["fire"], ids, types, radius / 1.4, x, r_out, r_c, KN, KN_WALL)
+    try:
+        rx.set_radii(radius[types == li.SMALL][0], radius[types == li.LARGE][0])
+        xs, r = rx.gather()
+        f, _ = _lammps_forces(rx)
+        c = C.contacts(xs, r, r_out, r_c, KN, KN_WALL)
+        assert np.abs(f - c.force).max() < 1e-9 * np.abs(c.force).max()
+    finally:
+        rx.close()
+
+
+def test_fallback_without_plugin_same_forces(overlapping, monkeypatch):
+    ids, types, radius, x, r_out, r_c = overlapping
+    monkeypatch.setattr(native, "plugin_path", lambda: None)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        rx = Relaxer(li.METHODS["fire"], ids, types, radius, x, r_out, r_c, KN, KN_WALL)
+    try:
+        assert any("native LAMMPS plugin is unavailable" in str(m.message) for m in w)
+        assert rx.engine == {"pair": "gran/hertz/history", "boundary": "callback"}
+        f, _ = _lammps_forces(rx)
+        c = C.contacts(x, radius, r_out, r_c, KN, KN_WALL)
+        assert np.abs(f - c.force).max() < 1e-9 * np.abs(c.force).max()
+    finally:
+        rx.close()
+
+
+def test_render_native_commands():
+    m = li.METHODS["fire"]
+    cmds = li.render_setup("a.data", m, KN, 0.65, r_out=40.0, r_c=5.0, kn_wall=KN_WALL, plugin="/p.so")
+    assert cmds.count("plugin load /p.so") == 1
+    i_b = next(i for i, c in enumerate(cmds) if c.startswith("fix boundary all screening/annulus 40 5 "))
+    i_s = cmds.index("fix contact all store/force")
+    assert i_b < i_s  # the stored contact force includes the boundary
+    assert li.render_r_c(m, 6.25) == ["fix_modify boundary r_c 6.25"]
+    assert li.render_r_c(li.METHODS["fire-gran"], 6.25) == []
+    with pytest.raises(ValueError, match="plugin"):
+        li.render_pair(m, KN, 0.65, plugin=None)
