@@ -104,6 +104,12 @@ class SweepSpec:
         require_positive("--force-tol", self.force_tol)
         if not 0 < self.by <= 1:
             raise ParameterError("--by", f"must be in (0, 1], got {self.by!r}")
+        from .kappa import KappaOptions
+
+        try:  # the estimator's own check, before any packing is made
+            KappaOptions(bootstrap=self.bootstrap)
+        except ParameterError as exc:
+            raise ParameterError("--bootstrap", str(exc).split(": ", 1)[1]) from None
         object.__setattr__(self, "pressures", tuple(sorted({float(p) for p in self.pressures},
                                                            reverse=True)))
         object.__setattr__(self, "n", int(self.n))

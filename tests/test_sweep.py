@@ -142,6 +142,8 @@ def test_sweep_report_on_stored_tiny_result(tmp_path):
     (["sweep", "--n", "300", "--pressures", "0", "--out", "x"], "--pressures"),
     (["sweep", "--n", "5", "--pressures", "1", "--out", "x"], "--n"),
     (["sweep", "--n", "300", "--pressures", "1", "--samples", "0", "--out", "x"], "--samples"),
+    (["sweep", "--n", "300", "--pressures", "1", "--bootstrap", "10", "--out", "x"],
+     "--bootstrap"),
     (["sweep", "--n", "300", "--pressure-range", "5", "1", "--out", "x"], "--pressure-range"),
     (["sweep", "--n", "300", "--pressures", "1", "--workers", "0", "--out", "x"], "--workers"),
     (["sweep", "--n", "300", "--pressures", "1", "--omp-threads", "0", "--out", "x"],

@@ -45,6 +45,7 @@ from scipy.spatial import ConvexHull, cKDTree
 
 from .. import coarse
 from ..errors import ParameterError, require_annulus, require_finite, require_positive
+from ..provenance import _jsonable
 from ..theory import RadialSolution
 from .bootstrap import Replicates, combine, profiles_many, sector_draws, signed_err
 from .dipole import DipoleWindows
@@ -221,25 +222,13 @@ class KappaResult:
     rule: str = RULE
 
     def to_dict(self) -> dict:
-        """JSON-able dict (numpy arrays as lists), with ``r_in``, ``r_out``, ``d0`` and
-        ``rotation_removed`` also at the top level."""
+        """JSON-able dict (numpy arrays as lists, NaN as None), with ``r_in``, ``r_out``,
+        ``d0`` and ``rotation_removed`` also at the top level."""
         out = _jsonable(asdict(self))
         out.update(r_in=self.scene.get("r_in"), r_out=self.scene.get("r_out"),
                    d0=self.scene.get("d0"), n_particles=self.selection.get("analysed"),
                    rotation_removed=_jsonable(self.selection.get("rotation_removed")))
         return out
-
-
-def _jsonable(v):
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _jsonable(v.tolist())
-    if isinstance(v, np.generic):
-        return v.item()
-    return v
 
 
 def _points(name, x, n=None):
