@@ -305,9 +305,15 @@ def test_displacement_with_rotation_removed(tmp_path):
     x = rng.normal(size=(300, 2)) * 5
     t = 2e-3
     d_true = rng.normal(size=(300, 2)) * 1e-3
-    x_after = x + d_true + t * np.column_stack([-x[:, 1], x[:, 0]])
+    # make d_true free of rotation (sum of x cross d = 0): then its Procrustes angle is 0
+    # and rotating x + d_true by t exactly must give back d_true exactly
+    gen = np.column_stack([-x[:, 1], x[:, 0]])
+    d_true -= np.sum(x[:, 0] * d_true[:, 1] - x[:, 1] * d_true[:, 0]) / np.sum(x * x) * gen
+    c, s = np.cos(t), np.sin(t)
+    x_after = (x + d_true) @ np.array([[c, s], [-s, c]])
     write_npz(tmp_path / "inflation.npz", x_before=x, x_after=x_after)
     _, d = displacement(tmp_path)
-    assert rigid_rotation(x, x + d) == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(d, d_true, rtol=0, atol=1e-13)
+    assert rigid_rotation(x, x_after) == pytest.approx(t, rel=1e-10)
     _, d_raw = displacement(tmp_path, remove_rotation=False)
     assert np.allclose(d_raw, x_after - x)
