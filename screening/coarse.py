@@ -383,17 +383,17 @@ def onto_mesh(x, d, mesh, order=2, method="kernel", width=3.0, smoothing="gcv"):
     info : dict
         ``method``, ``width`` or ``alpha``, ``dofs``.
     """
-    from skfem import BilinearForm, asm
-    from skfem.helpers import dot, grad
+    from skfem import asm
+    from skfem.models.poisson import laplace, mass
 
     from . import fem
+    from .locator import PointLocator
 
     x, d = _points("x", x), _points("d", d)
     if method not in ("kernel", "projection"):
         raise ParameterError("method", f"must be kernel or projection, got {method!r}")
     b = fem.basis(mesh, order)
-    empty = fem.Solution(mesh, b, np.zeros((2, b.N)), fem.Material())
-    probe = empty.probe(x.T)[0]
+    probe = PointLocator(mesh, b).probe(x.T)[0]
     P, outside = probe.m, np.isnan(probe.nanrows)
     if np.any(outside):
         raise ParameterError("x", f"{np.count_nonzero(outside)} particles lie outside "
@@ -404,8 +404,8 @@ def onto_mesh(x, d, mesh, order=2, method="kernel", width=3.0, smoothing="gcv"):
         u = (u + _conserve_mean(P @ u, d)).T
         info = {"method": "kernel", "width": float(width)}
     else:
-        K = asm(BilinearForm(lambda u, v, w: dot(grad(u), grad(v))), b)
-        M = asm(BilinearForm(lambda u, v, w: u * v), b)
+        K = asm(laplace, b)
+        M = asm(mass, b)
         interior = np.ones(b.N, dtype=bool)
         interior[b.get_dofs().all()] = False
         # HRZ lumping (diagonal scaled to the total area): row sums vanish at P2 vertices.

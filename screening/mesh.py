@@ -410,7 +410,7 @@ def _gmsh_generate(kind, r_in, r_out, h, grading, offset, h_max=None):
     import gmsh
     import meshio
 
-    # share a gmsh session the caller (e.g. pygmsh) may have open: only initialise and
+    # share a gmsh session the caller may have open: only initialise and
     # finalise one we own; "-v 0" keeps gmsh off stdout (the CLI owns it with --json)
     own = not gmsh.isInitialized()
     if own:

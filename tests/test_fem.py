@@ -52,10 +52,11 @@ def test_assembly_matches_scikit_fem_form(graded):
         assert abs(K - (el - mat.gamma * mass)).max() < 1e-12 * abs(ref).max()
 
 
-@pytest.mark.parametrize("order", [1, 2, 3])
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
 @pytest.mark.parametrize("kappa2", [0.0, 2.0])
 def test_convergence_rates_curved_polar(order, kappa2):
-    hs = [2 * math.pi / n for n in ((16, 32) if order == 3 else (16, 32, 64))]
+    hs = [2 * math.pi / n for n in ((16, 32) if order >= 3
+                                    else (16, 32, 64))]
     l2, h1 = [], []
     for h in hs:
         s, th, (ex, dex) = _solve(h, order, kappa2)
@@ -187,7 +188,7 @@ def test_export_vtu_and_xdmf(tmp_path):
 def test_bad_inputs():
     m = mesh.annulus(R_IN, R_OUT, 0.5)
     with pytest.raises(ParameterError, match="order"):
-        fem.solve(m, 4, fem.Material(), fem.radial_load(1.0))
+        fem.solve(m, 5, fem.Material(), fem.radial_load(1.0))
     with pytest.raises(ParameterError, match="order"):
         fem.element(0)
     with pytest.raises(ParameterError, match="mu"):

@@ -1,10 +1,13 @@
 """Meshes: boundary tags through every path, nodes on the circles, cache, loading."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from screening import fem, mesh
 from screening.errors import ParameterError
+from screening.theory import RadialSolution
 
 
 def _boundary_nodes(m, name):
@@ -29,11 +32,12 @@ def _check_tags(m, r_in, r_out, centre=(0.0, 0.0), tol=1e-12):
 
 
 @pytest.mark.parametrize("generator", ["structured", "gmsh"])
-@pytest.mark.parametrize("geometry", [1, 2, 3])
+@pytest.mark.parametrize("geometry", [1, 2, 3, 4])
 def test_annulus_tags_and_nodes_on_circles(generator, geometry, tmp_path, monkeypatch):
     monkeypatch.setattr(mesh, "CACHE_DIR", tmp_path)
     m = mesh.annulus(2.0, 9.0, 0.8, geometry=geometry, generator=generator)
-    assert type(m) is {1: mesh.MeshTri1, 2: mesh.MeshTri2, 3: mesh.MeshTri3}[geometry]
+    assert type(m) is {1: mesh.MeshTri1, 2: mesh.MeshTri2, 3: mesh.MeshTri3,
+                       4: mesh.MeshTri4}[geometry]
     _check_tags(m, 2.0, 9.0)
     # no unused nodes: every vertex belongs to a triangle
     assert np.array_equal(np.unique(m.t), np.arange(m.nvertices))
@@ -162,7 +166,7 @@ def test_missing_boundary_names(tmp_path):
 
 @pytest.mark.parametrize("kw, name", [
     (dict(h=0.0), "h"), (dict(h=-1.0), "h"), (dict(h=float("nan")), "h"),
-    (dict(h=5.0), "h"), (dict(geometry=4), "geometry"), (dict(geometry=0), "geometry"),
+    (dict(h=5.0), "h"), (dict(geometry=5), "geometry"), (dict(geometry=0), "geometry"),
     (dict(grading=1.5), "grading"), (dict(r_in=3.0), "r_in"), (dict(r_in=-1.0), "r_in"),
     (dict(generator="tetgen"), "generator"), (dict(grading=0.5), "grading"),
     (dict(h_max=0.0), "h_max"),
@@ -221,3 +225,27 @@ def test_p3_on_a_quadratic_file_is_conforming(tmp_path):
     s = fem.solve(m, 3, fem.Material(), fem.radial_load(0.1))
     e = s.errors(*fem.axisymmetric_field(th))
     assert e["h1_rel"] < 1e-2 and e["l2_rel"] < 1e-3
+
+
+REFERENCE = Path(__file__).resolve().parent.parent / "meshes" / "reference"
+
+
+@pytest.mark.parametrize("name,r_in,r_out,d0,k2,bound", [
+    # P3 on gmsh's graded h = 1 mesh of the paper scene: 3.3e-5 in
+    # benchmarks/results/fem.md (same parameters, generated on the fly)
+    ("annulus_paper_h1.msh", 5.0, 172.0, 1.25, 0.0, 5e-5),
+    ("annulus_unit_h0.25.msh", 1.0, 3.0, 0.2, 2.0, 3e-5),
+])
+def test_shipped_reference_meshes(name, r_in, r_out, d0, k2, bound):
+    m = mesh.load(REFERENCE / name, geometry=3)
+    assert set(m.boundaries) >= {"inner", "outer"}
+    s = fem.solve(m, 3, fem.Material.from_kappa(k2), fem.radial_load(d0))
+    err = s.errors(fem.axisymmetric_field(RadialSolution(r_in, r_out, d0, k2))[0])
+    assert 1e-9 < err["l2_rel"] < bound
+
+
+def test_shipped_hole_mesh_loads():
+    m = mesh.load(REFERENCE / "hole_paper_offset40_h2.msh", geometry=2)
+    r = np.hypot(m.p[0, m.facets[:, m.boundaries["inner"]]] - 40.0,
+                 m.p[1, m.facets[:, m.boundaries["inner"]]])
+    assert np.allclose(r, 5.0, atol=1e-9)
