@@ -10,6 +10,8 @@ written atomically, and re-renders ``particles.md`` and ``particles.png``)::
     python benchmarks/bench_particles.py omp          # 1 vs 2 OpenMP threads
     python benchmarks/bench_particles.py mpi          # serial vs mpiexec -n 2
     python benchmarks/bench_particles.py relax:20000:fire,md   # same-state relaxation at N = 20000
+    python benchmarks/bench_particles.py cost         # ms per force evaluation of every engine (+ LJ)
+    python benchmarks/bench_particles.py targets      # issue 12's targets, measured (resumable)
     python benchmarks/bench_particles.py report       # re-render markdown + plot only
 
 Every record carries ``os.getloadavg()``: another engineer's FEM benchmarks share the
@@ -22,6 +24,7 @@ import dataclasses
 import json
 import math
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -30,7 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from screening import lammps_input as li
-from screening.packing import (R_LARGE, R_SMALL, PackParams, Relaxer, load_packing, pack, relax)
+from screening.engine import Relaxer, relax
+from screening.packing import R_LARGE, R_SMALL, PackParams, load_packing, pack
 from screening.provenance import versions, write_json, write_text
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -236,6 +240,141 @@ def section_omp(n=20000, pressure=0.4, evals=3000):
                "loadavg_after": list(os.getloadavg())}
         _log(f"omp threads={threads}: {rec['ms_per_eval']:.3f} ms/eval")
         _save(rec)
+
+
+def _dense_random(n, seed=1):
+    """``n`` disks at the paper's density: random sequential positions (φ 0.4) with
+    the radii grown to φ ≈ 0.84 — as many contacts per disk as a packing, so a fair
+    stage for the cost of one force evaluation (the disks do not move)."""
+    from screening.packing import initial_configuration
+
+    p = PackParams(n=n, pressure=1.0, seed=seed).resolved()
+    ids, types, r0, x, s = initial_configuration(p)
+    return ids, types, 1.45 * s * r0, x, p.r_out, p.r_c
+
+
+# engines of the cost table: (label, method, pair override); None = the method's own
+COST_ENGINES = [
+    ("native pair + native boundary (fire)", "fire", None),
+    ("gran/hertz/history + Python callback (fire-gran)", "fire-gran", None),
+    ("native pair + Python callback", "fire", "callback"),
+    ("gran/hertz/history + native boundary", "fire-gran", "native"),
+    ("lepton/sphere + Python callback (fire-lepton)", "fire-lepton", None),
+]
+
+
+def section_cost(ns=(20000, 45000, 80000), steps=300):
+    """ms per force evaluation of each engine on the same dense configuration (no
+    motion: pair + boundary + fixes only), with ``lj/cut 2.5`` and ``harmonic/cut``
+    on the same atoms as references, and the largest force error against numpy."""
+    from screening import contacts as C
+    from screening.lammps_runtime import new_lammps
+
+    kn = 2e5
+    for n in ns:
+        ids, types, radius, x, r_out, r_c = _dense_random(n)
+        ref = C.contacts(x, radius, r_out, r_c, kn, kn)
+        for label, name, boundary in COST_ENGINES:
+            m = li.METHODS[name] if boundary is None else dataclasses.replace(li.METHODS[name], boundary=boundary)
+            rx = Relaxer(m, ids, types, radius, x, r_out, r_c, kn, kn, workdir=WORK)
+            try:
+                rx._cmd(["run 0"])
+                load0 = os.getloadavg()
+                t = time.perf_counter()
+                rx._cmd([f"run {steps} pre no post no"])
+                ms = 1e3 * (time.perf_counter() - t) / steps
+                ids_l = rx.lmp.numpy.extract_atom("id")[:n]
+                f = np.asarray(rx.lmp.numpy.extract_atom("f")[:n, :2])[np.argsort(ids_l)]
+                err = float(np.abs(f - ref.force).max() / np.abs(ref.force).max())
+                engine = dict(rx.engine)
+            finally:
+                rx.close()
+            rec = {"section": "cost", "n": n, "engine": label, "method": name, **engine, "ms_per_eval": ms,
+                   "force_rel_error": err, "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg())}
+            _log(f"cost n={n} {label}: {ms:.2f} ms/eval, force error {err:.1e}")
+            _save(rec)
+        data = WORK / f"cost_n{n}.data"
+        data.write_text(li.render_data(ids, types, radius, x, box_half=r_out + 2.0))
+        for label, pair in (("lj/cut 2.5 (reference)", ["pair_style lj/cut 2.5", "pair_coeff * * 1e-6 1.0"]),
+                            ("harmonic/cut (reference)", ["pair_style harmonic/cut", "pair_coeff * * 100 1.3"])):
+            lmp = new_lammps()
+            try:
+                for c in ["units lj", "dimension 2", "atom_style sphere", "atom_modify map array",
+                          "boundary f f p", "comm_modify vel yes", f"read_data {data}", "set group all mass 1.0",
+                          *pair, "neighbor 0.15 bin", "neigh_modify delay 0 every 1 check yes",
+                          "fix contact all store/force", "fix e2d all enforce2d", "thermo 0", "run 0"]:
+                    lmp.command(c)
+                load0 = os.getloadavg()
+                t = time.perf_counter()
+                lmp.command(f"run {steps} pre no post no")
+                ms = 1e3 * (time.perf_counter() - t) / steps
+            finally:
+                lmp.close()
+            rec = {"section": "cost", "n": n, "engine": label, "method": None, "ms_per_eval": ms,
+                   "force_rel_error": None, "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg())}
+            _log(f"cost n={n} {label}: {ms:.2f} ms/eval")
+            _save(rec)
+
+
+TARGETS_JSON = RESULTS / "particles_targets.json"
+# (key, what, n, pressure, target_s): issue 12's targets, wall time on this machine
+TARGETS = [
+    ("pack45k", "pack N=45000 P=0.1 (first half of a sweep's low-pressure task)", 45000, 0.1, None),
+    ("step45k", "one-step 25% inflation N=45000 P=0.1, FIRE to 1e-6", 45000, 0.1, 900.0),
+    ("pack80k", "pack N=80000 P=0.4 to max|F|<1e-6, |P/P_t-1|<1%", 80000, 0.4, 900.0),
+    ("task45k", "sweep low-pressure task N=45000 P=0.1: pack + 5-stage inflation", 45000, 0.1, 900.0),
+]
+
+
+def _target_done():
+    return json.loads(TARGETS_JSON.read_text()) if TARGETS_JSON.exists() else []
+
+
+def _target_save(rec):
+    recs = [r for r in _target_done() if r["key"] != rec["key"]] + [rec]
+    write_json(TARGETS_JSON, recs)
+
+
+def section_targets(keys=None):
+    """Run each of :data:`TARGETS` not yet in ``particles_targets.json`` (resumable: a
+    killed pack or inflation resumes from its folder under WORK)."""
+    from screening.inflation import InflateParams, inflate
+    from screening.provenance import machine
+
+    done = {r["key"] for r in _target_done()}
+    progress = lambda m: _log(m) if "step" not in m else None  # noqa: E731
+    for key, what, n, pressure, target in TARGETS:
+        if key in done or (keys and key not in keys):
+            continue
+        load0 = os.getloadavg()
+        t = time.perf_counter()
+        pk = WORK / f"target_pack_n{n}_p{pressure}"
+        if key.startswith("pack"):
+            r = pack(PackParams(n=n, pressure=pressure, seed=1), pk, progress=progress)
+            measured, evals = r["wall_time_s"], r["force_evaluations"]
+            extra = {"pressure": r["pressure"], "fmax": r["fmax"], "phi": r["phi"], "z": r["z"],
+                     "stages": r["stages"], "reused_packing": r["reused"]}
+        else:
+            rp = pack(PackParams(n=n, pressure=pressure, seed=1), pk, progress=progress)
+            folder = WORK / f"target_{key}"
+            if not (folder / "packing.npz").exists():
+                shutil.copytree(pk, folder, dirs_exist_ok=True)
+            stages = 1 if key.startswith("step") else 5
+            r = inflate(folder, InflateParams(by=0.25, stages=stages), progress=progress)
+            measured, evals = r["wall_time_s"], r["force_evaluations"]
+            extra = {"pressure_before": r["pressure_before"], "pressure_after": r["pressure_after"],
+                     "fmax": r["fmax"], "stages": stages}
+            if key.startswith("task"):
+                measured += rp["wall_time_s"]
+                evals += rp["force_evaluations"]
+                extra["pack_wall_time_s"] = rp["wall_time_s"]
+        rec = {"key": key, "what": what, "n": n, "pressure": pressure, "measured_s": measured,
+               "target_s": target, "force_evaluations": int(evals), "method": "fire",
+               "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg()),
+               "elapsed_s": time.perf_counter() - t, "machine": machine(), "versions": versions(), **extra}
+        _log(f"target {key}: {measured:.0f} s (target {target}), {evals} evaluations")
+        _target_save(rec)
+        render()
 
 
 # ------------------------------------------------------------------------ report
