@@ -431,6 +431,7 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
         "kappa_model": fam, "kappa_at_search_edge": bool(fits[fam].at_search_edge),
         "score": dec.p_value, "p_value": dec.p_value, "statistic": dec.statistic,
         "p_values": dec.p_values, "test": RULE, "replicates": dec.replicates,
+        "p_min": 1.0 / (1 + dec.replicates),  # the smallest p these replicates can give
         "chi2": {m: f.chi2 for m, f in fits.items()},
         "chi2_dof": {m: f.chi2_dof for m, f in fits.items()},
         "goodness_p": {m: goodness(f) for m, f in fits.items()},
@@ -454,8 +455,8 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     best = chosen if chosen in MODELS else "elastic"
     return KappaResult(
         model=model, kappa=kappa, kappa2=kappa2, kappa2_err=comb["kappa2_err"],
-        kappa_err=_kappa_err(comb["kappa2"], comb["kappa2_err"]) if model == "screened" else
-        None, p_value=p_value, best_model=best, goodness_p=gof, fit=fit_block,
+        kappa_err=_kappa_err(kappa2, comb["kappa2_err"]) if model == "screened" else None,
+        p_value=p_value, best_model=best, goodness_p=gof, fit=fit_block,
         dipole=dip_block, combined=comb,
         sectors=_sector_table(edges, sums, fitter, fits, best, d0_fit, S),
         profile={"r": prof.r, "d_r": prof.d_r, "d_r_err": prof.d_r_err,
