@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from . import contacts as _contacts
+from . import runfolder
 from .coarse import remove_rigid_rotation
 from .errors import ParameterError, require_positive
 from .lammps_input import D_MEAN
@@ -153,14 +154,11 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
     p_est = max(s0["pressure"], s0["pressure_centre"])
     k0, x_start, evals0, iters0, wall0 = 0, x0, 0, 0, 0.0
     state = folder / INFLATION_STATE
-    if state.exists() and not force:
-        with np.load(state) as z:
-            if json.loads(str(z["identity"])) != ident:
-                raise ParameterError("DIR", f"{folder} holds an unfinished inflation with different "
-                                     f"parameters ({z['identity']}); pass --force to restart it")
-            k0, x_start = int(z["stage"]), z["x"]
-            evals0, iters0, wall0 = int(z["force_evaluations"]), int(z["iterations"]), float(z["wall_time_s"])
-            p_est = float(z["p_est"])
+    z = None if force else runfolder.load_state(state, ident, "inflation")
+    if z is not None:
+        k0, x_start = int(z["stage"]), z["x"]
+        evals0, iters0, wall0 = int(z["force_evaluations"]), int(z["iterations"]), float(z["wall_time_s"])
+        p_est = float(z["p_est"])
     r_c_start = r_c0 * (1.0 + ip.by * k0 / ip.stages)
     rx = Relaxer(pp.method_spec, d["ids"], d["types"], radius, x_start, r_out, r_c_start, pp.kn,
                  pp.kn_wall, pp.omp_threads, workdir=folder, progress=progress)
@@ -182,11 +180,11 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
             x1, _ = rx.gather()
             evals, iters = evals0 + rx.force_evaluations, iters0 + rx.iterations
             if root and k < ip.stages:
-                write_npz(state, x=x1, stage=k, identity=np.array(json.dumps(ident)), p_est=p_est,
-                          force_evaluations=evals, iterations=iters,
-                          wall_time_s=wall0 + time.perf_counter() - t0)
+                runfolder.save_state(state, ident, x=x1, stage=k, p_est=p_est, force_evaluations=evals,
+                                     iterations=iters, wall_time_s=wall0 + time.perf_counter() - t0)
             if max_stages is not None and k - k0 >= max_stages and k < ip.stages:
                 return {"finished": False, "stages_done": k, "dir": str(folder)}
+        engine = dict(rx.engine)
     finally:
         rx.close()
     wall = wall0 + time.perf_counter() - t0
@@ -200,7 +198,7 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
         "pressure_before": s0["pressure"], "pressure_after": s1["pressure"],
         "pressure_wall_after": s1["pressure_wall"], "pressure_centre_after": s1["pressure_centre"],
         "fmax": s1["fmax"], "z_after": s1["z"], "n_rattlers_after": s1["n_rattlers"],
-        "rigid_rotation": theta, "force_evaluations": int(evals), "iterations": int(iters),
+        "rigid_rotation": theta, "engine": engine, "force_evaluations": int(evals), "iterations": int(iters),
         "wall_time_s": wall, "n": int(len(radius)), "dir": str(folder), "loadavg": list(os.getloadavg()),
     }
     if not root:

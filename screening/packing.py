@@ -39,26 +39,14 @@ import numpy as np
 from . import contacts as _contacts
 from . import lammps_input as li
 from .errors import ParameterError, require_positive
+from . import runfolder
 from .engine import Relaxer, _progress, relax
+from .pressure_search import _phi_of_scale, first_phi, next_scale
 from .provenance import versions, write_json, write_npz, write_text
 
 R_SMALL, R_LARGE = 0.45, 0.65
 PHI_START = 0.4   # random sequential addition is quick well below its limit φ ≈ 0.547
-PHI_J_GUESS = 0.84  # φ_J of the 50:50, 1:1.44 mixture (physics.md), bulk
-HERTZ_A_PER_KN = 0.2  # P ≈ 0.2 kn (φ − φ_J)^{3/2}, measured on N = 500 (kn = 2e5: A ≈ 4e4)
 RAMP_PHI = (0.55, 0.7, 0.8)  # unjammed intermediate densities of the initial compression
-
-
-def phi_j_estimate(r_out: float, r_c: float) -> float:
-    """φ_J in the container: the bulk value lowered by the looser layer along the walls,
-    ``0.842 (1 − 0.1085 · perimeter / area)`` (fitted to N = 500 and 5000 runs here)."""
-    return 0.8422 * (1.0 - 0.1085 * 2.0 * (r_out + r_c) / (r_out ** 2 - r_c ** 2))
-
-
-def first_phi(pressure: float, kn: float, r_out: float = math.inf, r_c: float = 0.0) -> float:
-    """Packing fraction of the first search stage, from the Hertz scaling near jamming."""
-    phi_j = PHI_J_GUESS if math.isinf(r_out) else phi_j_estimate(r_out, r_c)
-    return phi_j + (pressure / (HERTZ_A_PER_KN * kn)) ** (2.0 / 3.0)
 
 
 def default_r_out(n: int) -> float:
@@ -227,115 +215,10 @@ def initial_configuration(p: PackParams):
     return np.arange(1, n + 1), types, r0, x, s
 
 
-# --------------------------------------------------------------------------- pressure search
-
-def _phi_of_scale(s, r0, area):
-    return float(np.sum(math.pi * (s * r0) ** 2) / area)
-
-
-def next_scale(history, p: PackParams, r0, area):
-    """Next radius scale from the search history ``[(s, P, tol), ...]`` (pure function).
-
-    ``g = P^{2/3}`` is linear in φ above jamming (Hertz).  From above the target, step
-    down 50–80 % of the way the local slope of ``g(φ)`` predicts (never below the
-    target, where part of the packing unjams); from below, step up to 10 % past it,
-    inside the bracket.
-    """
-    target = p.pressure
-    # Near jamming the packing creeps: relaxing further, or a rearrangement, changes P
-    # at a given scale.  Use only states relaxed as finely as the newest one, and the
-    # newest stretch of those in which P still increases with φ (older ones describe
-    # another packing); a state at (almost) the newest scale is superseded by it.
-    tol_now = history[-1][2] if len(history[-1]) > 2 else 0.0  # relative force tolerance
-    fine = [h for h in history if (h[2] if len(h) > 2 else 0.0) <= tol_now * (1 + 1e-9)]
-    recent = [fine[-1][:2]]
-    for h in reversed(fine[:-1]):
-        s_old, p_old = h[0], h[1]
-        if abs(s_old / recent[0][0] - 1) < 1e-6:
-            continue
-        if not all((s_old - s2) * (p_old - p2) > 0 for s2, p2 in recent):
-            break
-        recent.append((s_old, p_old))
-    recent.reverse()
-    phi = [(_phi_of_scale(s, r0, area), P) for s, P in recent]
-    g_t = target ** (2 / 3)
-    f_last, p_last = phi[-1]
-    g_last = p_last ** (2 / 3)
-    below = [f for f, P in phi if P < target]
-    above = [f for f, P in phi if P >= target]
-    jammed = [(f, P) for f, P in phi if P > 1e-3 * target]
-    slope = None  # dg/dφ
-    if len(jammed) >= 2:
-        (f1, p1), (f2, p2) = jammed[-2], jammed[-1]
-        if f2 != f1 and p2 != p1:
-            slope = (p2 ** (2 / 3) - p1 ** (2 / 3)) / (f2 - f1)
-    if slope is None or slope <= 0:
-        phi_j = phi_j_estimate(p.r_out, p.r_c)
-        slope = g_last / max(f_last - phi_j, 1e-4) if p_last > 1e-3 * target else None
-    if p_last >= target:
-        # decompress, conservatively: landing below the target unjams part of the
-        # packing, and compressing it back means a long rearrangement
-        frac = 0.8 if len(jammed) >= 2 else 0.5
-        phi_new = f_last - frac * (g_last - g_t) / slope
-        if below:
-            phi_new = max(phi_new, 0.5 * (max(below) + f_last))
-    else:
-        if above:
-            lo, hi = f_last, min(above)
-            phi_new = lo + (hi - lo) * 0.5 if slope is None else lo + 1.1 * (g_t - g_last) / slope
-            phi_new = min(max(phi_new, lo + 0.05 * (hi - lo)), hi - 0.05 * (hi - lo))
-        elif slope is not None:
-            phi_new = f_last + 1.2 * (g_t - g_last) / slope
-        else:
-            phi_new = f_last + 0.002
-    if not (0.5 < phi_new < 0.99):
-        raise ParameterError("pressure", f"the search left the physical range of φ (got {phi_new:.4f}); "
-                             f"pressure {target} cannot be reached in this container")
-    return math.sqrt(phi_new / _phi_of_scale(1.0, r0, area))
-
-
 # --------------------------------------------------------------------------- the run
 
 RUN_FILE, STATE_FILE, PACKING_FILE, SUMMARY_FILE, DATA_FILE = (
     "run.json", "state.npz", "packing.npz", "packing.json", "packing.data")
-
-
-def _check_folder(out: Path, p: PackParams, force: bool):
-    """Returns 'new', 'resume' or 'done'; raises for a folder holding another run."""
-    if not out.exists():
-        return "new"
-    if not out.is_dir():
-        raise ParameterError("--out", f"{out} exists and is not a folder")
-    run = out / RUN_FILE
-    if not run.exists():
-        if any(not f.name.startswith(".") for f in out.iterdir()):
-            raise ParameterError("--out", f"{out} is not empty and holds no {RUN_FILE}: not a screening "
-                                 "pack folder; choose another folder")
-        return "new"
-    import json
-
-    saved = json.loads(run.read_text())
-    if saved.get("kind") != "pack":
-        raise ParameterError("--out", f"{out} holds a '{saved.get('kind')}' run, not a packing")
-    mine = _jsonable_identity(p)
-    if saved.get("parameters") != mine:
-        diff = sorted(k for k in set(mine) | set(saved.get("parameters", {}))
-                      if mine.get(k) != saved.get("parameters", {}).get(k))
-        raise ParameterError("--out", f"{out} holds a different run (differs in {', '.join(diff)}); "
-                             "choose another folder")
-    if force:
-        return "new"
-    if saved.get("status") == "done" and (out / PACKING_FILE).exists() and (out / SUMMARY_FILE).exists():
-        return "done"
-    return "resume" if (out / STATE_FILE).exists() else "new"
-
-
-def _jsonable_identity(p: PackParams) -> dict:
-    import json
-
-    from .provenance import to_json
-
-    return json.loads(to_json(p.identity()))
 
 
 def load_packing(folder) -> dict:
@@ -351,7 +234,8 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
     """
     p = params.resolved()
     out = Path(out)
-    status = _check_folder(out, p, force)
+    ident = runfolder.jsonable(p.identity())
+    status = runfolder.status(out, "pack", ident, (PACKING_FILE, SUMMARY_FILE), STATE_FILE, force)
     if status == "done":
         import json
 
@@ -359,19 +243,19 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
         res["reused"] = True
         return res
     out.mkdir(parents=True, exist_ok=True)
-    meta = {"kind": "pack", "parameters": _jsonable_identity(p), "versions": versions()}
+    meta = {"kind": "pack", "parameters": ident, "versions": versions()}
     ids, types, r0, x0, s0 = initial_configuration(p)
     area = _contacts.container_area(p.r_out, p.r_c)
     history: list[tuple[float, float]] = []
     evals0, wall0, iters0 = 0, 0.0, 0
     tight = False
     if status == "resume":
-        with np.load(out / STATE_FILE) as z:
-            x0 = z["x"]
-            s_cur = float(z["s"])
-            history = [tuple(h) for h in z["history"].tolist()]
-            evals0, wall0, iters0 = int(z["force_evaluations"]), float(z["wall_time_s"]), int(z["iterations"])
-            tight = bool(z["tight"])
+        z = runfolder.load_state(out / STATE_FILE, ident, "packing")
+        x0 = z["x"]
+        s_cur = float(z["s"])
+        history = [tuple(h) for h in z["history"].tolist()]
+        evals0, wall0, iters0 = int(z["force_evaluations"]), float(z["wall_time_s"]), int(z["iterations"])
+        tight = bool(z["tight"])
     else:
         s_cur = math.sqrt(first_phi(20 * p.pressure, p.kn, p.r_out, p.r_c) * area / np.sum(math.pi * r0 ** 2))
     method = p.method_spec
@@ -431,10 +315,10 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
                     s_cur = next_scale(history, p, r0, area)
                     rx.set_radii(s_cur * R_SMALL, s_cur * R_LARGE)
             x, _ = rx.gather()
-            root and write_npz(out / STATE_FILE, x=x, s=s_cur, history=np.asarray(history, float).reshape(-1, 3),
-                      force_evaluations=evals0 + rx.force_evaluations,
-                      wall_time_s=wall0 + time.perf_counter() - t0,
-                      iterations=iters0 + rx.iterations, tight=tight)
+            root and runfolder.save_state(
+                out / STATE_FILE, ident, x=x, s=s_cur, history=np.asarray(history, float).reshape(-1, 3),
+                force_evaluations=evals0 + rx.force_evaluations, wall_time_s=wall0 + time.perf_counter() - t0,
+                iterations=iters0 + rx.iterations, tight=tight)
             if done:
                 break
         else:
@@ -443,6 +327,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
         x, radius = rx.gather()
         evals = evals0 + rx.force_evaluations
         iters = iters0 + rx.iterations
+        engine = dict(rx.engine)
     finally:
         rx.close()
     wall = wall0 + time.perf_counter() - t0
@@ -454,7 +339,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
         "z": summ["z"], "n_rattlers": summ["n_rattlers"], "n_contacts": summ["n_contacts"],
         "force_evaluations": int(evals), "iterations": int(iters), "wall_time_s": wall,
         "stages": len(history), "radius_scale": s_cur, "r_out": p.r_out, "r_c": p.r_c,
-        "kn": p.kn, "kn_wall": p.kn_wall, "target_pressure": p.pressure, "method": p.method,
+        "kn": p.kn, "kn_wall": p.kn_wall, "target_pressure": p.pressure, "method": p.method, "engine": engine,
         "seed": p.seed, "dir": str(out), "loadavg": list(os.getloadavg()),
     }
     if not root:

@@ -13,7 +13,8 @@ from screening import lammps_input as li
 from screening.errors import ParameterError
 from screening.inflation import InflateParams, inflate, load_inflation, rigid_rotation
 from screening.engine import Relaxer, relax
-from screening.packing import PackParams, load_packing, next_scale, pack, R_SMALL, R_LARGE
+from screening.packing import PackParams, load_packing, pack, R_SMALL, R_LARGE
+from screening.pressure_search import next_scale
 
 KN = 2e5
 
