@@ -13,7 +13,7 @@ from screening.sweep import SweepSpec, run_sweep
 from screening.transition import transition
 
 
-def main(out="sweep-example", n=1000, pressures=(20.0, 2.0), bootstrap=50, fe_check=True):
+def main(out="sweep-example", n=1000, pressures=(20.0, 2.0), bootstrap=200, fe_check=True):
     spec = SweepSpec(n=n, pressures=pressures, samples=1, bootstrap=bootstrap,
                      fe_check=fe_check)
     table = run_sweep(spec, out, progress=lambda m: print(m, file=sys.stderr))

@@ -67,7 +67,7 @@ def load_shipped_run(path):
     return data, scalars
 
 
-def demo(out="demo-output", n_live=2000, live_pressures=(20.0, 1.0), bootstrap=100,
+def demo(out="demo-output", n_live=2000, live_pressures=(20.0, 1.0), bootstrap=200,
          progress=None):
     """Run the demo into folder ``out``; returns the summary dict."""
     from .figures import fig1_maps, fig2_profiles, fig3_kappa, fig4_dipole, fig5_sketch

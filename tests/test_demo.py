@@ -9,7 +9,7 @@ from screening.demo import shipped_large_runs
 def test_demo_end_to_end(tmp_path, capsys):
     out = tmp_path / "demo"
     code = main(["demo", "--out", str(out), "--n", "200", "--pressures", "20", "5",
-                 "--bootstrap", "5", "--json"])
+                 "--bootstrap", "200", "--json"])
     assert code == 0
     s = json.loads(capsys.readouterr().out)
     assert s == json.loads((out / "summary.json").read_text())

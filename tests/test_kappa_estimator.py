@@ -170,19 +170,31 @@ def test_mask_hides_the_masked_particles_exactly():
 
 # --- goodness of fit -----------------------------------------------------------------------
 
-def test_no_model_fits_is_said_and_located():
-    """Elastic data with a strong extra bulge in two sectors: the verdict is not
-    'elastic' but 'no_fit', and the sector table points at the two sectors."""
-    x, xa = inflation(0.0, n=80000, seed=21)
+def bulged(seed, sectors, amplitude=0.8):
+    """Elastic data plus a radial bulge mid-system in the given angular sectors (of 16)."""
+    x, xa = inflation(0.0, n=80000, seed=seed)
     r = np.hypot(x[:, 0], x[:, 1])
     th = np.arctan2(x[:, 1], x[:, 0])
     sector = np.floor((th + np.pi) / (2 * np.pi) * 16).astype(int) % 16
-    hit = np.isin(sector, [3, 11])
-    bump = np.where(hit, 0.8 * np.sin(np.pi * (r - 5) / 167) ** 8, 0.0)
-    xa = xa + (bump / r)[:, None] * x
-    res = run(x, xa, centre=(0, 0))
+    bump = np.where(np.isin(sector, sectors), amplitude * np.sin(np.pi * (r - 5) / 167) ** 8,
+                    0.0)
+    return x, xa + (bump / r)[:, None] * x
+
+
+def test_no_model_fits_is_said():
+    """A bulge in every direction that none of the four models has: 'no_fit', not
+    'elastic', with κ and κ² null and the chosen model named."""
+    res = run(*bulged(21, list(range(16)), 0.1), centre=(0, 0))
     assert res.model == "no_fit" and res.kappa is None and res.kappa2 is None
-    assert res.goodness_p < K.NO_FIT_P
+    assert res.goodness_p < K.NO_FIT_P and res.best_model in K.MODELS
+
+
+def test_a_misfit_in_a_few_directions_is_located():
+    """The bulge in two sectors only: the mean profile is within the sector-to-sector
+    scatter (no 'no_fit'), but the heterogeneity test and the sector table say where."""
+    res = run(*bulged(21, [3, 11]), centre=(0, 0))
+    het = res.sectors["heterogeneity"]
+    assert het["p"] < 1e-6 and het["chi2_dof"] > 1.5
     resid = [row["residual_chi2_per_bin"] for row in res.sectors["rows"]]
     assert set(np.argsort(resid)[-2:]) == {3, 11}
     assert res.sectors["rows"][3]["theta_deg"] == pytest.approx([-112.5, -90.0])
@@ -192,6 +204,7 @@ def test_elastic_verdict_passes_the_goodness_of_fit():
     res = run(*inflation(0.0, n=40000, seed=31))
     assert res.model == "elastic" and res.goodness_p > K.NO_FIT_P
     assert all(np.isfinite(r["kappa2"]) for r in res.sectors["rows"])
+    assert res.sectors["heterogeneity"]["p"] > 1e-3  # white noise: homogeneous
 
 
 # --- sector-correlated noise ---------------------------------------------------------------
@@ -226,6 +239,10 @@ def test_correlated_noise_does_not_fake_screening():
     assert naive < 1e-3  # an independent-bins likelihood ratio says screened
     assert res.best_model in ("elastic", "elastic_compliant"), res.fit["p_values"]
     assert [s["model"] for s in res.range_scan] == [res.best_model] * 2
+    # goodness of fit: the plain chi2 (independent bins) rejects the right model, the
+    # null-world one does not
+    assert res.fit["goodness_p"][res.best_model] < 1e-6
+    assert res.model == res.best_model and res.goodness_p > 0.01
 
 
 # --- FE cross-check, injection, bad input ---------------------------------------------------

@@ -9,7 +9,8 @@ from scipy import stats
 
 from screening.kappa import KappaOptions, ModelFit, ProfileFitter, analyse_binned
 from screening.kappa.selection import (bootstrap_p, decide, decide_dipole, goodness,
-                                       min_replicates, null_world, statistics)
+                                       goodness_bootstrap, min_replicates, null_world,
+                                       statistics)
 from screening.kappa.synthetic import binned_sums, default_binning, scene_for
 
 
@@ -40,6 +41,18 @@ def test_dipole_decision_is_two_sided():
     assert decide_dipole(5e-5, null, 0.01)[0] == "screened"
     assert decide_dipole(-5e-5, null, 0.01)[0] == "localised"
     assert decide_dipole(5e-6, null, 0.01)[0] == "elastic"
+
+
+def test_null_world_goodness_matches_a_scaled_chi2():
+    """Replicates drawn from 2·χ²₂₈: the matched scaled χ² gives the exact tail of the
+    data's χ², also far below 1/(1 + B)."""
+    rng = np.random.default_rng(1)
+    reps = 2 * rng.chisquare(28, 4000)
+    for chi2 in (56.0, 120.0, 200.0):
+        assert goodness_bootstrap(chi2, reps) == pytest.approx(stats.chi2.sf(chi2 / 2, 28),
+                                                               rel=0.3)
+    assert goodness_bootstrap(200.0, reps) < 1e-9
+    assert math.isnan(goodness_bootstrap(10.0, reps[:5]))
 
 
 def test_null_world_and_goodness():

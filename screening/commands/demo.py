@@ -15,7 +15,7 @@ def add_arguments(parser):
     parser.add_argument("--n", type=int, default=2000, help="disks of the live system")
     parser.add_argument("--pressures", type=finite_float, nargs="+", default=[20.0, 1.0],
                         help="pressures of the live system")
-    parser.add_argument("--bootstrap", type=int, default=100)
+    parser.add_argument("--bootstrap", type=int, default=200)
 
 
 def run(args) -> dict:

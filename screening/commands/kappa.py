@@ -77,7 +77,7 @@ def format_text(res: dict) -> str:
     fit, dip, sc = res["fit"], res["dipole"], res["scene"]
     verdict = res["model"]
     if verdict == "no_fit":
-        verdict = (f"no_fit: no model fits (best {res['best_model']}, chi2 p = "
+        verdict = (f"no_fit: no model fits (best {res['best_model']}, goodness p = "
                    f"{res['goodness_p']:.2g} < 1e-3); see the sectors below")
     lines = [
         f"verdict: {verdict}  (p = {res['p_value']:.3g}; kappa = {k(res['kappa'])} ± "
@@ -105,6 +105,9 @@ def format_text(res: dict) -> str:
         lines.append(f"  r_out = {s['r_out']:.4g}: {s['model']} (p = {s['p_value']:.2g}, "
                      f"{s['kappa_model']} kappa^2 = {s['kappa2_best_family']:.4g})")
     sec = res["sectors"]
+    het = sec["heterogeneity"]
+    lines.append(f"angular heterogeneity: sector profiles about the mean chi2/dof "
+                 f"{het['chi2_dof']:.3g} (p = {het['p']:.2g})")
     lines.append(f"sectors (theta range [deg]: {sec['kappa_model']} kappa^2, "
                  f"{sec['residual_model']} residual chi2/bin):")
     for row in sec["rows"]:

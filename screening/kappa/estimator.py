@@ -41,6 +41,7 @@ import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from scipy import stats
 from scipy.spatial import ConvexHull, cKDTree
 
 from .. import coarse
@@ -51,7 +52,7 @@ from .bootstrap import Replicates, combine, profiles_many, sector_draws, signed_
 from .dipole import DipoleWindows
 from .models import KAPPA_MODELS, MODELS, Bins, ProfileFitter
 from .selection import (ALTERNATIVES, NO_FIT_P, RULE, decide, decide_dipole, goodness,
-                        min_replicates, null_world)
+                        goodness_bootstrap, min_replicates, null_world)
 
 __all__ = ["KappaOptions", "KappaResult", "estimate_kappa", "analyse_binned", "fit_centre",
            "mean_spacing", "fe_cross_check", "inject_screened"]
@@ -161,8 +162,8 @@ class KappaResult:
     ----------
     model : str
         Verdict: ``"elastic"``, ``"elastic_compliant"``, ``"screened"``,
-        ``"localised"``, or ``"no_fit"`` when the chosen model's χ² p-value is below
-        1e-3 (then ``best_model`` is the one chosen and ``sectors`` says where it fails).
+        ``"localised"``, or ``"no_fit"`` when the chosen model's goodness-of-fit p is
+        below 1e-3 (then ``best_model`` is the one chosen and ``sectors`` says where it fails).
     kappa : float or None
         κ [1/length]: sqrt(kappa2) for ``"screened"``, 0 for the elastic verdicts, None
         for ``"localised"`` (κ² < 0) and ``"no_fit"``.
@@ -179,7 +180,8 @@ class KappaResult:
     best_model : str
         The model the rule chose (= ``model`` unless ``"no_fit"``).
     goodness_p : float
-        χ² p-value of ``best_model``.
+        Goodness-of-fit p of ``best_model`` against its own null-world replicates
+        (:func:`~screening.kappa.selection.goodness_bootstrap`).
     fit, dipole, combined : dict
         The two estimators and their per-replicate combination.
     sectors : dict
@@ -303,7 +305,13 @@ def _fit_rule(prof, edges, sums, fitter, d0_fit, draws, sectors, alpha):
     nf = fitter.fit_many(Z, E, d0_fit)
     null = [{m: max(nf["elastic"][0][i] - nf[m][0][i], 0.0) for m in ALTERNATIVES}
             for i in range(len(draws))]
-    return fits, decide(fits, null, alpha), {m: boot[m][1] for m in KAPPA_MODELS}
+    return fits, decide(fits, null, alpha), {m: boot[m][1] for m in KAPPA_MODELS}, (Y, E)
+
+
+def _goodness(fits, model, fitter, prof, Y, E, d0_fit, sectors):
+    """Null-world goodness of fit of ``model`` (replicates built on its own curve)."""
+    Z = null_world(Y, prof.d_r[None, :], fitter.curve(fits[model])[None, :], sectors)
+    return goodness_bootstrap(fits[model].chi2, fitter.fit_many(Z, E, d0_fit)[model][0])
 
 
 def _sector_table(edges, sums, fitter, fits, model, d0_fit, sectors):
@@ -322,7 +330,20 @@ def _sector_table(edges, sums, fitter, fits, model, d0_fit, sectors):
         rows.append({"sector": s, "theta_deg": [-180 + 360 * s / sectors,
                                                 -180 + 360 * (s + 1) / sectors],
                      "kappa2": k2, "residual_chi2_per_bin": res, "count": int(p.count.sum())})
-    return {"kappa_model": fam, "residual_model": model, "rows": rows,
+    # Angular heterogeneity: sector profiles about the mean profile, bins independent.
+    mean = coarse.profile_from_sums(edges, *sums)
+    chi2_het, dof = 0.0, -len(edges) + 1
+    for s in range(sectors):
+        w = np.zeros(sectors)
+        w[s] = 1.0
+        p = coarse.profile_from_sums(edges, *sums, weights=w)
+        ok = p.count >= 2
+        chi2_het += float(np.sum(((p.d_r[ok] - mean.d_r[ok]) / _err(p)[ok]) ** 2))
+        dof += int(ok.sum())
+    het = {"chi2_dof": chi2_het / dof if dof > 0 else math.nan,
+           "p": float(stats.chi2.sf(chi2_het, dof)) if dof > 0 else math.nan,
+           "test": "chi2 of the sector profiles about the mean profile, bins independent"}
+    return {"kappa_model": fam, "residual_model": model, "rows": rows, "heterogeneity": het,
             "angles": "theta = atan2(y - y_c, x - x_c) in degrees, sector s covers "
                       "[-180 + 360 s/S, -180 + 360 (s+1)/S)"}
 
@@ -377,7 +398,7 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     reps = Replicates(draws, {"fit": (edges, sums), "fine": (fine, fine_sums)},
                       {"fit": 2, "fine": 1})
     valid = draws[reps.valid]
-    fits, dec, boot = _fit_rule(prof, edges, sums, fitter, d0_fit, valid, S, o.alpha)
+    fits, dec, boot, (Y, E) = _fit_rule(prof, edges, sums, fitter, d0_fit, valid, S, o.alpha)
 
     # Dipole on the same draws; its null world is the Eq. 1 fit on the fine bins.
     windows = DipoleWindows.multiscale(fine)
@@ -411,7 +432,8 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
                     "from the combined values of the shared replicates, times sqrt(S/(S-1))")
 
     chosen, p_value = (dec.model, dec.p_value) if o.method != "dipole" else (dip_model, dip_p)
-    gof = goodness(fits[chosen]) if o.method != "dipole" else goodness(fits["elastic"])
+    gof = _goodness(fits, chosen if o.method != "dipole" else "elastic", fitter, prof, Y, E,
+                    d0_fit, S)
     model = "no_fit" if (np.isfinite(gof) and gof < NO_FIT_P and o.method != "dipole") \
         else chosen
     if model in KAPPA_MODELS:
@@ -434,7 +456,8 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
         "p_min": 1.0 / (1 + dec.replicates),  # the smallest p these replicates can give
         "chi2": {m: f.chi2 for m, f in fits.items()},
         "chi2_dof": {m: f.chi2_dof for m, f in fits.items()},
-        "goodness_p": {m: goodness(f) for m, f in fits.items()},
+        "goodness_p": {m: goodness(f) for m, f in fits.items()},  # plain chi2, independent bins
+        "goodness_p_null_world": gof,
         "amplitude": {m: f.amplitude for m, f in fits.items()},
         "elastic_compliant_coefficients": list(fits["elastic_compliant"].coefficients),
         "range": [float(edges[0]), float(edges[-1])], "bins": len(edges) - 1,
@@ -477,13 +500,14 @@ def _d0_fit(o, d0):
 
 
 def _scan_entry(prof, edges, sums, fitter, d0_fit, draws, o, **where):
-    fits, dec, _ = _fit_rule(prof, edges, sums, fitter, d0_fit, draws, int(o.sectors), o.alpha)
+    fits, dec, _, (Y, E) = _fit_rule(prof, edges, sums, fitter, d0_fit, draws, int(o.sectors),
+                                     o.alpha)
     fam = dec.model if dec.model in KAPPA_MODELS else min(KAPPA_MODELS,
                                                           key=lambda m: fits[m].chi2)
     return {**where, "model": dec.model, "score": dec.p_value, "p_value": dec.p_value,
             "kappa2": fits[dec.model].kappa2 if dec.model in KAPPA_MODELS else 0.0,
             "kappa2_best_family": fits[fam].kappa2, "kappa_model": fam,
-            "goodness_p": goodness(fits[dec.model]),
+            "goodness_p": _goodness(fits, dec.model, fitter, prof, Y, E, d0_fit, int(o.sectors)),
             "chi2_dof": {m: f.chi2_dof for m, f in fits.items()}}
 
 

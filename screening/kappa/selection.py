@@ -27,9 +27,14 @@ verdict is the sign of :math:`\kappa^2` when its p is below α.  The smallest re
 p is :math:`1/(1+B)`, so at least :math:`2/\alpha` replicates are required (200 for
 α = 0.01).
 
-**Goodness of fit** is a separate question: the chosen model's χ² against the χ²
-distribution with its degrees of freedom.  Below :data:`NO_FIT_P` (1e-3) the verdict
-says so (``"no_fit"``) and where: κ² and the residual per angular sector.
+**Goodness of fit** is a separate question, answered in the same null-world way: the
+chosen model's χ² against the χ² of that model refitted to replicates built on its own
+curve (:func:`goodness_bootstrap`, a scaled χ² matched to their mean and variance).
+The plain χ² distribution with independent bins is reported too (``goodness_p`` per
+model in the fit block) but not used: real non-affine noise is correlated over sectors,
+which puts χ²/dof near 2 even for the right model (measured: Eq. 2 injected into the
+shipped N = 45 000, P = 50 run has plain χ² p = 7e-4).  Below :data:`NO_FIT_P` (1e-3)
+the verdict says so (``"no_fit"``) and where: κ² and the residual per angular sector.
 """
 
 from __future__ import annotations
@@ -43,14 +48,16 @@ from scipy import stats
 from .models import MODELS
 
 __all__ = ["ALTERNATIVES", "NO_FIT_P", "RULE", "Decision", "statistics", "bootstrap_p",
-           "decide", "decide_dipole", "goodness", "null_world", "min_replicates"]
+           "decide", "decide_dipole", "goodness", "goodness_bootstrap", "null_world",
+           "min_replicates"]
 
 ALTERNATIVES = MODELS[1:]
 NO_FIT_P = 1e-3
 RULE = ("likelihood ratio vs Eq. 1 (T = chi2_elastic - min chi2 of the alternatives; "
         "dipole: T = |kappa2|), p from a sector bootstrap in the null world "
         "(replicate deviations added to the Eq. 1 fit), p = (1 + #{T* >= T}) / (1 + B); "
-        "significant if p < alpha; goodness of fit: chi2 p >= 1e-3")
+        "significant if p < alpha; goodness of fit: chi2 against the chosen model's "
+        "own null-world replicates (scaled chi2), p >= 1e-3")
 
 
 @dataclass(frozen=True)
@@ -145,3 +152,22 @@ def goodness(fit):
     if fit.dof <= 0:
         return math.nan
     return float(stats.chi2.sf(fit.chi2, fit.dof))
+
+
+def goodness_bootstrap(chi2, null_chi2):
+    r"""χ² p-value calibrated on replicates generated from the fitted model itself.
+
+    ``null_chi2`` are the model's χ² refitted to :func:`null_world` replicates built on
+    its own curve: they carry the measured noise with its angular correlations.  Their
+    distribution is matched by a scaled χ², :math:`a\chi^2_\nu` with
+    :math:`a = \mathrm{var}/(2\,\mathrm{mean})`, :math:`\nu = 2\,\mathrm{mean}^2/
+    \mathrm{var}` (Satterthwaite), whose tail gives p below 1/(1 + B)."""
+    v = np.asarray(null_chi2, dtype=float)
+    v = v[np.isfinite(v)]
+    if len(v) < 10:
+        return math.nan
+    m, var = float(np.mean(v)), float(np.var(v, ddof=1))
+    if not (m > 0 and var > 0):
+        return math.nan
+    a, nu = var / (2 * m), 2 * m * m / var
+    return float(stats.chi2.sf(chi2 / a, nu))
