@@ -56,7 +56,7 @@ def run(args) -> dict:
                    pressure_tol=args.pressure_tol, dt=args.dt, omp_threads=args.omp_threads)
     r = pack(p, args.out, force=args.force, progress=None if args.quiet else _stderr)
     keys = ["n", "pressure", "pressure_wall", "fmax", "phi", "z", "force_evaluations", "wall_time_s", "dir",
-            "pressure_centre", "n_rattlers", "radius_scale", "r_out", "r_c", "method", "seed", "reused"]
+            "pressure_centre", "n_rattlers", "radius_scale", "r_out", "r_c", "method", "engine", "seed", "reused"]
     return {k: r[k] for k in keys if k in r}
 
 
