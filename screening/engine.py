@@ -105,10 +105,12 @@ class Boundary:
 
 class Progress:
     """``fix external`` callback of the native engine: adds no force, only reports
-    progress (max |contact force|, wall pressure) at most every ``every_s`` seconds."""
+    progress (evaluations, max |contact force| over this rank's disks) at most every
+    ``every_s`` seconds.  It makes no collective call, so under MPI it may run on
+    rank 0 alone."""
 
-    def __init__(self, lmp, r_out, kn_wall, progress=None, every_s: float = 5.0):
-        self.lmp, self.r_out, self.kn_wall = lmp, r_out, kn_wall
+    def __init__(self, lmp, progress=None, every_s: float = 5.0):
+        self.lmp = lmp
         self.progress, self.every_s, self.label = progress, every_s, ""
         self._last = time.perf_counter()
 
@@ -121,9 +123,7 @@ class Progress:
         f = self.lmp.numpy.extract_atom("f")[:nlocal, :2]
         fmax = float(np.sqrt(np.max(np.sum(f * f, axis=1)))) if nlocal else 0.0
         calls = int(self.lmp.extract_fix("boundary", 0, 1, 0))
-        fw = self.lmp.extract_fix("boundary", 0, 1, 1)
-        self.progress(f"[{self.label}] step {step} evals {calls} max|F| {fmax:.3g} "
-                      f"P_wall {fw / (2 * math.pi * self.r_out):.5g}")
+        self.progress(f"[{self.label}] step {step} evals {calls} max|F| {fmax:.3g}")
 
 
 class LammpsError(ParameterError):
@@ -168,7 +168,7 @@ class Relaxer:
         self._cmd(li.render_setup(str(data), self.method, kn, r_max=1.05 * float(np.max(radius)),
                                   r_out=r_out, r_c=r_c, kn_wall=kn_wall, plugin=plugin))
         if self.method.boundary == "native":
-            self.boundary = Progress(self.lmp, r_out, kn_wall, progress=progress)
+            self.boundary = Progress(self.lmp, progress=progress)
             self.lmp.set_fix_external_callback("progress", self.boundary)
         else:
             self.boundary = Boundary(self.lmp, r_out, r_c, kn, kn_wall, progress=progress)
@@ -245,6 +245,22 @@ class Relaxer:
     def zero_velocity(self):
         self._cmd(["velocity all set 0.0 0.0 0.0"])
 
+    def check_forces(self, fmax_numpy: float, force_tol: float) -> None:
+        """Raise if LAMMPS's own contact forces (``fix store/force``) are far below the
+        numpy Hertz forces of the same positions — an engine that misses contacts
+        would otherwise loop forever or, worse, pass a wrong state (serial runs; under
+        MPI each rank holds only its disks)."""
+        if int(self.lmp.extract_setting("world_size")) != 1:
+            return
+        f = self.lmp.numpy.extract_fix("contact", 1, 2)
+        if f is None or len(f) == 0:
+            return
+        fmax_lammps = float(np.sqrt(np.max(np.sum(np.asarray(f)[:, :2] ** 2, axis=1))))
+        if fmax_numpy > 100.0 * fmax_lammps + 10.0 * force_tol:
+            raise LammpsError("engine", f"LAMMPS's contact forces (max {fmax_lammps:.3g}) disagree with the "
+                              f"numpy Hertz forces of the same state (max {fmax_numpy:.3g}); engine "
+                              f"{self.engine}: please report this")
+
 
 def release_rattlers(x, radius, r_out, r_c, kn, kn_wall, force_tol):
     """Move loaded rattlers off their contacts; returns (new x, number moved).
@@ -311,6 +327,7 @@ def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progre
         first = False
         x, r = rx.gather()
         s = _contacts.summary(x, r, rx.r_out, rx.r_c, rx.kn, rx.kn_wall)
+        rx.check_forces(s["fmax"], force_tol)
         if progress:
             progress(f"[{label}] iter {rx.iterations} evals {rx.force_evaluations} "
                      f"max|F| {s['fmax']:.3g} P {s['pressure']:.5g}")

@@ -47,6 +47,9 @@ from .provenance import versions, write_json, write_npz, write_text
 R_SMALL, R_LARGE = 0.45, 0.65
 PHI_START = 0.4   # random sequential addition is quick well below its limit φ ≈ 0.547
 RAMP_PHI = (0.55, 0.7, 0.8)  # unjammed intermediate densities of the initial compression
+# relative force tolerance (of P d̄) of a search stage whose last pressure is more than
+# SEARCH_NEAR from the target, and of one within it
+SEARCH_NEAR, SEARCH_TOL_FAR, SEARCH_TOL_NEAR = 0.25, 1e-3, 1e-3
 
 
 def default_r_out(n: int) -> float:
@@ -298,8 +301,10 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
             else:
                 p_last = 20 * p.pressure
                 p_here = max(p.pressure, 1e-3 * p.kn)
-            if not tight:  # search stages: relative accuracy 1e-3 of the forces at hand
-                tol = max(p.force_tol, 1e-3 * d_mean * max(p.pressure, p_last))
+            if not tight:  # search stages: a relative accuracy of the forces at hand
+                far = not (1 - SEARCH_NEAR <= p_last / p.pressure <= 1 + SEARCH_NEAR)
+                rel = SEARCH_TOL_FAR if far else SEARCH_TOL_NEAR
+                tol = max(p.force_tol, rel * d_mean * max(p.pressure, p_last))
             rel_tol = tol / (d_mean * max(p.pressure, p_last))
             rx.set_dynamics(p_here)
             s = relax(rx, tol, max_evals=10_000_000, label=f"pack stage {stage} s={s_cur:.6f}", progress=progress)

@@ -116,3 +116,18 @@ def test_render_native_commands():
     assert li.render_r_c(li.METHODS["fire-gran"], 6.25) == []
     with pytest.raises(ValueError, match="plugin"):
         li.render_pair(m, KN, 0.65, plugin=None)
+
+
+def test_engine_that_misses_contacts_is_an_error_not_a_hang(overlapping):
+    """A LAMMPS force field that sees no contacts while numpy sees deep overlaps (the
+    failure mode of a stale pair cutoff) must raise at the first check."""
+    from screening.engine import LammpsError, relax
+
+    ids, types, radius, x, r_out, r_c = overlapping
+    rx = Relaxer(li.METHODS["fire"], ids, types, radius, x, r_out, r_c, KN, KN_WALL)
+    try:
+        rx._cmd(["pair_style zero 1.0", "pair_coeff * *"])
+        with pytest.raises(LammpsError, match="disagree with the numpy Hertz forces"):
+            relax(rx, 1e-6, 10_000, progress=None)
+    finally:
+        rx.close()
