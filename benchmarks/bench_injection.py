@@ -79,7 +79,7 @@ def main():
              "Command: `python benchmarks/bench_injection.py`.", "",
              "A·(Eq. 2 − Eq. 1) r̂ added to each run's own particle displacements; A is the "
              "run's fitted Eq. 1 amplitude.  Errors: sector bootstrap, 1σ.", "",
-             "| run | κ injected | κ² injected | verdict (p; χ² p of the model) | κ² fit ± err | "
+             "| run | κ injected | κ² injected | verdict (p; goodness p of the model) | κ² fit ± err | "
              "κ² dipole ± err | s |",
              "|---|---|---|---|---|---|---|"]
     for run in runs:
