@@ -2,8 +2,8 @@
 
 The paper's anomalous scene: a disk of radius 5 inflated by d0 = 1.25 inside a wall
 of radius 172, with kappa = 0.023 (just above the first resonance 0.02233).  The
-scene is solved twice: by the radial model (which ``solve`` picks by itself) and by
-forced 2D P3 finite elements; the script prints both angular-average profiles and
+scene is solved twice: by the closed form (which ``solve`` picks by itself) and by
+forced 2D finite elements (P4 on the polar map); the script prints both angular-average profiles and
 the FE error against Eq. 2, and returns that relative L2 error.
 
 Run: ``python examples/fem_annulus.py``.
@@ -17,15 +17,15 @@ from screening.scene import Scene, solve
 
 def main():
     scene = Scene(r_in=5.0, r_out=172.0, d0=1.25, kappa2=0.023**2, tol=1e-6)
-    radial = solve(scene)  # axisymmetric: the 1D radial model
+    radial = solve(scene)  # axisymmetric and homogeneous: the closed form
     fe = solve(scene, model="fem2d")  # forced 2D cross-check
     r = np.array([5.0, 10.0, 20.0, 50.0, 100.0, 150.0])
     # first calls: the times include one-off start-up (LAPACK/MKL loading)
-    print(f"radial model: N = {radial.dofs}, {radial.time_s['total'] * 1e3:.2f} ms, "
+    print(f"{radial.model}: {radial.time_s['total'] * 1e3:.2f} ms, "
           f"estimate {radial.error_estimate:.1e}")
     print(f"fem2d P{fe.info['order']}: {fe.dofs} dofs, mesh+assembly+solve "
           f"{fe.time_s['mesh'] + fe.time_s['assemble'] + fe.time_s['solve']:.3f} s")
-    print(f"{'r':>8} {'d_r radial':>16} {'d_r fem2d':>16}")
+    print(f"{'r':>8} {'d_r closed':>16} {'d_r fem2d':>16}")
     for ri, a, b in zip(r, radial.profile(r), fe.profile(r)):
         print(f"{ri:8.1f} {a:16.10f} {b:16.10f}")
     exact = fem.axisymmetric_field(scene.closed_form())[0]

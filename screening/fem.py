@@ -307,9 +307,21 @@ def axisymmetric_field(profile, load="radial", centre=(0.0, 0.0)):
 
 
 # --------------------------------------------------------------------------- solvers
+def _import_pypardiso():
+    """``import pypardiso``, which builds a solver at import and so globs the whole
+    environment for mkl_rt (0.2 s idle, seconds under load) unless
+    ``PYPARDISO_MKL_RT`` (pypardiso's documented override) names it."""
+    def imp():
+        import pypardiso
+
+        return pypardiso
+
+    return _with_mkl_env(imp)
+
+
 def _have_pardiso():
     try:
-        import pypardiso  # noqa: F401
+        _import_pypardiso()
     except Exception:  # pragma: no cover - depends on the machine
         return False
     return True
@@ -322,12 +334,43 @@ _PARDISO = []
 
 
 def _pardiso():
-    # constructing a PyPardisoSolver searches the disk for MKL (~0.2 s): do it once
+    # one symmetric-indefinite solver for the process (its construction looks the
+    # MKL library up again); the module-level one of pypardiso is unsymmetric
     if not _PARDISO:
-        import pypardiso
-
-        _PARDISO.append(pypardiso.PyPardisoSolver(mtype=-2))
+        pypardiso = _import_pypardiso()
+        _PARDISO.append(_with_mkl_env(lambda: pypardiso.PyPardisoSolver(mtype=-2)))
     return _PARDISO[0]
+
+
+def _with_mkl_env(make):
+    """``make()`` with ``PYPARDISO_MKL_RT`` naming the mkl wheel's library (from its
+    file list) unless the user set it."""
+    import os
+
+    ours = "PYPARDISO_MKL_RT" not in os.environ and _mkl_rt()
+    if ours:
+        os.environ["PYPARDISO_MKL_RT"] = ours
+    try:
+        return make()
+    finally:
+        if ours:
+            del os.environ["PYPARDISO_MKL_RT"]
+
+
+def _mkl_rt():
+    """Path of the mkl wheel's libmkl_rt, or None."""
+    from importlib import metadata
+
+    try:
+        dist = metadata.distribution("mkl")
+        for f in dist.files or ():
+            if "mkl_rt" in f.name:
+                path = Path(dist.locate_file(f)).resolve()
+                if path.exists():
+                    return str(path)
+    except metadata.PackageNotFoundError:  # pragma: no cover - pardiso from elsewhere
+        pass
+    return None
 
 
 def _resolve_solver(solver):

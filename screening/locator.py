@@ -59,17 +59,15 @@ class PointLocator:
                             cKDTree(mid.T), m.f2t[0, bf])
         return self._finder
 
-    def _newton(self, x, cells, iters=12):
-        """Reference coordinates of points x (2, n) in cells; converged flag."""
+    def _newton(self, x, cells, iters=12, X0=None):
+        """Reference coordinates of points x (2, n) in cells, from ``X0`` or the
+        affine (corner) barycentric coordinates; converged flag."""
         m = self.mesh
         mapping = self.basis.mapping
-        # start from the affine (corner) barycentric coordinates
-        p0 = m.p[:, m.t[0, cells]]
-        A = np.stack([m.p[:, m.t[1, cells]] - p0, m.p[:, m.t[2, cells]] - p0], axis=1)
-        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-        r = x - p0
-        X = np.vstack([(A[1, 1] * r[0] - A[0, 1] * r[1]) / det,
-                       (-A[1, 0] * r[0] + A[0, 0] * r[1]) / det])[:, :, None]
+        if X0 is not None:
+            X = X0[:, :, None]
+        else:
+            X = _affine_inverse(m.p[:, m.t[:, cells]], x)[:, :, None]
         ok = np.ones(len(cells), dtype=bool)
         if mapping.__class__.__name__ == "MappingAffine":
             return X, ok
@@ -78,19 +76,23 @@ class PointLocator:
         curved = self._curved_cells()[cells]
         if not curved.any():
             return X, ok
-        idx = np.nonzero(curved)[0]
-        Xc, xc, cc = X[:, idx], x[:, idx], cells[idx]
-        okc = np.zeros(len(idx), dtype=bool)
+        ok[curved] = False
+        # iterate each point until its own step is small (a batch-wide test
+        # would keep every point iterating for the slowest one: the mapping
+        # evaluations of a P4 geometry dominate point location)
+        active = np.nonzero(curved)[0]
         for _ in range(iters):
-            F = mapping.F(Xc, tind=cc)
-            invDF = mapping.invDF(Xc, tind=cc)
-            dX = np.einsum("ijkl,jkl->ikl", invDF, xc[:, :, None] - F)
-            Xc = Xc + dX
-            okc = np.abs(dX).max(axis=(0, 2)) < 1e-13
-            if okc.all():
+            if not len(active):
                 break
-        X[:, idx] = Xc
-        ok[idx] = okc
+            Xa, cc = X[:, active], cells[active]
+            F = mapping.F(Xa, tind=cc)
+            invDF = mapping.invDF(Xa, tind=cc)
+            dX = np.einsum("ijkl,jkl->ikl", invDF, x[:, active, None] - F)
+            X[:, active] = Xa + dX
+            # quadratic convergence: after a step of 1e-8 the error is ~1e-16
+            done = np.abs(dX).max(axis=(0, 2)) < 1e-8
+            ok[active[done]] = True
+            active = active[~done]
         return X, ok
 
     def _curved_cells(self):
@@ -113,15 +115,64 @@ class PointLocator:
                 self._curved = dev > 1e-12 * size
         return self._curved
 
+    def _locate_polar(self, x, lay):
+        """Structured polar grid: the cell from (ln r, theta) arithmetic, the
+        reference point from the parameter-space triangle, then Newton on the curved
+        map (it starts within the map's interpolation error, so 1-3 steps)."""
+        r = np.hypot(x[0], x[1])
+        th = np.mod(np.arctan2(x[1], x[0]), 2 * np.pi)
+        inside = (r >= lay.r_in * (1 - 1e-12)) & (r <= lay.r_out * (1 + 1e-12))
+        rr = np.clip(r, lay.r_in, lay.r_out)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            phi = np.where(rr <= lay.r_c, np.log(rr / lay.r_in) / lay.step,
+                           lay.n_g + (rr - lay.r_c) / (lay.du if lay.du else 1.0))
+        n_r, n_t = lay.n_r, lay.n_theta
+        i = np.clip(np.floor(phi), 0, n_r - 1).astype(np.int64)
+        u = phi - i
+        tv = th * n_t / (2 * np.pi)
+        j = np.mod(np.floor(tv), n_t).astype(np.int64)
+        v = tv - np.floor(tv)
+        flip = (i + j) % 2 == 1
+        second = np.where(flip, u + v > 1, u > v)
+        cells = np.where(second, n_r * n_t, 0) + i * n_t + j
+        P = lay.param[:, self.mesh.t[:, cells]]  # (2, 3, n)
+        P[1] = th + np.angle(np.exp(1j * (P[1] - th)))  # unwrap across the seam
+        X0 = _affine_inverse(P, np.vstack([phi, th]))
+        X, ok = self._newton(x, cells, X0=X0)
+        X = X[:, :, 0]
+        # a point on a boundary circle may sit a hair outside the discrete arc
+        # (which interpolates the circle): extrapolate from its cell, as the
+        # general search does within 1e-3 of the cell size
+        rim = (np.abs(r - lay.r_in) < 1e-6 * lay.r_in) | \
+            (np.abs(r - lay.r_out) < 1e-6 * lay.r_out)
+        good = inside & ok & (self._inside(X, tol=1e-9) | (rim & self._inside(X, 1e-3)))
+        cells = np.where(good, cells, -1)
+        X = np.where(good, X, 0.0)[:, :, None]
+        # near a cell edge the curved map can put a point in the neighbour of its
+        # parameter-space cell: those few go through the general search
+        redo = np.nonzero(inside & ~good)[0]
+        if len(redo):
+            c2, X2 = self._locate_general(x[:, redo])
+            cells[redo], X[:, redo] = c2, X2
+        return cells, X
+
     def locate(self, x):
         """Cell index (-1 outside) and reference coordinates of points ``x`` (2, n).
 
-        The straight corner triangulation finds a first cell in O(log N); on curved
-        meshes a point can lie beyond a curved edge of that cell, so its edge
-        neighbours and then the cells with the nearest centroids are tried, each by
-        a Newton inverse of the isoparametric map.
+        On a structured polar mesh (:func:`screening.mesh.annulus`, curved) the
+        cell follows from (ln r, theta) arithmetic.  Otherwise the straight corner
+        triangulation finds a first cell in O(log N); on curved meshes a point can
+        lie beyond a curved edge of that cell, so its edge neighbours and then the
+        cells with the nearest centroids are tried, each by a Newton inverse of the
+        isoparametric map.
         """
         x = np.asarray(x, dtype=float)
+        lay = getattr(self.mesh, "_polar", None)
+        if lay is not None:
+            return self._locate_polar(x, lay)
+        return self._locate_general(x)
+
+    def _locate_general(self, x):
         finder, tree, nbr, btree, bcell = self._trifinder()
         first = np.asarray(finder(x[0], x[1]), dtype=np.int64)
         cells = np.full(x.shape[1], -1, dtype=np.int64)
@@ -204,6 +255,17 @@ class PointLocator:
                 for v in (vals, gx, gy)]
         nanrows = np.where(inside, 0.0, np.nan)
         return tuple(_RowNaN(m, nanrows) for m in mats)
+
+
+def _affine_inverse(corners, x):
+    """Barycentric (reference) coordinates of points ``x`` (2, n) in the straight
+    triangles ``corners`` (2, 3, n)."""
+    p0 = corners[:, 0]
+    A = np.stack([corners[:, 1] - p0, corners[:, 2] - p0], axis=1)
+    det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    r = x - p0
+    return np.vstack([(A[1, 1] * r[0] - A[0, 1] * r[1]) / det,
+                      (-A[1, 0] * r[0] + A[0, 0] * r[1]) / det])
 
 
 class _RowNaN:

@@ -192,7 +192,13 @@ def annulus(r_in, r_out, h, geometry=2, grading=1.0, generator="structured",
                                             f"grading must be 1, got {grading!r}")
         aspect = require_positive("aspect", aspect)
         m, param, radius = _structured_annulus(r_in, r_out, h, aspect, h_max)
-        return _polar_curve(m, param, radius, geometry)
+        m = _polar_curve(m, param, radius, geometry)
+        if geometry == 1:  # chords, not arcs: parameter-space cells do not apply
+            return m
+        # the grid's layout lets screening.locator find cells arithmetically
+        m._polar = PolarLayout(r_in, r_out,
+                               *_structured_layout(r_in, r_out, h, aspect, h_max), param)
+        return m
     elif generator == "gmsh":
         m = _gmsh_cached(dict(kind="annulus", r_in=r_in, r_out=r_out, h=h,
                               grading=grading, offset=0.0, h_max=h_max), cache)
@@ -219,6 +225,29 @@ def disk_with_hole(r_in, r_out, offset, h, geometry=2, grading=1.0, cache=True,
                           offset=offset, h_max=h_max), cache)
     return curve(m, {"inner": ((offset, 0.0), r_in), "outer": ((0.0, 0.0), r_out)},
                  geometry)
+
+
+@dataclass(frozen=True)
+class PolarLayout:
+    """How :func:`annulus` (structured) laid out its grid: radii
+    ``r_in * exp(phi * step)`` for ``phi <= n_g`` then ``r_c + (phi - n_g) du``, and
+    ``n_theta`` angles; ``param`` is (phi, theta) of every vertex.  Cell
+    ``i * n_theta + j`` (+ ``n_r * n_theta`` for the second triangle) covers
+    ``i <= phi <= i + 1``, ``j <= theta n_theta / 2 pi <= j + 1``."""
+
+    r_in: float
+    r_out: float
+    n_theta: int
+    n_g: int
+    step: float
+    r_c: float
+    n_u: int
+    du: float
+    param: np.ndarray
+
+    @property
+    def n_r(self):
+        return max(1, self.n_g + self.n_u)
 
 
 def _structured_layout(r_in, r_out, h, aspect=1.0, h_max=None):

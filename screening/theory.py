@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from scipy import optimize, special
+from scipy import special
 
 from .errors import ParameterError, ResonanceError, require_annulus, require_finite
 
@@ -167,6 +167,8 @@ def _resonances(r_in, r_out, count=None, below=None):
             if values[i] == 0.0:
                 root = a
             else:
+                from scipy import optimize  # lazily: ~0.2 s of imports
+
                 root = optimize.brentq(det, a, b, xtol=1e-300, rtol=4 * _EPS, maxiter=200)
             if below is not None and root > below:
                 return np.array(roots)

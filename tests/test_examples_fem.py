@@ -17,3 +17,11 @@ def test_fem_annulus_example(capsys):
     assert 0 < err <= 1e-6
     out = capsys.readouterr().out
     assert "dipole ratio" in out
+
+
+def test_graded_radial_example(capsys):
+    err, fe = _load("graded_radial").main()
+    assert err < 1e-10  # radial model against the exact power-law solution
+    assert fe.error_estimate <= 1e-6 and fe.info["order"] == 4
+    out = capsys.readouterr().out
+    assert "exact power-law" in out

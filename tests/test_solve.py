@@ -108,7 +108,7 @@ def test_unreachable_tol_and_bad_inputs():
     with pytest.raises(ParameterError, match="tol"):
         Scene(**REF, tol=0.0)
     with pytest.raises(ParameterError, match="order"):
-        solve(Scene(**REF), order=4)
+        solve(Scene(**REF), order=5)
     with pytest.raises(ParameterError, match="h"):
         solve(Scene(**REF), h=-1.0)
     with pytest.raises(ParameterError, match="offset"):
@@ -166,7 +166,7 @@ def test_cli_rotation_and_kappa_t(capsys):
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["--kappa", "0.023", "--order", "4"], "--order"),
+    (["--kappa", "0.023", "--order", "5"], "--order"),
     (["--kappa", "0.023", "--h", "0"], "--h"),
     (["--kappa", "-1"], "--kappa"),
     (["--elastic", "--kappa-t", "0.1"], "--kappa-t"),
@@ -247,7 +247,7 @@ def test_hard_cases_fem2d(name, kw, tol):
     res = solve(Scene(**SMALL, **kw), model="fem2d", tol=tol)
     true = _true_error(res)
     assert true <= tol
-    assert true == pytest.approx(res.error_estimate, rel=1e-3)
+    assert true <= res.error_estimate <= 1.3 * true  # quadrature margin 1.15
 
 
 def test_thin_annulus_fem2d():
