@@ -4,7 +4,9 @@ The public API (``from screening import …``; names resolve on first use, so
 ``import screening`` stays light):
 
 Scene and solve
-    :class:`Scene`, :func:`solve`, :class:`Result` (:mod:`screening.scene`).
+    :class:`Scene`, :func:`solve`, :class:`Result` (:mod:`screening.scene`);
+    :class:`Material` (constant or graded in r), :func:`tabulated`
+    (:mod:`screening.material`); :func:`solve_radial` (:mod:`screening.radial`).
 Closed forms
     :class:`RadialSolution`, :func:`radial_displacement`, :func:`resonances`,
     :func:`resonance_determinant` (:mod:`screening.theory`).
@@ -46,6 +48,7 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "Scene": "scene", "Result": "scene", "solve": "scene",
+    "Material": "material", "tabulated": "material", "solve_radial": "radial",
     "RadialSolution": "theory", "radial_displacement": "theory", "resonances": "theory",
     "resonance_determinant": "theory",
     "estimate_kappa": "kappa", "KappaOptions": "kappa", "KappaResult": "kappa",
