@@ -51,6 +51,17 @@ def _power_law(r_in, r_out, d0, alpha, nu, g0, load):
     return f
 
 
+def _power_material(r_in, alpha, nu, g0, load):
+    """Moduli ~ x^alpha, x = r / r_in, Gamma = g0 x^alpha / r^2 (rotation: mu = x^alpha,
+    lam = 0.4 x^alpha; radial: M = x^alpha, lam = nu M, mu = (1 - nu) M / 2)."""
+    x = lambda r: (np.asarray(r) / r_in) ** alpha  # noqa: E731
+    gamma = lambda r: g0 * x(r) / np.asarray(r) ** 2  # noqa: E731
+    if load == "rotation":
+        return Material(lam=lambda r: 0.4 * x(r), mu=x, gamma=gamma)
+    return Material(lam=lambda r: nu * x(r), mu=lambda r: 0.5 * (1 - nu) * x(r),
+                    gamma=gamma)
+
+
 POWER = {
     # alpha, nu = lam/M, g0 = Gamma r^2/M, load
     "moduli ~ r^-1/2 (stiff near hole)": (-0.5, 1 / 3, 0.0, "radial"),
@@ -63,14 +74,7 @@ POWER = {
 @pytest.mark.parametrize("name", POWER)
 def test_power_law_closed_form(name):
     alpha, nu, g0, load = POWER[name]
-    x = lambda r: (np.asarray(r) / R_IN) ** alpha
-    if load == "rotation":
-        mat = Material(lam=lambda r: 0.4 * x(r), mu=lambda r: x(r),
-                       gamma=lambda r: g0 * x(r) / np.asarray(r) ** 2)
-    else:
-        # M = x, lam = nu x, mu = (1 - nu) x / 2
-        mat = Material(lam=lambda r: nu * x(r), mu=lambda r: 0.5 * (1 - nu) * x(r),
-                       gamma=lambda r: g0 * x(r) / np.asarray(r) ** 2)
+    mat = _power_material(R_IN, alpha, nu, g0, load)
     exact = _power_law(R_IN, R_OUT, D0, alpha, nu, g0, load)
     f = solve_radial(R_IN, R_OUT, D0, material=mat, load=load, tol=1e-12, require=1e-11)
     r = np.geomspace(R_IN, R_OUT, 3001)
@@ -235,13 +239,7 @@ def test_fem2d_graded_against_power_law(load):
     from screening import fem, mesh
 
     alpha, nu, g0 = -0.5, 1 / 3, -0.3
-    x = lambda r: np.asarray(r) ** alpha  # r_in = 1
-    if load == "rotation":
-        mat = Material(lam=lambda r: 0.4 * x(r), mu=lambda r: x(r),
-                       gamma=lambda r: g0 * x(r) / np.asarray(r) ** 2)
-    else:
-        mat = Material(lam=lambda r: nu * x(r), mu=lambda r: 0.5 * (1 - nu) * x(r),
-                       gamma=lambda r: g0 * x(r) / np.asarray(r) ** 2)
+    mat = _power_material(1.0, alpha, nu, g0, load)
     exact = _radial_vector(_power_law(1.0, 3.0, 0.2, alpha, nu, g0, load), load)
     drive = fem.radial_load(0.2) if load == "radial" else fem.rotation_load(0.2)
     errs, hs = [], [2 * math.pi / 16, 2 * math.pi / 32]
