@@ -194,9 +194,9 @@ def test_a_misfit_in_a_few_directions_is_located():
     scatter (no 'no_fit'), but the heterogeneity test and the sector table say where."""
     res = run(*bulged(21, [3, 11]), centre=(0, 0))
     het = res.sectors["heterogeneity"]
-    assert het["p"] < 1e-6 and het["chi2_dof"] > 1.5
-    resid = [row["residual_chi2_per_bin"] for row in res.sectors["rows"]]
-    assert set(np.argsort(resid)[-2:]) == {3, 11}
+    assert het["chi2_dof"] > 1.5
+    resid = [row["residual_relative"] for row in res.sectors["rows"]]
+    assert set(np.argsort(resid)[-2:]) == {3, 11} and min(resid[3], resid[11]) > 3
     assert res.sectors["rows"][3]["theta_deg"] == pytest.approx([-112.5, -90.0])
 
 
@@ -204,7 +204,7 @@ def test_elastic_verdict_passes_the_goodness_of_fit():
     res = run(*inflation(0.0, n=40000, seed=31))
     assert res.model == "elastic" and res.goodness_p > K.NO_FIT_P
     assert all(np.isfinite(r["kappa2"]) for r in res.sectors["rows"])
-    assert res.sectors["heterogeneity"]["p"] > 1e-3  # white noise: homogeneous
+    assert res.sectors["heterogeneity"]["chi2_dof"] < 1.2  # white noise: homogeneous
 
 
 # --- sector-correlated noise ---------------------------------------------------------------

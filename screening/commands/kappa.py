@@ -106,12 +106,12 @@ def format_text(res: dict) -> str:
                      f"{s['kappa_model']} kappa^2 = {s['kappa2_best_family']:.4g})")
     sec = res["sectors"]
     het = sec["heterogeneity"]
-    lines.append(f"angular heterogeneity: sector profiles about the mean chi2/dof "
-                 f"{het['chi2_dof']:.3g} (p = {het['p']:.2g})")
+    lines.append(f"angular scatter: sector profiles about the mean, chi2/bin "
+                 f"{het['chi2_dof']:.3g} (1 for independent particles)")
     lines.append(f"sectors (theta range [deg]: {sec['kappa_model']} kappa^2, "
-                 f"{sec['residual_model']} residual chi2/bin):")
+                 f"{sec['residual_model']} residual chi2/bin, relative to the median):")
     for row in sec["rows"]:
         lo, hi = row["theta_deg"]
         lines.append(f"  [{lo:6.1f}, {hi:6.1f}): {row['kappa2']:.3g}, "
-                     f"{row['residual_chi2_per_bin']:.3g}")
+                     f"{row['residual_chi2_per_bin']:.3g}, {row['residual_relative']:.2f}")
     return "\n".join(lines)

@@ -41,7 +41,6 @@ import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy import stats
 from scipy.spatial import ConvexHull, cKDTree
 
 from .. import coarse
@@ -340,9 +339,16 @@ def _sector_table(edges, sums, fitter, fits, model, d0_fit, sectors):
         ok = p.count >= 2
         chi2_het += float(np.sum(((p.d_r[ok] - mean.d_r[ok]) / _err(p)[ok]) ** 2))
         dof += int(ok.sum())
+    # No p-value: the ratio is 1 only for independent particles; real non-affine fields
+    # are spatially correlated (measured 170 and 72 on the shipped N = 45 000 runs).
     het = {"chi2_dof": chi2_het / dof if dof > 0 else math.nan,
-           "p": float(stats.chi2.sf(chi2_het, dof)) if dof > 0 else math.nan,
-           "test": "chi2 of the sector profiles about the mean profile, bins independent"}
+           "meaning": "chi2 per bin of the sector profiles about the mean profile with "
+                      "independent-particle errors: 1 for independent noise, larger for "
+                      "spatially correlated noise or a misfit in some directions; compare "
+                      "the sectors' residuals with each other"}
+    med = float(np.nanmedian([row["residual_chi2_per_bin"] for row in rows]))
+    for row in rows:
+        row["residual_relative"] = row["residual_chi2_per_bin"] / med if med > 0 else math.nan
     return {"kappa_model": fam, "residual_model": model, "rows": rows, "heterogeneity": het,
             "angles": "theta = atan2(y - y_c, x - x_c) in degrees, sector s covers "
                       "[-180 + 360 s/S, -180 + 360 (s+1)/S)"}
