@@ -22,7 +22,8 @@
          delta = R + R_C - |x|,  R_eff = R R_C / (R + R_C),  stiffness KN.
        Energy with fix_modify ID energy yes (so minimize sees it).
        fix_modify ID r_c VALUE changes the central-disk radius in place.
-       Global vector: [0] force evaluations (calls), [1] sum |f_wall|, [2] sum |f_centre|.
+       Global vector: [0] force evaluations (calls of post_force, the same on every
+       rank; no communication, so a callback on one rank may read it).
 */
 
 #include "atom.h"
@@ -182,7 +183,7 @@ class PairScreeningHertz : public Pair {
 class FixScreeningAnnulus : public Fix {
  public:
   FixScreeningAnnulus(LAMMPS *lmp, int narg, char **arg) :
-      Fix(lmp, narg, arg), ncalls(0), energy(0.0), fsum{0.0, 0.0}
+      Fix(lmp, narg, arg), ncalls(0), energy(0.0)
   {
     if (narg != 7) error->all(FLERR, "Illegal fix screening/annulus command: R_OUT R_C KN KN_WALL");
     r_out = utils::numeric(FLERR, arg[3], false, lmp);
@@ -194,7 +195,7 @@ class FixScreeningAnnulus : public Fix {
     if (!atom->radius_flag) error->all(FLERR, "fix screening/annulus requires atom_style sphere");
     scalar_flag = 1;
     vector_flag = 1;
-    size_vector = 3;
+    size_vector = 1;
     global_freq = 1;
     extscalar = 1;
     extvector = 0;
@@ -215,7 +216,7 @@ class FixScreeningAnnulus : public Fix {
     const double *radius = atom->radius;
     const int *mask = atom->mask;
     const int nlocal = atom->nlocal;
-    double e = 0.0, fw = 0.0, fc = 0.0;
+    double e = 0.0;
     for (int i = 0; i < nlocal; i++) {
       if (!(mask[i] & groupbit)) continue;
       const double rad = radius[i];
@@ -226,7 +227,6 @@ class FixScreeningAnnulus : public Fix {
         f[i][0] -= fm * x[i][0] / rho;
         f[i][1] -= fm * x[i][1] / rho;
         e += 0.4 * fm * dw;
-        fw += fm;
       }
       const double dc = rad + r_c - rho;
       if (dc > 0.0) {
@@ -235,12 +235,9 @@ class FixScreeningAnnulus : public Fix {
         f[i][0] += fm * x[i][0] / rho;
         f[i][1] += fm * x[i][1] / rho;
         e += 0.4 * fm * dc;
-        fc += fm;
       }
     }
     energy = e;
-    fsum[0] = fw;
-    fsum[1] = fc;
   }
 
   double compute_scalar() override
@@ -250,13 +247,7 @@ class FixScreeningAnnulus : public Fix {
     return all;
   }
 
-  double compute_vector(int n) override
-  {
-    if (n == 0) return static_cast<double>(ncalls);
-    double all = 0.0;
-    MPI_Allreduce(&fsum[n - 1], &all, 1, MPI_DOUBLE, MPI_SUM, world);
-    return all;
-  }
+  double compute_vector(int) override { return static_cast<double>(ncalls); }
 
   int modify_param(int narg, char **arg) override
   {
@@ -274,7 +265,6 @@ class FixScreeningAnnulus : public Fix {
   double r_out, r_c, kn, kn_wall;
   bigint ncalls;
   double energy;
-  double fsum[2];
 };
 
 Pair *pair_creator(LAMMPS *lmp)
