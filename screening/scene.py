@@ -16,15 +16,16 @@ off-centre hole), the load on the inner circle, the material and the accuracy as
     Chebyshev collocation, a few ms to 1e-12).  Its error estimate is the spectral
     self-convergence.
 ``"fem2d"``
-    everything else (off-centre hole, a callable load), or when forced: P3
-    isoparametric elements (:mod:`screening.fem`).  Concentric scenes use the
-    polar-mapped structured mesh, others a graded gmsh mesh.  The mesh size comes
-    from an a priori rule calibrated on ``benchmarks/results/fem.md``
-    (:math:`e \approx C (h/r_{in})^{4}`), and is then *checked*: against the radial
-    model when the scene is concentric (the true error, to ~1e-12), otherwise by
-    Richardson extrapolation against a mesh 1.5x coarser.  If the estimate misses
-    ``tol`` the mesh is refined by :math:`0.9 (tol/e)^{1/4}` and solved again (at
-    most 3 times).
+    everything else (off-centre hole, a callable load), or when forced
+    (:mod:`screening.fem`).  Concentric scenes with a radial or rotational load:
+    P4 on the polar-mapped structured mesh, its angular, log-radial and
+    screening-length sizes from the error model
+    :math:`e \approx A_\theta (2\pi/n_\theta)^5 + A_r s^5 + A_k (\kappa\Delta r)^5`
+    fitted on a calibration family (``benchmarks/calibrate_polar.py``), checked
+    against the closed form or the radial model (the true error).  Other scenes: P3
+    on a graded gmsh mesh from :math:`e \approx C (h/r_{in})^{4}`, checked by
+    Richardson extrapolation against a mesh 1.5x coarser.  A miss refines the mesh
+    and solves again (at most 4 solves in all).
 
 Errors are relative L2 norms of the displacement over the domain (fem2d) or relative
 max norms of the profile (radial).
@@ -353,6 +354,10 @@ def _solve_closed_form(scene, tol):
     f = scene.closed_form()
     amp = _resonance_amplification(scene.r_in, scene.r_out, scene.profile_kappa2)
     est = 10 * np.finfo(float).eps * (1 + amp + scene.r_in / (scene.r_out - scene.r_in))
+    if not est <= tol:
+        raise ParameterError("tol", f"{tol:g} is below the closed form's rounding bound "
+                                    f"{est:.2g} (resonance amplification {amp:.3g}); ask "
+                                    f"for tol >= {est:.1g}")
     total = time.perf_counter() - t0
     times = {"mesh": 0.0, "assemble": 0.0, "solve": total, "estimate": 0.0,
              "total": total}

@@ -29,6 +29,9 @@ def test_auto_picks_closed_form_for_homogeneous_axisymmetric():
     k1 = resonances(5.0, 172.0, 1)[0]
     near = solve(Scene(**REF, kappa2=(1.01 * k1) ** 2))
     assert near.error_estimate > 10 * solve(Scene(**REF)).error_estimate
+    # a tol below the rounding bound is refused, not reported as met
+    with pytest.raises(ParameterError, match="tol"):
+        solve(Scene(**REF, kappa2=(1.0001 * k1) ** 2, tol=1e-13))
 
 
 def test_auto_picks_radial_for_graded_axisymmetric():
