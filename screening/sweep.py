@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import runfolder
 from .errors import ParameterError, require_positive
 from .provenance import machine, versions, write_json, write_npz, write_text
 
@@ -247,8 +248,8 @@ def _check_folder(root: Path, spec: SweepSpec):
     if meta.exists():
         old = json.loads(meta.read_text())
         if old.get("system") != system:
-            diff = {k: (old.get("system", {}).get(k), v) for k, v in system.items()
-                    if old.get("system", {}).get(k) != v}
+            saved = old.get("system", {})
+            diff = {k: (saved.get(k), system.get(k)) for k in runfolder.differing(saved, system)}
             name = next(iter(diff), "DIR")
             raise ParameterError(f"--{name.replace('_', '-')}" if name != "DIR" else "--out",
                                  f"{root} holds a sweep with different settings "
