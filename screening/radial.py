@@ -440,9 +440,10 @@ def _graded_operator(n, a, b, variable, material, load, body_force):
     docstring) at n+1 Chebyshev points of [a, b], rows scaled by r^2/M (log) or 1/M
     (linear), M = lam + 2 mu (mu for rotation); Dirichlet rows not yet set.
 
-    Returns (s, r, D, L, L0, W, rhs, flux) with L = L0 + W (W the Gamma part) and
-    ``flux`` the matrix giving the nodal sigma_rr (or sigma_rtheta) times r (log)
-    or itself (linear) from f."""
+    Returns (s, r, D, L0, W, rhs, T): the nodes, radii and differentiation matrix,
+    the elastic operator L0 and the diagonal W of the Gamma part (the operator is
+    L0 + diag(W)), and T, the matrix giving the nodal sigma_rr (or sigma_rtheta)
+    from f, times r in the log variable."""
     x, D = chebyshev(n)
     s = 0.5 * (a + b) + 0.5 * (b - a) * x
     D = D * (2.0 / (b - a))
@@ -479,6 +480,7 @@ def _graded_operator(n, a, b, variable, material, load, body_force):
 
 
 def _dirichlet(L, rhs, d0):
+    """Rows 0 (r_out: f = 0) and -1 (r_in: f = d0) of L, rhs become the data."""
     L[0, :] = 0.0
     L[0, 0] = 1.0
     L[-1, :] = 0.0
