@@ -54,9 +54,9 @@ def shipped_sweep():
 
 
 def load_shipped_run(path):
-    """A shipped large run as (data, scalars): ``data`` as from
-    :func:`screening.kappa.load_inflation` (positions [length], ``r_in``, ``r_out``,
-    ``d0``); ``scalars`` the run's pressure, φ, Z, N and seed."""
+    """A shipped large run as (data, scalars): ``data`` as :func:`screening.sweep.analyse`
+    takes it (positions [length], ``r_in``, ``r_out``, ``d0``); ``scalars`` the run's
+    pressure, φ, Z, N and seed."""
     with np.load(path) as z:
         x = z["x_before"].astype(float)
         data = {"x_before": x, "x_after": x + z["d"].astype(float)}
