@@ -332,3 +332,11 @@ def test_result_to_dict_is_json():
     assert d["kappa2"] == res.kappa2 and d["r_out"] == 172.0
     with pytest.raises(Exception):
         res.model = "elastic"  # frozen
+
+
+@pytest.mark.parametrize("kappa2", [0.04**2, -(0.02**2)])
+def test_sector_kappa2_is_signed_and_near_the_truth(kappa2):
+    res = run(*inflation(kappa2, seed=17))
+    k2 = np.array([row["kappa2"] for row in res.sectors["rows"]])
+    assert np.all(np.sign(k2) == np.sign(kappa2)), k2
+    assert np.median(k2) == pytest.approx(kappa2, rel=0.15)

@@ -108,7 +108,7 @@ def format_text(res: dict) -> str:
     het = sec["heterogeneity"]
     lines.append(f"angular scatter: sector profiles about the mean, chi2/bin "
                  f"{het['chi2_dof']:.3g} (1 for independent particles)")
-    lines.append(f"sectors (theta range [deg]: {sec['kappa_model']} kappa^2, "
+    lines.append(f"sectors (theta range [deg]: signed kappa^2, "
                  f"{sec['residual_model']} residual chi2/bin, relative to the median):")
     for row in sec["rows"]:
         lo, hi = row["theta_deg"]

@@ -314,7 +314,8 @@ def _goodness(fits, model, fitter, prof, Y, E, d0_fit, sectors):
 
 
 def _sector_table(edges, sums, fitter, fits, model, d0_fit, sectors):
-    """κ² of the best κ family and residual of ``model`` per angular sector."""
+    """Signed κ² (the better κ family in each sector) and residual of ``model`` per
+    angular sector."""
     fam = model if model in KAPPA_MODELS else min(KAPPA_MODELS, key=lambda m: fits[m].chi2)
     mu = fitter.curve(fits[model]) if model in MODELS else None
     rows = []
@@ -325,7 +326,10 @@ def _sector_table(edges, sums, fitter, fits, model, d0_fit, sectors):
         ok = p.count >= 2
         e = _err(p)
         res = float(np.mean(((p.d_r[ok] - mu[ok]) / e[ok]) ** 2)) if ok.any() else math.nan
-        k2 = fitter.fit(p.d_r, e, d0_fit, refine=False)[fam].kappa2 if ok.all() else math.nan
+        k2 = math.nan
+        if ok.all():  # signed κ² of whichever κ family fits this sector better
+            f = fitter.fit(p.d_r, e, d0_fit, refine=False)
+            k2 = min((f[m] for m in KAPPA_MODELS), key=lambda g: g.chi2).kappa2
         rows.append({"sector": s, "theta_deg": [-180 + 360 * s / sectors,
                                                 -180 + 360 * (s + 1) / sectors],
                      "kappa2": k2, "residual_chi2_per_bin": res, "count": int(p.count.sum())})
@@ -349,7 +353,9 @@ def _sector_table(edges, sums, fitter, fits, model, d0_fit, sectors):
     med = float(np.nanmedian([row["residual_chi2_per_bin"] for row in rows]))
     for row in rows:
         row["residual_relative"] = row["residual_chi2_per_bin"] / med if med > 0 else math.nan
-    return {"kappa_model": fam, "residual_model": model, "rows": rows, "heterogeneity": het,
+    return {"kappa_model": "signed: the better of screened/localised in each sector",
+            "global_kappa_model": fam, "residual_model": model, "rows": rows,
+            "heterogeneity": het,
             "angles": "theta = atan2(y - y_c, x - x_c) in degrees, sector s covers "
                       "[-180 + 360 s/S, -180 + 360 (s+1)/S)"}
 
