@@ -319,6 +319,8 @@ def section_cost(ns=(20000, 45000, 80000), steps=300):
 TARGETS_JSON = RESULTS / "particles_targets.json"
 # (key, what, n, pressure, target_s): issue 12's targets, wall time on this machine
 TARGETS = [
+    ("step45k-sweep", "one-step 25% inflation N=45000 P=0.1, FIRE to 1e-6, from the measured sweep's packing",
+     45000, 0.1, 900.0),
     ("pack45k", "pack N=45000 P=0.1 (first half of a sweep's low-pressure task)", 45000, 0.1, None),
     ("step45k", "one-step 25% inflation N=45000 P=0.1, FIRE to 1e-6", 45000, 0.1, 900.0),
     ("pack80k", "pack N=80000 P=0.4 to max|F|<1e-6, |P/P_t-1|<1%", 80000, 0.4, 900.0),
@@ -335,6 +337,73 @@ def _target_save(rec):
     write_json(TARGETS_JSON, recs)
 
 
+def sweep_packing(n, pressure, sample=0):
+    """The measured sweep's packing of (N, P, sample), rebuilt from the shipped files.
+
+    The sweep keeps the positions (``screening/data/large_N*_P*.npz``, float32) and the
+    packing summary (seed, radius scale); the disk types follow from the seed exactly
+    as :func:`screening.packing.initial_configuration` draws them.  float32 positions
+    are ~1e-5 off, a tenth of a Hertz overlap at P = 0.1, so the state is relaxed
+    again (FIRE to 1e-6) before use; returns ``(folder, relax_evaluations, wall_s)``.
+    """
+    from screening import contacts as C
+    from screening import runfolder
+
+    root = Path(__file__).resolve().parents[1]
+    task = root / "benchmarks" / "results" / f"sweep_N{n}" / "tasks" / f"P{pressure:g}_s{sample}"
+    summ = json.loads((task / "packing.json").read_text())
+    with np.load(root / "screening" / "data" / f"large_N{n}_P{pressure:g}.npz") as z:
+        x = z["x_before"].astype(float)
+        assert int(z["seed"]) == summ["seed"]
+    rng = np.random.default_rng(summ["seed"])
+    types = np.where(rng.permutation(n) < n // 2, li.SMALL, li.LARGE)
+    s = summ["radius_scale"]
+    radius = np.where(types == li.SMALL, R_SMALL, R_LARGE) * s
+    ids = np.arange(1, n + 1)
+    folder = WORK / f"sweep_packing_N{n}_P{pressure:g}_s{sample}"
+    params = summ["parameters"]
+    if not (folder / "packing.npz").exists():
+        m = li.METHODS["fire"]
+        rx = Relaxer(m, ids, types, radius, x, summ["r_out"], summ["r_c"], summ["kn"], summ["kn_wall"],
+                     workdir=WORK)
+        try:
+            rx.set_dynamics(pressure)
+            t = time.perf_counter()
+            r = relax(rx, params["force_tol"], 5_000_000, label="re-relax sweep packing",
+                      progress=lambda m: _log(m))
+            wall = time.perf_counter() - t
+            x, radius = rx.gather()
+            evals = rx.force_evaluations
+        finally:
+            rx.close()
+        if not r["converged"]:
+            raise RuntimeError("the rebuilt sweep packing did not relax")
+        c = C.summary(x, radius, summ["r_out"], summ["r_c"], summ["kn"], summ["kn_wall"])
+        folder.mkdir(parents=True, exist_ok=True)
+        write_json(folder / "relax.json", {"force_evaluations": evals, "wall_time_s": wall, **c})
+        from screening.provenance import write_npz
+
+        write_npz(folder / "packing.npz", ids=ids, types=types, x=x, radius=radius, r_out=summ["r_out"],
+                  r_c=summ["r_c"], kn=summ["kn"], kn_wall=summ["kn_wall"], pressure=c["pressure"])
+        write_json(folder / "run.json", {"kind": "pack", "parameters": runfolder.jsonable(params),
+                                         "status": "done", "versions": versions()})
+    info = json.loads((folder / "relax.json").read_text())
+    return folder, info["force_evaluations"], info["wall_time_s"]
+
+
+def _step_from_sweep(n, pressure):
+    from screening.inflation import InflateParams, inflate
+
+    folder, ev0, wall0 = sweep_packing(n, pressure)
+    r = inflate(folder, InflateParams(by=0.25, stages=1),
+                progress=lambda m: _log(m) if "step" not in m else None)
+    info = json.loads((folder / "relax.json").read_text())
+    return r["wall_time_s"], r["force_evaluations"], {
+        "pressure_before": r["pressure_before"], "pressure_after": r["pressure_after"], "fmax": r["fmax"],
+        "stages": 1, "engine": r["engine"], "re_relax_evaluations": ev0, "re_relax_wall_s": wall0,
+        "re_relax_pressure": info["pressure"]}
+
+
 def section_targets(keys=None):
     """Run each of :data:`TARGETS` not yet in ``particles_targets.json`` (resumable: a
     killed pack or inflation resumes from its folder under WORK)."""
@@ -349,7 +418,9 @@ def section_targets(keys=None):
         load0 = os.getloadavg()
         t = time.perf_counter()
         pk = WORK / f"target_pack_n{n}_p{pressure}"
-        if key.startswith("pack"):
+        if key == "step45k-sweep":
+            measured, evals, extra = _step_from_sweep(n, pressure)
+        elif key.startswith("pack"):
             r = pack(PackParams(n=n, pressure=pressure, seed=1), pk, progress=progress)
             measured, evals = r["wall_time_s"], r["force_evaluations"]
             extra = {"pressure": r["pressure"], "fmax": r["fmax"], "phi": r["phi"], "z": r["z"],

@@ -50,6 +50,13 @@ RAMP_PHI = (0.55, 0.7, 0.8)  # unjammed intermediate densities of the initial co
 # relative force tolerance (of P d̄) of a search stage whose last pressure is more than
 # SEARCH_NEAR from the target, and of one within it
 SEARCH_NEAR, SEARCH_TOL_FAR, SEARCH_TOL_NEAR = 0.25, 1e-3, 1e-3
+# the first jammed state is made at FIRST_FACTOR x the target, at least FIRST_MIN
+FIRST_FACTOR, FIRST_MIN = 20.0, 0.0
+
+
+def first_pressure(pressure: float) -> float:
+    """Pressure of the first jammed state of the search (then decompressed)."""
+    return max(FIRST_FACTOR * pressure, FIRST_MIN)
 
 
 def default_r_out(n: int) -> float:
@@ -260,7 +267,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
         evals0, wall0, iters0 = int(z["force_evaluations"]), float(z["wall_time_s"]), int(z["iterations"])
         tight = bool(z["tight"])
     else:
-        s_cur = math.sqrt(first_phi(20 * p.pressure, p.kn, p.r_out, p.r_c) * area / np.sum(math.pi * r0 ** 2))
+        s_cur = math.sqrt(first_phi(first_pressure(p.pressure), p.kn, p.r_out, p.r_c) * area / np.sum(math.pi * r0 ** 2))
     method = p.method_spec
     rx = Relaxer(method, ids, types, (s_cur if status == "resume" else s0) * r0, x0, p.r_out, p.r_c,
                  p.kn, p.kn_wall, p.omp_threads, workdir=out, progress=progress)
@@ -283,7 +290,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
             # unjammed ramp: a direct jump from φ = 0.4 overlaps disks by half a radius,
             # which damped MD does not survive
             phi0 = _phi_of_scale(1.0, r0, area)
-            for k, phi in enumerate(f for f in RAMP_PHI if f < first_phi(20 * p.pressure, p.kn, p.r_out, p.r_c)):
+            for k, phi in enumerate(f for f in RAMP_PHI if f < first_phi(first_pressure(p.pressure), p.kn, p.r_out, p.r_c)):
                 sk = math.sqrt(phi / phi0)
                 rx.set_radii(sk * R_SMALL, sk * R_LARGE)
                 rx.set_dynamics(1e-3 * p.kn)
@@ -299,7 +306,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
                 p_last = history[-1][1]
                 p_here = max(p.pressure, math.sqrt(p_last * p.pressure) if fire else p_last)
             else:
-                p_last = 20 * p.pressure
+                p_last = first_pressure(p.pressure)
                 p_here = max(p.pressure, 1e-3 * p.kn)
             if not tight:  # search stages: a relative accuracy of the forces at hand
                 far = not (1 - SEARCH_NEAR <= p_last / p.pressure <= 1 + SEARCH_NEAR)
