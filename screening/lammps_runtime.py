@@ -18,31 +18,35 @@ from pathlib import Path
 from .errors import ParameterError
 
 
-@functools.lru_cache(maxsize=None)
-def _load_libmpi() -> str | None:
+def mpich_file(name: str, parent: str | None = None) -> Path | None:
+    """A file of the installed ``mpich`` wheel by name (and parent folder name), or
+    ``None``."""
     try:
         files = metadata.files("mpich") or []
     except metadata.PackageNotFoundError:
         return None
     for f in files:
-        if Path(str(f)).name == "libmpi.so.12":
-            path = str(Path(f.locate()).resolve())
-            ctypes.CDLL(path, mode=ctypes.RTLD_GLOBAL)
-            return path
+        p = Path(str(f))
+        if p.name == name and (parent is None or p.parent.name == parent):
+            return Path(f.locate()).resolve()
     return None
+
+
+@functools.lru_cache(maxsize=None)
+def _load_libmpi() -> str | None:
+    lib = mpich_file("libmpi.so.12")
+    if lib is None:
+        return None
+    ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
+    return str(lib)
 
 
 def mpiexec() -> str:
     """Path of the ``mpiexec`` that matches the MPI library LAMMPS was loaded with."""
-    try:
-        files = metadata.files("mpich") or []
-    except metadata.PackageNotFoundError:
-        files = []
-    for f in files:
-        p = Path(str(f))
-        if p.name == "mpiexec" and p.parent.name == "bin":
-            return str(Path(f.locate()).resolve())
-    raise ParameterError("mpich", "the mpich wheel (pip install mpich) provides mpiexec; not found")
+    exe = mpich_file("mpiexec", "bin")
+    if exe is None:
+        raise ParameterError("mpich", "the mpich wheel (pip install mpich) provides mpiexec; not found")
+    return str(exe)
 
 
 def lammps_module():

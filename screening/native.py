@@ -27,8 +27,9 @@ import hashlib
 import os
 import shutil
 import subprocess
-from importlib import metadata
 from pathlib import Path
+
+from .lammps_runtime import mpich_file
 
 SOURCE = Path(__file__).with_name("native") / "screening_hertz.cpp"
 
@@ -48,18 +49,6 @@ def _lammps_dir() -> Path:
     if spec is None or spec.origin is None:
         raise FileNotFoundError("the lammps Python module is not installed")
     return Path(spec.origin).parent
-
-
-def _mpi_include() -> Path | None:
-    try:
-        files = metadata.files("mpich") or []
-    except metadata.PackageNotFoundError:
-        return None
-    for f in files:
-        p = Path(str(f))
-        if p.name == "mpi.h" and p.parent.name == "include":
-            return Path(f.locate()).resolve().parent
-    return None
 
 
 def _compiler() -> str | None:
@@ -94,7 +83,8 @@ def plugin_path() -> str | None:
     if not lib.exists():
         lib = lam / "liblammps.so"
     inc = lam / "include" / "lammps"
-    mpi_inc = _mpi_include()
+    mpi_h = mpich_file("mpi.h", "include")
+    mpi_inc = None if mpi_h is None else mpi_h.parent
     cxx = _compiler()
     if cxx is None:
         _why_not = "no C++ compiler found (set CXX or install g++)"
