@@ -12,6 +12,7 @@ written atomically, and re-renders ``particles.md`` and ``particles.png``)::
     python benchmarks/bench_particles.py relax:20000:fire,md   # same-state relaxation at N = 20000
     python benchmarks/bench_particles.py cost         # ms per force evaluation of every engine (+ LJ)
     python benchmarks/bench_particles.py targets      # issue 12's targets, measured (resumable)
+    python benchmarks/bench_particles.py targets:pack80k   # only these targets
     python benchmarks/bench_particles.py report       # re-render markdown + plot only
 
 Every record carries ``os.getloadavg()``: another engineer's FEM benchmarks share the
@@ -603,6 +604,9 @@ def main(argv=None):
             parts = name.split(":")
             ps = tuple(float(v) for v in parts[3].split(",")) if len(parts) > 3 else (30.0, 3.0, 0.4)
             section_relax_methods(int(parts[1]), tuple(parts[2].split(",")), ps)
+        elif name.startswith("targets:"):
+            # targets:key1,key2  (only these of TARGETS, in TARGETS order)
+            section_targets(tuple(name.split(":")[1].split(",")))
         elif name.startswith("scaling"):
             # scaling or scaling:N1,N2:P1,P2
             parts = name.split(":")

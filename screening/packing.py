@@ -47,16 +47,11 @@ from .provenance import versions, write_json, write_npz, write_text
 R_SMALL, R_LARGE = 0.45, 0.65
 PHI_START = 0.4   # random sequential addition is quick well below its limit φ ≈ 0.547
 RAMP_PHI = (0.55, 0.7, 0.8)  # unjammed intermediate densities of the initial compression
-# relative force tolerance (of P d̄) of a search stage whose last pressure is more than
-# SEARCH_NEAR from the target, and of one within it
-SEARCH_NEAR, SEARCH_TOL_FAR, SEARCH_TOL_NEAR = 0.25, 1e-3, 1e-3
-# the first jammed state is made at FIRST_FACTOR x the target, at least FIRST_MIN
-FIRST_FACTOR, FIRST_MIN = 20.0, 0.0
-
-
-def first_pressure(pressure: float) -> float:
-    """Pressure of the first jammed state of the search (then decompressed)."""
-    return max(FIRST_FACTOR * pressure, FIRST_MIN)
+# relative force tolerance (of P d̄) of a search stage: 10x looser far from the target
+# or 10x tighter near it both cost more evaluations (docs/particles.md)
+SEARCH_TOL = 1e-3
+# the first jammed state is made at this multiple of the target, then decompressed
+FIRST_FACTOR = 20.0
 
 
 def default_r_out(n: int) -> float:
@@ -256,6 +251,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
     meta = {"kind": "pack", "parameters": ident, "versions": versions()}
     ids, types, r0, x0, s0 = initial_configuration(p)
     area = _contacts.container_area(p.r_out, p.r_c)
+    phi_first = first_phi(FIRST_FACTOR * p.pressure, p.kn, p.r_out, p.r_c)
     history: list[tuple[float, float]] = []
     evals0, wall0, iters0 = 0, 0.0, 0
     tight = False
@@ -267,7 +263,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
         evals0, wall0, iters0 = int(z["force_evaluations"]), float(z["wall_time_s"]), int(z["iterations"])
         tight = bool(z["tight"])
     else:
-        s_cur = math.sqrt(first_phi(first_pressure(p.pressure), p.kn, p.r_out, p.r_c) * area / np.sum(math.pi * r0 ** 2))
+        s_cur = math.sqrt(phi_first * area / np.sum(math.pi * r0 ** 2))
     method = p.method_spec
     rx = Relaxer(method, ids, types, (s_cur if status == "resume" else s0) * r0, x0, p.r_out, p.r_c,
                  p.kn, p.kn_wall, p.omp_threads, workdir=out, progress=progress)
@@ -290,7 +286,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
             # unjammed ramp: a direct jump from φ = 0.4 overlaps disks by half a radius,
             # which damped MD does not survive
             phi0 = _phi_of_scale(1.0, r0, area)
-            for k, phi in enumerate(f for f in RAMP_PHI if f < first_phi(first_pressure(p.pressure), p.kn, p.r_out, p.r_c)):
+            for k, phi in enumerate(f for f in RAMP_PHI if f < phi_first):
                 sk = math.sqrt(phi / phi0)
                 rx.set_radii(sk * R_SMALL, sk * R_LARGE)
                 rx.set_dynamics(1e-3 * p.kn)
@@ -306,12 +302,10 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
                 p_last = history[-1][1]
                 p_here = max(p.pressure, math.sqrt(p_last * p.pressure) if fire else p_last)
             else:
-                p_last = first_pressure(p.pressure)
+                p_last = FIRST_FACTOR * p.pressure
                 p_here = max(p.pressure, 1e-3 * p.kn)
             if not tight:  # search stages: a relative accuracy of the forces at hand
-                far = not (1 - SEARCH_NEAR <= p_last / p.pressure <= 1 + SEARCH_NEAR)
-                rel = SEARCH_TOL_FAR if far else SEARCH_TOL_NEAR
-                tol = max(p.force_tol, rel * d_mean * max(p.pressure, p_last))
+                tol = max(p.force_tol, SEARCH_TOL * d_mean * max(p.pressure, p_last))
             rel_tol = tol / (d_mean * max(p.pressure, p_last))
             rx.set_dynamics(p_here)
             s = relax(rx, tol, max_evals=10_000_000, label=f"pack stage {stage} s={s_cur:.6f}", progress=progress)
