@@ -41,23 +41,28 @@ def test_plugin_builds_and_is_cached():
 
 
 @pytest.mark.skipif(not HAVE_CXX, reason="no C++ compiler: the plugin cannot be built here")
-@pytest.mark.parametrize("method", ["fire", "md"])
+@pytest.mark.parametrize("method", ["fire", "md", "group"])
 def test_native_forces_and_energy_equal_numpy(overlapping, method):
+    """At rest (no damping force) every method with a native part gives the numpy
+    forces; ``group`` keeps gran/hertz/history (its γ_n damping) with the native
+    boundary."""
     ids, types, radius, x, r_out, r_c = overlapping
     rx = Relaxer(li.METHODS[method], ids, types, radius, x, r_out, r_c, KN, KN_WALL)
     try:
-        assert rx.engine == {"pair": "screening/hertz", "boundary": "native"}
+        assert rx.engine == {"pair": li.METHODS[method].pair, "boundary": "native"}
         f, e = _lammps_forces(rx)
         c = C.contacts(x, radius, r_out, r_c, KN, KN_WALL)
         assert len(c.wall) > 0 and len(c.centre) > 0 and len(c.pairs) > 300
-        assert np.abs(f - c.force).max() < 1e-12 * np.abs(c.force).max()
-        assert e == pytest.approx(c.energy, rel=1e-12)
+        tol = 1e-12 if method != "group" else 1e-9
+        assert np.abs(f - c.force).max() < tol * np.abs(c.force).max()
+        if method != "group":  # granular pair styles carry no energy
+            assert e == pytest.approx(c.energy, rel=1e-12)
         # inflating the central disk in place (fix_modify r_c)
         rx.set_r_c(1.25 * r_c)
         f2, _ = _lammps_forces(rx)
         c2 = C.contacts(x, radius, r_out, 1.25 * r_c, KN, KN_WALL)
         assert len(c2.centre) > len(c.centre)
-        assert np.abs(f2 - c2.force).max() < 1e-12 * np.abs(c2.force).max()
+        assert np.abs(f2 - c2.force).max() < tol * np.abs(c2.force).max()
     finally:
         rx.close()
 
