@@ -3,11 +3,11 @@
 The central disk radius goes from ``r_c`` to ``r_c (1 + by)`` (the paper: ``by = 0.25``)
 in ``stages`` equal steps, each relaxed to the packing's force tolerance with the
 packing's method; the wall stays fixed.  The displacement of disk ``i`` is
-``d_i = x_i(after) − x_i(before)`` and the boundary condition of physics.md is
+``d_i = x_i(after) − x_i(before)`` and the boundary condition of docs/physics.md is
 ``d0 = by · r_c`` at ``r = r_c``.
 
 A frictionless packing in a circular frictionless wall has a rigid-rotation zero mode
-(field notes).  ``x_after`` is stored as relaxed, unmodified; the best-fit rigid
+(docs/physics.md).  ``x_after`` is stored as relaxed, unmodified; the best-fit rigid
 rotation angle is reported (``rigid_rotation``) so that analyses can remove it.
 
 An inflation at low pressure takes up to hours: every relaxed stage is saved to

@@ -35,7 +35,7 @@ Generators.
     meshio, file name = hash of the parameters) and reloaded through :func:`load`, so
     the cache exercises the same path as a user's file.
 
-Pitfalls handled (see field notes): unused circle-centre nodes are dropped; the
+Pitfalls handled (docs/physics.md, "Field notes"): unused circle-centre nodes are dropped; the
 quadratic/cubic mesh is rebuilt from corner nodes with sorted connectivity so boundary
 tags and P3 conformity survive; boundary facets are matched by their corner vertices
 after renumbering.

@@ -1,6 +1,6 @@
 """Mechanically stable disk packings at a target pressure, made with LAMMPS.
 
-The scene (physics.md): N frictionless disks, half of radius 0.45 and half 0.65 (times
+The scene (docs/physics.md): N frictionless disks, half of radius 0.45 and half 0.65 (times
 a common scale ``s``), mass 1, inside a fixed circular wall of radius ``r_out`` around a
 fixed central disk of radius ``r_c``; Hertz contacts (:mod:`screening.contacts`).
 
@@ -65,7 +65,7 @@ def default_r_c(r_out: float) -> float:
     5 ≈ 8 mean disk radii: large enough that the inflation is a smooth boundary
     displacement for the surrounding disks, small against ``r_out = 172`` so the
     response is measured over a decade and a half of radii (and ``r_in = 5`` is the
-    value physics.md's resonance example uses).
+    value the resonance example of docs/physics.md uses).
     """
     return min(5.0, r_out / 4.0)
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-PHI_J_GUESS = 0.84  # φ_J of the 50:50, 1:1.44 mixture (physics.md), bulk
+PHI_J_GUESS = 0.84  # φ_J of the 50:50, 1:1.44 mixture (docs/physics.md), bulk
 HERTZ_A_PER_KN = 0.2  # P ≈ 0.2 kn (φ − φ_J)^{3/2}, measured on N = 500 (kn = 2e5: A ≈ 4e4)
 
 
