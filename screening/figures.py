@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["displacement_map", "save", "fig1_maps", "fig2_profiles", "fig3_kappa",
+__all__ = ["displacement_map", "save", "sector_map", "fig1_maps", "fig2_profiles", "fig3_kappa",
            "fig4_dipole", "fig5_sketch", "sweep_figures"]
 
 
@@ -81,6 +81,46 @@ def displacement_map(field, r_in, r_out, path, n=400, title=None, vmax=None):
     ax.set_aspect("equal")
     if title:
         ax.set_title(title)
+    return save(fig, path)
+
+
+def sector_map(sectors: dict, path, title=None):
+    """Where a κ fit sits around the annulus: one wedge per angular sector.
+
+    ``sectors`` is the ``sectors`` block of a κ result
+    (:meth:`screening.kappa.KappaResult.to_dict`): rows with ``theta_deg`` (the
+    sector's angular range, degrees from +x about the centre), the signed ``kappa2``
+    of the better κ family in that sector (length⁻²) and ``residual_relative`` (the
+    chosen model's residual χ²/bin relative to the median sector).  Left: κ² per
+    sector (colour, symmetric about 0); right: the relative residual (a sector far
+    above 1 is where the model misfits).  Returns the path.
+    """
+    rows = sectors.get("rows") if isinstance(sectors, dict) else None
+    if not rows:
+        raise ValueError("sectors: need the 'sectors' block of a kappa result, with its 'rows'")
+    plt = _pyplot()
+    from matplotlib import colors
+
+    lo = np.radians([r["theta_deg"][0] for r in rows])
+    hi = np.radians([r["theta_deg"][1] for r in rows])
+    k2 = np.array([r["kappa2"] for r in rows], float)
+    res = np.array([r["residual_relative"] for r in rows], float)
+    fig, ax = plt.subplots(1, 2, subplot_kw={"projection": "polar"}, figsize=(11, 5), layout="constrained")
+    vmax = float(np.nanmax(np.abs(k2))) or 1.0
+    cmap = plt.get_cmap("RdBu_r")
+    norm = colors.Normalize(-vmax, vmax)
+    ax[0].bar(0.5 * (lo + hi), np.ones_like(lo), width=hi - lo, color=cmap(norm(k2)), edgecolor="k",
+              linewidth=0.5)
+    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax[0], location="left", shrink=0.8,
+                 label="sector κ²")
+    ax[1].bar(0.5 * (lo + hi), res, width=hi - lo, color="0.6", edgecolor="k", linewidth=0.5)
+    ax[1].plot(np.linspace(0, 2 * np.pi, 200), np.ones(200), "r--", lw=1, label="median sector")
+    ax[1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    ax[0].set_title("signed κ² per sector")
+    ax[1].set_title(f"{sectors.get('residual_model', 'model')} residual / median sector")
+    ax[0].set_yticks([])
+    if title:
+        fig.suptitle(title)
     return save(fig, path)
 
 

@@ -132,3 +132,19 @@ def test_cg_writes_vtu_and_map(npz, tmp_path, capsys):
     d_r = (d[inner, 0] * m.points[inner, 0] + d[inner, 1] * m.points[inner, 1]) / r[inner]
     assert np.median(d_r) < -0.05
     assert (tmp_path / "map.png").stat().st_size > 10000
+
+
+def test_sector_map_is_drawn_from_the_sector_table(npz, tmp_path, capsys):
+    from screening.figures import sector_map
+
+    png = tmp_path / "sectors.png"
+    code = main(["kappa", str(npz), "--bootstrap", "200", "--no-fe", "--sector-map", str(png), "--json"])
+    out, _ = capsys.readouterr()
+    assert code == 0
+    data = json.loads(out)
+    assert data["sector_map"] == str(png) and png.stat().st_size > 10_000
+    # the wedges cover the circle once
+    rows = data["sectors"]["rows"]
+    assert sum(r["theta_deg"][1] - r["theta_deg"][0] for r in rows) == pytest.approx(360.0)
+    with pytest.raises(ValueError, match="sectors"):
+        sector_map({"rows": []}, tmp_path / "x.png")

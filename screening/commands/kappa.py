@@ -40,6 +40,8 @@ def add_arguments(parser):
                         help="bootstrap replicates (>= 2/alpha = 200)")
     parser.add_argument("--seed", type=int, default=0, help="bootstrap seed")
     parser.add_argument("--no-fe", action="store_true", help="skip the FE cross-check")
+    parser.add_argument("--sector-map", metavar="PNG", default=None,
+                        help="also draw the per-sector kappa^2 and residual map to this file")
     parser.add_argument("--keep-rattlers", action="store_true",
                         help="analyse rattlers too (default: disks with fewer than 3 contacts "
                              "are excluded where the .npz has the radii and the container)")
@@ -67,6 +69,10 @@ def run(args) -> dict:
     bar.close()
     res["source"] = data.source
     res["reader_notes"] = data.notes
+    if args.sector_map:
+        from ..figures import sector_map
+
+        res["sector_map"] = str(sector_map(res["sectors"], args.sector_map, title=data.source))
     return res
 
 
