@@ -485,8 +485,10 @@ def render(db=None):
                   "|---|---|---|---|---|"]
         for r in tg:
             t = "" if r["target_s"] is None else f"{r['target_s']:.0f}"
-            lines.append(f"| {r['what']} | {r['measured_s']:.0f} | {t} | {r['force_evaluations']} | "
-                         f"{r['loadavg_before'][0]:.1f} / {r['loadavg_after'][0]:.1f} |")
+            m = f"{r['measured_s']:.0f}" if r.get("finished", True) else f"> {r['measured_s']:.0f} (unfinished)"
+            load = (f"{r['loadavg_before'][0]:.1f} / {r['loadavg_after'][0]:.1f}" if "loadavg_before" in r
+                    else r.get("note", ""))
+            lines.append(f"| {r['what']} | {m} | {t} | {r['force_evaluations']} | {load} |")
         lines.append("")
     meth = [r for r in recs if r["section"] == "methods"]
     if meth:
