@@ -11,7 +11,9 @@ Pipeline (each step in its own module):
 2. **Profiles**: per-sector sums of the radial displacement in fit bins and in fine
    dipole bins (:func:`screening.coarse.sector_sums`).
 3. **Fit** of the four models (:mod:`~screening.kappa.models`) and the **dipole**
-   ratio (:mod:`~screening.kappa.dipole`).
+   ratio (:mod:`~screening.kappa.dipole`); beside them, the elastic null models with
+   moduli varying in r (graded, two-zone: :mod:`~screening.kappa.graded`), each tested
+   against Eq. 1 on the same null-world replicates but not part of the verdict.
 4. **Bootstrap** over angular sectors on shared draws
    (:mod:`~screening.kappa.bootstrap`): errors (times √(S/(S−1))), the per-replicate
    combination of fit and dipole, and the null-world replicates of the significance rule
@@ -49,6 +51,7 @@ from ..provenance import _jsonable
 from ..theory import RadialSolution
 from .bootstrap import Replicates, combine, profiles_many, sector_draws, signed_err
 from .dipole import DipoleWindows
+from .graded import GradedFitter, _pressure_table, graded_block, nu_of
 from .models import KAPPA_MODELS, MODELS, Bins, ProfileFitter
 from .selection import (ALTERNATIVES, NO_FIT_P, RULE, decide, decide_dipole, goodness,
                         goodness_bootstrap, min_replicates, null_world)
@@ -95,6 +98,11 @@ class KappaOptions:
         coarse-grained 2D field (:func:`fe_cross_check`).
     cg_width_layers, fe_h_layers : float
         Kernel width and mesh size of that check [s].
+    graded : bool
+        Also fit the graded-elastic and two-zone models (:mod:`~screening.kappa.graded`).
+    lam_over_mu : float
+        λ/μ of those models (> −1); a radial graded profile depends on it through
+        ν = λ/(λ + 2μ), a homogeneous one (Eq. 1) does not.
     """
 
     method: str = "both"
@@ -118,8 +126,11 @@ class KappaOptions:
     fe_check: bool = True
     cg_width_layers: float = 2.7
     fe_h_layers: float = 3.6
+    graded: bool = True
+    lam_over_mu: float = 1.0
 
     def __post_init__(self):
+        nu_of(self.lam_over_mu)
         if self.method not in ("both", "fit", "dipole"):
             raise ParameterError("method", f"must be fit, dipole or both, got {self.method!r}")
         if self.d0_mode not in ("fixed", "free"):
@@ -195,6 +206,11 @@ class KappaResult:
         Particles given, masked, in the annulus, analysed; the removed rotation.
     fe_check : dict or None
         FE residuals of the screened and elastic solutions.
+    graded : dict
+        The graded-elastic (``graded_power``: α; ``graded_pressure``: moduli ∝ P(r)^(1/3),
+        only with a pressure profile) and ``two_zone`` (r_p, ratio) fits, each with
+        χ²/dof and its p against Eq. 1 (:func:`~screening.kappa.graded.graded_block`);
+        empty with ``graded=False``.
     options : dict
         The settings.
     rule : str
@@ -219,6 +235,7 @@ class KappaResult:
     scene: dict = field(default_factory=dict)
     selection: dict = field(default_factory=dict)
     fe_check: dict | None = None
+    graded: dict = field(default_factory=dict)
     options: dict = field(default_factory=dict)
     rule: str = RULE
 
@@ -370,7 +387,7 @@ def _check_counts(prof, fine_prof, bins, r_min, r_max, fine):
 
 
 def analyse_binned(edges, sums, fine, fine_sums, *, r_in, r_out, d0=None, options=None,
-                   fitter=None, progress=None) -> KappaResult:
+                   fitter=None, progress=None, pressure=None) -> KappaResult:
     """The estimators, bootstrap and verdict on per-sector sums (no particles needed).
 
     Parameters
@@ -387,6 +404,9 @@ def analyse_binned(edges, sums, fine, fine_sums, *, r_in, r_out, d0=None, option
     options : KappaOptions
     fitter : ProfileFitter, optional
         Reused for the same edges and radii (it caches the κ grid).
+    pressure : optional
+        Radial pressure profile for the ``graded_pressure`` model, as in
+        :func:`estimate_kappa`.
 
     Returns
     -------
@@ -394,10 +414,28 @@ def analyse_binned(edges, sums, fine, fine_sums, *, r_in, r_out, d0=None, option
         Without range and node scans (those need the particles).
     """
     return _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitter,
-                           progress)[0]
+                           progress, pressure)[0]
 
 
-def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitter, progress):
+def _pressure_arg(pressure):
+    """(r, P) arrays from a pair or a :func:`~screening.kappa.graded.pressure_profile` dict."""
+    if pressure is None:
+        return None
+    if isinstance(pressure, dict):
+        if not {"r", "pressure"} <= set(pressure):
+            raise ParameterError("pressure", f"a dict needs keys 'r' and 'pressure', got "
+                                             f"{sorted(pressure)}")
+        return np.asarray(pressure["r"], float), np.asarray(pressure["pressure"], float)
+    try:
+        r, p = pressure
+    except (TypeError, ValueError):
+        raise ParameterError("pressure", "must be a pair (r, P) of arrays or a dict with "
+                                         "'r' and 'pressure'") from None
+    return np.asarray(r, float), np.asarray(p, float)
+
+
+def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitter, progress,
+                    pressure=None):
     o = options or KappaOptions()
     r_in, r_out = require_annulus(r_in, r_out)
     d0_fit = _d0_fit(o, d0)
@@ -411,6 +449,13 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
                       {"fit": 2, "fine": 1})
     valid = draws[reps.valid]
     fits, dec, boot, (Y, E) = _fit_rule(prof, edges, sums, fitter, d0_fit, valid, S, o.alpha)
+    graded = {}
+    if o.graded:
+        pr = _pressure_arg(pressure)
+        gfit = GradedFitter(edges, r_in, r_out, o.lam_over_mu, pr)
+        graded = graded_block(gfit, prof.d_r, _err(prof), fitter.eq1, Y, E, d0_fit, S, o.alpha)
+        graded["pressure_profile"] = None if pr is None else {"r": pr[0], "pressure": pr[1]}
+        graded["range"] = [float(edges[0]), float(edges[-1])]
 
     # Dipole on the same draws; its null world is the Eq. 1 fit on the fine bins.
     windows = DipoleWindows.multiscale(fine)
@@ -493,7 +538,7 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
         kappa_err=_kappa_err(kappa2, comb["kappa2_err"]) if model == "screened" else None,
         p_value=p_value, best_model=best, goodness_p=gof, fit=fit_block,
         dipole=dip_block, combined=comb,
-        sectors=_sector_table(edges, sums, fitter, fits, best, d0_fit, S),
+        sectors=_sector_table(edges, sums, fitter, fits, best, d0_fit, S), graded=graded,
         profile={"r": prof.r, "d_r": prof.d_r, "d_r_err": prof.d_r_err,
                  "d_theta": prof.d_theta, "d_theta_err": prof.d_theta_err,
                  "count": prof.count, "edges": prof.edges},
@@ -524,7 +569,8 @@ def _scan_entry(prof, edges, sums, fitter, d0_fit, draws, o, **where):
 
 
 def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=None, mask=None,
-                   options: KappaOptions | None = None, progress=None) -> KappaResult:
+                   options: KappaOptions | None = None, progress=None,
+                   pressure=None) -> KappaResult:
     r"""κ by fit and by dipoles, with bootstrap errors, the verdict and its diagnostics.
 
     Parameters
@@ -547,12 +593,21 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     options : KappaOptions
     progress : callable, optional
         ``progress(i, total)`` during the bootstrap.
+    pressure : (r, P) pair of arrays or dict, optional
+        Radial profile of the local pressure of the perturbed packing, radii from the
+        centre [length] and P > 0 [force/length], e.g.
+        :func:`~screening.kappa.graded.pressure_profile` (``ParticleData.pressure`` of
+        an inflation run): enables the ``graded_pressure`` model (moduli ∝ P^(1/3)).
+        Without it only the power-law graded model and the two-zone model are fitted.
 
     Returns
     -------
     KappaResult
     """
     o = options or KappaOptions()
+    pressure = _pressure_arg(pressure)
+    if pressure is not None:
+        pressure = _pressure_table(*pressure)
     x = _points("positions", positions)
     d = _points("displacements", displacements, len(x))
     r_in, r_out = require_annulus(r_in, r_out)
@@ -602,7 +657,8 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     sums = coarse.sector_sums(r, theta, (d_r, d_t), edges, S)
     fsums = coarse.sector_sums(r, theta, (d_r, d_t), fine, S)
     res, (fits, dec, fitter, prof, draws) = _analyse_binned(edges, sums, fine, fsums, r_in,
-                                                            r_out, d0, o, None, progress)
+                                                            r_out, d0, o, None, progress,
+                                                            pressure)
 
     range_scan = []
     for extra in o.exclude_layers:

@@ -60,6 +60,11 @@ class ParticleData:
         Where the data came from.
     notes : dict
         How the scene and the mask were obtained.
+    pressure : dict or None
+        Radial profile of the local pressure after the perturbation, from the contact
+        forces (:func:`~screening.kappa.graded.pressure_profile`: ``r`` [length],
+        ``pressure`` [force/length]), where the file has the radii, the container and
+        the contact stiffnesses; for the ``graded_pressure`` model.
     """
 
     positions: np.ndarray
@@ -73,6 +78,7 @@ class ParticleData:
     mask: np.ndarray | None = None
     source: str = ""
     notes: dict = field(default_factory=dict)
+    pressure: dict | None = None
 
 
 def _open(path):
@@ -316,7 +322,17 @@ def read_inflation(path, *, exclude_rattlers=True) -> ParticleData:
         else:
             notes["rattlers"] = None  # no contact data: not excluded
         ids = np.asarray(z["ids"]) if "ids" in keys else None
-    return ParticleData(xb, d, ids, radius, (0.0, 0.0), r_in, r_out, d0, mask, str(p), notes)
+        pressure = None
+        if radius is not None and {"r_c_after", "r_out", "kn", "kn_wall"} <= keys:
+            from .graded import pressure_profile
+
+            # after the inflation: the moduli the displacement field responded with
+            pressure = pressure_profile(xb + d, radius, float(z["r_out"]), float(z["r_c_after"]),
+                                        float(z["kn"]), float(z["kn_wall"]))
+            notes["pressure"] = ("contact virial of the inflated packing per disk, binned "
+                                 "in r (two mean diameters)")
+    return ParticleData(xb, d, ids, radius, (0.0, 0.0), r_in, r_out, d0, mask, str(p), notes,
+                        pressure)
 
 
 def _is_npz(path):
@@ -354,7 +370,8 @@ def read(path, path2=None, *, exclude_rattlers=True, **scene) -> ParticleData:
 def particle_data(data) -> ParticleData:
     """``data`` as a :class:`ParticleData`: itself, or from a dict with ``x_before``,
     ``x_after`` (or ``d``), ``r_in``, ``r_out`` and optionally ``d0``, ``mask``,
-    ``centre`` (the centre defaults to the origin there)."""
+    ``centre`` (the centre defaults to the origin there) and ``pressure`` (a radial
+    pressure profile, see :class:`ParticleData`)."""
     if isinstance(data, ParticleData):
         return data
     xb = np.asarray(data["x_before"], float)
@@ -363,4 +380,5 @@ def particle_data(data) -> ParticleData:
     return ParticleData(xb, d, None, None, tuple(data.get("centre", (0.0, 0.0))),
                         float(data["r_in"]), float(data["r_out"]),
                         None if data.get("d0") is None else float(data["d0"]),
-                        data.get("mask"), str(data.get("source", "")), {})
+                        data.get("mask"), str(data.get("source", "")), {},
+                        data.get("pressure"))

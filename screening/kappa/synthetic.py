@@ -50,7 +50,7 @@ def default_binning(r_in, r_out, spacing=1.0, max_bins=30, fine_layers=0.9):
 
 
 def binned_sums(kappa2, n, r_in, r_out, fine, group, *, sectors=16, amplitude=1.25,
-                noise=1.0, seed=0):
+                noise=1.0, seed=0, profile=None):
     """Per-sector sums of synthetic data in fine bins and in fit bins of ``group`` fine bins.
 
     Parameters
@@ -72,6 +72,10 @@ def binned_sums(kappa2, n, r_in, r_out, fine, group, *, sectors=16, amplitude=1.
     noise : float
         Multiple of the measured noise (:func:`noise_std`, :data:`NOISE_THETA`).
     seed : int
+    profile : callable, optional
+        Exact field ``profile(r)`` [length] (vectorised) used instead of the Eq. 2 field
+        of ``kappa2`` (which must then be 0): e.g. a graded or two-zone profile of
+        :mod:`~screening.kappa.graded` times ``amplitude``.
 
     Returns
     -------
@@ -85,7 +89,12 @@ def binned_sums(kappa2, n, r_in, r_out, fine, group, *, sectors=16, amplitude=1.
         raise ParameterError("group", f"must divide the {nb} fine bins, got {group}")
     rng = np.random.default_rng(seed)
     bins = Bins(fine)
-    mu = bins.of(lambda r: RadialSolution(r_in, r_out, amplitude, kappa2).displacement(r))
+    if profile is None:
+        mu = bins.of(lambda r: RadialSolution(r_in, r_out, amplitude, kappa2).displacement(r))
+    elif kappa2 != 0:
+        raise ParameterError("kappa2", f"must be 0 with a profile, got {kappa2!r}")
+    else:
+        mu = bins.of(profile)
     rbar = bins.of(lambda r: r)
     sig = noise * noise_std(rbar, r_in)
     sig_t = noise * NOISE_THETA
