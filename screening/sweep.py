@@ -53,7 +53,10 @@ COLUMNS = ["pressure_target", "sample", "seed", "n", "pressure", "pressure_wall"
            "kappa_fit", "kappa2_fit", "kappa2_fit_err", "kappa_dipole", "kappa2_dipole",
            "kappa2_dipole_err", "fit_score", "chi2_dof_elastic", "chi2_dof_elastic_compliant",
            "chi2_dof_screened", "chi2_dof_localised", "fe_residual_screened",
-           "fe_residual_elastic", "d0", "r_in", "r_out", "wall_time_s"]
+           "fe_residual_elastic", "alpha_graded", "alpha_graded_err",
+           "chi2_dof_graded_power", "p_graded_power", "chi2_dof_graded_pressure",
+           "p_graded_pressure", "r_p_two_zone", "r_p_two_zone_err", "ratio_two_zone",
+           "chi2_dof_two_zone", "p_two_zone", "d0", "r_in", "r_out", "wall_time_s"]
 
 
 @dataclass(frozen=True)
@@ -141,9 +144,17 @@ def task_dir(root, pressure, sample) -> Path:
 
 
 def table_row(n, pressure, sample, seed, pack_summary, k):
-    """One row of the results table (see :data:`COLUMNS`)."""
+    """One row of the results table (see :data:`COLUMNS`).
+
+    Beside the verdict's four models, the elastic null models with moduli varying in r
+    (:mod:`screening.kappa.graded`): the power-law exponent α of ``graded_power`` with its
+    error, the core radius r_p [length] and modulus ratio of ``two_zone``, and for each
+    (``graded_pressure`` too, where the run has its contact forces) χ²/dof and the p of
+    its test against Eq. 1; None where not fitted."""
     fe = k.get("fe_check") or {}
     chi = k["fit"]["chi2_dof"]
+    g = k.get("graded") or {}
+    gp, gq, tz = (g.get(m) or {} for m in ("graded_power", "graded_pressure", "two_zone"))
     return {
         "pressure_target": pressure, "sample": sample, "seed": seed, "n": n,
         "pressure": pack_summary["pressure"], "pressure_wall": pack_summary["pressure_wall"],
@@ -157,6 +168,12 @@ def table_row(n, pressure, sample, seed, pack_summary, k):
         "kappa2_dipole_err": k["dipole"]["kappa2_err"], "fit_score": k["fit"]["score"],
         **{f"chi2_dof_{m}": chi[m] for m in chi},
         "fe_residual_screened": fe.get("screened"), "fe_residual_elastic": fe.get("elastic"),
+        "alpha_graded": gp.get("alpha"), "alpha_graded_err": gp.get("alpha_err"),
+        "chi2_dof_graded_power": gp.get("chi2_dof"), "p_graded_power": gp.get("p_value"),
+        "chi2_dof_graded_pressure": gq.get("chi2_dof"), "p_graded_pressure": gq.get("p_value"),
+        "r_p_two_zone": tz.get("r_p"), "r_p_two_zone_err": tz.get("r_p_err"),
+        "ratio_two_zone": tz.get("ratio"), "chi2_dof_two_zone": tz.get("chi2_dof"),
+        "p_two_zone": tz.get("p_value"),
         "d0": k["d0"], "r_in": k["r_in"], "r_out": k["r_out"],
     }
 
@@ -187,7 +204,8 @@ def analyse(data, folder, bootstrap=200, fe_check=True, seed=0, extra=None):
     k = estimate_kappa(p.positions, p.displacements, r_in=p.r_in, r_out=p.r_out, centre=p.centre,
                        d0=p.d0, mask=p.mask, options=KappaOptions(bootstrap=bootstrap,
                                                                   fe_check=fe_check,
-                                                                  seed=seed)).to_dict()
+                                                                  seed=seed),
+                       pressure=p.pressure).to_dict()
     d, _ = remove_rigid_rotation(p.positions, p.positions + p.displacements)
     write_json(folder / "kappa.json", {**k, "versions": versions(), **(extra or {})})
     write_npz(folder / "map.npz", magnitude=_map(p.positions, d, p.r_in, p.r_out),

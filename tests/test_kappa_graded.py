@@ -257,3 +257,37 @@ def test_bad_input_names_the_parameter():
         pressure_profile(x, np.ones(5), 60.0, 1.0, 1.0, 1.0)
     with pytest.raises(ParameterError, match="kappa2"):
         binned_sums(1e-4, 100, 5.0, 50.0, np.linspace(7, 49, 13), 3, profile=lambda r: r)
+
+
+def test_sweep_rows_and_table_carry_the_graded_columns(syn, tmp_path):
+    """The sweep's row of a task has the graded and two-zone numbers of its kappa.json,
+    and the CSV table their columns; an old kappa.json without them gives empty cells."""
+    from screening.kappa import analyse_binned
+    from screening.sweep import COLUMNS, collect, table_row
+
+    e, s, fs = binned_sums(0.0, syn.n, syn.r_in, syn.r_out, syn.fine, syn.group, seed=4,
+                           profile=lambda r: 1.25 * two_zone_shape(20.0, 0.3, syn.r_in,
+                                                                  syn.r_out, r))
+    k = analyse_binned(e, s, syn.fine, fs, r_in=syn.r_in, r_out=syn.r_out,
+                       options=KappaOptions(fe_check=False)).to_dict()
+    pack = {"pressure": 1.0, "pressure_wall": 1.0, "phi": 0.85, "z": 4.2}
+    row = table_row(syn.n, 1.0, 0, 1, pack, k)
+    assert row["r_p_two_zone"] == k["graded"]["two_zone"]["r_p"]
+    assert abs(row["r_p_two_zone"] - 20.0) < 3 * row["r_p_two_zone_err"]
+    assert row["alpha_graded"] == k["graded"]["graded_power"]["alpha"]
+    assert row["chi2_dof_two_zone"] < row["chi2_dof_elastic"] and row["p_two_zone"] < 0.01
+    assert row["chi2_dof_graded_pressure"] is None  # no contact forces here
+    old = {**k, "graded": {}}
+    assert table_row(syn.n, 2.0, 0, 1, pack, old)["r_p_two_zone"] is None
+    for p, kk in ((1.0, k), (2.0, old)):
+        d = tmp_path / "tasks" / f"P{p:g}_s0"
+        d.mkdir(parents=True)
+        (d / "result.json").write_text(to_json(table_row(syn.n, p, 0, 1, pack, kk)))
+    collect(tmp_path)
+    lines = (tmp_path / "results.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    assert {"alpha_graded", "chi2_dof_graded_power", "r_p_two_zone", "chi2_dof_two_zone",
+            "p_two_zone"} <= set(head) == set(COLUMNS)
+    cells = dict(zip(head, lines[2].split(",")))  # P = 1 after P = 2 (descending)
+    assert float(cells["r_p_two_zone"]) == pytest.approx(row["r_p_two_zone"])
+    assert dict(zip(head, lines[1].split(",")))["r_p_two_zone"] == ""
