@@ -324,6 +324,8 @@ TARGETS = [
      45000, 0.1, 900.0),
     ("pack45k", "pack N=45000 P=0.1 (first half of a sweep's low-pressure task)", 45000, 0.1, None),
     ("step45k", "one-step 25% inflation N=45000 P=0.1, FIRE to 1e-6", 45000, 0.1, 900.0),
+    ("damped45k-sweep", "one-step 25% inflation N=45000 P=0.1, the group's damped dynamics (step-damped) "
+     "to 1e-6 at rest, from the measured sweep's packing", 45000, 0.1, 1800.0),
     ("pack80k", "pack N=80000 P=0.4 to max|F|<1e-6, |P/P_t-1|<1%", 80000, 0.4, 900.0),
     ("task45k", "sweep low-pressure task N=45000 P=0.1: pack + 5-stage inflation", 45000, 0.1, 900.0),
 ]
@@ -405,6 +407,27 @@ def _step_from_sweep(n, pressure):
         "re_relax_pressure": info["pressure"]}
 
 
+# the damped target hands over to FIRE after the avalanche (bench_damped_dt.py shows
+# that this ends where the all-damped run ends)
+DAMPED_HANDOVER = 1e-2
+
+
+def _damped_from_sweep(n, pressure):
+    from screening.inflation import InflateParams, inflate
+
+    src, _, _ = sweep_packing(n, pressure)
+    folder = WORK / f"damped_N{n}_P{pressure}"
+    if not (folder / "packing.npz").exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        for name in ("run.json", "packing.npz"):
+            shutil.copy(src / name, folder / name)
+    r = inflate(folder, InflateParams(by=0.25, protocol="step-damped", handover=DAMPED_HANDOVER), progress=_log)
+    return r["wall_time_s"], r["force_evaluations"], {
+        "pressure_before": r["pressure_before"], "pressure_after": r["pressure_after"], "fmax": r["fmax"],
+        "stages": 1, "engine": r["engine"], "protocol": "step-damped", "damped_steps": r["damped_steps"],
+        "handover": DAMPED_HANDOVER, "handover_at": r["handover_at"], "ke_after_damped": r.get("ke_after_damped")}
+
+
 def section_targets(keys=None):
     """Run each of :data:`TARGETS` not yet in ``particles_targets.json`` (resumable: a
     killed pack or inflation resumes from its folder under WORK)."""
@@ -421,6 +444,8 @@ def section_targets(keys=None):
         pk = WORK / f"target_pack_n{n}_p{pressure}"
         if key == "step45k-sweep":
             measured, evals, extra = _step_from_sweep(n, pressure)
+        elif key == "damped45k-sweep":
+            measured, evals, extra = _damped_from_sweep(n, pressure)
         elif key.startswith("pack"):
             r = pack(PackParams(n=n, pressure=pressure, seed=1), pk, progress=progress)
             measured, evals = r["wall_time_s"], r["force_evaluations"]
@@ -441,7 +466,8 @@ def section_targets(keys=None):
                 evals += rp["force_evaluations"]
                 extra["pack_wall_time_s"] = rp["wall_time_s"]
         rec = {"key": key, "what": what, "n": n, "pressure": pressure, "measured_s": measured,
-               "target_s": target, "force_evaluations": int(evals), "method": "fire",
+               "target_s": target, "force_evaluations": int(evals),
+               "method": "damped" if key.startswith("damped") else "fire",
                "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg()),
                "elapsed_s": time.perf_counter() - t, "machine": machine(), "versions": versions(), **extra}
         _log(f"target {key}: {measured:.0f} s (target {target}), {evals} evaluations")

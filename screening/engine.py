@@ -154,7 +154,7 @@ class Relaxer:
     """
 
     def __init__(self, method, ids, types, radius, x, r_out, r_c, kn, kn_wall, omp_threads=1, workdir=None,
-                 progress=None):
+                 progress=None, v=None, order=None, step=0):
         self.method, plugin = resolve_method(method)
         self.engine = {"pair": self.method.pair, "boundary": self.method.boundary}
         self.n = len(ids)
@@ -162,7 +162,12 @@ class Relaxer:
         self.types = np.asarray(types)
         self._tmp = tempfile.TemporaryDirectory(dir=workdir, prefix=".lammps.")
         data = Path(self._tmp.name) / "start.data"
-        data.write_text(li.render_data(ids, types, radius, x, box_half=r_out + 2.0))
+        # atoms are read in ``order`` (ids): LAMMPS's local order, and with it the
+        # summation order of the forces, is then that of the run that saved it, which
+        # makes a resumed dynamics bit-identical to an uninterrupted one (serial runs)
+        k = np.arange(self.n) if order is None else np.argsort(ids)[np.asarray(order) - 1]
+        data.write_text(li.render_data(np.asarray(ids)[k], np.asarray(types)[k], np.asarray(radius)[k],
+                                       np.asarray(x)[k], box_half=r_out + 2.0))
         self.lmp = new_lammps(omp_threads=omp_threads)
         # the pair cutoff follows the largest radius at init: reserve 5 % growth
         self._cmd(li.render_setup(str(data), self.method, kn, r_max=1.05 * float(np.max(radius)),
@@ -173,6 +178,10 @@ class Relaxer:
         else:
             self.boundary = Boundary(self.lmp, r_out, r_c, kn, kn_wall, progress=progress)
             self.lmp.set_fix_external_callback("boundary", self.boundary)
+        if v is not None:
+            self.scatter("v", v)
+        if step:
+            self._cmd([f"reset_timestep {int(step)}"])
         self.iterations = 0
 
     def _cmd(self, cmds):
@@ -229,17 +238,36 @@ class Relaxer:
 
     def scatter_x(self, x_sorted):
         """Set all positions (ordered by id; every MPI rank passes the same array)."""
-        x3 = np.ctypeslib.as_array(self.lmp.gather_atoms("x", 1, 3)).reshape(self.n, 3)
-        x3[:, :2] = x_sorted
-        self.lmp.scatter_atoms("x", 1, 3, np.ctypeslib.as_ctypes(x3.reshape(-1)))
+        self.scatter("x", x_sorted)
 
-    def relax_block(self, force_tol: float, max_steps: int, first: bool) -> None:
-        """One block of FIRE iterations or MD steps (stops early at ``force_tol``)."""
+    def scatter(self, name: str, a_sorted):
+        """Set the in-plane components of per-atom vector ``name`` ("x" or "v"),
+        ordered by id; every MPI rank passes the same array."""
+        a3 = np.ctypeslib.as_array(self.lmp.gather_atoms(name, 1, 3)).reshape(self.n, 3)
+        a3[:, :2] = a_sorted
+        self.lmp.scatter_atoms(name, 1, 3, np.ctypeslib.as_ctypes(a3.reshape(-1)))
+
+    def gather_v(self):
+        """Velocities of all disks, ordered by atom id."""
+        return np.ctypeslib.as_array(self.lmp.gather_atoms("v", 1, 3)).reshape(self.n, 3)[:, :2].copy()
+
+    def local_order(self):
+        """Atom ids in LAMMPS's local storage order (serial runs: all atoms), the
+        ``order`` that makes a new :class:`Relaxer` continue this one bit for bit."""
+        return np.asarray(self.lmp.numpy.extract_atom("id")[: self.n]).astype(np.int64).copy()
+
+    @property
+    def step(self) -> int:
+        return int(self.lmp.extract_global("ntimestep"))
+
+    def relax_block(self, force_tol: float, max_steps: int, first: bool, criterion: str = "fcmax") -> None:
+        """One block of FIRE iterations or MD steps (stops early at ``force_tol``; MD:
+        on ``criterion`` of :func:`screening.lammps_input.render_md`)."""
         step0 = self.lmp.extract_global("ntimestep")
         if self.method.integrator == "fire":
             self._cmd(li.render_fire(force_tol, max_steps))
         else:
-            self._cmd(li.render_md(force_tol, max_steps, zero_velocity=first))
+            self._cmd(li.render_md(force_tol, max_steps, zero_velocity=first, criterion=criterion))
         self.iterations += self.lmp.extract_global("ntimestep") - step0
 
     def zero_velocity(self):
@@ -348,3 +376,66 @@ def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progre
                 s2["converged"] = True
                 return s2
             rx.zero_velocity()
+
+
+def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = 20_000, handover: float = 0.0,
+                 checkpoint=None, label: str = "", progress=_progress):
+    """Damped dynamics (a ``md`` method, e.g. ``damped``) until the disks are at rest in
+    balance, or until the avalanche is over (``handover``).
+
+    Runs blocks of ``block`` steps, each halted early once LAMMPS's stored contact
+    force is below the target.  After each block the state is judged in numpy on the
+    gathered positions: the contact forces are the Hertz forces of the positions
+    (at rest the contact damping vanishes), the kinetic energy from the velocities.
+
+    Parameters
+    ----------
+    rx : Relaxer
+        Holding an ``md`` method; its velocities carry over between blocks.
+    force_tol : float
+        Done when max |net contact force| < ``force_tol`` and the kinetic energy per
+        disk is below ``force_tol²`` (a disk of mass 1 that still moves that fast is not
+        at rest; force units, energy units).
+    max_steps : int
+        Stop (``converged`` False) after this many steps in this call.
+    block : int
+        Steps per block: the checkpoint interval.
+    handover : float
+        Stop early (``handover`` True) once max |contact force| < ``handover`` and the
+        kinetic energy per disk < ``handover²``: the avalanche is over and a minimiser
+        may finish; 0: never.
+    checkpoint : callable or None
+        ``checkpoint(rx)`` after every block that did not finish (save x, v, order,
+        step).
+
+    Returns
+    -------
+    dict
+        :func:`screening.contacts.summary` of the last state plus ``converged``,
+        ``handover``, ``ke`` (kinetic energy per disk) and ``steps`` (of this call).
+    """
+    if rx.method.integrator != "md":
+        raise ParameterError("method", f"relax_damped needs a damped-dynamics method, got {rx.method.name!r}")
+    rx.boundary.label = label
+    step0 = rx.step
+    while True:
+        # halt in LAMMPS at rest below the threshold that ends this call
+        rx.relax_block(max(force_tol, handover), block, first=False, criterion="rest")
+        x, r = rx.gather()
+        v = rx.gather_v()
+        s = _contacts.summary(x, r, rx.r_out, rx.r_c, rx.kn, rx.kn_wall)
+        rx.check_forces(s["fmax"], force_tol)
+        ke = 0.5 * float(np.mean(np.sum(v * v, axis=1)))  # mass 1
+        s.update(ke=ke, steps=rx.step - step0, handover=False, converged=False)
+        if progress:
+            progress(f"[{label}] step {rx.step} max|F| {s['fmax']:.3g} KE/disk {ke:.3g} P {s['pressure']:.5g}")
+        if s["fmax"] < force_tol and ke < force_tol ** 2:
+            s["converged"] = True
+            return s
+        if handover > 0 and s["fmax"] < handover and ke < handover ** 2:
+            s["handover"] = True
+            return s
+        if rx.step - step0 >= max_steps:
+            return s
+        if checkpoint is not None:
+            checkpoint(rx)

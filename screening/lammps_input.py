@@ -33,8 +33,15 @@ Relaxation methods (:data:`METHODS`); every one uses the same contact law:
     pair without contact damping; time step and drag tuned (benchmark) and scaled with
     the contact time at the current pressure.
 ``group``
-    The research group's protocol: ``gran/hertz/history`` with ``γ_n = 500``,
+    The research group's packing dynamics: ``gran/hertz/history`` with ``γ_n = 500``,
     ``fix viscous 0.4``, time step ``1e-5``.
+``damped``
+    The research group's inflation dynamics on the native pair: the same normal
+    contact damping ``γ_n = 500`` (``pair_style screening/hertz KN 500``), ``fix viscous
+    0.9``, a fixed time step :data:`DAMPED_DT` chosen by a measured dt study instead of
+    their ``1e-5`` (which only costs time).  The wall and central disk carry no contact
+    damping (the drag ``fix viscous`` acts on every disk; damping changes the path, not
+    the mechanics of the final state).
 """
 
 from __future__ import annotations
@@ -95,6 +102,9 @@ class Method:
     fire_modify: str = ""
 
 
+# the time step of the research group's damped inflation dynamics, in LAMMPS time units
+DAMPED_DT = 2e-3
+
 # Time steps measured at the stability edge (N = 500, P ≈ 1.6, benchmarks): FIRE is
 # unstable above ~0.9 t_c, MD above ~1.2 t_c; the factors keep a margin for force
 # chains stiffer than the mean contact.
@@ -105,6 +115,10 @@ METHODS = {
     "md": Method("md", "md", "screening/hertz", "native", dt=0.8, viscous=0.034),
     "group": Method("group", "md", "gran/hertz/history", "native", dt=1e-5, viscous=0.4, gamma_n=500.0,
                     adaptive=False),
+    # the group's inflation dynamics (viscous 0.9, γ_n 500) on the native pair; its time
+    # step is the largest that the dt study (benchmarks/bench_damped_dt.py) accepts
+    "damped": Method("damped", "md", "screening/hertz", "native", dt=DAMPED_DT, viscous=0.9, gamma_n=500.0,
+                     adaptive=False),
 }
 
 
@@ -191,7 +205,8 @@ def render_pair(method: Method, kn: float, r_max: float, plugin: str | None = No
         if plugin is None:
             raise ValueError("pair screening/hertz needs the native plugin (screening.native.plugin_path)")
         # the cutoff is 2 max(radius), re-taken by the plugin at every run
-        return [f"plugin load {plugin}", f"pair_style screening/hertz {kn:.17g}", "pair_coeff * *"]
+        damping = f" {method.gamma_n:.17g}" if method.gamma_n > 0 else ""
+        return [f"plugin load {plugin}", f"pair_style screening/hertz {kn:.17g}{damping}", "pair_coeff * *"]
     if method.pair == "gran/hertz/history":
         # gran/hertz/history: F = (kn δ − m_eff γn v_n) √(δ R_eff); kt = 0, μ = 0: frictionless
         return [f"pair_style gran/hertz/history {kn:.17g} 0.0 {method.gamma_n:.17g} 0.0 0.0 0",
@@ -266,6 +281,11 @@ def render_setup(data_path: str, method: Method, kn: float, r_max: float, r_out:
         "variable fcmax equal c_fcmax",
         "thermo 0",
     ]
+    if method.integrator == "md":
+        # at rest and in balance: max |contact force| and √(kinetic energy per disk)
+        # (mass 1) both below the tolerance
+        cmds += ["compute kin all ke", "variable vrms equal sqrt(c_kin/atoms)",
+                 "variable rest equal c_fcmax*(c_fcmax>=v_vrms)+v_vrms*(c_fcmax<v_vrms)"]
     if method.integrator == "fire":
         cmds += ["min_style fire",
                  # norm max: the largest per-atom force magnitude, i.e. max_i |F_i|
@@ -287,12 +307,13 @@ def render_fire(force_tol: float, max_iter: int) -> list[str]:
 
 
 def render_md(force_tol: float, steps: int, check_every: int = 50,
-              zero_velocity: bool = False) -> list[str]:
-    """Damped dynamics for up to ``steps`` steps, halting once the largest *contact*
-    force (``fix store/force``, drag excluded) is below ``force_tol``."""
+              zero_velocity: bool = False, criterion: str = "fcmax") -> list[str]:
+    """Damped dynamics for up to ``steps`` steps, halting once ``criterion`` is below
+    ``force_tol``: ``fcmax``, the largest *contact* force (``fix store/force``, drag
+    excluded), or ``rest``, the larger of it and √(kinetic energy per disk)."""
     return [
         *(["velocity all set 0.0 0.0 0.0"] if zero_velocity else []),
-        f"fix halt all halt {int(check_every)} v_fcmax < {force_tol:.17g} error continue message no",
+        f"fix halt all halt {int(check_every)} v_{criterion} < {force_tol:.17g} error continue message no",
         f"run {int(steps)} pre yes post no",
         "unfix halt",
     ]

@@ -52,6 +52,9 @@ RAMP_PHI = (0.55, 0.7, 0.8)  # unjammed intermediate densities of the initial co
 SEARCH_TOL = 1e-3
 # the first jammed state is made at this multiple of the target, then decompressed
 FIRST_FACTOR = 20.0
+PREPARE = ("search", "compress")
+# prepare="compress": the first jammed state at this fraction of the target
+COMPRESS_FIRST = 0.5
 
 
 def default_r_out(n: int) -> float:
@@ -102,6 +105,12 @@ class PackParams:
         (``fire``, ``fire-lepton``, ``md``), in LAMMPS time units for ``group``.
     omp_threads : int
         OpenMP threads for the pair force (``gran/hertz/history/omp``).
+    prepare : {"search", "compress"}
+        How the target is approached.  ``search``: the first jammed state is made at
+        20× the target and decompressed to it (fastest).  ``compress``: the research
+        group's way — the packing is only ever compressed: after a state above the
+        target the search goes back to the last state below it (or to the unjammed
+        start) and compresses by less, so the final state is reached from below.
     """
 
     n: int
@@ -116,6 +125,7 @@ class PackParams:
     pressure_tol: float = 0.01
     dt: float | None = None
     omp_threads: int = 1
+    prepare: str = "search"
 
     def resolved(self) -> "PackParams":
         """Validated copy with every default filled in (raises :class:`ParameterError`)."""
@@ -131,6 +141,8 @@ class PackParams:
             raise ParameterError("pressure_tol", f"must be in (0, 0.5), got {self.pressure_tol!r}")
         if self.method not in li.METHODS:
             raise ParameterError("method", f"must be one of {sorted(li.METHODS)}, got {self.method!r}")
+        if self.prepare not in PREPARE:
+            raise ParameterError("prepare", f"must be one of {list(PREPARE)}, got {self.prepare!r}")
         if not (1 <= int(self.omp_threads) <= 64):
             raise ParameterError("omp_threads", f"must be in 1..64, got {self.omp_threads!r}")
         r_out = default_r_out(self.n) if self.r_out is None else require_positive("r_out", self.r_out)
@@ -162,6 +174,8 @@ class PackParams:
         """The parameters that define the packing (not how fast it is computed)."""
         d = dataclasses.asdict(self)
         d.pop("omp_threads")
+        if d["prepare"] == "search":  # the folders made before the option hold the same runs
+            d.pop("prepare")
         return d
 
     @property
@@ -251,7 +265,9 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
     meta = {"kind": "pack", "parameters": ident, "versions": versions()}
     ids, types, r0, x0, s0 = initial_configuration(p)
     area = _contacts.container_area(p.r_out, p.r_c)
-    phi_first = first_phi(FIRST_FACTOR * p.pressure, p.kn, p.r_out, p.r_c)
+    compress = p.prepare == "compress"
+    phi_first = first_phi((COMPRESS_FIRST if compress else FIRST_FACTOR) * p.pressure, p.kn, p.r_out, p.r_c)
+    below = None  # compress: (x, s) of the last state below the target
     history: list[tuple[float, float]] = []
     evals0, wall0, iters0 = 0, 0.0, 0
     tight = False
@@ -262,6 +278,9 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
         history = [tuple(h) for h in z["history"].tolist()]
         evals0, wall0, iters0 = int(z["force_evaluations"]), float(z["wall_time_s"]), int(z["iterations"])
         tight = bool(z["tight"])
+        if compress:
+            below = (z["x_below"], float(z["s_below"]))
+            ramp = (z["x_ramp"], float(z["s_ramp"]))
     else:
         s_cur = math.sqrt(phi_first * area / np.sum(math.pi * r0 ** 2))
     method = p.method_spec
@@ -292,6 +311,9 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
                 rx.set_dynamics(1e-3 * p.kn)
                 relax(rx, max(loose_tol, 1e-2 * p.pressure * d_mean), max_evals=10_000_000,
                       label=f"pack ramp phi={phi}", progress=progress)
+            if compress:  # unjammed: the first state below the target
+                x_r, r_r = rx.gather()
+                ramp = below = (x_r, float(r_r[0] / r0[0]))
         rx.set_radii(s_cur * R_SMALL, s_cur * R_LARGE)
         s = None
         for stage in range(len(history), max_stages):
@@ -302,7 +324,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
                 p_last = history[-1][1]
                 p_here = max(p.pressure, math.sqrt(p_last * p.pressure) if fire else p_last)
             else:
-                p_last = FIRST_FACTOR * p.pressure
+                p_last = (COMPRESS_FIRST if compress else FIRST_FACTOR) * p.pressure
                 p_here = max(p.pressure, 1e-3 * p.kn)
             if not tight:  # search stages: a relative accuracy of the forces at hand
                 tol = max(p.force_tol, SEARCH_TOL * d_mean * max(p.pressure, p_last))
@@ -314,17 +336,26 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
             history.append((s_cur, s["pressure"], rel_tol))
             err = s["pressure"] / p.pressure - 1
             done = tight and abs(err) <= p.pressure_tol and s["fmax"] < p.force_tol
+            x, _ = rx.gather()
+            if compress and err < 0:
+                below = (x, history[-1][0])
             if not done:
                 if abs(err) <= 0.5 * p.pressure_tol and not tight:
                     tight = True  # close: tighten at the same scale
                 else:
                     s_cur = next_scale(history, p, r0, area)
+                    if compress and err >= 0:
+                        # never decompress: compress again, by less, from a state below
+                        x_from, s_from = below if s_cur > below[1] else ramp
+                        rx.scatter_x(x_from)
+                        rx.zero_velocity()
+                        x = x_from
                     rx.set_radii(s_cur * R_SMALL, s_cur * R_LARGE)
-            x, _ = rx.gather()
+            extra = {"x_below": below[0], "s_below": below[1], "x_ramp": ramp[0], "s_ramp": ramp[1]} if compress else {}
             root and runfolder.save_state(
                 out / STATE_FILE, ident, x=x, s=s_cur, history=np.asarray(history, float).reshape(-1, 3),
                 force_evaluations=evals0 + rx.force_evaluations, wall_time_s=wall0 + time.perf_counter() - t0,
-                iterations=iters0 + rx.iterations, tight=tight)
+                iterations=iters0 + rx.iterations, tight=tight, **extra)
             if done:
                 break
         else:

@@ -79,6 +79,10 @@ class SweepSpec:
         Max |net contact force| per disk, packing and inflation.
     by : float
         Relative inflation of the central disk.
+    protocol : str
+        Inflation protocol, one of :data:`screening.inflation.PROTOCOLS`.
+    kn_wall : float or None
+        Hertz stiffness of the wall, packing and inflation (``None``: ``kn``).
     bootstrap : int
         Bootstrap replicates of the κ estimate.
     fe_check : bool
@@ -94,6 +98,8 @@ class SweepSpec:
     by: float = 0.25
     bootstrap: int = 200
     fe_check: bool = True
+    protocol: str = "staged-fire"
+    kn_wall: float | None = None
 
     def __post_init__(self):
         if isinstance(self.n, bool) or int(self.n) != self.n or self.n < 10:
@@ -108,6 +114,12 @@ class SweepSpec:
         require_positive("--force-tol", self.force_tol)
         if not 0 < self.by <= 1:
             raise ParameterError("--by", f"must be in (0, 1], got {self.by!r}")
+        from .inflation import PROTOCOLS
+
+        if self.protocol not in PROTOCOLS:
+            raise ParameterError("--protocol", f"must be one of {list(PROTOCOLS)}, got {self.protocol!r}")
+        if self.kn_wall is not None:
+            require_positive("--kn-wall", self.kn_wall)
         from .kappa import KappaOptions
 
         try:  # the estimator's own check, before any packing is made
@@ -127,6 +139,10 @@ class SweepSpec:
 
     def tasks(self):
         return [(p, s) for p in self.pressures for s in range(self.samples)]
+
+
+# settings added after the first sweeps: a folder that lacks one ran its default
+SYSTEM_DEFAULTS = {"protocol": "staged-fire", "kn_wall": None}
 
 
 def pressure_range(lo, hi, count):
@@ -245,13 +261,17 @@ def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_thread
               omp_threads=omp_threads)
     if spec_sys.get("method"):
         kw["method"] = spec_sys["method"]
+    if spec_sys.get("kn_wall") is not None:
+        kw["kn_wall"] = spec_sys["kn_wall"]
     log = log or _file_log(folder / "progress.log")
     ps = pack(PackParams(**kw), folder, progress=log)
-    inflate(folder, InflateParams(by=spec_sys["by"]), progress=log)
+    inflate(folder, InflateParams(by=spec_sys["by"], protocol=spec_sys.get("protocol", "staged-fire")),
+            progress=log)
     k = analyse(read_inflation(folder), folder, spec_sys["bootstrap"], spec_sys["fe_check"],
                 seed, {"pressure_target": pressure, "sample": sample, "seed": seed})
     row = table_row(spec_sys["n"], pressure, sample, seed, ps, k)
     row["wall_time_s"] = time.perf_counter() - t0
+    row["protocol"] = spec_sys.get("protocol", "staged-fire")
     # Wall times are only comparable on the same machine; a sweep resumed across
     # sessions may finish its tasks on different ones.
     row["machine"] = machine()
@@ -265,6 +285,8 @@ def _check_folder(root: Path, spec: SweepSpec):
     system = spec.system()
     if meta.exists():
         old = json.loads(meta.read_text())
+        if "system" in old:
+            old["system"] = {**SYSTEM_DEFAULTS, **old["system"]}
         if old.get("system") != system:
             saved = old.get("system", {})
             diff = {k: (saved.get(k), system.get(k)) for k in runfolder.differing(saved, system)}

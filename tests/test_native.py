@@ -1,6 +1,7 @@
 """The native LAMMPS plugin (pair screening/hertz, fix screening/annulus) against the
 independent numpy Hertz calculator, and the fallback when it cannot be built."""
 
+import dataclasses
 import shutil
 import warnings
 
@@ -65,6 +66,30 @@ def test_native_forces_and_energy_equal_numpy(overlapping, method):
         assert np.abs(f2 - c2.force).max() < tol * np.abs(c2.force).max()
     finally:
         rx.close()
+
+
+@pytest.mark.skipif(not HAVE_CXX, reason="no C++ compiler: the plugin cannot be built here")
+def test_native_damping_equals_gran_hertz_history(overlapping):
+    """With velocities, the native pair's γ_n damping gives the forces of
+    gran/hertz/history with the same γ_n (the group's contact law), to round-off."""
+    ids, types, radius, x, r_out, r_c = overlapping
+    v = np.random.default_rng(3).normal(scale=0.3, size=(len(ids), 2))
+    forces = []
+    for pair in ("screening/hertz", "gran/hertz/history"):
+        m = dataclasses.replace(li.METHODS["damped"], pair=pair)
+        rx = Relaxer(m, ids, types, radius, x, r_out, r_c, KN, KN_WALL)
+        try:
+            rx._cmd(["fix drag all viscous 0.0"])  # compare the contact forces alone
+            v3 = np.zeros((len(ids), 3))
+            v3[:, :2] = v
+            rx.lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.reshape(-1)))
+            forces.append(_lammps_forces(rx)[0])
+        finally:
+            rx.close()
+    c = C.contacts(x, radius, r_out, r_c, KN, KN_WALL)
+    damping = forces[0] - c.force
+    assert np.abs(damping).max() > 1e-3 * np.abs(c.force).max()  # the damping is really there
+    assert np.abs(forces[0] - forces[1]).max() < 1e-9 * np.abs(c.force).max()
 
 
 @pytest.mark.skipif(not HAVE_CXX, reason="no C++ compiler: the plugin cannot be built here")

@@ -30,6 +30,9 @@ def add_arguments(parser):
     parser.add_argument("--method", default=None, help="relaxation method (see 'pack')")
     parser.add_argument("--force-tol", type=finite_float, default=1e-6)
     parser.add_argument("--by", type=finite_float, default=0.25, help="relative inflation")
+    parser.add_argument("--protocol", default="staged-fire", choices=("staged-fire", "step-fire", "step-damped"),
+                        help="inflation protocol (see 'inflate'; default staged-fire)")
+    parser.add_argument("--kn-wall", type=finite_float, default=None, help="wall Hertz stiffness (default kn)")
     parser.add_argument("--bootstrap", type=int, default=200, help="kappa bootstrap replicates")
     parser.add_argument("--no-fe", action="store_true", help="skip the FE cross-check")
     parser.add_argument("--reanalyse", action="store_true",
@@ -45,7 +48,8 @@ def spec_from_args(args):
     pressures = (tuple(args.pressures) if args.pressures is not None
                  else pressure_range(*args.pressure_range, args.count))
     return SweepSpec(n=args.n, pressures=pressures, samples=args.samples, seed=args.seed,
-                     method=args.method, force_tol=args.force_tol, by=args.by,
+                     method=args.method, force_tol=args.force_tol, by=args.by, protocol=args.protocol,
+                     kn_wall=args.kn_wall,
                      bootstrap=args.bootstrap, fe_check=not args.no_fe)
 
 

@@ -7,10 +7,14 @@
    `fix external` callback (method "fire-gran"), and screening/contacts.py checks
    every force in numpy.
 
-   pair_style screening/hertz KN
+   pair_style screening/hertz KN [GAMMA_N]
    pair_coeff * *
        F = KN sqrt(R_eff) delta^(3/2),  E = (2/5) KN sqrt(R_eff) delta^(5/2),
        delta = R_i + R_j - r > 0,  R_eff = R_i R_j / (R_i + R_j),
+       plus, when GAMMA_N > 0 (default 0), the normal contact damping of
+       gran/hertz/history:  - m_eff GAMMA_N v_n sqrt(delta R_eff),
+       v_n = (v_i - v_j) . n,  m_eff = m_i m_j / (m_i + m_j) (needs comm_modify vel yes);
+       the damping adds no energy (it only dissipates),
        per-atom radii (atom_style sphere).  The cutoff is 2 max(R), taken at the
        start of every run or minimisation, so `set ... diameter` between runs is safe
        (radii must not change during a run).
@@ -67,7 +71,7 @@ namespace {
 
 class PairScreeningHertz : public Pair {
  public:
-  explicit PairScreeningHertz(LAMMPS *lmp) : Pair(lmp), kn(0.0), cut(0.0)
+  explicit PairScreeningHertz(LAMMPS *lmp) : Pair(lmp), kn(0.0), gamma_n(0.0), cut(0.0)
   {
     single_enable = 0;
     restartinfo = 0;
@@ -94,6 +98,9 @@ class PairScreeningHertz : public Pair {
     const int *ilist = list->ilist;
     const int *numneigh = list->numneigh;
     int **firstneigh = list->firstneigh;
+    double **v = atom->v;
+    const double *rmass = atom->rmass;
+    const bool damped = gamma_n > 0.0;
     double evdwl = 0.0;
 
     for (int ii = 0; ii < inum; ii++) {
@@ -111,8 +118,16 @@ class PairScreeningHertz : public Pair {
         if (rsq == 0.0) error->one(FLERR, "screening/hertz: two disks at the same position");
         const double r = std::sqrt(rsq);
         const double delta = radsum - r;
-        const double fmag = kn * std::sqrt(radi * radius[j] / radsum * delta) * delta;
-        const double fpair = fmag / r;
+        const double poly = std::sqrt(radi * radius[j] / radsum * delta);
+        const double fmag = kn * poly * delta;
+        double fpair = fmag / r;
+        if (damped) {
+          // gran/hertz/history's normal damping, same expression and sign
+          const double vnnr = (v[i][0] - v[j][0]) * delx + (v[i][1] - v[j][1]) * dely +
+              (v[i][2] - v[j][2]) * delz;
+          const double meff = rmass[i] * rmass[j] / (rmass[i] + rmass[j]);
+          fpair -= meff * gamma_n * vnnr / rsq * poly;
+        }
         fxi += delx * fpair;
         fyi += dely * fpair;
         fzi += delz * fpair;
@@ -135,9 +150,11 @@ class PairScreeningHertz : public Pair {
 
   void settings(int narg, char **arg) override
   {
-    if (narg != 1) error->all(FLERR, "Illegal pair_style screening/hertz command: KN");
+    if (narg != 1 && narg != 2) error->all(FLERR, "Illegal pair_style screening/hertz command: KN [GAMMA_N]");
     kn = utils::numeric(FLERR, arg[0], false, lmp);
     if (kn <= 0.0) error->all(FLERR, "pair_style screening/hertz: KN must be > 0");
+    gamma_n = narg == 2 ? utils::numeric(FLERR, arg[1], false, lmp) : 0.0;
+    if (gamma_n < 0.0) error->all(FLERR, "pair_style screening/hertz: GAMMA_N must be >= 0");
   }
 
   void coeff(int narg, char **arg) override
@@ -153,7 +170,10 @@ class PairScreeningHertz : public Pair {
 
   void init_style() override
   {
-    if (!atom->radius_flag) error->all(FLERR, "pair screening/hertz requires atom_style sphere");
+    if (!atom->radius_flag || !atom->rmass_flag)
+      error->all(FLERR, "pair screening/hertz requires atom_style sphere");
+    if (gamma_n > 0.0 && !comm->ghost_velocity)
+      error->all(FLERR, "pair screening/hertz with GAMMA_N > 0 requires comm_modify vel yes");
     neighbor->add_request(this);
     double rmax = 0.0, all = 0.0;
     for (int i = 0; i < atom->nlocal; i++) rmax = radius_max(rmax, atom->radius[i]);
@@ -165,7 +185,7 @@ class PairScreeningHertz : public Pair {
   double init_one(int, int) override { return cut; }
 
  private:
-  double kn, cut;
+  double kn, gamma_n, cut;
 
   static double radius_max(double a, double b) { return a > b ? a : b; }
 

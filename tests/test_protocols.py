@@ -1,0 +1,209 @@
+"""Inflation protocols (staged-fire, step-fire, step-damped), the wall stiffness of the
+inflation, the damped run's checkpoints, the dt criterion, and the compress-from-below
+preparation — each checked independently in numpy."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from screening import contacts as C
+from screening import inflation as I
+from screening import lammps_input as li
+from screening.errors import ParameterError
+from screening.inflation import InflateParams, inflate, load_inflation
+from screening.packing import PackParams, load_packing, pack
+
+KN = 2e5
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def packing(tmp_path_factory):
+    """N = 300 at P = 2: one-step inflations of it relax in a few seconds."""
+    out = tmp_path_factory.mktemp("proto") / "p2"
+    pack(PackParams(n=300, pressure=2.0, seed=4), out, progress=None)
+    return out
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    dst.mkdir(parents=True)
+    for name in ("run.json", "packing.npz", "packing.json"):
+        shutil.copy(src / name, dst / name)
+    return dst
+
+
+def _check_balanced(folder, kn_wall=KN):
+    z = load_inflation(folder)
+    c = C.contacts(z["x_after"], z["radius"], float(z["r_out"]), float(z["r_c_after"]), KN, kn_wall)
+    assert np.hypot(*c.force.T).max() < 1e-6
+    return z
+
+
+def test_params_are_validated_before_any_work():
+    with pytest.raises(ParameterError, match="protocol"):
+        InflateParams(protocol="one-step").validated()
+    with pytest.raises(ParameterError, match="stages"):
+        InflateParams(protocol="step-damped", stages=3).validated()
+    with pytest.raises(ParameterError, match="dt"):
+        InflateParams(protocol="step-fire", dt=1e-3).validated()
+    with pytest.raises(ParameterError, match="handover"):
+        InflateParams(protocol="step-damped", handover=2.0).validated()
+    with pytest.raises(ParameterError, match="kn_wall"):
+        InflateParams(kn_wall=-1.0).validated()
+    # one FIRE stage is step-fire whatever it is called: one identity per state
+    assert InflateParams(stages=1).validated().protocol == "step-fire"
+    v = InflateParams(protocol="step-damped").validated()
+    assert (v.stages, v.dt, v.handover) == (1, li.DAMPED_DT, I.DEFAULT_HANDOVER)
+
+
+def test_cli_lists_the_same_protocols():
+    from screening.commands import inflate as cmd
+
+    assert cmd.PROTOCOLS == I.PROTOCOLS
+
+
+@pytest.mark.parametrize("protocol", ["staged-fire", "step-fire", "step-damped"])
+def test_each_protocol_balances_and_records_itself(packing, tmp_path, protocol):
+    folder = _copy(packing, tmp_path / protocol)
+    ip = InflateParams(protocol=protocol, stages=2 if protocol == "staged-fire" else None)
+    res = inflate(folder, ip, progress=None)
+    z = _check_balanced(folder)
+    rho = np.hypot(*z["x_before"].T)
+    touching = rho - z["radius"] < float(z["r_c"]) + 1e-9
+    u = z["x_before"][touching] / rho[touching, None]
+    dr = np.sum((z["x_after"][touching] - z["x_before"][touching]) * u, axis=1)
+    assert 0.7 * res["d0"] < np.median(dr) < 1.01 * res["d0"]
+    saved = json.loads((folder / "inflation.json").read_text())
+    assert saved["protocol"] == protocol and saved["inflation_parameters"]["protocol"] == protocol
+    if protocol == "step-damped":
+        ident = saved["inflation_parameters"]
+        assert (ident["dt"], ident["viscous"], ident["gamma_n"]) == (li.DAMPED_DT, 0.9, 500.0)
+        assert res["ke_after_damped"] < 1e-12 and res["damped_steps"] > 100
+        assert res["engine"]["pair"] in ("screening/hertz", "gran/hertz/history")
+    # the same parameters reuse it; others are refused
+    assert inflate(folder, ip, progress=None)["reused"] is True
+    other = "step-fire" if protocol != "step-fire" else "step-damped"
+    with pytest.raises(ParameterError, match="different parameters"):
+        inflate(folder, InflateParams(protocol=other), progress=None)
+
+
+def test_step_damped_is_reproducible_bit_for_bit(packing, tmp_path):
+    xs = []
+    for k in range(2):
+        folder = _copy(packing, tmp_path / f"r{k}")
+        inflate(folder, InflateParams(protocol="step-damped"), progress=None)
+        xs.append(load_inflation(folder)["x_after"])
+    assert np.array_equal(xs[0], xs[1])
+
+
+def test_killed_damped_run_resumes_to_the_same_state(packing, tmp_path, monkeypatch):
+    """Checkpoints hold positions, velocities and LAMMPS's atom order: a run stopped
+    after two blocks and resumed ends bit for bit where an uninterrupted run ends."""
+    monkeypatch.setattr(I, "DAMPED_BLOCK", 500)
+    ip = InflateParams(protocol="step-damped")
+    a, b = _copy(packing, tmp_path / "a"), _copy(packing, tmp_path / "b")
+    whole = inflate(a, ip, progress=None)
+    part = inflate(b, ip, progress=None, max_steps=1000)
+    assert part["finished"] is False and (b / "inflation_state.npz").exists()
+    with pytest.raises(ParameterError, match="different"):
+        inflate(b, InflateParams(protocol="step-damped", dt=1e-3), progress=None)
+    msgs = []
+    res = inflate(b, ip, progress=msgs.append)
+    assert any("resuming the damped dynamics" in m for m in msgs)
+    assert whole["damped_steps"] > 1000  # the interruption was mid-run
+    assert res["damped_steps"] == whole["damped_steps"]
+    assert np.array_equal(load_inflation(a)["x_after"], load_inflation(b)["x_after"])
+
+
+def test_handover_to_fire_ends_where_the_damped_run_ends(packing, tmp_path):
+    """After the avalanche (max|F| < 1e-2 P d̄), FIRE finishes in the same basin: the
+    end states differ by far less than the displacement."""
+    runs = {}
+    for h in (0.0, 1e-2):
+        folder = _copy(packing, tmp_path / f"h{h}")
+        runs[h] = inflate(folder, InflateParams(protocol="step-damped", handover=h), progress=None)
+        runs[h]["x"] = _check_balanced(folder)["x_after"]
+    assert runs[1e-2]["handover_at"] is not None and runs[0.0]["handover_at"] is None
+    assert runs[1e-2]["damped_steps"] < runs[0.0]["damped_steps"]
+    z = load_inflation(tmp_path / "h0.0")
+    rms_d = np.sqrt(np.mean(np.sum((z["x_after"] - z["x_before"]) ** 2, axis=1)))
+    diff = np.sqrt(np.mean(np.sum((runs[1e-2]["x"] - runs[0.0]["x"]) ** 2, axis=1)))
+    assert diff < 1e-3 * rms_d
+
+
+def test_stiffer_wall_rerelaxes_the_reference_state(packing, tmp_path):
+    folder = _copy(packing, tmp_path / "kw")
+    res = inflate(folder, InflateParams(protocol="step-fire", kn_wall=5 * KN), progress=None)
+    z = _check_balanced(folder, kn_wall=5 * KN)
+    c0 = C.contacts(z["x_before"], z["radius"], float(z["r_out"]), float(z["r_c"]), KN, 5 * KN)
+    assert np.hypot(*c0.force.T).max() < 1e-6  # x_before is balanced in the new wall
+    assert not np.array_equal(z["x_before"], load_packing(folder)["x"])
+    assert res["kn_wall"] == 5 * KN and float(z["kn_wall"]) == 5 * KN
+
+
+def test_inflation_written_before_protocols_is_still_reused(packing, tmp_path):
+    folder = _copy(packing, tmp_path / "legacy")
+    inflate(folder, InflateParams(stages=2), progress=None)
+    p = folder / "inflation.json"
+    saved = json.loads(p.read_text())
+    saved["inflation_parameters"] = {k: saved["inflation_parameters"][k] for k in ("by", "stages", "force_tol")}
+    p.write_text(json.dumps(saved))
+    assert inflate(folder, InflateParams(stages=2), progress=None)["reused"] is True
+    with pytest.raises(ParameterError, match="different parameters"):
+        inflate(folder, InflateParams(stages=3), progress=None)
+
+
+def _bench_damped_dt():
+    spec = importlib.util.spec_from_file_location("bench_damped_dt", ROOT / "benchmarks" / "bench_damped_dt.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_dt_criterion_can_fail():
+    b = _bench_damped_dt()
+    rng = np.random.default_rng(0)
+    samples = rng.normal(1.0, 0.2, (3, 8))  # profiles of 3 samples
+    p = np.array([10.0, 12.0, 9.0])
+    assert b.accepts(samples, samples + 0.01, p, p * 1.01)["accepted"]
+    assert not b.accepts(samples, samples + 0.5, p, p)["accepted"]  # the profile moved
+    assert not b.accepts(samples, samples, p * 1.5, p)["accepted"]  # the pressure moved
+    x0 = np.array([[1.0, 0.0], [0.0, 2.0], [-3.0, 0.0]])
+    assert b.profile(x0, 1.1 * x0, 0.5, 3.5, 0.1, bins=3) == pytest.approx([1.0, 2.0, 3.0])
+
+
+def test_default_damped_time_step_passes_the_dt_study_at_n500(tmp_path, monkeypatch):
+    """The study's criterion (benchmarks/bench_damped_dt.py) at N = 500 on 3 samples:
+    dt -> dt/2 moves the profile d_r(r)/d0 and the pressure after the inflation less
+    than changing the sample does."""
+    b = _bench_damped_dt()
+    monkeypatch.setattr(b, "WORK", tmp_path)
+    dt = li.DAMPED_DT
+    prof, half, p_dt, p_half = [], [], [], []
+    for seed in (1, 2, 3):
+        src = tmp_path / f"pack{seed}"
+        pack(PackParams(n=500, pressure=0.4, seed=seed), src, progress=None)
+        r = b.run_one(src, f"dt{seed}", InflateParams(protocol="step-damped", dt=dt))
+        h = b.run_one(src, f"half{seed}", InflateParams(protocol="step-damped", dt=dt / 2))
+        prof.append(r["profile"]), half.append(h["profile"])
+        p_dt.append(r["pressure_after"]), p_half.append(h["pressure_after"])
+    v = b.accepts(prof, half, p_dt, p_half)
+    assert v["accepted"], v
+
+
+def test_compress_preparation_reaches_the_target_from_below(tmp_path):
+    p = PackParams(n=200, pressure=1.0, seed=2, prepare="compress")
+    res = pack(p, tmp_path / "c", progress=None)
+    assert abs(res["pressure"] - 1.0) <= 0.01 and res["fmax"] < 1e-6
+    run = json.loads((tmp_path / "c" / "run.json").read_text())
+    assert run["parameters"]["prepare"] == "compress"
+    # the default adds nothing to the identity: folders made before the option resume
+    assert "prepare" not in PackParams(n=200, pressure=1.0).resolved().identity()
+    with pytest.raises(ParameterError, match="prepare"):
+        PackParams(n=200, pressure=1.0, prepare="shrink").resolved()
