@@ -291,3 +291,41 @@ def test_sweep_rows_and_table_carry_the_graded_columns(syn, tmp_path):
     cells = dict(zip(head, lines[2].split(",")))  # P = 1 after P = 2 (descending)
     assert float(cells["r_p_two_zone"]) == pytest.approx(row["r_p_two_zone"])
     assert dict(zip(head, lines[1].split(",")))["r_p_two_zone"] == ""
+
+
+def test_cli_kappa_prints_the_graded_models_of_an_inflation_file(tmp_path, capsys):
+    """An inflation .npz with radii, container and stiffnesses: P(r) from its contacts
+    feeds graded_pressure; the text output names all three models, --no-graded none."""
+    from screening.cli import main
+    from screening.commands.kappa import format_text
+
+    from .synthetic import inflation
+
+    x, xa = inflation(0.0, n=3000, r_in=5.55, r_out=35.0, seed=3)
+    radius = np.where(np.arange(len(x)) % 2, 0.45, 0.65)
+    np.savez(tmp_path / "inflation.npz", x_before=x, x_after=xa, radius=radius, r_c=5.0,
+             r_c_after=6.25, d0=1.25, r_out=35.55, kn=2e5, kn_wall=2e5)
+    argv = ["kappa", str(tmp_path), "--no-fe", "--method", "fit", "--keep-rattlers"]
+    assert main(argv + ["--lam-over-mu", "3", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    g = res["graded"]
+    assert {"graded_power", "graded_pressure", "two_zone"} <= set(g) and g["lam_over_mu"] == 3
+    assert len(g["pressure_profile"]["r"]) > 10 and min(g["pressure_profile"]["pressure"]) > 0
+    out = format_text(res)
+    assert "lambda/mu = 3)" in out and "graded P(r)^(1/3): chi2/dof" in out
+    assert "two-zone core: r_p = " in out and "alpha = " in out
+    assert "two-zone" not in format_text({**res, "graded": {}})
+    assert main(argv + ["--lam-over-mu", "-2"]) == 2
+    assert "lam_over_mu" in capsys.readouterr().err
+
+
+def test_the_graded_models_do_not_change_the_verdict(syn):
+    from screening.kappa import analyse_binned
+
+    e, s, fs = binned_sums((2.0 / syn.r_out) ** 2, syn.n, syn.r_in, syn.r_out, syn.fine,
+                           syn.group, seed=2)
+    a, b = (analyse_binned(e, s, syn.fine, fs, r_in=syn.r_in, r_out=syn.r_out,
+                           options=KappaOptions(fe_check=False, graded=g)) for g in (True, False))
+    assert (a.model, a.p_value, a.kappa2, a.kappa2_err) == (b.model, b.p_value, b.kappa2,
+                                                            b.kappa2_err)
+    assert a.fit["chi2"] == b.fit["chi2"] and a.graded and not b.graded

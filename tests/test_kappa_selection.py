@@ -76,7 +76,10 @@ class Binned:
         e, s, fs = binned_sums(kappa2, self.n, self.r_in, self.r_out, self.fine, self.group,
                                seed=seed)
         return analyse_binned(e, s, self.fine, fs, r_in=self.r_in, r_out=self.r_out,
-                              options=KappaOptions(fe_check=False, seed=seed, **opts),
+                              # the verdict's calibration: the graded null models do not
+                              # enter it (theirs: test_kappa_graded.py)
+                              options=KappaOptions(fe_check=False, seed=seed,
+                                                   **{"graded": False, **opts}),
                               fitter=self.fitter)
 
 

@@ -42,6 +42,11 @@ def add_arguments(parser):
     parser.add_argument("--no-fe", action="store_true", help="skip the FE cross-check")
     parser.add_argument("--sector-map", metavar="PNG", default=None,
                         help="also draw the per-sector kappa^2 and residual map to this file")
+    parser.add_argument("--lam-over-mu", type=finite_float, default=1.0,
+                        help="lambda/mu of the graded-elastic and two-zone models (> -1, "
+                             "default 1); Eq. 1 does not depend on it, they do")
+    parser.add_argument("--no-graded", action="store_true",
+                        help="skip the graded-elastic and two-zone models")
     parser.add_argument("--keep-rattlers", action="store_true",
                         help="analyse rattlers too (default: disks with fewer than 3 contacts "
                              "are excluded where the .npz has the radii and the container)")
@@ -55,7 +60,8 @@ def run(args) -> dict:
 
     opts = KappaOptions(method=args.method, d0_mode=args.d0, bins=args.bins, r_min=args.r_min,
                         r_max=args.r_max, bootstrap=args.bootstrap, seed=args.seed,
-                        fe_check=not args.no_fe)
+                        fe_check=not args.no_fe, graded=not args.no_graded,
+                        lam_over_mu=args.lam_over_mu)
     data = read(args.path, args.path2, centre=None if args.centre is None else tuple(args.centre),
                 r_in=args.r_in, r_out=args.r_out, exclude_rattlers=not args.keep_rattlers)
     for flag, v in (("--r-in", data.r_in), ("--r-out", data.r_out)):
@@ -65,7 +71,8 @@ def run(args) -> dict:
                disable=not sys.stderr.isatty())
     res = estimate_kappa(data.positions, data.displacements, r_in=data.r_in, r_out=data.r_out,
                          centre=data.centre, d0=data.d0, mask=data.mask, options=opts,
-                         progress=lambda i, n: bar.update(i - bar.n)).to_dict()
+                         progress=lambda i, n: bar.update(i - bar.n),
+                         pressure=data.pressure).to_dict()
     bar.close()
     res["source"] = data.source
     res["reader_notes"] = data.notes
@@ -77,8 +84,8 @@ def run(args) -> dict:
 
 
 def format_text(res: dict) -> str:
-    def k(v):
-        return "-" if v is None else f"{v:.5g}"
+    def k(v, fmt=".5g"):
+        return "-" if v is None else format(v, fmt)  # None: NaN in the JSON
 
     fit, dip, sc = res["fit"], res["dipole"], res["scene"]
     verdict = res["model"]
@@ -101,6 +108,7 @@ def format_text(res: dict) -> str:
         f"combined: kappa^2 = {res['combined']['kappa2']:.4g} ± "
         f"{res['combined']['kappa2_err']:.2g}",
     ]
+    lines += graded_lines(res.get("graded") or {})
     fe = res.get("fe_check")
     if fe:
         lines.append(f"FE vs coarse-grained field: screened {k(fe['screened'])}, "
@@ -113,11 +121,36 @@ def format_text(res: dict) -> str:
     sec = res["sectors"]
     het = sec["heterogeneity"]
     lines.append(f"angular scatter: sector profiles about the mean, chi2/bin "
-                 f"{het['chi2_dof']:.3g} (1 for independent particles)")
+                 f"{k(het['chi2_dof'], '.3g')} (1 for independent particles)")
     lines.append(f"sectors (theta range [deg]: signed kappa^2, "
                  f"{sec['residual_model']} residual chi2/bin, relative to the median):")
     for row in sec["rows"]:
         lo, hi = row["theta_deg"]
-        lines.append(f"  [{lo:6.1f}, {hi:6.1f}): {row['kappa2']:.3g}, "
-                     f"{row['residual_chi2_per_bin']:.3g}, {row['residual_relative']:.2f}")
+        lines.append(f"  [{lo:6.1f}, {hi:6.1f}): {k(row['kappa2'], '.3g')}, "
+                     f"{k(row['residual_chi2_per_bin'], '.3g')}, "
+                     f"{k(row['residual_relative'], '.2f')}")
     return "\n".join(lines)
+
+
+def graded_lines(g: dict) -> list:
+    """Readable lines of the graded-elastic and two-zone block (empty if not fitted)."""
+    if not g:
+        return []
+
+    def tail(m):
+        return (f"chi2/dof {m['chi2_dof']:.3g}, p vs Eq. 1 = {m['p_value']:.3g}"
+                + (" (preferred)" if m["preferred"] else "")
+                + (" [at search edge]" if m["at_search_edge"] else ""))
+
+    lines = [f"elastic null models with moduli varying in r (lambda/mu = "
+             f"{g['lam_over_mu']:.3g}):"]
+    m = g["graded_power"]
+    lines.append(f"  graded power law, moduli ~ (r/r_in)^-alpha: alpha = {m['alpha']:.4g} ± "
+                 f"{m['alpha_err']:.2g}, {tail(m)}")
+    m = g.get("graded_pressure")
+    lines.append("  graded P(r)^(1/3): " + (tail(m) if m else
+                                             "- (no contact forces in the file)"))
+    m = g["two_zone"]
+    lines.append(f"  two-zone core: r_p = {m['r_p']:.4g} ± {m['r_p_err']:.2g}, modulus ratio "
+                 f"{m['ratio']:.3g} (x/÷ {m['ratio_err_factor']:.2g}), {tail(m)}")
+    return lines

@@ -6,6 +6,10 @@ after the rigid rotation is removed, with one significance rule and a sector boo
 :mod:`~screening.kappa.models`
     The four candidate models (Eq. 1, A r + B/r, Eq. 2 with κ² > 0, the κ² < 0 form) and
     their weighted least-squares fit to a binned profile.
+:mod:`~screening.kappa.graded`
+    Elastic null models with moduli varying in r, fitted beside the four and tested
+    against Eq. 1 (not part of the verdict): a power law in r, moduli ∝ P(r)^(1/3) from
+    the contact forces, and a two-zone medium (a core r < r_p with its own modulus).
 :mod:`~screening.kappa.dipole`
     The weak-form ratio of the dipole and displacement fluxes.
 :mod:`~screening.kappa.selection`
@@ -25,6 +29,7 @@ See ``docs/kappa.md`` for the method and its calibration.
 
 from .bootstrap import combine, sector_draws
 from .dipole import DipoleWindows
+from .graded import GRADED_MODELS, GradedFitter, pressure_profile
 from .estimator import (KappaOptions, KappaResult, analyse_binned, estimate_kappa,
                         fe_cross_check, fit_centre, inject_screened, mean_spacing)
 from .models import KAPPA_MODELS, MODELS, ModelFit, ProfileFitter
@@ -36,4 +41,5 @@ __all__ = ["MODELS", "KAPPA_MODELS", "ModelFit", "ProfileFitter", "DipoleWindows
            "KappaOptions", "KappaResult", "estimate_kappa", "analyse_binned", "fit_centre",
            "mean_spacing", "fe_cross_check", "inject_screened", "ParticleData", "read",
            "read_lammps_dump", "read_dump_pair", "read_inflation", "particle_data",
-           "NO_FIT_P", "RULE", "decide", "decide_dipole", "combine", "sector_draws"]
+           "NO_FIT_P", "RULE", "decide", "decide_dipole", "combine", "sector_draws",
+           "GRADED_MODELS", "GradedFitter", "pressure_profile"]

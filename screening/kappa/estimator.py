@@ -39,6 +39,7 @@ is the imposed :math:`d_0 = r_c^{after} - r_c`; likewise :math:`r_{out} = r_{wal
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass, field
 
@@ -417,6 +418,12 @@ def analyse_binned(edges, sums, fine, fine_sums, *, r_in, r_out, d0=None, option
                            progress, pressure)[0]
 
 
+@functools.lru_cache(maxsize=8)
+def _graded_fitter(edges, r_in, r_out, lam_over_mu):
+    # calibration loops analyse many profiles on the same bins: build the grids once
+    return GradedFitter(np.frombuffer(edges), r_in, r_out, lam_over_mu)
+
+
 def _pressure_arg(pressure):
     """(r, P) arrays from a pair or a :func:`~screening.kappa.graded.pressure_profile` dict."""
     if pressure is None:
@@ -452,7 +459,8 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     graded = {}
     if o.graded:
         pr = _pressure_arg(pressure)
-        gfit = GradedFitter(edges, r_in, r_out, o.lam_over_mu, pr)
+        gfit = GradedFitter(edges, r_in, r_out, o.lam_over_mu, pr) if pr is not None else \
+            _graded_fitter(np.asarray(edges, float).tobytes(), r_in, r_out, o.lam_over_mu)
         graded = graded_block(gfit, prof.d_r, _err(prof), fitter.eq1, Y, E, d0_fit, S, o.alpha)
         graded["pressure_profile"] = None if pr is None else {"r": pr[0], "pressure": pr[1]}
         graded["range"] = [float(edges[0]), float(edges[-1])]

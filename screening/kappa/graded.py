@@ -60,7 +60,7 @@ Bootstrap replicates use the grid minimum with a parabolic vertex along each axi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize
@@ -295,7 +295,9 @@ class GradedFit:
     amplitude : float
         d(r_in) of the fitted curve [length].
     chi2 : float
+        Weighted sum of squared residuals.
     n_params, dof : int
+        Free parameters (the amplitude included when free); bins minus those.
     at_search_edge : bool
         A parameter sits at the end of its search range.
     """
@@ -307,10 +309,10 @@ class GradedFit:
     n_params: int
     dof: int
     at_search_edge: bool = False
-    extra: dict = field(default_factory=dict)
 
     @property
     def chi2_dof(self):
+        """χ² per degree of freedom (NaN without any)."""
         return self.chi2 / self.dof if self.dof > 0 else math.nan
 
 
@@ -411,7 +413,7 @@ class GradedFitter:
                (-RATIO_LOG10_MAX, RATIO_LOG10_MAX)]
         res = optimize.minimize(lambda v: self._tz_at(v[0], v[1], y, w, d0)[0],
                                 x0=[self.r_p[i], self.log_ratio[j]], method="Nelder-Mead",
-                                bounds=box, options={"xatol": 1e-4, "fatol": 1e-4})
+                                bounds=box, options={"xatol": 1e-3, "fatol": 1e-3})
         rp, lc = (float(res.x[0]), float(res.x[1])) if res.fun <= c[k] else \
             (float(self.r_p[i]), float(self.log_ratio[j]))
         c_best, amp_best = self._tz_at(rp, lc, y, w, d0)

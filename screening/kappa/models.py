@@ -274,6 +274,14 @@ class ProfileFitter:
             model -> (chi2, kappa2) arrays of shape (B,); κ at the parabolic vertex of
             the grid minimum (as ``fit(..., refine=False)``).
         """
+        from ..radial import _single_thread_blas
+
+        # (B, bins) x (bins, grid) products: with another job on the cores a
+        # multithreaded BLAS was measured 10x slower on them than one thread
+        with _single_thread_blas():
+            return self._fit_many(Y, E, d0)
+
+    def _fit_many(self, Y, E, d0):
         Y, W = np.asarray(Y, float), 1.0 / np.asarray(E, float) ** 2
         yWy = np.sum(W * Y * Y, axis=1)
         WY = W * Y
