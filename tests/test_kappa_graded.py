@@ -329,3 +329,42 @@ def test_the_graded_models_do_not_change_the_verdict(syn):
     assert (a.model, a.p_value, a.kappa2, a.kappa2_err) == (b.model, b.p_value, b.kappa2,
                                                             b.kappa2_err)
     assert a.fit["chi2"] == b.fit["chi2"] and a.graded and not b.graded
+
+
+def test_small_or_sparse_packings_degrade_to_the_models_without_pressure(tmp_path,
+                                                                         monkeypatch):
+    """A small annulus still gets >= 8 pressure bins; an inflation file with a bin
+    without contacts gives no P(r) (a note says why) instead of failing the analysis;
+    a radial solve that fails on a measured table leaves a note and the other models."""
+    from screening.kappa import analyse_binned, read_inflation
+    from screening.kappa import estimator
+
+    x, rad = lattice(0.98, 0.5, n=6)
+    p = pressure_profile(x, np.full(len(x), rad), 6.0, 0.0, 1.0, 1.0)
+    assert len(p["r"]) >= 8
+    rng = np.random.default_rng(1)
+    r = np.sqrt(rng.uniform(6.0**2, 30.0**2, 2000))
+    th = rng.uniform(-np.pi, np.pi, len(r))
+    keep = (r < 12) | (r > 16)
+    # a ring of 8 disks far apart: disks there, but no contact
+    r, th = np.r_[r[keep], np.full(8, 14.0)], np.r_[th[keep], np.linspace(0, 2 * np.pi, 9)[:8]]
+    xb = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    np.savez(tmp_path / "inflation.npz", x_before=xb, x_after=xb, radius=np.full(len(r), 0.5),
+             r_c=5.0, r_c_after=6.25, d0=1.25, r_out=35.0, kn=1.0, kn_wall=1.0)
+    d = read_inflation(tmp_path, exclude_rattlers=False)
+    assert d.pressure is None and d.notes["pressure"].startswith("not usable: pressure")
+
+    def failing(*a, **k):
+        if len(a) > 4 and a[4] is not None:  # only with a pressure table
+            raise ParameterError("tol", "not reached")
+        return GradedFitter(*a, **k)
+
+    monkeypatch.setattr(estimator, "GradedFitter", failing)
+    e, s, fs = binned_sums(0.0, 45000, *scene_for(45000), *default_binning(*scene_for(45000)),
+                           seed=3)
+    res = analyse_binned(e, s, default_binning(*scene_for(45000))[0], fs,
+                         r_in=scene_for(45000)[0], r_out=scene_for(45000)[1],
+                         options=KappaOptions(fe_check=False),
+                         pressure=(R, np.ones(len(R))))
+    assert "graded_pressure" not in res.graded and "tol" in res.graded["note"]
+    assert "two_zone" in res.graded

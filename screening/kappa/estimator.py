@@ -458,11 +458,18 @@ def _analyse_binned(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     fits, dec, boot, (Y, E) = _fit_rule(prof, edges, sums, fitter, d0_fit, valid, S, o.alpha)
     graded = {}
     if o.graded:
-        pr = _pressure_arg(pressure)
-        gfit = GradedFitter(edges, r_in, r_out, o.lam_over_mu, pr) if pr is not None else \
-            _graded_fitter(np.asarray(edges, float).tobytes(), r_in, r_out, o.lam_over_mu)
+        pr, note = _pressure_arg(pressure), None
+        gfit = _graded_fitter(np.asarray(edges, float).tobytes(), r_in, r_out, o.lam_over_mu)
+        if pr is not None:
+            try:
+                gfit = GradedFitter(edges, r_in, r_out, o.lam_over_mu, pr)
+            except ParameterError as exc:
+                # the radial solve of a rough measured table: report it, keep the rest
+                note, pr = f"graded_pressure not fitted: {exc}", None
         graded = graded_block(gfit, prof.d_r, _err(prof), fitter.eq1, Y, E, d0_fit, S, o.alpha)
         graded["pressure_profile"] = None if pr is None else {"r": pr[0], "pressure": pr[1]}
+        if note:
+            graded["note"] = note
         graded["range"] = [float(edges[0]), float(edges[-1])]
 
     # Dipole on the same draws; its null world is the Eq. 1 fit on the fine bins.

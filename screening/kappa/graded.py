@@ -167,7 +167,8 @@ def pressure_shape(r_table, pressure, r_in, r_out, r, lam_over_mu=1.0, tol=1e-7)
     r_table, pressure : (n,) arrays
         Radial profile of the local pressure: increasing radii [length] and P > 0
         [force/length] (its scale does not matter).  It is held constant beyond its
-        ends, down to r_in and up to r_out.
+        ends, down to r_in and up to r_out, and interpolated by a cubic spline of
+        ln P (:func:`~screening.material.tabulated`), which keeps the moduli positive.
     r_in, r_out : float
         f(r_in) = 1, f(r_out) = 0 [length].
     r : array
@@ -193,7 +194,12 @@ def pressure_shape(r_table, pressure, r_in, r_out, r, lam_over_mu=1.0, tol=1e-7)
         rt, p = np.r_[r_in, rt], np.r_[p[0], p]
     if rt[-1] < r_out:
         rt, p = np.r_[rt, r_out], np.r_[p, p[-1]]
-    g = tabulated(rt, np.cbrt(p), name="pressure")
+    # spline of ln P^(1/3): the moduli stay positive between the table's points
+    h = tabulated(rt, np.log(p) / 3.0, name="pressure")
+
+    def g(x):
+        return np.exp(h(x))
+
     f = solve_radial(r_in, r_out, 1.0, material=Material(lam=lambda x: q * g(x), mu=g),
                      tol=tol)
     return f.displacement(np.asarray(r, float))
@@ -241,7 +247,8 @@ def pressure_profile(x, radius, r_wall, r_c, kn, kn_wall, *, width=None, centre=
     kn, kn_wall : float
         Hertz stiffnesses [force/length^(3/2)].
     width : float, optional
-        Bin width [length]; default two mean disk diameters.
+        Bin width [length]; default two mean disk diameters, or an eighth of the
+        annulus where that is narrower (a small packing still gets a profile).
     centre : (2,) sequence
         Centre of the container [length].
 
@@ -258,7 +265,9 @@ def pressure_profile(x, radius, r_wall, r_c, kn, kn_wall, *, width=None, centre=
     if radius.shape != (len(x),):
         raise ParameterError("radius", f"must have one value per disk ({len(x)}), got shape "
                                        f"{radius.shape}")
-    width = 4.0 * float(np.mean(radius)) if width is None else float(width)
+    if width is None:
+        width = min(4.0 * float(np.mean(radius)), (r_wall - r_c) / 8.0)
+    width = float(width)
     if not width > 0:
         raise ParameterError("width", f"must be > 0, got {width!r}")
     c = contacts(x, radius, r_wall, r_c, kn, kn_wall)

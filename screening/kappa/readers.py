@@ -324,13 +324,18 @@ def read_inflation(path, *, exclude_rattlers=True) -> ParticleData:
         ids = np.asarray(z["ids"]) if "ids" in keys else None
         pressure = None
         if radius is not None and {"r_c_after", "r_out", "kn", "kn_wall"} <= keys:
-            from .graded import pressure_profile
+            from .graded import _pressure_table, pressure_profile
 
             # after the inflation: the moduli the displacement field responded with
             pressure = pressure_profile(xb + d, radius, float(z["r_out"]), float(z["r_c_after"]),
                                         float(z["kn"]), float(z["kn_wall"]))
             notes["pressure"] = ("contact virial of the inflated packing per disk, binned "
-                                 "in r (two mean diameters)")
+                                 "in r (two mean diameters, at most an eighth of the annulus)")
+            try:
+                _pressure_table(pressure["r"], pressure["pressure"])
+            except ParameterError as exc:  # e.g. a bin without contacts: no P^(1/3) model
+                notes["pressure"] = f"not usable: {exc}"
+                pressure = None
     return ParticleData(xb, d, ids, radius, (0.0, 0.0), r_in, r_out, d0, mask, str(p), notes,
                         pressure)
 
