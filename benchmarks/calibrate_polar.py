@@ -1,20 +1,30 @@
-"""Fit the a priori error model of fem2d P4 on the polar map (screening.scene).
+"""Fit the a priori error model of fem2d Q_p on the polar quadrilaterals
+(screening.scene), for each order p:
 
-    e ~ A_theta (2 pi / n_theta)^5 + A_r s^5 + A_k (kappa dr)^5
+    e ~ A_theta(p) (2 pi / n_theta)^(p+1) + A_r(p) s^(p+1)
 
-For each scene of a calibration family (seed 7, *not* the benchmark's seed 15) one
-part is made coarse while the other two are fine, and its constant is read off the
-true error (closed form).  Writes ``results/fem_calibration.json`` and prints the
-per-part maxima, which ``screening.scene`` uses (with the refinement loop as the
-safety net).  Run: ``python benchmarks/calibrate_polar.py [--scenes 10]``.
+(n_theta angles; radial cells of size s min(r, 1/kappa): geometric with log-step s
+near the hole, uniform dr = s/kappa beyond r = 1/kappa, i.e. s is the radial size
+in units of the local length scale of the field, the distance to the centre or the
+screening length).  For each scene of a calibration family (seed 7, *not* the
+benchmark's seed 15) one part is made coarse while the other is fine, and its
+constant is read off the true error (closed form, degree 2p+10 rule).  Also records the ratio of
+the solve's error check (``Solution.l2_error``, p+3 Gauss points per direction) to
+that true error, and the time of each solve (for the choice of p).  Writes
+``results/fem_calibration.json``; ``screening.scene`` uses the maxima over the family
+(the refinement loop is the safety net).
+Run: ``python benchmarks/calibrate_polar.py [--scenes 10]``.
 """
 
 import argparse
+import json
 import math
 import os
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_fem_family import RESULTS, family, scene_of  # noqa: E402
@@ -22,51 +32,93 @@ from bench_fem_family import RESULTS, family, scene_of  # noqa: E402
 from screening import fem, mesh  # noqa: E402
 from screening.provenance import machine, write_json  # noqa: E402
 
-P = 4
-FINE = {"n_theta": 28, "step": 0.15, "kdr": 0.15}
-LEVELS = {"n_theta": (8, 12), "step": (0.8, 0.5), "kdr": (1.0, 0.6)}
+ORDERS = (4, 5, 6, 8, 10)
+FINE = {"n_theta": 16, "step": 0.25}
+LEVELS = {"n_theta": (4, 6, 8), "step": (1.6, 1.1, 0.7)}
 
 
-def run(s, n_theta, step, kdr):
+def run(s, p, n_theta, step):
     sc = scene_of(s, 1e-6)
     k = math.sqrt(abs(s["profile_kappa2"]))
-    h = 2 * math.pi * sc.r_in / n_theta
-    h_max = kdr / k if k * sc.r_out >= 0.1 else None
-    m = mesh.annulus(sc.r_in, sc.r_out, min(h, sc.r_out - sc.r_in), geometry=P,
-                     aspect=step / (2 * math.pi / n_theta), h_max=h_max)
+    h_max = step / k if k * sc.r_out >= 0.1 else None
     t = time.perf_counter()
-    sol = fem.solve(m, P, sc.material, sc.load_function())
+    m = mesh.polar_quads(sc.r_in, sc.r_out, n_theta, step, h_max)
+    sol = fem.solve(m, p, sc.material, sc.load_function())
+    exact = fem.axisymmetric_field(sc.closed_form(), sc.load)[0]
+    check = sol.l2_error(exact)
     dt = time.perf_counter() - t
-    e = sol.errors(fem.axisymmetric_field(sc.closed_form(), sc.load)[0])["l2_rel"]
-    return e, sol.ndofs, dt
+    e = sol.errors(exact, intorder=2 * p + 10)["l2_rel"]
+    return e, check, sol.ndofs, int(m.t.shape[1]), dt
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenes", type=int, default=10)
+    ap.add_argument("--refit", action="store_true",
+                    help="refit the stored rows of results/fem_calibration.json")
     args = ap.parse_args()
+    if args.refit:
+        data = json.loads((RESULTS / "fem_calibration.json").read_text())
+        data.pop("fit", None)
+        data.update(fit(data["rows"]))
+        write_json(RESULTS / "fem_calibration.json", data)
+        return
     rows = []
     for s in family(args.scenes, 7):
-        for part, levels in LEVELS.items():
-            if part == "kdr" and abs(s["kappa_r_out"]) < 0.1:
-                continue
-            for v in levels:
-                cfg = dict(FINE, **{part: v})
-                e, dofs, dt = run(s, **cfg)
-                base = (2 * math.pi / v) if part == "n_theta" else v
-                rows.append({"scene": s, "part": part, "value": v, "l2_rel": e,
-                             "dofs": dofs, "time_s": dt, "constant": e / base**5})
-                print(s["load"], f"{s['r_in'] / s['r_out']:.3f}",
-                      f"{s['kappa_r_out']:+.2f}", part, v, dofs, f"{e:.2e}",
-                      f"A = {e / base**5:.2e}", flush=True)
-    fit = {}
-    for part in LEVELS:
-        c = [r["constant"] for r in rows if r["part"] == part]
-        fit[part] = {"max": max(c), "median": sorted(c)[len(c) // 2]}
-    print(fit)
-    write_json(RESULTS / "fem_calibration.json", {"machine": machine(),
-                                                  "load": list(os.getloadavg()),
-                                                  "fine": FINE, "fit": fit, "rows": rows})
+        for p in ORDERS:
+            for part, levels in LEVELS.items():
+                for v in levels:
+                    cfg = dict(FINE, **{part: v})
+                    e, check, dofs, cells, dt = run(s, p, **cfg)
+                    base = (2 * math.pi / v) if part == "n_theta" else v
+                    rows.append({"scene": s, "order": p, "part": part, "value": v,
+                                 "l2_rel": e, "check": check, "dofs": dofs,
+                                 "cells": cells, "time_s": dt,
+                                 "constant": e / base ** (p + 1)})
+                    print(s["load"], f"{s['r_in'] / s['r_out']:.3f}",
+                          f"{s['kappa_r_out']:+.2f}", p, part, v, dofs,
+                          f"{e:.2e}", f"check/true {check / e:.4f}",
+                          f"A = {e / base ** (p + 1):.2e}", flush=True)
+    data = {"machine": machine(), "load": list(os.getloadavg()), "orders": ORDERS,
+            "fine": FINE, "levels": LEVELS, "rows": rows}
+    data.update(fit(rows))
+    write_json(RESULTS / "fem_calibration.json", data)
+
+
+def fit(rows, floor=1e-11):
+    """The constants screening.scene uses: per order p, ``A_theta`` = max over the
+    family of e / (2 pi/n_theta)^(p+1); the radial rate q from a least-squares fit
+    of log e against log s with one intercept per scene, and ``C_r`` = max of
+    e / s^q; the cost model log t = log a + alpha log cells + beta log(p+1)."""
+    model = {}
+    for p in ORDERS:
+        # (at p = 10 only the coarsest angular level is above the rounding floor)
+        ang = [r["l2_rel"] / (2 * math.pi / r["value"]) ** (p + 1) for r in rows
+               if r["order"] == p and r["part"] == "n_theta" and (
+                   r["l2_rel"] > floor or (r["value"] == min(LEVELS["n_theta"])
+                                           and r["l2_rel"] > floor / 10))]
+        rad = [r for r in rows if r["order"] == p and r["part"] == "step"
+               and r["l2_rel"] > floor]
+        xs, ys = [], []
+        for key in {json.dumps(r["scene"], sort_keys=True) for r in rad}:
+            g = [r for r in rad if json.dumps(r["scene"], sort_keys=True) == key]
+            lx = np.log([r["value"] for r in g])
+            ly = np.log([r["l2_rel"] for r in g])
+            xs += list(lx - lx.mean())
+            ys += list(ly - ly.mean())
+        q = float(np.dot(xs, ys) / np.dot(xs, xs))
+        c_r = max(r["l2_rel"] / r["value"] ** q for r in rad)
+        model[p] = {"A_theta": max(ang), "A_theta_median": float(np.median(ang)),
+                    "C_r": c_r, "q": q}
+    X = np.array([[1.0, math.log(r["cells"]), math.log(r["order"] + 1)] for r in rows])
+    y = np.log([r["time_s"] for r in rows])
+    coef = np.linalg.lstsq(X, y, rcond=None)[0]
+    cost = {"a": float(math.exp(coef[0])), "alpha": float(coef[1]), "beta": float(coef[2])}
+    ratio = [r["check"] / r["l2_rel"] for r in rows if r["l2_rel"] > floor]
+    out = {"model": model, "cost": cost,
+           "check_over_true": {"min": min(ratio), "max": max(ratio)}}
+    print(json.dumps(out, indent=1))
+    return out
 
 
 if __name__ == "__main__":

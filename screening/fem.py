@@ -26,15 +26,16 @@ equivalent used by :func:`solve`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from skfem import Basis, BilinearForm
-from skfem.element import ElementTriP1, ElementTriP2, ElementTriP3, ElementTriP4
+from skfem.element import (ElementH1, ElementTriP1, ElementTriP2, ElementTriP3,
+                           ElementTriP4)
 from skfem.helpers import ddot, dot, sym_grad, trace
+from skfem.refdom import RefQuad
 
 from .errors import ParameterError, require_finite
 from .material import Material
@@ -44,6 +45,7 @@ __all__ = [
     "linear_elasticity",
     "screened_elasticity",
     "element",
+    "ElementQuadGLL",
     "basis",
     "assemble",
     "radial_load",
@@ -97,6 +99,70 @@ def screened_elasticity(material):
 
 
 # --------------------------------------------------------------------------- bases
+class ElementQuadGLL(ElementH1):
+    r"""Nodal tensor-product Lagrange element :math:`Q_p` on the reference square,
+    nodes at the Gauss-Lobatto-Legendre points (any order ``p >= 2``).
+
+    scikit-fem's :class:`~skfem.element.ElementQuadP` is hierarchical (integrated
+    Legendre modes), so Dirichlet data would need a boundary projection; nodal
+    dofs take the datum by interpolation.  Facet dofs are ordered along the local
+    coordinate (x on facets 0 and 2, y on 1 and 3), which is conforming on grids
+    whose cells share one orientation (:func:`screening.mesh.polar_quads`).
+    """
+
+    nodal_dofs = 1
+    refdom = RefQuad
+
+    def __init__(self, p):
+        if isinstance(p, bool) or int(p) != p or p < 2:
+            raise ParameterError("order", f"Q_p needs an integer p >= 2, got {p!r}")
+        p = int(p)
+        self.p = p
+        self.facet_dofs = p - 1
+        self.interior_dofs = (p - 1) ** 2
+        self.maxdeg = 2 * p
+        self.dofnames = (1 + self.facet_dofs + self.interior_dofs) * ["u"]
+        c = np.zeros(p + 1)
+        c[p] = 1.0
+        inner = np.sort(np.polynomial.legendre.Legendre(c).deriv().roots().real)
+        self.nodes = (np.concatenate([[-1.0], inner, [1.0]]) + 1.0) / 2.0
+        ab = [(0, 0), (p, 0), (p, p), (0, p)]
+        ab += [(a, 0) for a in range(1, p)]
+        ab += [(p, b) for b in range(1, p)]
+        ab += [(a, p) for a in range(1, p)]
+        ab += [(0, b) for b in range(1, p)]
+        ab += [(a, b) for a in range(1, p) for b in range(1, p)]
+        self.ab = np.array(ab)
+        self.doflocs = self.nodes[self.ab]
+        xn = self.nodes
+        self._bw = np.array([1.0 / np.prod([xn[k] - xn[j] for j in range(p + 1) if j != k])
+                             for k in range(p + 1)])
+        self._last = None
+
+    def _lagrange(self, x):
+        """1D Lagrange basis and derivative at ``x``: arrays (p + 1, *x.shape)."""
+        d = x[None] - self.nodes.reshape((-1,) + (1,) * x.ndim)
+        L = np.empty_like(d)
+        dL = np.empty_like(d)
+        for k in range(self.p + 1):
+            prod, dprod = np.ones_like(x), np.zeros_like(x)
+            for j in range(self.p + 1):
+                if j != k:
+                    dprod = dprod * d[j] + prod
+                    prod = prod * d[j]
+            L[k], dL[k] = prod * self._bw[k], dprod * self._bw[k]
+        return L, dL
+
+    def lbasis(self, X, i):
+        last = self._last
+        if last is None or last[0].shape != X.shape or not np.array_equal(last[0], X):
+            last = self._last = (np.array(X),) + self._lagrange(X[0]) \
+                + self._lagrange(X[1])
+        _, Lx, dLx, Ly, dLy = last
+        a, b = self.ab[i]
+        return Lx[a] * Ly[b], np.array([dLx[a] * Ly[b], Lx[a] * dLy[b]])
+
+
 def element(order):
     """Scalar Lagrange element of ``order`` 1, 2, 3 or 4."""
     if isinstance(order, bool) or order not in _ELEMENTS:
@@ -105,12 +171,18 @@ def element(order):
 
 
 def basis(mesh, order, intorder=None):
-    """Scalar :class:`skfem.CellBasis` of ``order`` on ``mesh``.
+    """Scalar :class:`skfem.CellBasis` of ``order`` on ``mesh`` (Lagrange P1-P4 on
+    triangles; :class:`ElementQuadGLL` Q_p of any order on the polar quadrilaterals
+    of :func:`screening.mesh.polar_quads`, with their exact map).
 
     The default quadrature (degree ``2 order``) integrates the mass term exactly on
     straight elements; on curved ones the integrand is rational and the extra error
     is below the discretisation error (checked in the tests' convergence rates).
     """
+    mapping = getattr(mesh, "_polar_map", None)
+    if mapping is not None:  # screening.mesh.polar_quads: Q_p on the exact polar map
+        return Basis(mesh, ElementQuadGLL(order), mapping=mapping,
+                     intorder=2 * int(order) if intorder is None else intorder)
     e = element(order)
     return Basis(mesh, e, intorder=2 * int(order) if intorder is None else intorder)
 
@@ -161,6 +233,59 @@ def _local_matrices(b, material):
     return K, gd
 
 
+def _local_matrices_blocked(b, material):
+    """Element matrices of high-order cells (Q_p: (p+1)^2 basis functions) in
+    component-major layout (local dof ``a nb + i`` is component ``a`` of basis
+    function ``i``), one BLAS product per cell: for cells this large the batched
+    products of :func:`_local_matrices` are several times slower."""
+    nb = b.Nbfun
+    sw = np.sqrt(b.dx)
+    nel, nq = sw.shape
+    G = np.empty((nel, nq, 2 * nb))
+    for i in range(nb):
+        g = b.basis[i][0].grad
+        G[:, :, i] = g[0] * sw
+        G[:, :, nb + i] = g[1] * sw
+    if material.homogeneous:
+        lam, mu, gam = material.lam, material.mu, material.gamma
+        coef = None
+    else:
+        x = b.mapping.F(b.X)
+        lam, mu, gam = material.values(np.hypot(x[0], x[1]))
+        coef = (lam + 2 * mu, lam, mu)
+    has_gamma = bool(np.any(gam != 0.0))
+    if has_gamma:
+        N = np.empty((nel, nq, nb))
+        for i in range(nb):
+            N[:, :, i] = np.broadcast_to(np.asarray(b.basis[i][0]), sw.shape) * sw
+        gq = np.broadcast_to(gam, sw.shape)
+    K = np.empty((nel, 2 * nb, 2 * nb))
+    x_, y_ = slice(0, nb), slice(nb, 2 * nb)
+    for e in range(nel):
+        Ge = G[e]
+        Ke = K[e]
+        if coef is None:
+            S = Ge.T @ Ge
+            sxx, sxy, syy = S[x_, x_], S[x_, y_], S[y_, y_]
+            Ke[x_, x_] = (lam + 2 * mu) * sxx + mu * syy
+            Ke[x_, y_] = lam * sxy + mu * sxy.T
+            Ke[y_, y_] = (lam + 2 * mu) * syy + mu * sxx
+        else:
+            SM, SL, Su = (Ge.T @ (Ge * c[e][:, None]) for c in coef)
+            Ke[x_, x_] = SM[x_, x_] + Su[y_, y_]
+            Ke[x_, y_] = SL[x_, y_] + Su[y_, x_]
+            Ke[y_, y_] = SM[y_, y_] + Su[x_, x_]
+        Ke[y_, x_] = Ke[x_, y_].T
+        if has_gamma:
+            Ne = N[e]
+            Me = Ne.T @ (Ne * gq[e][:, None])
+            Ke[x_, x_] -= Me
+            Ke[y_, y_] -= Me
+    dofs = b.element_dofs.T  # (nel, nb)
+    gd = np.concatenate([2 * dofs, 2 * dofs + 1], axis=1)
+    return K, gd
+
+
 def assemble(b, material):
     r"""Stiffness matrix of :func:`screened_elasticity` on the vector space of ``b``.
 
@@ -195,9 +320,34 @@ def _assemble_free(b, material, fixed, x, upper):
     """Matrix on the free dofs and the load vector from the fixed values ``x``,
     eliminating the Dirichlet dofs element by element (no global slicing)."""
     K, gd = _local_matrices(b, material)
+    return _free_system(K, gd, 2 * b.N, fixed, x, upper)
+
+
+def _condense(b, K, gd):
+    """Static condensation of the cell-interior dofs (Q_p: (p-1)^2 per component),
+    which couple to nothing outside their cell: the Schur complements on the cell
+    skeleton, their dofs, and ``(X, interior dofs, skeleton dofs)`` to recover the
+    interior values as ``u_i = -X u_b`` (no body force)."""
+    nb = b.Nbfun
+    n_int = b.elem.interior_dofs
+    local = np.arange(2 * nb).reshape(2, nb)  # component-major (blocked) layout
+    li = local[:, nb - n_int:].ravel()
+    lb = local[:, :nb - n_int].ravel()
+    Kii = K[:, li][:, :, li]
+    Kib = K[:, li][:, :, lb]
+    Kbb = K[:, lb][:, :, lb]
+    X = np.linalg.solve(Kii, Kib)  # (nel, mi, mb)
+    S = Kbb - np.matmul(Kib.transpose(0, 2, 1), X)
+    S = 0.5 * (S + S.transpose(0, 2, 1))
+    return S, gd[:, lb], (X, gd[:, li], gd[:, lb])
+
+
+def _free_system(K, gd, n, fixed, x, upper):
+    """Global matrix on the unknown dofs (those of ``gd`` not in ``fixed``) from the
+    element matrices ``K`` (nel, m, m), and the load vector from ``x`` on ``fixed``."""
     nel, m = gd.shape
-    n = 2 * b.N
-    is_fixed = np.zeros(n, dtype=bool)
+    is_fixed = np.ones(n, dtype=bool)
+    is_fixed[gd.ravel()] = False
     is_fixed[fixed] = True
     free_index = np.full(n, -1, dtype=np.int64)
     free = np.nonzero(~is_fixed)[0]
@@ -357,8 +507,17 @@ def _with_mkl_env(make):
             del os.environ["PYPARDISO_MKL_RT"]
 
 
+_MKL_RT = []
+
+
 def _mkl_rt():
-    """Path of the mkl wheel's libmkl_rt, or None."""
+    """Path of the mkl wheel's libmkl_rt, or None (looked up once per process)."""
+    if not _MKL_RT:
+        _MKL_RT.append(_find_mkl_rt())
+    return _MKL_RT[0]
+
+
+def _find_mkl_rt():
     from importlib import metadata
 
     try:
@@ -466,11 +625,24 @@ def solve(mesh, order, material, load, solver="auto"):
     D = np.unique(np.concatenate([2 * fixed, 2 * fixed + 1]))
     x = u.ravel()
     upper = solver == "pardiso"
-    A, rhs, free = _assemble_free(b, material, D, x, upper)
+    condensed = isinstance(b.elem, ElementQuadGLL)
+    if condensed:
+        from .radial import _single_thread_blas
+
+        # many small dense products: a multithreaded OpenBLAS was measured 5x
+        # slower on them (2 cores shared with other jobs)
+        with _single_thread_blas():
+            K, gd, (Xc, gi, gb) = _condense(b, *_local_matrices_blocked(b, material))
+    else:
+        K, gd = _local_matrices(b, material)
+    A, rhs, free = _free_system(K, gd, 2 * b.N, D, x, upper)
     t2 = time.perf_counter()
     xf, used = solve_linear(A, rhs, solver, upper=upper)
     x = x.copy()
     x[free] = xf
+    if condensed:
+        with _single_thread_blas():
+            x[gi] = -np.matmul(Xc, x[gb][:, :, None])[:, :, 0]
     t3 = time.perf_counter()
     if not np.all(np.isfinite(x)):
         raise ParameterError("mesh", "the linear system is singular (NaN solution): "
@@ -478,7 +650,7 @@ def solve(mesh, order, material, load, solver="auto"):
     return Solution(mesh=mesh, basis=b, u=x.reshape(-1, 2).T.copy(), material=material,
                     solver=used,
                     timings={"assemble": t2 - t0, "solve": t3 - t2},
-                    ndofs=int(len(free)))
+                    ndofs=int(2 * b.N - len(D)))
 
 
 # --------------------------------------------------------------------------- solution
@@ -513,6 +685,8 @@ class Solution:
 
     @property
     def order(self):
+        if isinstance(self.basis.elem, ElementQuadGLL):
+            return self.basis.elem.p
         return {v: k for k, v in _ELEMENTS.items()}[type(self.basis.elem)]
 
     @property
@@ -643,7 +817,7 @@ class Solution:
         if intorder == "solve":
             b = self.basis
         else:
-            b = Basis(self.mesh, self.basis.elem,
+            b = Basis(self.mesh, self.basis.elem, mapping=self.basis.mapping,
                       intorder=2 * self.order + 4 if intorder is None else intorder)
         x = b.mapping.F(b.X)  # (2, nel, nq)
         du = b.interpolate(self.u[0])
@@ -662,6 +836,29 @@ class Solution:
             out["h1_rel"] = out["h1"] / float(np.sqrt(np.sum(
                 (g[0, 0] ** 2 + g[0, 1] ** 2 + g[1, 0] ** 2 + g[1, 1] ** 2) * b.dx)))
         return out
+
+    def l2_error(self, exact, points=None):
+        r"""Relative L2 error against ``exact`` from the field's *values* only:
+        :math:`u_h(x_q) = \sum_i u_i \hat\phi_i(X_q)` (Lagrange values need no
+        mapping), on a tensor/simplex Gauss rule with ``points`` per direction
+        (default ``order + 3``, exact for polynomials of degree ``2 order + 5``) --
+        no second basis is built, so it costs one small matrix product per
+        component.  The error check of :func:`screening.scene.solve` (fem2d on the
+        polar quadrilaterals)."""
+        from skfem.quadrature import get_quadrature
+
+        b = self.basis
+        deg = 2 * (self.order + 3 if points is None else int(points)) - 1
+        X, W = get_quadrature(b.elem.refdom, deg)
+        phi = np.array([np.asarray(b.elem.lbasis(X, i)[0]) for i in range(b.Nbfun)])
+        dofs = b.element_dofs  # (nb, nel)
+        uh = [self.u[a][dofs].T @ phi for a in range(2)]  # (nel, nq)
+        x = b.mapping.F(X)
+        dx = np.abs(b.mapping.detDF(X)) * W[None, :]
+        ex = exact(x)
+        e2 = np.sum(((uh[0] - ex[0]) ** 2 + (uh[1] - ex[1]) ** 2) * dx)
+        n2 = np.sum((ex[0] ** 2 + ex[1] ** 2) * dx)
+        return float(np.sqrt(e2 / n2))
 
     def l2_norm(self):
         """L2 norm of the field [length²]."""
@@ -684,6 +881,8 @@ class Solution:
         if path.suffix not in (".vtu", ".xdmf"):
             raise ParameterError("path", f"must end in .vtu or .xdmf, got {path.name!r}")
         p = self.order
+        if isinstance(self.basis.elem, ElementQuadGLL):
+            return self._export_quads(path, p, meshio)
         lat = [(i, j) for j in range(p + 1) for i in range(p + 1 - j)]
         index = {ij: k for k, ij in enumerate(lat)}
         Xref = np.array(lat, dtype=float).T / p  # (2, nlat)
@@ -704,6 +903,31 @@ class Solution:
         div = (du.grad[0] + dv.grad[1]).ravel()
         cells = (np.arange(nel)[:, None, None] * nlat + subtri[None]).reshape(-1, 3)
         mio = meshio.Mesh(pts, [("triangle", cells)], point_data={"d": d, "div_d": div})
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.suffix == ".xdmf":
+            mio.write(path, file_format="xdmf", data_format="XML")
+        else:
+            mio.write(path)
+        return path
+
+    def _export_quads(self, path, p, meshio):
+        """:meth:`export` for Q_p cells: ``p x p`` straight sub-quadrilaterals
+        through a uniform lattice mapped by the exact polar map."""
+        g = np.arange(p + 1) / p
+        Xref = np.array(np.meshgrid(g, g, indexing="ij")).reshape(2, -1)  # k = a (p+1) + b
+        k = (np.arange(p)[:, None] * (p + 1) + np.arange(p)[None, :]).ravel()
+        sub = np.stack([k, k + p + 1, k + p + 2, k + 1], axis=1)
+        b = Basis(self.mesh, self.basis.elem, mapping=self.basis.mapping,
+                  quadrature=(Xref, np.ones(Xref.shape[1])))
+        x = b.mapping.F(Xref)  # (2, nel, nlat)
+        du, dv = b.interpolate(self.u[0]), b.interpolate(self.u[1])
+        nel, nlat = x.shape[1], x.shape[2]
+        pts = np.vstack([x[0].ravel(), x[1].ravel(), np.zeros(nel * nlat)]).T
+        d = np.vstack([np.asarray(du).ravel(), np.asarray(dv).ravel(),
+                       np.zeros(nel * nlat)]).T
+        div = (du.grad[0] + dv.grad[1]).ravel()
+        cells = (np.arange(nel)[:, None, None] * nlat + sub[None]).reshape(-1, 4)
+        mio = meshio.Mesh(pts, [("quad", cells)], point_data={"d": d, "div_d": div})
         path.parent.mkdir(parents=True, exist_ok=True)
         if path.suffix == ".xdmf":
             mio.write(path, file_format="xdmf", data_format="XML")

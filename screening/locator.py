@@ -1,6 +1,8 @@
-r"""Locating points in a (curved) scikit-fem triangle mesh, and probe matrices.
+r"""Locating points in a (curved) scikit-fem mesh, and probe matrices.
 
-A point is located in O(log N): a trapezoid-map search (matplotlib's
+On the structured polar meshes of :mod:`screening.mesh` the cell follows from
+(ln r, theta) arithmetic (the quadrilaterals of ``polar_quads`` also invert their
+exact map in closed form).  Elsewhere a point is located in O(log N): a trapezoid-map search (matplotlib's
 ``TriFinder``) on the straight corner triangulation gives a first cell; on curved
 (isoparametric) meshes the point can lie beyond a curved edge of that cell, so its
 edge neighbours and then the cells with the nearest centroids and boundary facets are
@@ -167,10 +169,34 @@ class PointLocator:
         isoparametric map.
         """
         x = np.asarray(x, dtype=float)
+        lay = getattr(self.mesh, "_polar_quad", None)
+        if lay is not None:
+            return self._locate_polar_quad(x, lay)
         lay = getattr(self.mesh, "_polar", None)
         if lay is not None:
             return self._locate_polar(x, lay)
         return self._locate_general(x)
+
+    def _locate_polar_quad(self, x, lay):
+        """Polar quadrilaterals (:func:`screening.mesh.polar_quads`): the cell from
+        (ln r, theta) arithmetic, the reference point from the closed-form inverse
+        of the exact polar map (no Newton, no search)."""
+        r = np.hypot(x[0], x[1])
+        th = np.mod(np.arctan2(x[1], x[0]), 2 * np.pi)
+        inside = (r >= lay.r_in * (1 - 1e-12)) & (r <= lay.r_out * (1 + 1e-12))
+        rr = np.clip(r, lay.r_in, lay.r_out)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            phi = np.where(rr <= lay.r_c, np.log(rr / lay.r_in) / lay.step,
+                           lay.n_g + (rr - lay.r_c) / (lay.du if lay.du else 1.0))
+        i = np.clip(np.floor(phi), 0, lay.n_r - 1).astype(np.int64)
+        j = np.mod(np.floor(th * lay.n_theta / (2 * np.pi)), lay.n_theta).astype(np.int64)
+        cells = i * lay.n_theta + j
+        X = self.basis.mapping.invF(np.vstack([rr * np.cos(th), rr * np.sin(th)])[:, :, None],
+                                    tind=cells)
+        X = np.clip(X, 0.0, 1.0)  # rounding at cell edges
+        cells = np.where(inside, cells, -1)
+        X = np.where(inside[None, :, None], X, 0.0)
+        return cells, X
 
     def _locate_general(self, x):
         finder, tree, nbr, btree, bcell = self._trifinder()

@@ -54,7 +54,7 @@ from pathlib import Path
 from typing import Type
 
 import numpy as np
-from skfem import MeshTri1, MeshTri2
+from skfem import MeshQuad1, MeshTri1, MeshTri2
 from skfem.element import Element, ElementTriP3, ElementTriP4
 
 from .errors import ParameterError, require_annulus, require_finite, require_positive
@@ -68,6 +68,9 @@ __all__ = [
     "curve",
     "mesh_size",
     "structured_dofs",
+    "polar_quads",
+    "polar_quad_dofs",
+    "MappingPolar",
     "CACHE_DIR",
 ]
 
@@ -302,6 +305,148 @@ def _structured_annulus(r_in, r_out, h, aspect=1.0, h_max=None):
     # every node is used, so vertex k of m is grid node k: (phi, theta) per vertex
     Ph, Th = np.meshgrid(phi, theta, indexing="ij")
     return m, np.vstack([Ph.ravel(), Th.ravel()]), radius
+
+
+def polar_quads(r_in, r_out, n_theta, step, h_max=None):
+    r"""Quadrilateral log-polar grid of the annulus with its *exact* cell maps.
+
+    ``n_theta`` angles; radial node layers geometric with log-step ``step`` (up to
+    the radius where the radial size would pass ``h_max``), then uniform (the
+    layout of :func:`annulus`, ``generator="structured"``).  Cell ``i * n_theta +
+    j`` covers layer ``i`` and angle ``j``; its map from the reference square,
+    :class:`MappingPolar`, is the polar map itself (``mesh._polar_map``), so curved
+    geometry costs nothing at any element order.  Local vertex order (i, j),
+    (i+1, j), (i+1, j+1), (i, j+1): every cell has the same orientation in
+    parameter space, which keeps facet dofs of any order conforming.
+
+    Returns
+    -------
+    skfem.MeshQuad1
+        With boundaries ``inner``, ``outer`` and the attributes ``_polar_map``
+        (:class:`MappingPolar`) and ``_polar_quad`` (:class:`PolarLayout`).
+    """
+    r_in, r_out = require_annulus(r_in, r_out)
+    n_t, n_g, step, r_c, n_u, du = _quad_layout(r_in, r_out, n_theta, step, h_max)
+    n_r = n_g + n_u
+    layer = np.arange(n_r + 1)
+    radii = np.where(layer <= n_g, r_in * np.exp(np.minimum(layer, n_g) * step),
+                     r_c + (layer - n_g) * du)
+    radii[0], radii[-1] = r_in, r_out
+    theta = 2 * math.pi * np.arange(n_t) / n_t
+    R, T = np.meshgrid(radii, theta, indexing="ij")
+    p = np.vstack([(R * np.cos(T)).ravel(), (R * np.sin(T)).ravel()])
+    idx = np.arange((n_r + 1) * n_t).reshape(n_r + 1, n_t)
+    t = np.vstack([idx[:-1].ravel(), idx[1:].ravel(),
+                   np.roll(idx[1:], -1, axis=1).ravel(),
+                   np.roll(idx[:-1], -1, axis=1).ravel()])
+    m = MeshQuad1(p, t)
+    boundaries = {}
+    for name, ring in (("inner", idx[0]), ("outer", idx[-1])):
+        found, ok = _facet_index(m, np.vstack([ring, np.roll(ring, -1)]))
+        if not ok.all():  # pragma: no cover - construction invariant
+            raise ParameterError("mesh", f"boundary {name!r} not on the grid")
+        boundaries[name] = np.unique(found).astype(np.int32)
+    m = replace(m, _boundaries=boundaries)
+    # per cell: r(xi) = A exp(s xi) + c xi on the reference square [0, 1]^2
+    geometric = np.arange(n_r) < n_g
+    A = np.repeat(radii[:-1], n_t)
+    s = np.repeat(np.where(geometric, step, 0.0), n_t)
+    c = np.repeat(np.where(geometric, 0.0, np.diff(radii)), n_t)
+    m._polar_map = MappingPolar(A, s, c, np.tile(theta, n_r), 2 * math.pi / n_t)
+    Ph, Th = np.meshgrid(layer.astype(float), theta, indexing="ij")
+    m._polar_quad = PolarLayout(r_in, r_out, n_t, n_g, step, r_c, n_u, du,
+                                np.vstack([Ph.ravel(), Th.ravel()]))
+    return m
+
+
+def _quad_layout(r_in, r_out, n_theta, step, h_max):
+    n_theta = int(n_theta)
+    if n_theta < 3:
+        raise ParameterError("n_theta", f"must be >= 3, got {n_theta}")
+    step = require_positive("step", step)
+    if h_max is not None:
+        h_max = require_positive("h_max", h_max)
+    r_c = r_out if h_max is None else min(r_out, max(r_in, h_max / step))
+    n_g = math.ceil(math.log(r_c / r_in) / step - 1e-9) if r_c > r_in else 0
+    if n_g:
+        step = math.log(r_c / r_in) / n_g
+    n_u = math.ceil((r_out - r_c) / h_max - 1e-9) if r_c < r_out else 0
+    du = (r_out - r_c) / n_u if n_u else 0.0
+    return n_theta, n_g, step, r_c, n_u, du
+
+
+def polar_quad_dofs(r_in, r_out, n_theta, step, order, h_max=None):
+    """Vector dofs (free and fixed) of a Q``order`` field on :func:`polar_quads`,
+    without building it."""
+    n_t, n_g, _, _, n_u, _ = _quad_layout(r_in, r_out, n_theta, step, h_max)
+    return 2 * (order * (n_g + n_u) + 1) * order * n_t
+
+
+class MappingPolar:
+    r"""The exact polar map of each cell of :func:`polar_quads` (a scikit-fem
+    mapping): :math:`r = A e^{s\xi} + c\,\xi`, :math:`\theta = \theta_0 + \Delta\theta
+    \,\eta` on the reference square, with per-cell ``A, s, c, theta0`` (``s = 0``
+    on the uniform layers, ``c = 0`` on the geometric ones).
+
+    Implements what :class:`skfem.CellBasis` and point evaluation use: ``F``,
+    ``DF``, ``invDF``, ``detDF`` (points ``X`` of shape (2, nq) shared by the cells,
+    or (2, ncells, nq)) and the closed-form inverse ``invF``.
+    """
+
+    def __init__(self, A, s, c, theta0, dtheta):
+        self.A, self.s, self.c, self.theta0, self.dtheta = A, s, c, theta0, dtheta
+        self._cache = None
+
+    def _parts(self, X, tind):
+        tkey = None if tind is None else np.asarray(tind)
+        cached = self._cache
+        if cached is not None and cached[0].shape == X.shape \
+                and np.array_equal(cached[0], X) and (
+                    (tkey is None and cached[1] is None)
+                    or (tkey is not None and cached[1] is not None
+                        and cached[1].shape == tkey.shape
+                        and np.array_equal(cached[1], tkey))):
+            return cached[2]
+        sel = slice(None) if tkey is None else tkey
+        A, s, c, t0 = (v[sel][:, None] for v in (self.A, self.s, self.c, self.theta0))
+        xi, eta = (X[0][None], X[1][None]) if X.ndim == 2 else (X[0], X[1])
+        e = np.exp(s * xi)
+        r = A * e + c * xi
+        th = t0 + self.dtheta * eta
+        out = (r, A * s * e + c, np.cos(th), np.sin(th))
+        # CellBasis asks for invDF once per basis function: keep the last one
+        self._cache = (np.array(X), None if tkey is None else tkey.copy(), out)
+        return out
+
+    def F(self, X, tind=None):
+        r, _, ct, st = self._parts(X, tind)
+        return np.array([r * ct, r * st])
+
+    def DF(self, X, tind=None):
+        r, dr, ct, st = self._parts(X, tind)
+        d = self.dtheta
+        return np.array([[dr * ct, -r * d * st], [dr * st, r * d * ct]])
+
+    def detDF(self, X, tind=None):
+        r, dr, _, _ = self._parts(X, tind)
+        return r * dr * self.dtheta
+
+    def invDF(self, X, tind=None):
+        r, dr, ct, st = self._parts(X, tind)
+        rd = r * self.dtheta
+        return np.array([[ct / dr, st / dr], [-st / rd, ct / rd]])
+
+    def invF(self, x, tind=None):
+        """Reference coordinates of points ``x`` (2, ncells, n) in the cells."""
+        sel = slice(None) if tind is None else tind
+        A, s, c, t0 = (v[sel][:, None] for v in (self.A, self.s, self.c, self.theta0))
+        r = np.hypot(x[0], x[1])
+        th = np.arctan2(x[1], x[0])
+        eta = np.angle(np.exp(1j * (th - t0 - 0.5 * self.dtheta))) / self.dtheta + 0.5
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xi = np.where(s > 0, np.log(r / A) / np.where(s > 0, s, 1.0),
+                          (r - A) / np.where(c != 0, c, 1.0))
+        return np.array([xi, eta])
 
 
 def _polar_curve(m1, param, radius, geometry):

@@ -18,12 +18,14 @@ off-centre hole), the load on the inner circle, the material and the accuracy as
 ``"fem2d"``
     everything else (off-centre hole, a callable load), or when forced
     (:mod:`screening.fem`).  Concentric scenes with a radial or rotational load:
-    P4 on the polar-mapped structured mesh, its angular, log-radial and
-    screening-length sizes from the error model
-    :math:`e \approx A_\theta (2\pi/n_\theta)^5 + A_r s^5 + A_k (\kappa\Delta r)^5`
-    fitted on a calibration family (``benchmarks/calibrate_polar.py``), checked
-    against the closed form or the radial model (the true error).  Other scenes: P3
-    on a graded gmsh mesh from :math:`e \approx C (h/r_{in})^{4}`, checked by
+    Q_p (GLL nodes, p = 4-10) on the polar quadrilaterals with their exact map, the
+    order and sizes of least predicted time from the error model
+    :math:`e \approx A_\theta(p) (2\pi/n_\theta)^{p+1} + C_r(p)\,s^{q_p}` (radial
+    cells of size :math:`s\min(r, 1/\kappa)`) fitted on a calibration family
+    (``benchmarks/calibrate_polar.py``), checked against the closed form or the
+    radial model (the true error).  Other scenes (or ``order``/``h`` given): P1-P4
+    triangles, P3 by default on a graded gmsh mesh from
+    :math:`e \approx C (h/r_{in})^{4}`, checked by
     Richardson extrapolation against a mesh 1.5x coarser.  A miss refines the mesh
     and solves again (at most 4 solves in all).
 
@@ -54,19 +56,24 @@ _C_ELASTIC = 3e-3
 _C_SCREENED = 7e-3
 _C_HOLE = 5e-3  # off-centre hole, offset 40 (benchmarks: 1e-4 at h = 2)
 _MAX_DOFS = 1_000_000  # keeps the direct factorisation within a few GB
-# concentric scenes: P4 on the polar-mapped structured mesh, whose error splits into
-# an angular, a radial (log-step) and a screening-length part,
-#   e ~ A_theta (2 pi / n_theta)^5 + A_r s^5 + A_k (kappa dr)^5,
-# constants measured on the scene family (benchmarks/results/fem_family.md); the
-# check-and-refine loop catches the scenes they do not fit
-_POLAR_ORDER = 4
-# the degree-2p quadrature of the error check underestimates by up to 10 %
+# concentric scenes (radial or rotational load): Q_p on the polar quadrilaterals
+# (exact geometry), error e ~ A_theta (2 pi/n_theta)^(p+1) + C_r s^q, constants per
+# order p = the maxima over a calibration family (seed 7, not the benchmark's seed
+# 15; benchmarks/calibrate_polar.py, results/fem_calibration.json):
+#   p: (A_theta, C_r, q)
+_POLAR_MODEL = {4: (5.03e-04, 3.32e-04, 4.04), 5: (6.87e-06, 4.79e-05, 4.66),
+                6: (1.27e-07, 6.77e-06, 5.36), 8: (2.38e-11, 1.54e-07, 6.55),
+                10: (1.98e-14, 4.50e-09, 7.42)}
+# predicted seconds a cells^alpha (p+1)^beta, fitted on the same runs
+_POLAR_COST = (1.95e-05, 0.830, 3.055)
+_POLAR_MIN_THETA = 4
+_POLAR_MAX_STEP = 1.6  # the calibrated range of s
+# the check's Gauss rule (p+3 points) was within 0.1 % of a degree-(2p+10) rule
+# on every calibration run
+_CHECK_MARGIN = 1.02
+# triangles (order or h given): their degree-2p check underestimates by up to 10 %
 _QUADRATURE_MARGIN = 1.15
-_A_THETA = 5e-5
-_A_R = 2.5e-5
-_A_R_LOCALISED = 2e-4  # kappa^2 < 0: the norm sits near the hole, where s acts
-_A_K = 2.5e-5
-_FIRST_MARGIN = 3.0
+_FIRST_MARGIN = 1.5
 
 
 def _is_graded(material):
@@ -460,77 +467,112 @@ def _estimate_dofs(scene, order, h, scale):
     return 2 * nel * order**2 / 2
 
 
-def _polar_sizes(scene, tol):
-    """(angular step, log-radial step, kappa dr) whose modelled P4 error is ``tol``
-    (module constants: a third of it to each part), clamped to the coarsest useful
-    mesh (8 angles, steps of at most 1)."""
-    share = tol / 3.0
-    dtheta = min(2 * math.pi / 8, (share / _A_THETA) ** 0.2)
-    a_r = _A_R_LOCALISED if (scene.profile_kappa2 or 0.0) < 0 else _A_R
-    step = min(1.0, (share / a_r) ** 0.2)
-    kdr = min(2.0, (share / _A_K) ** 0.2)
-    return dtheta, step, kdr
+def _polar_scale(scene):
+    """1/kappa for the radial sizes of the polar quadrilaterals, None when the
+    field is elastic to the mesh (kappa r_out < 0.1)."""
+    return _kappa_scale(scene)
 
 
-def _polar_layout(scene, sizes):
-    """(h, aspect, h_max) of the structured polar mesh for ``sizes``."""
-    dtheta, step, kdr = sizes
-    n_t = max(8, math.ceil(2 * math.pi / dtheta - 1e-9))
-    k = _kappa_scale(scene)
-    h_max = None if k is None else kdr / k
-    h = min(2 * math.pi * scene.r_in / n_t, scene.r_out - scene.r_in)
-    return h, step / (2 * math.pi / n_t), h_max
+def _polar_plan(scene, tol, order):
+    """(n_theta, s, h_max, cells, predicted seconds) of Q``order`` on the polar
+    quadrilaterals whose modelled error is ``tol``: half of it to the angular part
+    ``A_theta (2 pi/n_theta)^(p+1)``, half to the radial ``C_r s^q`` (constants:
+    :data:`_POLAR_MODEL`)."""
+
+    a_theta, c_r, q_r = _POLAR_MODEL[order]
+    share = tol / 2.0
+    n_t = max(_POLAR_MIN_THETA, math.ceil(2 * math.pi / (share / a_theta)
+                                          ** (1.0 / (order + 1)) - 1e-9))
+    s = min(_POLAR_MAX_STEP, (share / c_r) ** (1.0 / q_r))
+    return _polar_layout_for(scene, order, n_t, s)
+
+
+def _polar_layout_for(scene, order, n_t, s):
+    from . import mesh as meshes
+
+    k = _polar_scale(scene)
+    h_max = None if k is None else s / k
+    _, n_g, _, _, n_u, _ = meshes._quad_layout(scene.r_in, scene.r_out, n_t, s, h_max)
+    cells = n_t * (n_g + n_u)
+    a, alpha, beta = _POLAR_COST
+    return n_t, s, h_max, cells, a * cells**alpha * (order + 1) ** beta
 
 
 def _solve_polar(scene, tol, solver):
-    """fem2d P4 on the polar map with the a priori sizes of :func:`_polar_sizes`,
-    checked against the exact profile and refined on a miss (every size times
-    ``clamp(0.85 (tol/e)^(1/5), 0.5, 0.85)``)."""
+    """fem2d Q_p on the polar quadrilaterals (exact geometry): the order and sizes
+    of least predicted time whose modelled error is ``tol / _FIRST_MARGIN``
+    (:func:`_polar_plan`), checked against the exact profile and refined on a miss
+    (both sizes times ``clamp(0.9 (tol/e)^(1/q), 0.5, 0.9)``)."""
     from . import fem
     from . import mesh as meshes
 
     t_start = time.perf_counter()
-    order = _POLAR_ORDER
-    # the constants are typical (not worst) values over the calibration family: aim
-    # the first mesh below tol so that most scenes need a single solve
-    sizes = _polar_sizes(scene, tol / _FIRST_MARGIN)
+    aim = tol / _FIRST_MARGIN
+    plans = {p: _polar_plan(scene, aim, p) for p in _POLAR_MODEL}
+    order = min(plans, key=lambda p: plans[p][4])
+    n_t, s, h_max, _, _ = plans[order]
+    q = _POLAR_MODEL[order][2]
     attempts = []
     load = scene.load_function()
     for attempt in range(4):
-        h, aspect, h_max = _polar_layout(scene, sizes)
-        need = meshes.structured_dofs(scene.r_in, scene.r_out, h, order, aspect=aspect,
-                                      h_max=h_max)
+        need = meshes.polar_quad_dofs(scene.r_in, scene.r_out, n_t, s, order, h_max)
         if need > _MAX_DOFS:
-            _refuse(tol, order, h, need, attempts)
+            _refuse(tol, order, 2 * math.pi * scene.r_in / n_t, need, attempts, "Q")
         t0 = time.perf_counter()
-        m = meshes.annulus(scene.r_in, scene.r_out, h, geometry=order, aspect=aspect,
-                           h_max=h_max, generator="structured")
+        m = meshes.polar_quads(scene.r_in, scene.r_out, n_t, s, h_max)
         t_mesh = time.perf_counter() - t0
         sol = fem.solve(m, order, scene.material, load, solver=solver)
         t0 = time.perf_counter()
-        est, kind = _estimate(scene, sol, order, h, 1.0, solver)
+        est, kind = _estimate_polar(scene, sol)
         t_est = time.perf_counter() - t0
-        attempts.append({"h": h, "aspect": aspect, "h_max": h_max, "dofs": sol.ndofs,
+        attempts.append({"n_theta": n_t, "step": s, "h_max": h_max, "dofs": sol.ndofs,
                          "error_estimate": est})
         if est <= tol:
             break
-        f = min(max(0.85 * (tol / est) ** 0.2, 0.5), 0.85)
-        sizes = tuple(f * v for v in sizes)
+        if attempt == 3 or (len(attempts) > 1 and est >= attempts[-2]["error_estimate"]):
+            # out of attempts, or refining no longer helps (the rounding floor of
+            # the factorisation): refuse rather than return a miss
+            raise ParameterError("tol", f"{tol:g} is out of reach for fem2d Q{order}: "
+                                        f"{len(attempts)} meshes reached "
+                                        f"{min(a['error_estimate'] for a in attempts):.3g}"
+                                        f" at best (last {sol.ndofs} dofs); ask for a "
+                                        "larger tol")
+        f = min(max(0.9 * (tol / est) ** (1.0 / q), 0.5), 0.9)
+        s *= f
+        n_t = max(n_t + 1, math.ceil(n_t / f))
+        n_t, s, h_max, _, _ = _polar_layout_for(scene, order, n_t, s)
     times = {"mesh": t_mesh, "assemble": sol.timings["assemble"],
              "solve": sol.timings["solve"], "estimate": t_est,
              "total": time.perf_counter() - t_start}
-    info = {"order": order, "solver": sol.solver, "attempts": attempts,
-            "generator": "structured-polar", "h": h, "aspect": aspect, "h_max": h_max,
-            "n_theta": max(8, math.ceil(2 * math.pi * scene.r_in / h - 1e-9)),
-            "elements": int(m.t.shape[1])}
+    info = {"order": order, "element": f"Q{order} (GLL nodes), polar map",
+            "solver": sol.solver, "attempts": attempts,
+            "generator": "polar-quads", "n_theta": n_t, "step": s, "h_max": h_max,
+            "elements": int(m.t.shape[1]),
+            "planned": {str(p): {"n_theta": v[0], "step": v[1], "cells": v[3],
+                                 "predicted_s": v[4]} for p, v in plans.items()}}
     return Result(model="fem2d", dofs=sol.ndofs, time_s=times, error_estimate=est,
                   error_kind=kind, tol=tol, field=sol, scene=scene, info=info)
 
 
-def _refuse(tol, order, h, need, attempts):
+def _estimate_polar(scene, sol):
+    """The true relative L2 error against the closed form (homogeneous) or the
+    radial model (graded), from the field's values on a Gauss rule of p+3 points per
+    direction (``Solution.l2_error``), times the margin :data:`_CHECK_MARGIN`."""
+    if scene.graded:
+        ref = _radial_reference(scene, 1e-12, min(1e-3 * scene.tol, 1e-8))
+        what = f"the radial model (its own estimate {ref.error_estimate:.1e})"
+    else:
+        ref = scene.closed_form()
+        what = "the closed form"
+    est = _CHECK_MARGIN * sol.l2_error(_radial_field_function(ref, scene.load))
+    return est, (f"fem2d: relative L2 error against {what}, Gauss rule of p+3 points "
+                 f"per direction x {_CHECK_MARGIN}")
+
+
+def _refuse(tol, order, h, need, attempts, family="P"):
     reached = (f"the last mesh reached {attempts[-1]['error_estimate']:.3g} with "
                f"{attempts[-1]['dofs']} dofs" if attempts else "no mesh was tried")
-    raise ParameterError("tol", f"{tol:g} is out of reach for fem2d P{order}: the "
+    raise ParameterError("tol", f"{tol:g} is out of reach for fem2d {family}{order}: the "
                                 f"next mesh (h = {h:.3g}) would need ~{need:.2g} "
                                 f"dofs (limit {_MAX_DOFS:.0e}); {reached}; ask "
                                 "for a larger tol or a higher order")

@@ -22,6 +22,6 @@ def test_fem_annulus_example(capsys):
 def test_graded_radial_example(capsys):
     err, fe = _load("graded_radial").main()
     assert err < 1e-10  # radial model against the exact power-law solution
-    assert fe.error_estimate <= 1e-6 and fe.info["order"] == 4
+    assert fe.error_estimate <= 1e-6 and fe.info["generator"] == "polar-quads"
     out = capsys.readouterr().out
     assert "exact power-law" in out

@@ -204,3 +204,113 @@ def test_bad_inputs():
     bare = mesh.MeshTri1()  # no boundary names
     with pytest.raises(ParameterError, match="inner"):
         fem.solve(bare, 1, fem.Material(), fem.radial_load(1.0))
+
+
+# ------------------------------------------------- Q_p on the polar quadrilaterals
+def _solve_quads(order, n_theta, step, kappa2=0.0, load="radial", material=None):
+    m = mesh.polar_quads(R_IN, R_OUT, n_theta, step)
+    mat = material or fem.Material.from_kappa(kappa2)
+    f = fem.radial_load(D0) if load == "radial" else fem.rotation_load(D0)
+    s = fem.solve(m, order, mat, f)
+    k2 = mat.kappa_t2 if load == "rotation" else mat.kappa2
+    th = RadialSolution(R_IN, R_OUT, D0, k2, load=load)
+    return s, th, fem.axisymmetric_field(th, load)
+
+
+@pytest.mark.parametrize("graded", [False, True])
+def test_quad_assembly_matches_scikit_fem_form(graded):
+    # the per-cell blocked products (and the exact polar map) against scikit-fem's
+    # own form assembly on the same ElementQuadGLL basis and mapping
+    m = mesh.polar_quads(R_IN, R_OUT, 5, 0.5)
+    if graded:
+        mat = fem.Material(lam=lambda r: 1.7 + 0.3 * r, mu=lambda r: 0.6 * r**-0.5,
+                           gamma=lambda r: 0.9 * np.cos(r))
+    else:
+        mat = fem.Material.from_kappa(1.3)
+    for p in (2, 4):
+        b = fem.basis(m, p)
+        K, gd = fem._local_matrices_blocked(b, mat)
+        nel, k = gd.shape
+        rows = np.broadcast_to(gd[:, :, None], (nel, k, k)).ravel()
+        cols = np.broadcast_to(gd[:, None, :], (nel, k, k)).ravel()
+        import scipy.sparse as sp
+
+        A = sp.csr_matrix((K.ravel(), (rows, cols)), shape=(2 * b.N, 2 * b.N))
+        bv = Basis(m, ElementVector(fem.ElementQuadGLL(p)), mapping=m._polar_map,
+                   intorder=2 * p)
+        ref = fem.screened_elasticity(mat).assemble(bv)
+        assert abs(A - ref).max() < 1e-11 * abs(ref).max()
+
+
+def test_polar_map_is_exact():
+    m = mesh.polar_quads(R_IN, R_OUT, 6, 0.4, h_max=0.6)
+    lay = m._polar_quad
+    assert lay.n_g > 0 and lay.n_u > 0  # both kinds of layer
+    X = np.random.default_rng(3).random((2, 7))
+    x = m._polar_map.F(X)  # (2, nel, 7)
+    r = np.hypot(x[0], x[1])
+    assert r.min() >= R_IN * (1 - 1e-14) and r.max() <= R_OUT * (1 + 1e-14)
+    # inverse and Jacobian (against finite differences)
+    Xb = m._polar_map.invF(x)
+    assert np.allclose(Xb, np.broadcast_to(X[:, None, :], Xb.shape), atol=1e-12)
+    e = 1e-6
+    dF = (m._polar_map.F(X + [[e], [0]]) - m._polar_map.F(X - [[e], [0]])) / (2 * e)
+    assert np.allclose(m._polar_map.DF(X)[:, 0], dF, rtol=1e-6, atol=1e-8)
+    # the cells tile the annulus: sum of |det DF| w is its area
+    b = fem.basis(m, 3)
+    assert abs(b.dx.sum() - math.pi * (R_OUT**2 - R_IN**2)) < 1e-11 * R_OUT**2
+
+
+@pytest.mark.parametrize("load", ["radial", "rotation"])
+@pytest.mark.parametrize("kappa2", [0.0, 2.0, -3.0])
+def test_quad_convergence_in_p_and_h(load, kappa2):
+    # conforming (facet dofs of every order agree between neighbours): the error
+    # falls like h^(p+1) and exponentially in p; a non-conforming space would stall
+    ex = _solve_quads(3, 4, 0.3, kappa2, load)[2][0]
+    e = [_solve_quads(p, 4, 0.3, kappa2, load)[0].errors(ex)["l2_rel"] for p in (3, 5, 7)]
+    assert e[0] > 100 * e[1] > 100 * 100 * e[2] and e[2] < 1e-7
+    s1, _, (ex, dex) = _solve_quads(4, 6, 0.4, kappa2, load)
+    s2, _, _ = _solve_quads(4, 12, 0.2, kappa2, load)
+    rate = math.log(s1.errors(ex)["l2_rel"] / s2.errors(ex)["l2_rel"]) / math.log(2)
+    assert rate > 4.5
+    assert s2.errors(ex, dex)["h1_rel"] < s1.errors(ex, dex)["h1_rel"] / 10
+
+
+def test_quad_graded_against_power_law():
+    from tests.test_graded import _power_law, _power_material, _radial_vector
+
+    alpha, nu, g0 = -0.5, 1 / 3, -0.3
+    for load in ("radial", "rotation"):
+        mat = _power_material(1.0, alpha, nu, g0, load)
+        exact = _radial_vector(_power_law(1.0, 3.0, 0.2, alpha, nu, g0, load), load)
+        m = mesh.polar_quads(1.0, 3.0, 6, 0.3)
+        drive = fem.radial_load(0.2) if load == "radial" else fem.rotation_load(0.2)
+        e6 = fem.solve(m, 6, mat, drive).errors(exact)["l2_rel"]
+        e8 = fem.solve(m, 8, mat, drive).errors(exact)["l2_rel"]
+        assert e6 < 1e-7 and e8 < 1e-10
+
+
+def test_quad_solution_evaluation_and_check():
+    s, th, (ex, dex) = _solve_quads(8, 6, 0.3, 2.0, "rotation")
+    rng = np.random.default_rng(5)
+    r = rng.uniform(R_IN, R_OUT, 500)
+    t = rng.uniform(0, 2 * np.pi, 500)
+    x = np.vstack([r * np.cos(t), r * np.sin(t)])
+    assert np.abs(s(x) - ex(x)).max() < 1e-7 * D0
+    assert np.abs(s.gradient(x) - dex(x)).max() < 1e-5 * D0
+    rr = np.array([R_IN, 1.7, R_OUT])
+    assert np.allclose(s.angular_average(rr, "azimuthal"), th.displacement(rr),
+                       atol=1e-9 * D0)
+    assert np.isnan(s(np.array([[0.0, 5.0], [0.0, 0.0]]))).all()
+    # the values-only check equals the basis-built L2 error
+    a, b = s.l2_error(ex), s.errors(ex, intorder=2 * 8 + 10)["l2_rel"]
+    assert abs(a - b) < 1e-3 * b
+
+
+def test_quad_export(tmp_path):
+    import meshio
+
+    s, _, _ = _solve_quads(3, 4, 0.8)
+    out = meshio.read(s.export(tmp_path / "f.vtu"))
+    assert out.cells[0].type == "quad" and len(out.cells[0].data) == 9 * s.mesh.t.shape[1]
+    assert np.isfinite(out.point_data["d"]).all()

@@ -67,10 +67,19 @@ def test_fem2d_meets_tol_on_reference_scene(kappa2):
     # the estimate is the true error: recompute it independently from theory
     th = RadialSolution(5.0, 172.0, 1.25, kappa2)
     true = res.field.errors(fem.axisymmetric_field(th)[0])["l2_rel"]
-    # the check is the true error by the solve's quadrature, times a 1.15 margin
-    assert true <= res.error_estimate <= 1.3 * true
+    # the check is the true error (values on a p+3-point Gauss rule), times 1.02
+    assert true <= res.error_estimate <= 1.05 * true
     assert set(res.time_s) >= {"mesh", "assemble", "solve", "total"}
+    assert res.info["generator"] == "polar-quads" and 4 <= res.info["order"] <= 10
+
+
+def test_fem2d_order_given_uses_triangles():
+    # order/h select the Lagrange triangles (P1-P4) and their own check
+    res = solve(Scene(**REF, kappa2=0.023**2), model="fem2d", tol=1e-5, order=4)
     assert res.info["order"] == 4 and res.info["generator"] == "structured-polar"
+    th = RadialSolution(5.0, 172.0, 1.25, 0.023**2)
+    true = res.field.errors(fem.axisymmetric_field(th)[0])["l2_rel"]
+    assert true <= res.error_estimate <= 1e-5
 
 
 def test_radial_and_fem2d_agree_rotation():
