@@ -86,7 +86,9 @@ def run_screening(s, tol):
             return {"error": f"{type(exc).__name__}: {exc}"}
         if best is None or res.time_s["total"] < best.time_s["total"]:
             best = res
+    fam = "Q" if best.info.get("generator") == "polar-quads" else "P"
     return {"time_s": best.time_s, "dofs": best.dofs, "order": best.info["order"],
+            "element": f"{fam}{best.info['order']}",
             "attempts": len(best.info["attempts"]), "estimate": best.error_estimate,
             "l2_rel": true_error(best)}
 
@@ -238,7 +240,7 @@ def markdown(d):
             if "error" in o:
                 ours = f"refused ({o['error'][:60]}) | | | | "
             else:
-                ours = (f"{o['time_s']['total']:.3f} | P{o['order']} | {o['dofs']} | "
+                ours = (f"{o['time_s']['total']:.3f} | {o.get('element', 'P%d' % o['order'])} | {o['dofs']} | "
                         f"{o['attempts']} | {o['l2_rel']:.1e}")
             ngs = (f"{b['total']:.3f} | P{b['order']} | {b['l2_rel']:.1e}" if b else
                    "not reached | | ")

@@ -49,21 +49,32 @@ def finite_float(text: str) -> float:
     return value
 
 
-def _command_modules():
+def _command_modules(only=None):
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda i: i.name):
-        if not info.name.startswith("_"):
+        if not info.name.startswith("_") and only in (None, info.name):
             yield info.name, importlib.import_module(f"{commands.__name__}.{info.name}")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser with every discovered subcommand."""
+def _requested_command(argv):
+    """The module name of the subcommand ``argv`` starts with, if it names one: only
+    that module is imported (a fresh ``screening solve`` need not import the others)."""
+    if not argv or argv[0].startswith("-"):
+        return None
+    name = argv[0].replace("-", "_")
+    names = {i.name for i in pkgutil.iter_modules(commands.__path__)}
+    return name if name in names and not name.startswith("_") else None
+
+
+def build_parser(argv=None) -> argparse.ArgumentParser:
+    """The argument parser with every discovered subcommand (only the one ``argv``
+    names, when it names one)."""
     parser = _OneLineParser(prog="screening", description=__doc__.splitlines()[0])
     from . import __version__
 
     parser.add_argument("--version", action="version", version=f"screening {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
     sub.required = True
-    for name, module in _command_modules():
+    for name, module in _command_modules(_requested_command(argv)):
         p = sub.add_parser(name.replace("_", "-"), help=module.HELP, description=module.HELP)
         module.add_arguments(p)
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -73,7 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     module = args._module
     try:

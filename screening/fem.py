@@ -25,6 +25,7 @@ equivalent used by :func:`solve`.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 
@@ -231,6 +232,58 @@ def _local_matrices(b, material):
     dofs = b.element_dofs.T  # (nel, nb)
     gd = (2 * dofs[:, :, None] + np.arange(2)[None, None, :]).reshape(nel, 2 * nb)
     return K, gd
+
+
+_OPENBLAS = []
+
+
+def _numpy_openblas():
+    """(set, get) thread-count functions of the OpenBLAS that numpy's matmul uses
+    (the scipy-openblas wheel library in ``numpy.libs``), or None."""
+    if not _OPENBLAS:
+        found = None
+        try:
+            import ctypes
+
+            libs = Path(np.__file__).resolve().parent.parent / "numpy.libs"
+            for lib in sorted(libs.glob("libscipy_openblas*.so*")):
+                dll = ctypes.CDLL(str(lib))
+                for suffix in ("64_", "_64_", ""):
+                    s = getattr(dll, f"scipy_openblas_set_num_threads{suffix}", None)
+                    g = getattr(dll, f"scipy_openblas_get_num_threads{suffix}", None)
+                    if s is not None and g is not None:
+                        s.argtypes, g.restype = [ctypes.c_int], ctypes.c_int
+                        found = (s, g)
+                        break
+                if found:
+                    break
+        except OSError:  # pragma: no cover - unusual numpy build
+            found = None
+        _OPENBLAS.append(found)
+    return _OPENBLAS[0]
+
+
+@contextlib.contextmanager
+def _one_blas_thread():
+    """BLAS limited to one thread: the per-cell products of the Q_p assembly are
+    too small to share (a multithreaded OpenBLAS was measured 5-10x slower on them
+    with other jobs on the 2 cores).  Calls numpy's OpenBLAS directly: threadpoolctl
+    (the fallback) scans every loaded library, 0.15-0.5 s once per process, which a
+    fresh ``screening solve`` cannot afford."""
+    fns = _numpy_openblas()
+    if fns is None:  # pragma: no cover - other BLAS: threadpoolctl
+        from .radial import _single_thread_blas
+
+        with _single_thread_blas():
+            yield
+        return
+    set_, get = fns
+    before = get()
+    set_(1)
+    try:
+        yield
+    finally:
+        set_(before)
 
 
 def _local_matrices_blocked(b, material):
@@ -478,6 +531,7 @@ def _have_pardiso():
 
 
 SOLVERS = ("auto", "pardiso", "superlu", "superlu-colamd")
+_SMALL_SYSTEM = 4000  # unknowns: "auto" takes SuperLU below (fem.solve)
 
 
 _PARDISO = []
@@ -558,7 +612,8 @@ def solve_linear(A, rhs, solver="auto", upper=False):
         ``superlu``: SciPy's SuperLU with the minimum-degree ordering of
         :math:`A + A^T` (measured 2-4x faster than its COLAMD default on these
         matrices); ``superlu-colamd``: SciPy's default.  ``auto`` = pardiso when
-        installed (benchmarks/results), else superlu.
+        installed (benchmarks/results), else superlu; :func:`solve` takes
+        superlu for systems under ``_SMALL_SYSTEM`` unknowns.
 
     Returns
     -------
@@ -615,7 +670,8 @@ def solve(mesh, order, material, load, solver="auto"):
         With ``timings`` (s) for ``assemble`` and ``solve``.
     """
     t0 = time.perf_counter()
-    solver = _resolve_solver(solver)
+    if solver != "auto":
+        solver = _resolve_solver(solver)
     b = basis(mesh, order)
     inner = _boundary_dofs(b, "inner")
     outer = _boundary_dofs(b, "outer")
@@ -624,24 +680,27 @@ def solve(mesh, order, material, load, solver="auto"):
     fixed = np.concatenate([inner, outer])
     D = np.unique(np.concatenate([2 * fixed, 2 * fixed + 1]))
     x = u.ravel()
-    upper = solver == "pardiso"
     condensed = isinstance(b.elem, ElementQuadGLL)
     if condensed:
-        from .radial import _single_thread_blas
-
-        # many small dense products: a multithreaded OpenBLAS was measured 5x
-        # slower on them (2 cores shared with other jobs)
-        with _single_thread_blas():
+        with _one_blas_thread():
             K, gd, (Xc, gi, gb) = _condense(b, *_local_matrices_blocked(b, material))
     else:
         K, gd = _local_matrices(b, material)
+    if solver == "auto":
+        # below a few thousand unknowns SuperLU is faster than PARDISO (its fixed
+        # cost, and loading MKL at all in a fresh process); measured on the
+        # condensed Q8 systems: 0.06 s vs 0.09-0.15 s at 1800 unknowns, even at 3700,
+        # PARDISO ahead from ~8000 (2x at 40 000)
+        n_unknown = len(np.setdiff1d(np.unique(gd), D, assume_unique=True))
+        solver = "superlu" if n_unknown < _SMALL_SYSTEM else _resolve_solver("auto")
+    upper = solver == "pardiso"
     A, rhs, free = _free_system(K, gd, 2 * b.N, D, x, upper)
     t2 = time.perf_counter()
     xf, used = solve_linear(A, rhs, solver, upper=upper)
     x = x.copy()
     x[free] = xf
     if condensed:
-        with _single_thread_blas():
+        with _one_blas_thread():
             x[gi] = -np.matmul(Xc, x[gb][:, :, None])[:, :, 0]
     t3 = time.perf_counter()
     if not np.all(np.isfinite(x)):
