@@ -111,6 +111,15 @@ class PackParams:
         group's way — the packing is only ever compressed: after a state above the
         target the search goes back to the last state below it (or to the unjammed
         start) and compresses by less, so the final state is reached from below.
+    start : str or None
+        Folder of a finished packing of the same disks (same ``n``, ``seed``,
+        container and stiffnesses) at a higher pressure: the search starts from its
+        state and decompresses, instead of from a fresh random configuration
+        (a warm start along one decompression history; measured 3.3× fewer force
+        evaluations at N = 2000, P = 3 → 0.4, docs/particles.md).  The identity
+        records the start packing's parameters, not its path (read back from a
+        result file, ``start`` is that dict: enough to describe the run, not to
+        repeat it).
     """
 
     n: int
@@ -126,6 +135,7 @@ class PackParams:
     dt: float | None = None
     omp_threads: int = 1
     prepare: str = "search"
+    start: str | dict | None = None
 
     def resolved(self) -> "PackParams":
         """Validated copy with every default filled in (raises :class:`ParameterError`)."""
@@ -165,6 +175,19 @@ class PackParams:
         if self.pressure * 2 * R_SMALL < 100 * self.force_tol:
             raise ParameterError("pressure", f"must be >= 100 force_tol / 0.9 = {100 * self.force_tol / 0.9:.3g} "
                                  f"so that contact forces (~P·d) exceed the force tolerance, got {self.pressure!r}")
+        if self.start is not None and not isinstance(self.start, dict):  # a dict: a recorded identity
+            if self.prepare != "search":
+                raise ParameterError("start", "a warm start decompresses: it needs prepare='search'")
+            sp = _start_run(self.start)["parameters"]
+            mine = {"n": int(self.n), "seed": int(self.seed), "r_out": float(r_out), "r_c": float(r_c),
+                    "kn": float(self.kn), "kn_wall": float(kn_wall)}
+            bad = [k for k, v in mine.items() if sp.get(k) != v]
+            if bad:
+                raise ParameterError("start", f"{self.start} holds other disks or another container: "
+                                     + ", ".join(f"{k} {sp.get(k)!r} != {mine[k]!r}" for k in bad))
+            if not sp["pressure"] > self.pressure * (1 + self.pressure_tol):
+                raise ParameterError("start", f"the start packing's pressure {sp['pressure']} must exceed the "
+                                     f"target {self.pressure} (a warm start decompresses)")
         return dataclasses.replace(self, n=int(self.n), pressure=float(self.pressure), seed=int(self.seed),
                                    r_out=float(r_out), r_c=float(r_c), kn=float(self.kn),
                                    kn_wall=float(kn_wall), dt=float(dt), omp_threads=int(self.omp_threads),
@@ -176,11 +199,28 @@ class PackParams:
         d.pop("omp_threads")
         if d["prepare"] == "search":  # the folders made before the option hold the same runs
             d.pop("prepare")
+        if d["start"] is None:
+            d.pop("start")
+        elif not isinstance(d["start"], dict):
+            d["start"] = _start_run(self.start)["parameters"]
         return d
 
     @property
     def method_spec(self) -> li.Method:
         return dataclasses.replace(li.METHODS[self.method], dt=self.dt)
+
+
+def _start_run(folder) -> dict:
+    """``run.json`` of the finished packing in ``folder`` (a warm start)."""
+    import json
+
+    f = Path(folder)
+    if not (f / RUN_FILE).exists() or not (f / PACKING_FILE).exists():
+        raise ParameterError("start", f"{folder} holds no finished packing ({PACKING_FILE})")
+    run = json.loads((f / RUN_FILE).read_text())
+    if run.get("status") != "done":
+        raise ParameterError("start", f"the packing in {folder} is not finished")
+    return run
 
 
 # --------------------------------------------------------------------------- initial state
@@ -281,10 +321,18 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
         if compress:
             below = (z["x_below"], float(z["s_below"]))
             ramp = (z["x_ramp"], float(z["s_ramp"]))
+    elif p.start is not None:
+        if isinstance(p.start, dict):
+            raise ParameterError("start", "must be the folder of the start packing, not its parameters")
+        st = load_packing(p.start)
+        if not np.array_equal(st["types"], types):
+            raise ParameterError("start", f"{p.start} holds other disk sizes than seed {p.seed} gives")
+        x0, s_cur = st["x"], float(st["radius_scale"])
     else:
         s_cur = math.sqrt(phi_first * area / np.sum(math.pi * r0 ** 2))
+    warm = status == "resume" or p.start is not None
     method = p.method_spec
-    rx = Relaxer(method, ids, types, (s_cur if status == "resume" else s0) * r0, x0, p.r_out, p.r_c,
+    rx = Relaxer(method, ids, types, (s_cur if warm else s0) * r0, x0, p.r_out, p.r_c,
                  p.kn, p.kn_wall, p.omp_threads, workdir=out, progress=progress)
     # under mpiexec every rank runs this function on identical gathered data; only
     # rank 0 reports and writes
@@ -301,7 +349,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
     loose_tol = max(p.force_tol, 1e-3 * p.pressure * d_mean)
     fire = method.integrator == "fire"
     try:
-        if status != "resume":
+        if not warm:
             # unjammed ramp: a direct jump from φ = 0.4 overlaps disks by half a radius,
             # which damped MD does not survive
             phi0 = _phi_of_scale(1.0, r0, area)
@@ -378,6 +426,7 @@ def pack(params: PackParams, out, force: bool = False, progress=_progress, max_s
         "stages": len(history), "radius_scale": s_cur, "r_out": p.r_out, "r_c": p.r_c,
         "kn": p.kn, "kn_wall": p.kn_wall, "target_pressure": p.pressure, "method": p.method, "engine": engine,
         "seed": p.seed, "dir": str(out), "loadavg": list(os.getloadavg()),
+        "start_pressure": None if p.start is None else ident["start"]["pressure"],
     }
     if not root:
         return {**result, "reused": False}

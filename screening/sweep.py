@@ -83,6 +83,12 @@ class SweepSpec:
         Inflation protocol, one of :data:`screening.inflation.PROTOCOLS`.
     kn_wall : float or None
         Hertz stiffness of the wall, packing and inflation (``None``: ``kn``).
+    warm : bool
+        Prepare the pressures of each sample along one decompression history: the
+        packing at each pressure starts from the sample's packing at the next higher
+        pressure (:class:`screening.packing.PackParams` ``start``) instead of a fresh
+        random configuration.  Samples stay independent (seed + s); the tasks of one
+        sample then run in order, highest pressure first.
     bootstrap : int
         Bootstrap replicates of the κ estimate.
     fe_check : bool
@@ -100,6 +106,7 @@ class SweepSpec:
     fe_check: bool = True
     protocol: str = "staged-fire"
     kn_wall: float | None = None
+    warm: bool = False
 
     def __post_init__(self):
         if isinstance(self.n, bool) or int(self.n) != self.n or self.n < 10:
@@ -142,7 +149,7 @@ class SweepSpec:
 
 
 # settings added after the first sweeps: a folder that lacks one ran its default
-SYSTEM_DEFAULTS = {"protocol": "staged-fire", "kn_wall": None}
+SYSTEM_DEFAULTS = {"protocol": "staged-fire", "kn_wall": None, "warm": False}
 
 
 def pressure_range(lo, hi, count):
@@ -239,12 +246,13 @@ def _file_log(path):
 
 
 def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_threads: int = 1,
-             log=None) -> dict:
+             log=None, start=None) -> dict:
     """Pack, inflate and estimate κ for one (pressure, sample); returns the table row.
 
     Idempotent: a task whose ``result.json`` exists is returned as it is.  ``log`` is
     the progress callback of the packing and inflation; by default their lines go to
-    ``tasks/P<pressure>_s<sample>/progress.log``.
+    ``tasks/P<pressure>_s<sample>/progress.log``.  ``start``: the folder of the
+    packing to start from (a warm sweep, :func:`run_chain`).
     """
     from .inflation import InflateParams, inflate
     from .kappa import read_inflation
@@ -263,6 +271,8 @@ def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_thread
         kw["method"] = spec_sys["method"]
     if spec_sys.get("kn_wall") is not None:
         kw["kn_wall"] = spec_sys["kn_wall"]
+    if start is not None:
+        kw["start"] = str(start)
     log = log or _file_log(folder / "progress.log")
     ps = pack(PackParams(**kw), folder, progress=log)
     inflate(folder, InflateParams(by=spec_sys["by"], protocol=spec_sys.get("protocol", "staged-fire")),
@@ -278,6 +288,34 @@ def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_thread
     row["versions"] = versions()
     write_json(done, row)
     return row
+
+
+def _task_packing(spec_sys: dict, pressure: float, sample: int, root: str, omp_threads: int, start):
+    """The packing folder of a done task, made again if its bulky files are gone (a
+    warm sweep resumed on another machine from its small result files alone)."""
+    from .packing import PACKING_FILE, PackParams, pack
+
+    folder = task_dir(root, pressure, sample)
+    if not (folder / PACKING_FILE).exists():
+        kw = dict(n=spec_sys["n"], pressure=pressure, seed=int(spec_sys["seed"]) + int(sample),
+                  force_tol=spec_sys["force_tol"], omp_threads=omp_threads, method=spec_sys.get("method") or
+                  PackParams.method, kn_wall=spec_sys.get("kn_wall"), start=None if start is None else str(start))
+        pack(PackParams(**kw), folder, force=True, progress=_file_log(folder / "progress.log"))
+    return folder
+
+
+def run_chain(spec_sys: dict, pressures, sample: int, root: str, omp_threads: int = 1, todo=None) -> list:
+    """The tasks of one sample of a warm sweep, highest pressure first, each packing
+    starting from the previous one; returns the rows of the tasks in ``todo`` (all
+    by default)."""
+    rows, start = [], None
+    for p in sorted(pressures, reverse=True):
+        if todo is None or p in todo:
+            rows.append((p, run_task(spec_sys, p, sample, root, omp_threads, start=start)))
+        start = _task_packing(spec_sys, p, sample, root, omp_threads, start)
+        if todo is not None and not any(q < p for q in todo):
+            break
+    return rows
 
 
 def _check_folder(root: Path, spec: SweepSpec):
@@ -378,6 +416,29 @@ def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
     say(f"[sweep] {done0}/{total} tasks already done, {len(todo)} to run "
         f"(each task logs its progress to {root / 'tasks'}/P*_s*/progress.log)")
     ex = _executor(executor, workers, scheduler)
+    if spec.warm:
+        # one unit per sample: its pressures in order, each packing from the previous
+        pressures = sorted({p for p, _ in tasks}, reverse=True)
+        units = {s: sorted({p for p, s2 in todo if s2 == s}, reverse=True) for s in sorted({s for _, s in todo})}
+        if ex is None:
+            for s, ps in units.items():
+                for p, row in run_chain(system, pressures, s, str(root), omp, ps):
+                    report(p, s, row)
+            return collect(root)
+        if executor == "dask":
+            from dask.distributed import as_completed as done_order
+
+            futs = {ex.submit(run_chain, system, pressures, s, str(root), omp, ps, pure=False): s
+                    for s, ps in units.items()}
+        else:
+            from concurrent.futures import as_completed as done_order
+
+            futs = {ex.submit(run_chain, system, pressures, s, str(root), omp, ps): s for s, ps in units.items()}
+        for f in done_order(futs):
+            for p, row in f.result():
+                report(p, futs[f], row)
+        ex.close() if executor == "dask" else ex.shutdown()
+        return collect(root)
     if ex is None:
         for p, s in todo:
             report(p, s, run_task(system, p, s, str(root), omp))

@@ -207,3 +207,40 @@ def test_compress_preparation_reaches_the_target_from_below(tmp_path):
     assert "prepare" not in PackParams(n=200, pressure=1.0).resolved().identity()
     with pytest.raises(ParameterError, match="prepare"):
         PackParams(n=200, pressure=1.0, prepare="shrink").resolved()
+
+
+def test_warm_start_decompresses_from_a_packing_of_the_same_disks(tmp_path):
+    hi = tmp_path / "hi"
+    pack(PackParams(n=200, pressure=5.0, seed=3), hi, progress=None)
+    res = pack(PackParams(n=200, pressure=0.5, seed=3, start=str(hi)), tmp_path / "lo", progress=None)
+    assert abs(res["pressure"] / 0.5 - 1) <= 0.01 and res["start_pressure"] == 5.0
+    z = load_packing(tmp_path / "lo")
+    c = C.contacts(z["x"], z["radius"], float(z["r_out"]), float(z["r_c"]), KN, KN)
+    assert np.hypot(*c.force.T).max() < 1e-6
+    run = json.loads((tmp_path / "lo" / "run.json").read_text())
+    assert run["parameters"]["start"]["pressure"] == 5.0  # the start's identity, not its path
+    with pytest.raises(ParameterError, match="start.*other disks"):
+        PackParams(n=200, pressure=0.5, seed=4, start=str(hi)).resolved()
+    with pytest.raises(ParameterError, match="must exceed the target"):
+        PackParams(n=200, pressure=8.0, seed=3, start=str(hi)).resolved()
+    with pytest.raises(ParameterError, match="no finished packing"):
+        PackParams(n=200, pressure=0.5, seed=3, start=str(tmp_path)).resolved()
+
+
+def test_warm_sweep_runs_each_sample_along_one_decompression_history(tmp_path):
+    from screening.sweep import SweepSpec, run_sweep, task_dir
+
+    spec = SweepSpec(n=300, pressures=(20.0, 2.0), samples=1, seed=1, bootstrap=200, fe_check=False, warm=True,
+                     protocol="step-fire")
+    table = run_sweep(spec, tmp_path / "w")
+    assert len(table["rows"]) == 2
+    lo = json.loads((task_dir(tmp_path / "w", 2.0, 0) / "packing.json").read_text())
+    hi = json.loads((task_dir(tmp_path / "w", 20.0, 0) / "packing.json").read_text())
+    assert lo["start_pressure"] == hi["target_pressure"] == 20.0 and hi["start_pressure"] is None
+    assert abs(lo["pressure"] / 2.0 - 1) <= 0.01
+    inf = json.loads((task_dir(tmp_path / "w", 2.0, 0) / "inflation.json").read_text())
+    assert inf["protocol"] == "step-fire"
+    # a folder of the same sweep run cold is another sweep
+    with pytest.raises(ParameterError, match="warm"):
+        run_sweep(SweepSpec(n=300, pressures=(20.0, 2.0), samples=1, seed=1, bootstrap=200, fe_check=False,
+                            protocol="step-fire"), tmp_path / "w")

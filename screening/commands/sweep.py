@@ -33,6 +33,9 @@ def add_arguments(parser):
     parser.add_argument("--protocol", default="staged-fire", choices=("staged-fire", "step-fire", "step-damped"),
                         help="inflation protocol (see 'inflate'; default staged-fire)")
     parser.add_argument("--kn-wall", type=finite_float, default=None, help="wall Hertz stiffness (default kn)")
+    parser.add_argument("--warm", action="store_true",
+                        help="prepare each sample's pressures along one decompression history (each "
+                             "packing starts from the sample's packing at the next higher pressure)")
     parser.add_argument("--bootstrap", type=int, default=200, help="kappa bootstrap replicates")
     parser.add_argument("--no-fe", action="store_true", help="skip the FE cross-check")
     parser.add_argument("--reanalyse", action="store_true",
@@ -49,7 +52,7 @@ def spec_from_args(args):
                  else pressure_range(*args.pressure_range, args.count))
     return SweepSpec(n=args.n, pressures=pressures, samples=args.samples, seed=args.seed,
                      method=args.method, force_tol=args.force_tol, by=args.by, protocol=args.protocol,
-                     kn_wall=args.kn_wall,
+                     kn_wall=args.kn_wall, warm=args.warm,
                      bootstrap=args.bootstrap, fe_check=not args.no_fe)
 
 

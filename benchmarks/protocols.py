@@ -1,0 +1,244 @@
+"""The protocol experiment: do the inflation protocols change the verdict?
+
+The same packings are inflated by each protocol of :mod:`screening.inflation`
+(``staged-fire``, ``step-fire``, ``step-damped``, ``step-damped`` in a 5× stiffer wall)
+and every inflation is analysed by the same κ estimator (the sweep's
+:func:`screening.sweep.analyse`: Eq. 1, Eq. 2, κ² < 0, the compliant elastic family,
+the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
+
+``ablation-45k-P0.1``
+    N = 45 000 (r_out = 129) at P = 0.1, the measured sweep's own packing (rebuilt by
+    ``benchmarks/bench_particles.py``): step-fire and step-damped.
+``ablation-5k-P0.4`` / ``ablation-5k-P20``
+    N = 5000 (r_out = 43), three seeds at P = 0.4, one at P = 20, every protocol.
+``amplitude-5k-P0.4``
+    N = 5000, P = 0.4: step-damped at 5 % against 25 % (the latter from the ablation).
+
+Each finished run writes a small JSON under ``benchmarks/results/protocols/runs/``
+(the run's parameters, cost, pressures, the κ table row, the binned profile); a rerun
+skips it, and a killed run resumes from its folder under ``$SCREENING_PROTOCOLS_WORK``
+(default ``/tmp/screening-protocols``).  ``report`` rewrites ``report.md`` and the
+profile overlay figure from the JSON files alone.
+
+Usage::
+
+    python benchmarks/protocols.py run [GROUP ...]   # all groups by default
+    python benchmarks/protocols.py report
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from screening.inflation import InflateParams, inflate
+from screening.kappa import read_inflation
+from screening.packing import PackParams, pack
+from screening.provenance import machine, versions, write_json, write_text
+from screening.sweep import analyse, table_row
+
+ROOT = Path(__file__).resolve().parent
+OUT = ROOT / "results" / "protocols"
+WORK = Path(os.environ.get("SCREENING_PROTOCOLS_WORK", "/tmp/screening-protocols"))
+KN = 2e5
+HANDOVER = 1e-2  # step-damped hands over to FIRE after the avalanche (bench_damped_dt.py)
+KAPPA_PAPER = 0.023
+
+# (protocol, kn_wall factor, by)
+ALL = [("staged-fire", 1, 0.25), ("step-fire", 1, 0.25), ("step-damped", 1, 0.25), ("step-damped", 5, 0.25)]
+GROUPS = {
+    "ablation-45k-P0.1": [(45000, 0.1, 0, p) for p in [ALL[1], ALL[2]]],
+    "ablation-5k-P0.4": [(5000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
+    "ablation-5k-P20": [(5000, 20.0, 1, p) for p in ALL[:3]],
+    "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
+}
+
+
+def run_key(n, pressure, seed, protocol, kw, by):
+    return f"n{n}_p{pressure:g}_s{seed}_{protocol}_kw{kw:g}_by{by:g}"
+
+
+def _log(msg):
+    print(f"[protocols {time.strftime('%H:%M:%S')}] {msg}", flush=True)
+
+
+def _packing(n, pressure, seed) -> Path:
+    """The packing folder of (n, pressure, seed): the sweep's own N = 45 000 packing for
+    seed 0, else a fresh ``screening pack``."""
+    if seed == 0:
+        sys.path.insert(0, str(ROOT))
+        import bench_particles
+
+        return bench_particles.sweep_packing(n, pressure)[0]
+    folder = WORK / f"pack_n{n}_p{pressure:g}_s{seed}"
+    pack(PackParams(n=n, pressure=pressure, seed=seed), folder, progress=None)
+    return folder
+
+
+def _inflation_folder(src: Path, key: str, protocol: str, by: float, kw: float) -> Path:
+    # the targets of bench_particles.py already ran these two on the sweep's packing
+    if src.name.startswith("sweep_packing") and (protocol, kw, by) == ("step-fire", 1, 0.25):
+        return src
+    if src.name.startswith("sweep_packing") and (protocol, kw, by) == ("step-damped", 1, 0.25):
+        return src.parent / "damped_N45000_P0.1"
+    folder = WORK / key
+    if not (folder / "packing.npz").exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        for name in ("run.json", "packing.npz", "packing.json"):
+            if (src / name).exists():
+                shutil.copy(src / name, folder / name)
+    return folder
+
+
+def run_one(n, pressure, seed, spec) -> dict:
+    protocol, kw, by = spec
+    key = run_key(n, pressure, seed, protocol, kw, by)
+    out = OUT / "runs" / f"{key}.json"
+    if out.exists():
+        return json.loads(out.read_text())
+    _log(f"{key}: start")
+    src = _packing(n, pressure, seed)
+    folder = _inflation_folder(src, key, protocol, by, kw)
+    ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN,
+                       handover=HANDOVER if protocol == "step-damped" else None)
+    t = time.perf_counter()
+    inf = inflate(folder, ip, progress=_log if n > 20000 else None)
+    k = analyse(read_inflation(folder), folder, bootstrap=200, fe_check=False, seed=seed)
+    summary = json.loads((src / "packing.json").read_text()) if (src / "packing.json").exists() else \
+        {"pressure": inf["pressure_before"], "pressure_wall": None, "phi": None, "z": None}
+    row = table_row(n, pressure, 0, seed, summary, k)
+    rec = {"key": key, "n": n, "pressure_target": pressure, "seed": seed, "protocol": protocol,
+           "kn_wall_factor": kw, "by": by, "handover": ip.handover if protocol == "step-damped" else None,
+           "pressure_before": inf["pressure_before"], "pressure_after": inf["pressure_after"],
+           "inflation_wall_s": inf["wall_time_s"], "inflation_evaluations": inf["force_evaluations"],
+           "damped_steps": inf.get("damped_steps"), "engine": inf.get("engine"),
+           "analysis_s": time.perf_counter() - t, "row": row,
+           "profile": {m: k["profile"][m] for m in ("r", "d_r", "d_r_err", "count")},
+           "r_in": k["r_in"], "r_out": k["r_out"], "d0": k["d0"],
+           "machine": machine(), "loadavg": list(os.getloadavg()), "versions": versions()}
+    write_json(out, rec)
+    _log(f"{key}: {row['model']} kappa2 fit {row['kappa2_fit']:.3g} dipole {row['kappa2_dipole']:.3g}, "
+         f"P {inf['pressure_before']:.3g} -> {inf['pressure_after']:.3g}, {inf['wall_time_s']:.0f} s")
+    return rec
+
+
+def _records():
+    return [json.loads(p.read_text()) for p in sorted((OUT / "runs").glob("*.json"))]
+
+
+def _fmt(v, spec=".3g"):
+    return "-" if v is None else format(v, spec)
+
+
+def report():
+    recs = _records()
+    lines = ["# The protocol experiment", "",
+             "Generated by `benchmarks/protocols.py report` from the run files in `runs/` (one per "
+             "inflation). The same packings inflated by each protocol, every inflation analysed by the "
+             "same estimator (`screening.sweep.analyse`, 200 sector-bootstrap replicates). Verdict: the "
+             "estimator's selected model; kappa2 by the profile fit and by the dipole integral (± 1 sigma "
+             "bootstrap); chi2/dof of every model; r_p the two-zone core radius. Cost: the inflation's "
+             "wall time on this 2-core machine under the load noted in each run file (shared with other "
+             "jobs).", ""]
+    for group, runs in GROUPS.items():
+        keys = {run_key(n, p, s, *spec) for n, p, s, spec in runs}
+        rows = [r for r in recs if r["key"] in keys]
+        lines += [f"## {group}", "", f"{len(rows)} of {len(keys)} runs finished.", ""]
+        if not rows:
+            continue
+        lines += ["| seed | protocol | kn_wall/kn | by | verdict | kappa2 fit | kappa2 dipole | chi2/dof elastic | "
+                  "compliant | screened | localised | graded power | two-zone | r_p | P before | P after | "
+                  "inflation [s] | evaluations |", "|" + "---|" * 18]
+        for r in sorted(rows, key=lambda r: (r["seed"], r["key"])):
+            w = r["row"]
+            lines.append(
+                f"| {r['seed']} | {r['protocol']} | {r['kn_wall_factor']:g} | {r['by']:g} | {w['model']} | "
+                f"{_fmt(w['kappa2_fit'])} ± {_fmt(w['kappa2_fit_err'], '.2g')} | "
+                f"{_fmt(w['kappa2_dipole'])} ± {_fmt(w['kappa2_dipole_err'], '.2g')} | "
+                f"{_fmt(w.get('chi2_dof_elastic'))} | {_fmt(w.get('chi2_dof_elastic_compliant'))} | "
+                f"{_fmt(w.get('chi2_dof_screened'))} | {_fmt(w.get('chi2_dof_localised'))} | "
+                f"{_fmt(w.get('chi2_dof_graded_power'))} | {_fmt(w.get('chi2_dof_two_zone'))} | "
+                f"{_fmt(w.get('r_p_two_zone'))} | {r['pressure_before']:.3g} | {r['pressure_after']:.3g} | "
+                f"{r['inflation_wall_s']:.0f} | {r['inflation_evaluations']} |")
+        lines.append("")
+    pending = [k for g in GROUPS.values() for n, p, s, spec in g
+               if (k := run_key(n, p, s, *spec)) not in {r["key"] for r in recs}]
+    lines += ["## Not yet run", "", "Runs of the groups above without a result file: " +
+              (", ".join(pending) if pending else "none") + ".",
+              "The paper's scene (N = 80 000, r_out = 172, at P = 0.394 and 29.35), the size series "
+              "(N = 20 000 / 45 000 / 80 000 at P = 0.4) and the N = 45 000 ablation at P = 0.4 and 20 "
+              "need packings that cost hours each on this machine (benchmarks/results/particles.md); they "
+              "are not part of this script yet.", ""]
+    fig = _figure(recs)
+    if fig:
+        lines += [f"![d_r(r)/d0 of every protocol]({fig.name})", ""]
+    write_text(OUT / "report.md", "\n".join(lines))
+    return OUT / "report.md"
+
+
+def _figure(recs, group="ablation-5k-P0.4"):
+    """d_r(r)/d0 of every protocol (seed mean, band: ±1σ of the bins), with Eq. 1 and
+    Eq. 2 at the paper's κ for this r_out."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from screening.theory import radial_displacement
+
+    keys = {run_key(n, p, s, *spec) for n, p, s, spec in GROUPS[group]}
+    rows = [r for r in recs if r["key"] in keys]
+    if not rows:
+        return None
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for label in sorted({(r["protocol"], r["kn_wall_factor"]) for r in rows}):
+        sel = [r for r in rows if (r["protocol"], r["kn_wall_factor"]) == label]
+        rr = np.asarray(sel[0]["profile"]["r"])
+        y = np.array([np.asarray(r["profile"]["d_r"]) / r["d0"] for r in sel])
+        e = np.array([np.asarray(r["profile"]["d_r_err"]) / r["d0"] for r in sel])
+        m = y.mean(axis=0)
+        err = np.sqrt(np.sum(e ** 2, axis=0)) / len(sel)
+        ax.plot(rr, m, "o-", ms=3, label=f"{label[0]}" + (f" kn_wall={label[1]}kn" if label[1] != 1 else "")
+                + f" ({len(sel)} seeds)")
+        ax.fill_between(rr, m - err, m + err, alpha=0.2)
+    r_in, r_out = rows[0]["r_in"], rows[0]["r_out"]
+    r = np.linspace(r_in, r_out, 300)
+    ax.plot(r, radial_displacement(r, r_in, r_out, 1.0), "k--", label="Eq. 1 (elastic)")
+    try:
+        ax.plot(r, radial_displacement(r, r_in, r_out, 1.0, KAPPA_PAPER ** 2), "k:",
+                label=f"Eq. 2, kappa = {KAPPA_PAPER}")
+    except Exception:  # noqa: BLE001 - on a resonance at this r_out: no curve
+        pass
+    ax.axhline(0, color="0.7", lw=0.5)
+    ax.set_xlabel("r"), ax.set_ylabel("d_r / d0"), ax.set_title(group)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = OUT / f"profiles_{group}.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def main(argv):
+    cmd = argv[1] if len(argv) > 1 else "run"
+    if cmd == "report":
+        print(report())
+        return
+    groups = argv[2:] or list(GROUPS)
+    for g in groups:
+        if g not in GROUPS:
+            raise SystemExit(f"unknown group {g!r}; groups: {list(GROUPS)}")
+    for g in groups:
+        for n, p, s, spec in GROUPS[g]:
+            run_one(n, p, s, spec)
+            report()
+
+
+if __name__ == "__main__":
+    main(sys.argv)
