@@ -315,6 +315,9 @@ def test_cli_kappa_prints_the_graded_models_of_an_inflation_file(tmp_path, capsy
     assert "lambda/mu = 3)" in out and "graded P(r)^(1/3): chi2/dof" in out
     assert "two-zone core: r_p = " in out and "alpha = " in out
     assert "two-zone" not in format_text({**res, "graded": {}})
+    # NaN errors (too few valid replicates) come through the JSON as None
+    nan = {**g, "two_zone": {**g["two_zone"], "r_p_err": None, "p_value": None}}
+    assert "r_p = " in format_text({**res, "graded": nan})
     assert main(argv + ["--lam-over-mu", "-2"]) == 2
     assert "lam_over_mu" in capsys.readouterr().err
 

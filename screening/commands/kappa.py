@@ -137,20 +137,25 @@ def graded_lines(g: dict) -> list:
     if not g:
         return []
 
+    def f(v, fmt):
+        return "-" if v is None else format(v, fmt)  # None: NaN in the JSON
+
     def tail(m):
-        return (f"chi2/dof {m['chi2_dof']:.3g}, p vs Eq. 1 = {m['p_value']:.3g}"
+        return (f"chi2/dof {f(m['chi2_dof'], '.3g')}, p vs Eq. 1 = {f(m['p_value'], '.3g')}"
                 + (" (preferred)" if m["preferred"] else "")
                 + (" [at search edge]" if m["at_search_edge"] else ""))
 
     lines = [f"elastic null models with moduli varying in r (lambda/mu = "
              f"{g['lam_over_mu']:.3g}):"]
     m = g["graded_power"]
-    lines.append(f"  graded power law, moduli ~ (r/r_in)^-alpha: alpha = {m['alpha']:.4g} ± "
-                 f"{m['alpha_err']:.2g}, {tail(m)}")
+    lines.append(f"  graded power law, moduli ~ (r/r_in)^-alpha: alpha = {f(m['alpha'], '.4g')} "
+                 f"± {f(m['alpha_err'], '.2g')}, {tail(m)}")
     m = g.get("graded_pressure")
     lines.append("  graded P(r)^(1/3): " + (tail(m) if m else
-                                             "- (no contact forces in the file)"))
+                                             "- (" + g.get("note", "no contact forces in "
+                                                                   "the file") + ")"))
     m = g["two_zone"]
-    lines.append(f"  two-zone core: r_p = {m['r_p']:.4g} ± {m['r_p_err']:.2g}, modulus ratio "
-                 f"{m['ratio']:.3g} (x/÷ {m['ratio_err_factor']:.2g}), {tail(m)}")
+    lines.append(f"  two-zone core: r_p = {f(m['r_p'], '.4g')} ± {f(m['r_p_err'], '.2g')}, "
+                 f"modulus ratio {f(m['ratio'], '.3g')} (x/÷ {f(m['ratio_err_factor'], '.2g')}), "
+                 f"{tail(m)}")
     return lines
