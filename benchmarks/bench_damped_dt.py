@@ -42,6 +42,7 @@ ROOT = Path(__file__).resolve().parent
 WORK = Path(os.environ.get("SCREENING_BENCH_WORK", "/tmp/screening-bench-damped"))
 DTS = (0.003, 0.002, 0.001, 0.0005)
 HANDOVERS = (1e-2, 1e-3)
+HANDOVER_DT = 0.002  # the time step of the hand-over runs (the default when the study ran)
 PERTURBATION = 1e-10
 
 
@@ -109,12 +110,12 @@ def study(n: int, pressure: float, seed: int, log) -> dict:
     runs = {}
     for dt in DTS:
         try:
-            runs[dt] = run_one(src, f"dt{dt}", InflateParams(protocol="step-damped", dt=dt))
+            runs[dt] = run_one(src, f"dt{dt}", InflateParams(protocol="step-damped", dt=dt, handover=0.0))
         except LammpsError as exc:
             out["dt"].append({"dt": dt, "unstable": str(exc)})
             log(f"N={n} P={pressure} seed={seed} dt={dt}: unstable ({exc})")
             continue
-        pert = run_one(src, f"dt{dt}p", InflateParams(protocol="step-damped", dt=dt), PERTURBATION)
+        pert = run_one(src, f"dt{dt}p", InflateParams(protocol="step-damped", dt=dt, handover=0.0), PERTURBATION)
         x0 = runs[dt]["x_before"]
         rms_d = float(np.sqrt(np.mean(np.sum(remove_rigid_rotation(x0, runs[dt]["x_after"])[0] ** 2, axis=1))))
         row = {"dt": dt, "steps": runs[dt]["steps"], "wall_s": runs[dt]["wall_s"],
@@ -129,13 +130,13 @@ def study(n: int, pressure: float, seed: int, log) -> dict:
         dt, half = row["dt"], row["dt"] / 2
         if dt in runs and half in runs:
             row["state_change"] = distance(runs[dt]["x_after"], runs[half]["x_after"], runs[dt]["x_before"])
-    ref = runs[0.002]
+    ref = runs[HANDOVER_DT]
     for h in HANDOVERS:
-        r = run_one(src, f"h{h}", InflateParams(protocol="step-damped", dt=0.002, handover=h))
+        r = run_one(src, f"h{h}", InflateParams(protocol="step-damped", dt=HANDOVER_DT, handover=h))
         row = {"handover": h, "damped_steps": r["steps"], "evals": r["evals"], "wall_s": r["wall_s"],
                "pressure_after": r["pressure_after"], "fmax": r["fmax"],
                "distance_to_all_damped": distance(r["x_after"], ref["x_after"], ref["x_before"]),
-               "all_damped_steps": ref["steps"], "all_damped_wall_s": ref["wall_s"]}
+               "all_damped_steps": ref["steps"], "all_damped_wall_s": ref["wall_s"], "dt": HANDOVER_DT}
         out["handover"].append(row)
         log(f"N={n} P={pressure} seed={seed} handover={h}: {r['steps']} damped steps + FIRE, "
             f"{r['wall_s']:.1f} s (all damped {ref['wall_s']:.1f} s), distance {row['distance_to_all_damped']:.3g}")
@@ -193,11 +194,11 @@ def main(argv):
             lines.append(f"| {s['seed']} | {r['dt']:g} | {r['steps']} | {r['wall_s']:.1f} | {r['pressure_after']:.4g} | "
                          f"{r['pressure_after_perturbed']:.4g} | {r['rms_displacement']:.3g} | {r['noise']:.3g} | "
                          f"{r.get('state_change', float('nan')):.3g} |")
-    lines += ["", "## Hand-over to FIRE after the avalanche (dt 0.002)", "",
+    lines += ["", f"## Hand-over to FIRE after the avalanche (dt {HANDOVER_DT:g})", "",
               "| seed | handover [P d̄] | damped steps | wall [s] | all-damped steps | all-damped wall [s] | "
               "distance to the all-damped end state | rms d |", "|---|---|---|---|---|---|---|---|"]
     for s in res:
-        rms = next(r["rms_displacement"] for r in s["dt"] if r["dt"] == 0.002)
+        rms = next(r["rms_displacement"] for r in s["dt"] if r["dt"] == HANDOVER_DT)
         for r in s["handover"]:
             lines.append(f"| {s['seed']} | {r['handover']:g} | {r['damped_steps']} | {r['wall_s']:.1f} | "
                          f"{r['all_damped_steps']} | {r['all_damped_wall_s']:.1f} | {r['distance_to_all_damped']:.3g} | "

@@ -47,7 +47,6 @@ ROOT = Path(__file__).resolve().parent
 OUT = ROOT / "results" / "protocols"
 WORK = Path(os.environ.get("SCREENING_PROTOCOLS_WORK", "/tmp/screening-protocols"))
 KN = 2e5
-HANDOVER = 1e-2  # step-damped hands over to FIRE after the avalanche (bench_damped_dt.py)
 KAPPA_PAPER = 0.023
 
 # (protocol, kn_wall factor, by)
@@ -105,8 +104,7 @@ def run_one(n, pressure, seed, spec) -> dict:
     _log(f"{key}: start")
     src = _packing(n, pressure, seed)
     folder = _inflation_folder(src, key, protocol, by, kw)
-    ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN,
-                       handover=HANDOVER if protocol == "step-damped" else None)
+    ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN).validated()
     t = time.perf_counter()
     inf = inflate(folder, ip, progress=_log if n > 20000 else None)
     k = analyse(read_inflation(folder), folder, bootstrap=200, fe_check=False, seed=seed)
@@ -114,6 +112,7 @@ def run_one(n, pressure, seed, spec) -> dict:
         {"pressure": inf["pressure_before"], "pressure_wall": None, "phi": None, "z": None}
     row = table_row(n, pressure, 0, seed, summary, k)
     rec = {"key": key, "n": n, "pressure_target": pressure, "seed": seed, "protocol": protocol,
+           "inflation_parameters": json.loads((folder / "inflation.json").read_text())["inflation_parameters"],
            "kn_wall_factor": kw, "by": by, "handover": ip.handover if protocol == "step-damped" else None,
            "pressure_before": inf["pressure_before"], "pressure_after": inf["pressure_after"],
            "inflation_wall_s": inf["wall_time_s"], "inflation_evaluations": inf["force_evaluations"],
@@ -152,13 +151,14 @@ def report():
         lines += [f"## {group}", "", f"{len(rows)} of {len(keys)} runs finished.", ""]
         if not rows:
             continue
-        lines += ["| seed | protocol | kn_wall/kn | by | verdict | kappa2 fit | kappa2 dipole | chi2/dof elastic | "
+        lines += ["| seed | protocol | dt | kn_wall/kn | by | verdict | kappa2 fit | kappa2 dipole | chi2/dof elastic | "
                   "compliant | screened | localised | graded power | two-zone | r_p | P before | P after | "
-                  "inflation [s] | evaluations |", "|" + "---|" * 18]
+                  "inflation [s] | evaluations |", "|" + "---|" * 19]
         for r in sorted(rows, key=lambda r: (r["seed"], r["key"])):
             w = r["row"]
             lines.append(
-                f"| {r['seed']} | {r['protocol']} | {r['kn_wall_factor']:g} | {r['by']:g} | {w['model']} | "
+                f"| {r['seed']} | {r['protocol']} | {_fmt(r['inflation_parameters'].get('dt'), 'g')} | "
+                f"{r['kn_wall_factor']:g} | {r['by']:g} | {w['model']} | "
                 f"{_fmt(w['kappa2_fit'])} ± {_fmt(w['kappa2_fit_err'], '.2g')} | "
                 f"{_fmt(w['kappa2_dipole'])} ± {_fmt(w['kappa2_dipole_err'], '.2g')} | "
                 f"{_fmt(w.get('chi2_dof_elastic'))} | {_fmt(w.get('chi2_dof_elastic_compliant'))} | "

@@ -65,9 +65,10 @@ INFLATION_STATE = "inflation_state.npz"
 PROTOCOLS = ("staged-fire", "step-fire", "step-damped")
 DEFAULT_PROTOCOL = "staged-fire"
 STAGED_STAGES = 5
-# default hand-over of step-damped to FIRE, in units of P d̄ (0: all damped); the
-# study that chose it is in docs/particles.md
-DEFAULT_HANDOVER = 0.0
+# default hand-over of step-damped to FIRE, in units of P d̄ (0: all damped): at N =
+# 2000 it ends 1e-6..8e-6 (rms) from the all-damped end state, where moving the start
+# by 1e-10 moves the end by 0.1-0.2 (benchmarks/results/damped_dt_n2000_p0.4.md)
+DEFAULT_HANDOVER = 1e-2
 # steps of damped dynamics between checkpoints
 DAMPED_BLOCK = 20_000
 
@@ -99,7 +100,7 @@ class InflateParams:
         ``step-damped`` only: hand over to FIRE once max |contact force| and
         √(kinetic energy per disk) are below ``handover · P d̄`` (P the packing's
         pressure, d̄ the mean diameter); 0: damped to the end; ``None``:
-        :data:`DEFAULT_HANDOVER`.
+        :data:`DEFAULT_HANDOVER` (0.01).
     """
 
     by: float = 0.25

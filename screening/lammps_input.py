@@ -102,8 +102,10 @@ class Method:
     fire_modify: str = ""
 
 
-# the time step of the research group's damped inflation dynamics, in LAMMPS time units
-DAMPED_DT = 2e-3
+# the time step of the research group's damped inflation dynamics, in LAMMPS time units:
+# the largest that the dt study accepts (benchmarks/results/damped_dt_n2000_p0.4.md;
+# 2e-3 moved the profile slightly more than changing the sample does, 3e-3 is unstable)
+DAMPED_DT = 1e-3
 
 # Time steps measured at the stability edge (N = 500, P ≈ 1.6, benchmarks): FIRE is
 # unstable above ~0.9 t_c, MD above ~1.2 t_c; the factors keep a margin for force

@@ -84,7 +84,8 @@ def test_each_protocol_balances_and_records_itself(packing, tmp_path, protocol):
     if protocol == "step-damped":
         ident = saved["inflation_parameters"]
         assert (ident["dt"], ident["viscous"], ident["gamma_n"]) == (li.DAMPED_DT, 0.9, 500.0)
-        assert res["ke_after_damped"] < 1e-12 and res["damped_steps"] > 100
+        assert res["damped_steps"] > 100 and res["handover_at"]["fmax"] < 1e-2 * 2.0 * 1.1  # the default
+        assert res["engine"]["finish"] == "fire"
         assert res["engine"]["pair"] in ("screening/hertz", "gran/hertz/history")
     # the same parameters reuse it; others are refused
     assert inflate(folder, ip, progress=None)["reused"] is True
@@ -93,12 +94,13 @@ def test_each_protocol_balances_and_records_itself(packing, tmp_path, protocol):
         inflate(folder, InflateParams(protocol=other), progress=None)
 
 
-def test_step_damped_is_reproducible_bit_for_bit(packing, tmp_path):
+def test_all_damped_run_ends_at_rest_and_is_reproducible_bit_for_bit(packing, tmp_path):
     xs = []
     for k in range(2):
         folder = _copy(packing, tmp_path / f"r{k}")
-        inflate(folder, InflateParams(protocol="step-damped"), progress=None)
-        xs.append(load_inflation(folder)["x_after"])
+        res = inflate(folder, InflateParams(protocol="step-damped", handover=0.0), progress=None)
+        assert res["handover_at"] is None and res["ke_after_damped"] < 1e-12  # at rest
+        xs.append(_check_balanced(folder)["x_after"])
     assert np.array_equal(xs[0], xs[1])
 
 
@@ -106,7 +108,7 @@ def test_killed_damped_run_resumes_to_the_same_state(packing, tmp_path, monkeypa
     """Checkpoints hold positions, velocities and LAMMPS's atom order: a run stopped
     after two blocks and resumed ends bit for bit where an uninterrupted run ends."""
     monkeypatch.setattr(I, "DAMPED_BLOCK", 500)
-    ip = InflateParams(protocol="step-damped")
+    ip = InflateParams(protocol="step-damped", handover=0.0)
     a, b = _copy(packing, tmp_path / "a"), _copy(packing, tmp_path / "b")
     whole = inflate(a, ip, progress=None)
     part = inflate(b, ip, progress=None, max_steps=1000)
@@ -178,6 +180,7 @@ def test_dt_criterion_can_fail():
     assert b.profile(x0, 1.1 * x0, 0.5, 3.5, 0.1, bins=3) == pytest.approx([1.0, 2.0, 3.0])
 
 
+@pytest.mark.slow  # ~50 s on an idle core: six damped runs
 def test_default_damped_time_step_passes_the_dt_study_at_n500(tmp_path, monkeypatch):
     """The study's criterion (benchmarks/bench_damped_dt.py) at N = 500 on 3 samples:
     dt -> dt/2 moves the profile d_r(r)/d0 and the pressure after the inflation less
@@ -189,8 +192,8 @@ def test_default_damped_time_step_passes_the_dt_study_at_n500(tmp_path, monkeypa
     for seed in (1, 2, 3):
         src = tmp_path / f"pack{seed}"
         pack(PackParams(n=500, pressure=0.4, seed=seed), src, progress=None)
-        r = b.run_one(src, f"dt{seed}", InflateParams(protocol="step-damped", dt=dt))
-        h = b.run_one(src, f"half{seed}", InflateParams(protocol="step-damped", dt=dt / 2))
+        r = b.run_one(src, f"dt{seed}", InflateParams(protocol="step-damped", dt=dt, handover=0.0))
+        h = b.run_one(src, f"half{seed}", InflateParams(protocol="step-damped", dt=dt / 2, handover=0.0))
         prof.append(r["profile"]), half.append(h["profile"])
         p_dt.append(r["pressure_after"]), p_half.append(h["pressure_after"])
     v = b.accepts(prof, half, p_dt, p_half)

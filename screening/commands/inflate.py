@@ -29,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"time step of step-damped (default {DAMPED_DT:g})")
     parser.add_argument("--handover", type=finite_float, default=None,
                         help="step-damped: finish with FIRE once max|F| and sqrt(KE per disk) are below "
-                             "HANDOVER * P * mean diameter (default 0: damped to the end)")
+                             "HANDOVER * P * mean diameter (default 0.01; 0: damped to the end)")
     parser.add_argument("--force-tol", type=finite_float, default=None,
                         help="force tolerance (default: the packing's)")
     parser.add_argument("--force", action="store_true", help="recompute a finished inflation")
