@@ -379,7 +379,7 @@ def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progre
 
 
 def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = 20_000, handover: float = 0.0,
-                 checkpoint=None, label: str = "", progress=_progress):
+                 p_ref: float = 0.0, checkpoint=None, label: str = "", progress=_progress):
     """Damped dynamics (a ``md`` method, e.g. ``damped``) until the disks are at rest in
     balance, or until the avalanche is over (``handover``).
 
@@ -401,9 +401,13 @@ def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = 20_
     block : int
         Steps per block: the checkpoint interval.
     handover : float
-        Stop early (``handover`` True) once max |contact force| < ``handover`` and the
-        kinetic energy per disk < ``handover²``: the avalanche is over and a minimiser
-        may finish; 0: never.
+        Stop early (``handover`` True) once max |contact force| and √(kinetic energy
+        per disk) are below ``handover · min(p_ref, P) · d̄`` — P the current pressure,
+        d̄ the mean diameter, so the threshold follows the force scale down when the
+        relaxation lowers the pressure: the avalanche is over and a minimiser may
+        finish; 0: never.
+    p_ref : float
+        Reference pressure of ``handover`` (the packing's, before the change).
     checkpoint : callable or None
         ``checkpoint(rx)`` after every block that did not finish (save x, v, order,
         step).
@@ -418,21 +422,23 @@ def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = 20_
         raise ParameterError("method", f"relax_damped needs a damped-dynamics method, got {rx.method.name!r}")
     rx.boundary.label = label
     step0 = rx.step
+    threshold = handover * p_ref * li.D_MEAN
     while True:
         # halt in LAMMPS at rest below the threshold that ends this call
-        rx.relax_block(max(force_tol, handover), block, first=False, criterion="rest")
+        rx.relax_block(max(force_tol, threshold), block, first=False, criterion="rest")
         x, r = rx.gather()
         v = rx.gather_v()
         s = _contacts.summary(x, r, rx.r_out, rx.r_c, rx.kn, rx.kn_wall)
         rx.check_forces(s["fmax"], force_tol)
         ke = 0.5 * float(np.mean(np.sum(v * v, axis=1)))  # mass 1
-        s.update(ke=ke, steps=rx.step - step0, handover=False, converged=False)
+        threshold = handover * min(p_ref, s["pressure"]) * li.D_MEAN
+        s.update(ke=ke, steps=rx.step - step0, handover=False, converged=False, threshold=threshold)
         if progress:
             progress(f"[{label}] step {rx.step} max|F| {s['fmax']:.3g} KE/disk {ke:.3g} P {s['pressure']:.5g}")
         if s["fmax"] < force_tol and ke < force_tol ** 2:
             s["converged"] = True
             return s
-        if handover > 0 and s["fmax"] < handover and ke < handover ** 2:
+        if threshold > 0 and s["fmax"] < threshold and ke < threshold ** 2:
             s["handover"] = True
             return s
         if rx.step - step0 >= max_steps:

@@ -19,7 +19,8 @@ file records it with all its parameters:
     ``γ_n = 500`` (method ``damped`` of :mod:`screening.lammps_input`, time step
     ``dt``).  It ends at rest with max |contact force| < ``force_tol``; with
     ``handover > 0`` the dynamics hands over to FIRE once the avalanche is over
-    (max |contact force| and √(kinetic energy per disk) below ``handover · P d̄``), a
+    (max |contact force| and √(kinetic energy per disk) below ``handover · P d̄``, P the
+    smaller of the packing's and the current pressure), a
     finish shown to end where the all-damped run ends (docs/particles.md).  The damped
     run checkpoints positions, velocities and LAMMPS's atom order every block, and a
     resumed run continues it bit for bit (serial runs).
@@ -98,8 +99,9 @@ class InflateParams:
         :data:`screening.lammps_input.DAMPED_DT`.  Not used by the FIRE protocols.
     handover : float or None
         ``step-damped`` only: hand over to FIRE once max |contact force| and
-        √(kinetic energy per disk) are below ``handover · P d̄`` (P the packing's
-        pressure, d̄ the mean diameter); 0: damped to the end; ``None``:
+        √(kinetic energy per disk) are below ``handover · P d̄`` (P the smaller of the
+        packing's and the current pressure, d̄ the mean diameter); 0: damped to the
+        end; ``None``:
         :data:`DEFAULT_HANDOVER` (0.01).
     """
 
@@ -147,7 +149,8 @@ class InflateParams:
                  "kn_wall": kn_wall}
         if self.protocol == "step-damped":
             m = li.METHODS["damped"]
-            ident.update(dt=self.dt, viscous=m.viscous, gamma_n=m.gamma_n, handover=self.handover)
+            ident.update(dt=self.dt, viscous=m.viscous, gamma_n=m.gamma_n, handover=self.handover,
+                         handover_pressure="min(before, current)")
         return ident
 
 
@@ -360,7 +363,6 @@ def _inflate_damped(ip, pp, d, x0, r_c1, kn_wall, force_tol, s0, z, save, counts
     """``step-damped``: one step, damped dynamics, optionally finished by FIRE."""
     method = dataclasses.replace(li.METHODS["damped"], dt=ip.dt)
     p_ref = s0["pressure"]
-    handover = ip.handover * p_ref * D_MEAN
     phase, kw = "damped", {}
     if z is not None:
         phase = str(z["phase"])
@@ -392,7 +394,7 @@ def _inflate_damped(ip, pp, d, x0, r_c1, kn_wall, force_tol, s0, z, save, counts
             rx.set_dynamics(p_ref)
             while True:
                 s = relax_damped(rx, force_tol, DAMPED_BLOCK, block=DAMPED_BLOCK,
-                                 handover=handover, label=f"inflate step-damped r_c={r_c1:.5g}",
+                                 handover=ip.handover, p_ref=p_ref, label=f"inflate step-damped r_c={r_c1:.5g}",
                                  progress=progress)
                 if s["converged"] or s["handover"]:
                     break
@@ -408,7 +410,8 @@ def _inflate_damped(ip, pp, d, x0, r_c1, kn_wall, force_tol, s0, z, save, counts
             rx.close()
         if s["converged"]:
             return x1, engine, extra
-        extra["handover_at"] = {"step": extra["damped_steps"], "fmax": s["fmax"], "ke": s["ke"]}
+        extra["handover_at"] = {"step": extra["damped_steps"], "fmax": s["fmax"], "ke": s["ke"],
+                                "threshold": s["threshold"], "pressure": s["pressure"]}
         root and save(x=x1, phase="fire", damped_steps=extra["damped_steps"],
                       handover_fmax=s["fmax"], handover_ke=s["ke"])
     else:
