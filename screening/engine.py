@@ -379,14 +379,15 @@ def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progre
 
 
 def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = 20_000, handover: float = 0.0,
-                 p_ref: float = 0.0, checkpoint=None, label: str = "", progress=_progress):
+                 p_ref: float = 0.0, label: str = "", progress=_progress):
     """Damped dynamics (a ``md`` method, e.g. ``damped``) until the disks are at rest in
     balance, or until the avalanche is over (``handover``).
 
-    Runs blocks of ``block`` steps, each halted early once LAMMPS's stored contact
-    force is below the target.  After each block the state is judged in numpy on the
-    gathered positions: the contact forces are the Hertz forces of the positions
-    (at rest the contact damping vanishes), the kinetic energy from the velocities.
+    Runs blocks of ``block`` steps (the caller checkpoints between calls), each
+    halted early in LAMMPS once max |contact force| and √(kinetic energy per disk) are
+    below the target.  After each block the state is judged in numpy on the gathered
+    positions: the contact forces are the Hertz forces of the positions (at rest the
+    contact damping vanishes), the kinetic energy from the velocities.
 
     Parameters
     ----------
@@ -399,7 +400,7 @@ def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = 20_
     max_steps : int
         Stop (``converged`` False) after this many steps in this call.
     block : int
-        Steps per block: the checkpoint interval.
+        Steps per block.
     handover : float
         Stop early (``handover`` True) once max |contact force| and √(kinetic energy
         per disk) are below ``handover · min(p_ref, P) · d̄`` — P the current pressure,
@@ -408,9 +409,6 @@ def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = 20_
         finish; 0: never.
     p_ref : float
         Reference pressure of ``handover`` (the packing's, before the change).
-    checkpoint : callable or None
-        ``checkpoint(rx)`` after every block that did not finish (save x, v, order,
-        step).
 
     Returns
     -------
@@ -443,5 +441,3 @@ def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = 20_
             return s
         if rx.step - step0 >= max_steps:
             return s
-        if checkpoint is not None:
-            checkpoint(rx)

@@ -366,7 +366,8 @@ def _inflate_damped(ip, pp, d, x0, r_c1, kn_wall, force_tol, s0, z, save, counts
     phase, kw = "damped", {}
     if z is not None:
         phase = str(z["phase"])
-        kw = {"v": z["v"], "order": z["order"], "step": int(z["step"])}
+        if phase == "damped":
+            kw = {"v": z["v"], "order": z["order"], "step": int(z["step"])}
     x_start = x0 if z is None else z["x"]
     extra = {"damped_steps": int(z["damped_steps"]) if z is not None else 0, "handover_at": None}
     if phase == "damped":
@@ -428,8 +429,6 @@ def load_inflation(folder) -> dict:
     """Arrays and scalars of ``inflation.npz``."""
     with np.load(Path(folder) / INFLATION_FILE) as z:
         return {k: z[k] for k in z.files}
-
-
 
 
 def displacement(folder, remove_rotation: bool = True):
