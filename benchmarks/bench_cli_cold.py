@@ -12,6 +12,7 @@ import json
 import os
 import resource
 import shutil
+import statistics
 import subprocess
 import time
 from pathlib import Path
@@ -46,7 +47,9 @@ def main():
     best = min(rows, key=lambda r: r["wall_s"])
     data = {"machine": machine(), "versions": versions(), "command": ["screening", *ARGS],
             "rows": rows, "best_wall_s": best["wall_s"],
-            "best_cpu_s": min(r["cpu_s"] for r in rows)}
+            "best_cpu_s": min(r["cpu_s"] for r in rows),
+            "median_wall_s": statistics.median(r["wall_s"] for r in rows),
+            "median_cpu_s": statistics.median(r["cpu_s"] for r in rows)}
     write_json(RESULTS / "fem_cli.json", data)
     lines = ["# Fresh-process `screening solve --model fem2d`, paper scene, tol 1e-6", "",
              f"Machine: {data['machine']}. Command: `{' '.join(data['command'])}`. "
@@ -59,8 +62,9 @@ def main():
         lines.append(f"| {i} | {r['wall_s']:.2f} | {r['cpu_s']:.2f} | {r['load1']:.1f} | "
                      f"{r['time_s']['total']:.3f} | {r['dofs']} | "
                      f"{r['error_estimate']:.2e} |")
-    lines += ["", f"Best wall {data['best_wall_s']:.2f} s, best CPU "
-              f"{data['best_cpu_s']:.2f} s (target: 1.5 s wall)."]
+    lines += ["", f"Best wall {data['best_wall_s']:.2f} s, median wall "
+              f"{data['median_wall_s']:.2f} s; best CPU {data['best_cpu_s']:.2f} s, median "
+              f"CPU {data['median_cpu_s']:.2f} s (target: 1.5 s wall)."]
     write_text(RESULTS / "fem_cli.md", "\n".join(lines) + "\n")
 
 

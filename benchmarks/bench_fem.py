@@ -1,8 +1,9 @@
 """Speed against error of the 2D FEM and the radial model (issue 3 targets).
 
 Reference scene r_in = 5, r_out = 172, d0 = 1.25, kappa = 0.023 (next to the first
-resonance 0.02233) and kappa = 0.  Sweeps P1/P2/P3 x mesh sizes on the polar-mapped
-structured mesh that ``screening.scene.solve`` uses for concentric scenes, compares
+resonance 0.02233) and kappa = 0.  Sweeps Q4/Q6/Q8 on the polar quadrilaterals that
+``screening.scene.solve`` uses for concentric scenes and P1/P2/P3 x mesh sizes on
+the polar-mapped structured triangles (``order``/``h`` given), compares
 the linear solvers and the gmsh (boundary-curved) meshes, times the model chosen by
 ``solve(tol=1e-6, model="fem2d")`` and the radial model, and runs the hard cases.
 
@@ -104,13 +105,48 @@ def target():
                 best = (work, res)
         work, res = best
         true = res.field.errors(fem.axisymmetric_field(sc.closed_form())[0])["l2_rel"]
+        fam = "Q" if res.info.get("generator") == "polar-quads" else "P"
         rows.append({"case": label, "dofs": res.dofs, "order": res.info["order"],
-                     "h": res.info["h"], "h_max": res.info["h_max"],
+                     "element": f"{fam}{res.info['order']}",
+                     "h": res.info.get("h"), "n_theta": res.info.get("n_theta"),
+                     "step": res.info.get("step"), "h_max": res.info["h_max"],
                      "attempts": len(res.info["attempts"]), "time_s": res.time_s,
                      "mesh_assemble_solve_s": work, "error_estimate": res.error_estimate,
                      "l2_rel_true": true, "meets_1e-6": true <= 1e-6,
                      "meets_0.5s": work <= 0.5})
         print("target", label, res.dofs, f"{work:.3f}", f"{true:.2e}", flush=True)
+    return rows
+
+
+def quad_sweep():
+    """Q_p (GLL) on the polar quadrilaterals, what ``solve`` uses for concentric
+    scenes: orders x radial sizes s (cells s min(r, 1/kappa)) at n_theta = 8,
+    mesh + assembly (with static condensation) + solve, best of REPEAT."""
+    rows = []
+    for label, k2 in KAPPAS.items():
+        sc = Scene(R_IN, R_OUT, D0, kappa2=k2, tol=1e-6)
+        k = np.sqrt(k2)
+        exact = fem.axisymmetric_field(sc.closed_form())
+        for p in (4, 6, 8):
+            for s in (1.2, 0.8, 0.5):
+                h_max = s / k if k > 0 else None
+                best = None
+                for _ in range(REPEAT):
+                    t0 = time.perf_counter()
+                    m = mesh.polar_quads(R_IN, R_OUT, 8, s, h_max)
+                    t1 = time.perf_counter()
+                    so = fem.solve(m, p, sc.material, fem.radial_load(D0))
+                    tot = time.perf_counter() - t0
+                    if best is None or tot < best[0]:
+                        best = (tot, t1 - t0, so)
+                tot, tm, so = best
+                e = so.errors(*exact)
+                rows.append({"case": label, "order": p, "step": s, "cells": int(m.t.shape[1]),
+                             "dofs": so.ndofs, "mesh": tm, "assemble": so.timings["assemble"],
+                             "solve": so.timings["solve"], "total": tot,
+                             "l2_rel": e["l2_rel"], "h1_rel": e["h1_rel"]})
+                print("quad", label, p, s, so.ndofs, f"{tot:.3f}", f"{e['l2_rel']:.2e}",
+                      flush=True)
     return rows
 
 
@@ -272,7 +308,7 @@ def markdown(res):
          "≤ 1e-6 | ≤ 0.5 s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for t in res["target"]:
         ts = t["time_s"]
-        L.append(f"| {t['case']} | P{t['order']} | {t['dofs']} | {_fmt_t(ts['mesh'])} | "
+        L.append(f"| {t['case']} | {t.get('element', 'P%d' % t['order'])} | {t['dofs']} | {_fmt_t(ts['mesh'])} | "
                  f"{_fmt_t(ts['assemble'])} | {_fmt_t(ts['solve'])} | "
                  f"{_fmt_t(t['mesh_assemble_solve_s'])} | {_fmt_t(ts['estimate'])} | "
                  f"{t['l2_rel_true']:.2e} | {'yes' if t['meets_1e-6'] else 'NO'} | "
@@ -281,7 +317,16 @@ def markdown(res):
           "| case | N | time [ms] | max rel. error vs closed form |", "|---|---|---|---|"]
     L += [f"| {r['case']} | {r['n']} | {r['time_s'] * 1e3:.2f} | {r['max_rel_error']:.2e} |"
           for r in res["radial"]]
-    L += ["", "## Sweep: polar-mapped structured mesh (what solve() uses)", "",
+    L += ["", "## Q_p on the polar quadrilaterals (what solve() uses for concentric "
+          "scenes), n_θ = 8", "",
+          "| case | Q | s | cells | dofs | mesh | assemble | solve | total | L2 | H1 |",
+          "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in res["quad_sweep"]:
+        L.append(f"| {r['case']} | {r['order']} | {r['step']} | {r['cells']} | {r['dofs']} | "
+                 f"{_fmt_t(r['mesh'])} | {_fmt_t(r['assemble'])} | {_fmt_t(r['solve'])} | "
+                 f"{_fmt_t(r['total'])} | {r['l2_rel']:.2e} | {r['h1_rel']:.2e} |")
+    L += ["", "## Sweep: Lagrange triangles on the polar-mapped structured mesh "
+          "(solve() with order/h given)", "",
           "| case | P | n_θ | h | dofs | mesh | assemble | solve | total | L2 | H1 | "
           "rate L2 | rate H1 |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res["sweep"]:
@@ -345,6 +390,7 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         res["target"] = target()
         res["radial"] = radial_model()
+        res["quad_sweep"] = quad_sweep()
         res["sweep"] = sweep()
         res["solvers"] = solvers()
         res["gmsh"] = gmsh_meshes(tmp)
