@@ -325,7 +325,8 @@ TARGETS = [
     ("pack45k", "pack N=45000 P=0.1 (first half of a sweep's low-pressure task)", 45000, 0.1, None),
     ("step45k", "one-step 25% inflation N=45000 P=0.1, FIRE to 1e-6", 45000, 0.1, 900.0),
     ("damped45k-sweep", "one-step 25% inflation N=45000 P=0.1, the group's damped dynamics (step-damped) "
-     "to 1e-6 at rest, from the measured sweep's packing", 45000, 0.1, 1800.0),
+     "handing over to FIRE after the avalanche, to max|F| < 1e-6, from the measured sweep's packing",
+     45000, 0.1, 1800.0),
     ("pack80k", "pack N=80000 P=0.4 to max|F|<1e-6, |P/P_t-1|<1%", 80000, 0.4, 900.0),
     ("task45k", "sweep low-pressure task N=45000 P=0.1: pack + 5-stage inflation", 45000, 0.1, 900.0),
 ]
@@ -434,7 +435,8 @@ def section_targets(keys=None):
     from screening.inflation import InflateParams, inflate
     from screening.provenance import machine
 
-    done = {r["key"] for r in _target_done()}
+    # an unfinished target (recorded as a lower bound) resumes from its folder
+    done = {r["key"] for r in _target_done() if r.get("finished", True)}
     progress = lambda m: _log(m) if "step" not in m else None  # noqa: E731
     for key, what, n, pressure, target in TARGETS:
         if key in done or (keys and key not in keys):

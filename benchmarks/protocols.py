@@ -7,8 +7,10 @@ and every inflation is analysed by the same κ estimator (the sweep's
 the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
 
 ``ablation-45k-P0.1``
-    N = 45 000 (r_out = 129) at P = 0.1, the measured sweep's own packing (rebuilt by
-    ``benchmarks/bench_particles.py``): step-fire and step-damped.
+    N = 45 000 (r_out = 129) at P = 0.1, the measured sweep's own packing: the
+    step-fire and step-damped inflations that the targets of
+    ``benchmarks/bench_particles.py`` made of it, analysed as they were run (their
+    parameters, e.g. the step-damped time step, are in each run file).
 ``ablation-5k-P0.4`` / ``ablation-5k-P20``
     N = 5000 (r_out = 43), three seeds at P = 0.4, one at P = 20, every protocol.
 ``amplitude-5k-P0.4``
@@ -52,15 +54,22 @@ KAPPA_PAPER = 0.023
 # (protocol, kn_wall factor, by)
 ALL = [("staged-fire", 1, 0.25), ("step-fire", 1, 0.25), ("step-damped", 1, 0.25), ("step-damped", 5, 0.25)]
 GROUPS = {
-    "ablation-45k-P0.1": [(45000, 0.1, 0, p) for p in [ALL[1], ALL[2]]],
+    "ablation-45k-P0.1": [(45000, 0.1, 0, (*p, "bench")) for p in [ALL[1], ALL[2]]],
     "ablation-5k-P0.4": [(5000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
     "ablation-5k-P20": [(5000, 20.0, 1, p) for p in ALL[:3]],
     "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
 }
 
 
-def run_key(n, pressure, seed, protocol, kw, by):
-    return f"n{n}_p{pressure:g}_s{seed}_{protocol}_kw{kw:g}_by{by:g}"
+NOTES = {
+    "ablation-45k-P0.1": "Analysed as the particle benchmark ran them: the step-damped run used dt = 2e-3 "
+                         "and a hand-over threshold on the packing's pressure (before the dt study chose 1e-3 "
+                         "and the threshold was made to follow the current pressure).",
+}
+
+
+def run_key(n, pressure, seed, protocol, kw, by, source=None):
+    return f"n{n}_p{pressure:g}_s{seed}_{protocol}_kw{kw:g}_by{by:g}" + (f"_{source}" if source else "")
 
 
 def _log(msg):
@@ -96,8 +105,8 @@ def _inflation_folder(src: Path, key: str, protocol: str, by: float, kw: float) 
 
 
 def run_one(n, pressure, seed, spec) -> dict:
-    protocol, kw, by = spec
-    key = run_key(n, pressure, seed, protocol, kw, by)
+    protocol, kw, by, *source = spec
+    key = run_key(n, pressure, seed, *spec)
     out = OUT / "runs" / f"{key}.json"
     if out.exists():
         return json.loads(out.read_text())
@@ -106,13 +115,19 @@ def run_one(n, pressure, seed, spec) -> dict:
     folder = _inflation_folder(src, key, protocol, by, kw)
     ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN).validated()
     t = time.perf_counter()
-    inf = inflate(folder, ip, progress=_log if n > 20000 else None)
+    if source:  # analysed as the benchmark ran it
+        inf = json.loads((folder / "inflation.json").read_text())
+        if inf["inflation_parameters"].get("protocol", "step-fire") != protocol:
+            raise RuntimeError(f"{folder} holds a {inf['inflation_parameters']} inflation, not {protocol}")
+    else:
+        inf = inflate(folder, ip, progress=_log if n > 20000 else None)
     k = analyse(read_inflation(folder), folder, bootstrap=200, fe_check=False, seed=seed)
     summary = json.loads((src / "packing.json").read_text()) if (src / "packing.json").exists() else \
         {"pressure": inf["pressure_before"], "pressure_wall": None, "phi": None, "z": None}
     row = table_row(n, pressure, 0, seed, summary, k)
     rec = {"key": key, "n": n, "pressure_target": pressure, "seed": seed, "protocol": protocol,
            "inflation_parameters": json.loads((folder / "inflation.json").read_text())["inflation_parameters"],
+           "rattlers_after": _rattlers(folder),
            "kn_wall_factor": kw, "by": by, "handover": ip.handover if protocol == "step-damped" else None,
            "pressure_before": inf["pressure_before"], "pressure_after": inf["pressure_after"],
            "inflation_wall_s": inf["wall_time_s"], "inflation_evaluations": inf["force_evaluations"],
@@ -125,6 +140,17 @@ def run_one(n, pressure, seed, spec) -> dict:
     _log(f"{key}: {row['model']} kappa2 fit {row['kappa2_fit']:.3g} dipole {row['kappa2_dipole']:.3g}, "
          f"P {inf['pressure_before']:.3g} -> {inf['pressure_after']:.3g}, {inf['wall_time_s']:.0f} s")
     return rec
+
+
+def _rattlers(folder) -> float:
+    """Fraction of rattlers (fewer than 3 contacts) after the inflation."""
+    from screening import contacts as C
+    from screening.inflation import load_inflation
+
+    z = load_inflation(folder)
+    c = C.contacts(z["x_after"], z["radius"], float(z["r_out"]), float(z["r_c_after"]), float(z["kn"]),
+                   float(z["kn_wall"]))
+    return float(np.mean(C.rattlers(len(z["radius"]), c)))
 
 
 def _records():
@@ -149,11 +175,13 @@ def report():
         keys = {run_key(n, p, s, *spec) for n, p, s, spec in runs}
         rows = [r for r in recs if r["key"] in keys]
         lines += [f"## {group}", "", f"{len(rows)} of {len(keys)} runs finished.", ""]
+        if group in NOTES:
+            lines += [NOTES[group], ""]
         if not rows:
             continue
         lines += ["| seed | protocol | dt | kn_wall/kn | by | verdict | kappa2 fit | kappa2 dipole | chi2/dof elastic | "
                   "compliant | screened | localised | graded power | two-zone | r_p | P before | P after | "
-                  "inflation [s] | evaluations |", "|" + "---|" * 19]
+                  "rattlers after | inflation [s] | evaluations |", "|" + "---|" * 20]
         for r in sorted(rows, key=lambda r: (r["seed"], r["key"])):
             w = r["row"]
             lines.append(
@@ -165,6 +193,7 @@ def report():
                 f"{_fmt(w.get('chi2_dof_screened'))} | {_fmt(w.get('chi2_dof_localised'))} | "
                 f"{_fmt(w.get('chi2_dof_graded_power'))} | {_fmt(w.get('chi2_dof_two_zone'))} | "
                 f"{_fmt(w.get('r_p_two_zone'))} | {r['pressure_before']:.3g} | {r['pressure_after']:.3g} | "
+                f"{_fmt(r.get('rattlers_after'), '.1%')} | "
                 f"{r['inflation_wall_s']:.0f} | {r['inflation_evaluations']} |")
         lines.append("")
     pending = [k for g in GROUPS.values() for n, p, s, spec in g
