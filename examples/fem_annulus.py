@@ -23,7 +23,7 @@ def main():
     # first calls: the times include one-off start-up (LAPACK/MKL loading)
     print(f"{radial.model}: {radial.time_s['total'] * 1e3:.2f} ms, "
           f"estimate {radial.error_estimate:.1e}")
-    print(f"fem2d P{fe.info['order']}: {fe.dofs} dofs, mesh+assembly+solve "
+    print(f"fem2d {fe.info['element']}: {fe.dofs} dofs, mesh+assembly+solve "
           f"{fe.time_s['mesh'] + fe.time_s['assemble'] + fe.time_s['solve']:.3f} s")
     print(f"{'r':>8} {'d_r closed':>16} {'d_r fem2d':>16}")
     for ri, a, b in zip(r, radial.profile(r), fe.profile(r)):

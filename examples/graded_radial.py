@@ -49,7 +49,7 @@ def main():
     eq1 = RadialSolution(R_IN, R_OUT, D0).displacement(r)
     print(f"radial model: N = {radial.dofs}, {radial.time_s['total'] * 1e3:.1f} ms, "
           f"estimate {radial.error_estimate:.1e}")
-    print(f"fem2d P{fe.info['order']}: {fe.dofs} dofs, {fe.time_s['total']:.2f} s, "
+    print(f"fem2d {fe.info['element']}: {fe.dofs} dofs, {fe.time_s['total']:.2f} s, "
           f"L2 error against the radial model {fe.error_estimate:.1e}")
     print(f"{'r':>8} {'graded radial':>16} {'graded fem2d':>16} {'Eq. 1':>12}")
     for ri, a, b, c in zip(r, radial.profile(r), fe.profile(r), eq1):

@@ -616,7 +616,7 @@ def _solve_fem2d(scene, tol, order, h, solver):
     times = {"mesh": t_mesh, "assemble": sol.timings["assemble"],
              "solve": sol.timings["solve"], "estimate": t_est,
              "total": time.perf_counter() - t_start}
-    info = {"order": order, "solver": sol.solver, "attempts": attempts, **params}
+    info = {"order": order, "element": f"P{order} triangles", "solver": sol.solver, "attempts": attempts, **params}
     return Result(model="fem2d", dofs=sol.ndofs, time_s=times, error_estimate=est,
                   error_kind=kind, tol=tol, field=sol, scene=scene, info=info)
 
