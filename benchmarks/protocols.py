@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from screening.errors import ParameterError
 from screening.inflation import InflateParams, inflate
 from screening.kappa import read_inflation
 from screening.packing import PackParams, pack
@@ -61,7 +62,13 @@ GROUPS = {
 }
 
 
+_SMALL = ("At r_out = 43 the paper's kappa = 0.023 is kappa r_out = 1: Eq. 2 lies within 2 % of Eq. 1 "
+          "(figure), and the kappa2 errors here (~1e-3) exceed kappa2 = 5.3e-4, so these runs test whether the "
+          "protocol changes the profile and the pressure, not whether kappa = 0.023.")
 NOTES = {
+    "ablation-5k-P0.4": _SMALL,
+    "ablation-5k-P20": _SMALL,
+    "amplitude-5k-P0.4": _SMALL,
     "ablation-45k-P0.1": "Analysed as the particle benchmark ran them: the step-damped run used dt = 2e-3 "
                          "and a hand-over threshold on the packing's pressure (before the dt study chose 1e-3 "
                          "and the threshold was made to follow the current pressure).",
@@ -121,13 +128,22 @@ def run_one(n, pressure, seed, spec) -> dict:
             raise RuntimeError(f"{folder} holds a {inf['inflation_parameters']} inflation, not {protocol}")
     else:
         inf = inflate(folder, ip, progress=_log if n > 20000 else None)
-    k = analyse(read_inflation(folder), folder, bootstrap=200, fe_check=False, seed=seed)
+    excluded = True
+    try:
+        k = analyse(read_inflation(folder), folder, bootstrap=200, fe_check=False, seed=seed)
+    except ParameterError as exc:
+        # an inflation that unjams a region leaves bins with no load-bearing disk: the
+        # field of all disks is analysed instead (and the report says so)
+        _log(f"{key}: {exc}; analysing all disks, rattlers included")
+        excluded = False
+        k = analyse(read_inflation(folder, exclude_rattlers=False), folder, bootstrap=200, fe_check=False,
+                    seed=seed)
     summary = json.loads((src / "packing.json").read_text()) if (src / "packing.json").exists() else \
         {"pressure": inf["pressure_before"], "pressure_wall": None, "phi": None, "z": None}
     row = table_row(n, pressure, 0, seed, summary, k)
     rec = {"key": key, "n": n, "pressure_target": pressure, "seed": seed, "protocol": protocol,
            "inflation_parameters": json.loads((folder / "inflation.json").read_text())["inflation_parameters"],
-           "rattlers_after": _rattlers(folder),
+           "rattlers_after": _rattlers(folder), "rattlers_excluded": excluded,
            "kn_wall_factor": kw, "by": by, "handover": ip.handover if protocol == "step-damped" else None,
            "pressure_before": inf["pressure_before"], "pressure_after": inf["pressure_after"],
            "inflation_wall_s": inf["wall_time_s"], "inflation_evaluations": inf["force_evaluations"],
@@ -168,7 +184,9 @@ def report():
              "inflation). The same packings inflated by each protocol, every inflation analysed by the "
              "same estimator (`screening.sweep.analyse`, 200 sector-bootstrap replicates). Verdict: the "
              "estimator's selected model; kappa2 by the profile fit and by the dipole integral (± 1 sigma "
-             "bootstrap); chi2/dof of every model; r_p the two-zone core radius. Cost: the inflation's "
+             "bootstrap); chi2/dof of every model; r_p the two-zone core radius; rattlers (fewer than 3 "
+             "contacts after the inflation) are left out of the analysis, except where marked (kept): there "
+             "the inflation unjammed whole radial bins. Cost: the inflation's "
              "wall time on this 2-core machine under the load noted in each run file (shared with other "
              "jobs).", ""]
     for group, runs in GROUPS.items():
@@ -193,7 +211,7 @@ def report():
                 f"{_fmt(w.get('chi2_dof_screened'))} | {_fmt(w.get('chi2_dof_localised'))} | "
                 f"{_fmt(w.get('chi2_dof_graded_power'))} | {_fmt(w.get('chi2_dof_two_zone'))} | "
                 f"{_fmt(w.get('r_p_two_zone'))} | {r['pressure_before']:.3g} | {r['pressure_after']:.3g} | "
-                f"{_fmt(r.get('rattlers_after'), '.1%')} | "
+                f"{_fmt(r.get('rattlers_after'), '.1%')}{'' if r.get('rattlers_excluded', True) else ' (kept)'} | "
                 f"{r['inflation_wall_s']:.0f} | {r['inflation_evaluations']} |")
         lines.append("")
     pending = [k for g in GROUPS.values() for n, p, s, spec in g
