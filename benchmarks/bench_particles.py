@@ -451,7 +451,7 @@ def section_targets(keys=None):
         elif key.startswith("pack"):
             r = pack(PackParams(n=n, pressure=pressure, seed=1), pk, progress=progress)
             measured, evals = r["wall_time_s"], r["force_evaluations"]
-            extra = {"pressure": r["pressure"], "fmax": r["fmax"], "phi": r["phi"], "z": r["z"],
+            extra = {"pressure_reached": r["pressure"], "fmax": r["fmax"], "phi": r["phi"], "z": r["z"],
                      "stages": r["stages"], "reused_packing": r["reused"]}
         else:
             rp = pack(PackParams(n=n, pressure=pressure, seed=1), pk, progress=progress)
