@@ -953,21 +953,7 @@ class Solution:
                     subtri.append((index[i + 1, j], index[i + 1, j + 1], index[i, j + 1]))
         subtri = np.array(subtri)
         b = Basis(self.mesh, self.basis.elem, quadrature=(Xref, np.ones(Xref.shape[1])))
-        x = b.mapping.F(Xref)  # (2, nel, nlat)
-        du, dv = b.interpolate(self.u[0]), b.interpolate(self.u[1])
-        nel, nlat = x.shape[1], x.shape[2]
-        pts = np.vstack([x[0].ravel(), x[1].ravel(), np.zeros(nel * nlat)]).T
-        d = np.vstack([np.asarray(du).ravel(), np.asarray(dv).ravel(),
-                       np.zeros(nel * nlat)]).T
-        div = (du.grad[0] + dv.grad[1]).ravel()
-        cells = (np.arange(nel)[:, None, None] * nlat + subtri[None]).reshape(-1, 3)
-        mio = meshio.Mesh(pts, [("triangle", cells)], point_data={"d": d, "div_d": div})
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if path.suffix == ".xdmf":
-            mio.write(path, file_format="xdmf", data_format="XML")
-        else:
-            mio.write(path)
-        return path
+        return self._write_lattice(path, b, Xref, subtri, "triangle", meshio)
 
     def _export_quads(self, path, p, meshio):
         """:meth:`export` for Q_p cells: ``p x p`` straight sub-quadrilaterals
@@ -978,6 +964,11 @@ class Solution:
         sub = np.stack([k, k + p + 1, k + p + 2, k + 1], axis=1)
         b = Basis(self.mesh, self.basis.elem, mapping=self.basis.mapping,
                   quadrature=(Xref, np.ones(Xref.shape[1])))
+        return self._write_lattice(path, b, Xref, sub, "quad", meshio)
+
+    def _write_lattice(self, path, b, Xref, sub, cell_type, meshio):
+        """Write d and div d at the reference lattice ``Xref`` of every cell (basis
+        ``b`` evaluates there), cut into the sub-cells ``sub`` (local lattice indices)."""
         x = b.mapping.F(Xref)  # (2, nel, nlat)
         du, dv = b.interpolate(self.u[0]), b.interpolate(self.u[1])
         nel, nlat = x.shape[1], x.shape[2]
@@ -985,8 +976,8 @@ class Solution:
         d = np.vstack([np.asarray(du).ravel(), np.asarray(dv).ravel(),
                        np.zeros(nel * nlat)]).T
         div = (du.grad[0] + dv.grad[1]).ravel()
-        cells = (np.arange(nel)[:, None, None] * nlat + sub[None]).reshape(-1, 4)
-        mio = meshio.Mesh(pts, [("quad", cells)], point_data={"d": d, "div_d": div})
+        cells = (np.arange(nel)[:, None, None] * nlat + sub[None]).reshape(-1, sub.shape[1])
+        mio = meshio.Mesh(pts, [(cell_type, cells)], point_data={"d": d, "div_d": div})
         path.parent.mkdir(parents=True, exist_ok=True)
         if path.suffix == ".xdmf":
             mio.write(path, file_format="xdmf", data_format="XML")

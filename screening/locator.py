@@ -121,13 +121,7 @@ class PointLocator:
         """Structured polar grid: the cell from (ln r, theta) arithmetic, the
         reference point from the parameter-space triangle, then Newton on the curved
         map (it starts within the map's interpolation error, so 1-3 steps)."""
-        r = np.hypot(x[0], x[1])
-        th = np.mod(np.arctan2(x[1], x[0]), 2 * np.pi)
-        inside = (r >= lay.r_in * (1 - 1e-12)) & (r <= lay.r_out * (1 + 1e-12))
-        rr = np.clip(r, lay.r_in, lay.r_out)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            phi = np.where(rr <= lay.r_c, np.log(rr / lay.r_in) / lay.step,
-                           lay.n_g + (rr - lay.r_c) / (lay.du if lay.du else 1.0))
+        r, th, rr, inside, phi = _polar_coordinates(x, lay)
         n_r, n_t = lay.n_r, lay.n_theta
         i = np.clip(np.floor(phi), 0, n_r - 1).astype(np.int64)
         u = phi - i
@@ -181,13 +175,7 @@ class PointLocator:
         """Polar quadrilaterals (:func:`screening.mesh.polar_quads`): the cell from
         (ln r, theta) arithmetic, the reference point from the closed-form inverse
         of the exact polar map (no Newton, no search)."""
-        r = np.hypot(x[0], x[1])
-        th = np.mod(np.arctan2(x[1], x[0]), 2 * np.pi)
-        inside = (r >= lay.r_in * (1 - 1e-12)) & (r <= lay.r_out * (1 + 1e-12))
-        rr = np.clip(r, lay.r_in, lay.r_out)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            phi = np.where(rr <= lay.r_c, np.log(rr / lay.r_in) / lay.step,
-                           lay.n_g + (rr - lay.r_c) / (lay.du if lay.du else 1.0))
+        r, th, rr, inside, phi = _polar_coordinates(x, lay)
         i = np.clip(np.floor(phi), 0, lay.n_r - 1).astype(np.int64)
         j = np.mod(np.floor(th * lay.n_theta / (2 * np.pi)), lay.n_theta).astype(np.int64)
         cells = i * lay.n_theta + j
@@ -302,3 +290,17 @@ class _RowNaN:
 
     def __matmul__(self, v):
         return self.m @ v + self.nanrows
+
+
+def _polar_coordinates(x, lay):
+    """(r, θ ∈ [0, 2π), r clipped to the annulus, inside, φ) of points ``x`` (2, n) on
+    a polar layout: φ is the radial layer coordinate (integer part: the layer),
+    geometric up to ``lay.r_c``, uniform beyond."""
+    r = np.hypot(x[0], x[1])
+    th = np.mod(np.arctan2(x[1], x[0]), 2 * np.pi)
+    inside = (r >= lay.r_in * (1 - 1e-12)) & (r <= lay.r_out * (1 + 1e-12))
+    rr = np.clip(r, lay.r_in, lay.r_out)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.where(rr <= lay.r_c, np.log(rr / lay.r_in) / lay.step,
+                       lay.n_g + (rr - lay.r_c) / (lay.du if lay.du else 1.0))
+    return r, th, rr, inside, phi

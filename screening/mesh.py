@@ -257,15 +257,21 @@ def _structured_layout(r_in, r_out, h, aspect=1.0, h_max=None):
     """(n_theta, n_g, step, r_c, n_u, du) of the log-polar grid (see annulus)."""
     n_t = max(8, math.ceil(2 * math.pi * r_in / h))
     step = aspect * 2 * math.pi / n_t  # radial step in log r
-    # radial size min(step r, h_max): geometric up to r_c, then uniform, with r_c on a
-    # node layer so that no cell straddles the kink of the radius map
+    # radial size min(step r, h_max)
+    return (n_t, *_radial_layers(r_in, r_out, step, h_max))
+
+
+def _radial_layers(r_in, r_out, step, h_max):
+    """(n_g, step, r_c, n_u, du): geometric layers of log-step ``step`` up to r_c, then
+    uniform ones of size ≤ h_max, with r_c on a node layer so that no cell straddles
+    the kink of the radius map."""
     r_c = r_out if h_max is None else min(r_out, max(r_in, h_max / step))
     n_g = math.ceil(math.log(r_c / r_in) / step - 1e-9) if r_c > r_in else 0
     if n_g:
         step = math.log(r_c / r_in) / n_g
     n_u = math.ceil((r_out - r_c) / h_max - 1e-9) if r_c < r_out else 0
     du = (r_out - r_c) / n_u if n_u else 0.0
-    return n_t, n_g, step, r_c, n_u, du
+    return n_g, step, r_c, n_u, du
 
 
 def structured_dofs(r_in, r_out, h, order, aspect=1.0, h_max=None):
@@ -366,13 +372,7 @@ def _quad_layout(r_in, r_out, n_theta, step, h_max):
     step = require_positive("step", step)
     if h_max is not None:
         h_max = require_positive("h_max", h_max)
-    r_c = r_out if h_max is None else min(r_out, max(r_in, h_max / step))
-    n_g = math.ceil(math.log(r_c / r_in) / step - 1e-9) if r_c > r_in else 0
-    if n_g:
-        step = math.log(r_c / r_in) / n_g
-    n_u = math.ceil((r_out - r_c) / h_max - 1e-9) if r_c < r_out else 0
-    du = (r_out - r_c) / n_u if n_u else 0.0
-    return n_theta, n_g, step, r_c, n_u, du
+    return (n_theta, *_radial_layers(r_in, r_out, step, h_max))
 
 
 def polar_quad_dofs(r_in, r_out, n_theta, step, order, h_max=None):

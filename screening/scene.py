@@ -554,16 +554,21 @@ def _solve_polar(scene, tol, solver):
                   error_kind=kind, tol=tol, field=sol, scene=scene, info=info)
 
 
+def _check_reference(scene):
+    """The reference a concentric fem2d field is checked against, far more accurate
+    than what it checks: the closed form (homogeneous) or the radial model (graded);
+    and its name for the report."""
+    if scene.graded:
+        ref = _radial_reference(scene, 1e-12, min(1e-3 * scene.tol, 1e-8))
+        return ref, f"the radial model (its own estimate {ref.error_estimate:.1e})"
+    return scene.closed_form(), "the closed form"
+
+
 def _estimate_polar(scene, sol):
     """The true relative L2 error against the closed form (homogeneous) or the
     radial model (graded), from the field's values on a Gauss rule of p+3 points per
     direction (``Solution.l2_error``), times the margin :data:`_CHECK_MARGIN`."""
-    if scene.graded:
-        ref = _radial_reference(scene, 1e-12, min(1e-3 * scene.tol, 1e-8))
-        what = f"the radial model (its own estimate {ref.error_estimate:.1e})"
-    else:
-        ref = scene.closed_form()
-        what = "the closed form"
+    ref, what = _check_reference(scene)
     est = _CHECK_MARGIN * sol.l2_error(_radial_field_function(ref, scene.load))
     return est, (f"fem2d: relative L2 error against {what}, Gauss rule of p+3 points "
                  f"per direction x {_CHECK_MARGIN}")
@@ -629,12 +634,7 @@ def _estimate(scene, sol, order, h, scale, solver):
         # solve's own quadrature (degree 2p, no new basis), which was measured to
         # underestimate the degree-(2p+4) value by up to 10 % on the scene family:
         # hence the factor
-        if scene.graded:
-            ref = _radial_reference(scene, 1e-12, min(1e-3 * scene.tol, 1e-8))
-            what = f"the radial model (its own estimate {ref.error_estimate:.1e})"
-        else:
-            ref = scene.closed_form()
-            what = "the closed form"
+        ref, what = _check_reference(scene)
         exact = _radial_field_function(ref, scene.load)
         est = _QUADRATURE_MARGIN * sol.errors(exact, intorder="solve")["l2_rel"]
         return est, (f"fem2d: relative L2 error against {what}, degree-2p quadrature "
