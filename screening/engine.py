@@ -146,6 +146,13 @@ class Relaxer:
         Where the LAMMPS data file is written.
     progress : callable or None
         ``progress(message)``, called every few seconds during a long relaxation.
+    v : (N, 2) array or None
+        Initial velocities (ordered by id; default 0): a resumed dynamics.
+    order : (N,) int array or None
+        Atom ids in the local order of the run being resumed (:meth:`local_order`).
+    step : int
+        Initial LAMMPS step counter (the resumed run's; it times LAMMPS's re-neighbouring
+        and atom sorting).
 
     Attributes
     ----------

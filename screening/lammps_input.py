@@ -117,8 +117,6 @@ METHODS = {
     "md": Method("md", "md", "screening/hertz", "native", dt=0.8, viscous=0.034),
     "group": Method("group", "md", "gran/hertz/history", "native", dt=1e-5, viscous=0.4, gamma_n=500.0,
                     adaptive=False),
-    # the group's inflation dynamics (viscous 0.9, γ_n 500) on the native pair; its time
-    # step is the largest that the dt study (benchmarks/bench_damped_dt.py) accepts
     "damped": Method("damped", "md", "screening/hertz", "native", dt=DAMPED_DT, viscous=0.9, gamma_n=500.0,
                      adaptive=False),
 }
