@@ -15,6 +15,11 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     N = 5000 (r_out = 43), three seeds at P = 0.4, one at P = 20, every protocol.
 ``amplitude-5k-P0.4``
     N = 5000, P = 0.4: step-damped at 5 % against 25 % (the latter from the ablation).
+``paper-80k-P0.4``
+    The paper's scene, N = 80 000 (r_out = 172, r_c = 5) at P = 0.4 (the paper: 0.394),
+    seed 1 (the packing of the N = 80 000 target of ``bench_particles.py``, copied into
+    this script's work folder): step-damped, then step-fire.  Hours each here; the
+    damped run checkpoints and resumes.
 
 Each finished run writes a small JSON under ``benchmarks/results/protocols/runs/``
 (the run's parameters, cost, pressures, the κ table row, the binned profile); a rerun
@@ -59,6 +64,7 @@ GROUPS = {
     "ablation-5k-P0.4": [(5000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
     "ablation-5k-P20": [(5000, 20.0, 1, p) for p in ALL[:3]],
     "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
+    "paper-80k-P0.4": [(80000, 0.4, 1, p) for p in [ALL[2], ALL[1]]],
 }
 
 
