@@ -10,7 +10,8 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     N = 45 000 (r_out = 129) at P = 0.1, the measured sweep's own packing: the
     step-fire and step-damped inflations that the targets of
     ``benchmarks/bench_particles.py`` made of it, analysed as they were run (their
-    parameters, e.g. the step-damped time step, are in each run file).
+    parameters, e.g. the step-damped time step, are in each run file); and step-damped
+    again with today's defaults (dt 1e-3, hand-over on the current pressure).
 ``ablation-5k-P0.4`` / ``ablation-5k-P20``
     N = 5000 (r_out = 43), three seeds at P = 0.4, one at P = 20, every protocol.
 ``amplitude-5k-P0.4``
@@ -60,7 +61,7 @@ KAPPA_PAPER = 0.023
 # (protocol, kn_wall factor, by)
 ALL = [("staged-fire", 1, 0.25), ("step-fire", 1, 0.25), ("step-damped", 1, 0.25), ("step-damped", 5, 0.25)]
 GROUPS = {
-    "ablation-45k-P0.1": [(45000, 0.1, 0, (*p, "bench")) for p in [ALL[1], ALL[2]]],
+    "ablation-45k-P0.1": [(45000, 0.1, 0, (*p, "bench")) for p in [ALL[1], ALL[2]]] + [(45000, 0.1, 0, ALL[2])],
     "ablation-5k-P0.4": [(5000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
     "ablation-5k-P20": [(5000, 20.0, 1, p) for p in ALL[:3]],
     "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
@@ -102,11 +103,11 @@ def _packing(n, pressure, seed) -> Path:
     return folder
 
 
-def _inflation_folder(src: Path, key: str, protocol: str, by: float, kw: float) -> Path:
-    # the targets of bench_particles.py already ran these two on the sweep's packing
-    if src.name.startswith("sweep_packing") and (protocol, kw, by) == ("step-fire", 1, 0.25):
+def _inflation_folder(src: Path, key: str, protocol: str, by: float, kw: float, source=None) -> Path:
+    # the targets of bench_particles.py ran these two on the sweep's packing
+    if source == "bench" and protocol == "step-fire":
         return src
-    if src.name.startswith("sweep_packing") and (protocol, kw, by) == ("step-damped", 1, 0.25):
+    if source == "bench" and protocol == "step-damped":
         return src.parent / "damped_N45000_P0.1"
     folder = WORK / key
     if not (folder / "packing.npz").exists():
@@ -125,7 +126,7 @@ def run_one(n, pressure, seed, spec) -> dict:
         return json.loads(out.read_text())
     _log(f"{key}: start")
     src = _packing(n, pressure, seed)
-    folder = _inflation_folder(src, key, protocol, by, kw)
+    folder = _inflation_folder(src, key, protocol, by, kw, *source)
     ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN).validated()
     t = time.perf_counter()
     if source:  # analysed as the benchmark ran it
