@@ -225,10 +225,10 @@ def report():
                if (k := run_key(n, p, s, *spec)) not in {r["key"] for r in recs}]
     lines += ["## Not yet run", "", "Runs of the groups above without a result file: " +
               (", ".join(pending) if pending else "none") + ".",
-              "The paper's scene (N = 80 000, r_out = 172, at P = 0.394 and 29.35), the size series "
-              "(N = 20 000 / 45 000 / 80 000 at P = 0.4) and the N = 45 000 ablation at P = 0.4 and 20 "
-              "need packings that cost hours each on this machine (benchmarks/results/particles.md); they "
-              "are not part of this script yet.", ""]
+              "Further samples of the paper's scene (N = 80 000, r_out = 172) at P = 0.4 and any at "
+              "P = 29.35, the size series (N = 20 000 / 45 000 / 80 000 at P = 0.4) and the N = 45 000 "
+              "ablation at P = 0.4 and 20 need packings that cost hours each on this machine "
+              "(benchmarks/results/particles.md); they are not part of this script yet.", ""]
     fig = _figure(recs)
     if fig:
         lines += [f"![d_r(r)/d0 of every protocol]({fig.name})", ""]
