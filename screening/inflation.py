@@ -307,6 +307,9 @@ def _relax_fire(pp, d, x, r_c, kn_wall, force_tol, p_est, counts, label, progres
     """FIRE (the packing's method) from ``x`` at central radius ``r_c``: the relaxed x."""
     rx = Relaxer(pp.method_spec, d["ids"], d["types"], d["radius"], x, float(d["r_out"]), r_c, pp.kn,
                  kn_wall, pp.omp_threads, workdir=folder, progress=progress)
+    # the last Relaxer of an inflation says whether this process writes (MPI rank 0);
+    # a run resumed in its FIRE finish has no other
+    counts["root"] = rx.rank == 0
     try:
         if p_est is None:
             s = _contacts.summary(x, d["radius"], float(d["r_out"]), r_c, pp.kn, kn_wall)
