@@ -21,6 +21,12 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     seed 1 (the packing of the N = 80 000 target of ``bench_particles.py``, copied into
     this script's work folder): step-damped, then step-fire.  Hours each here; the
     damped run checkpoints and resumes.
+``paper-80k-P29.35``
+    The paper's scene at its high pressure P = 29.35, seed 1: step-damped, step-fire.
+``size-20k-P0.4``
+    N = 20 000 (r_out = 86) at P = 0.4, seeds 1-3: step-fire, step-damped, staged-fire.
+    The smallest size of the size series, and the smallest at which κ = 0.023 is
+    κ r_out = 2, far enough from κ r_out = 1 to separate Eq. 2 from Eq. 1.
 
 Each finished run writes a small JSON under ``benchmarks/results/protocols/runs/``
 (the run's parameters, cost, pressures, the κ table row, the binned profile); a rerun
@@ -30,8 +36,9 @@ profile overlay figure from the JSON files alone.
 
 Usage::
 
-    python benchmarks/protocols.py run [GROUP ...]   # all groups by default
+    python benchmarks/protocols.py run [GROUP ...] [--seed S,...] [--protocol NAME,...]   # default: all
     python benchmarks/protocols.py report
+    python benchmarks/protocols.py figures   # Fig. 1 / 2 from the work folders, then report
 """
 
 from __future__ import annotations
@@ -66,12 +73,16 @@ GROUPS = {
     "ablation-5k-P20": [(5000, 20.0, 1, p) for p in ALL[:3]],
     "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
     "paper-80k-P0.4": [(80000, 0.4, 1, p) for p in [ALL[2], ALL[1]]],
+    "paper-80k-P29.35": [(80000, 29.35, 1, p) for p in [ALL[2], ALL[1]]],
+    "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
 }
 
 
 _SMALL = ("At r_out = 43 the paper's kappa = 0.023 is kappa r_out = 1: Eq. 2 lies within 2 % of Eq. 1 "
           "(figure), and the kappa2 errors here (~1e-3) exceed kappa2 = 5.3e-4, so these runs test whether the "
           "protocol changes the profile and the pressure, not whether kappa = 0.023.")
+#: groups whose profile overlay the report draws
+FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")
 NOTES = {
     "ablation-5k-P0.4": _SMALL,
     "ablation-5k-P20": _SMALL,
@@ -134,7 +145,7 @@ def run_one(n, pressure, seed, spec) -> dict:
         if inf["inflation_parameters"].get("protocol", "step-fire") != protocol:
             raise RuntimeError(f"{folder} holds a {inf['inflation_parameters']} inflation, not {protocol}")
     else:
-        inf = inflate(folder, ip, progress=_log if n > 20000 else None)
+        inf = inflate(folder, ip, progress=_log if n >= 20000 else None)
     excluded = True
     try:
         k = analyse(read_inflation(folder), folder, bootstrap=200, fe_check=False, seed=seed)
@@ -221,19 +232,60 @@ def report():
                 f"{_fmt(r.get('rattlers_after'), '.1%')}{'' if r.get('rattlers_excluded', True) else ' (kept)'} | "
                 f"{r['inflation_wall_s']:.0f} | {r['inflation_evaluations']} |")
         lines.append("")
+    lines += _size_series(recs)
     pending = [k for g in GROUPS.values() for n, p, s, spec in g
                if (k := run_key(n, p, s, *spec)) not in {r["key"] for r in recs}]
     lines += ["## Not yet run", "", "Runs of the groups above without a result file: " +
               (", ".join(pending) if pending else "none") + ".",
-              "Further samples of the paper's scene (N = 80 000, r_out = 172) at P = 0.4 and any at "
-              "P = 29.35, the size series (N = 20 000 / 45 000 / 80 000 at P = 0.4) and the N = 45 000 "
-              "ablation at P = 0.4 and 20 need packings that cost hours each on this machine "
-              "(benchmarks/results/particles.md); they are not part of this script yet.", ""]
-    fig = _figure(recs)
-    if fig:
-        lines += [f"![d_r(r)/d0 of every protocol]({fig.name})", ""]
+              "Not in this script yet: further samples of the paper's scene, N = 45 000 at P = 0.4 "
+              "(size series and ablation) and at P = 20.", ""]
+    for group in FIGURES:
+        fig = _figure(recs, group)
+        if fig:
+            lines += [f"![d_r(r)/d0 of every protocol, {group}]({fig.name})", ""]
+    for name in sorted(p.name for p in OUT.glob("fig[12]_*.png")):
+        lines += [f"![{name}]({name})", ""]
     write_text(OUT / "report.md", "\n".join(lines))
     return OUT / "report.md"
+
+
+def _size_series(recs) -> list[str]:
+    """κ² against the container size at P = 0.4 (25 % amplitude, kn_wall = kn): the seed
+    mean per (N, protocol), its 95 % bound, and how far the paper's κ lies from it."""
+    from screening.theory import resonances
+
+    sel = [r for r in recs if r["pressure_target"] == 0.4 and r["by"] == 0.25 and r["kn_wall_factor"] == 1
+           and not r["key"].endswith("_bench")]
+    if not sel:
+        return []
+    lines = ["## Size series at P = 0.4", "",
+             "Seed mean of kappa2 (fit and dipole) per size and protocol, with the error of the mean "
+             "(the per-run bootstrap errors combined). If kappa were a material length, kappa2 would not "
+             "depend on r_out; if the paper's kappa were the first resonance of the annulus, it would "
+             "follow kappa_1 = (first Dirichlet resonance of the radial operator) ~ 3.83 / r_out. "
+             "'paper at' is (0.023^2 - mean) / error: how many errors the paper's kappa2 = 5.3e-4 lies "
+             "above the measured mean. kappa bound: sqrt of the 95 % upper bound on kappa2 (mean + 1.96 "
+             "error).", "",
+             "| N | r_out | protocol | seeds | kappa2 fit | kappa2 dipole | paper at (fit) | paper at (dipole) | "
+             "kappa bound (fit) | kappa_1 | r_p two-zone |", "|" + "---|" * 11]
+    for n, protocol in sorted({(r["n"], r["protocol"]) for r in sel}):
+        rs = [r for r in sel if (r["n"], r["protocol"]) == (n, protocol)]
+        cells = []
+        for name in ("kappa2_fit", "kappa2_dipole"):
+            v = np.array([r["row"][name] for r in rs])
+            e = np.array([r["row"][f"{name}_err"] for r in rs])
+            m, err = v.mean(), np.sqrt(np.sum(e ** 2)) / len(rs)
+            cells.append((m, err))
+        (mf, ef), (md, ed) = cells
+        bound = mf + 1.96 * ef
+        k1 = resonances(rs[0]["r_in"], rs[0]["r_out"], 1)[0]
+        rp = [r["row"].get("r_p_two_zone") for r in rs if r["row"].get("r_p_two_zone") is not None]
+        lines.append(
+            f"| {n} | {rs[0]['r_out']:.1f} | {protocol} | {len(rs)} | {mf:.3g} ± {ef:.2g} | {md:.3g} ± {ed:.2g} | "
+            f"{(KAPPA_PAPER ** 2 - mf) / ef:.1f} | {(KAPPA_PAPER ** 2 - md) / ed:.1f} | "
+            f"{np.sqrt(bound) if bound > 0 else 0:.3g} | {k1:.4f} | "
+            f"{', '.join(f'{x:.0f}' for x in rp)} |")
+    return lines + [""]
 
 
 def _figure(recs, group="ablation-5k-P0.4"):
@@ -279,18 +331,49 @@ def _figure(recs, group="ablation-5k-P0.4"):
     return path
 
 
+def paper_figures(groups=("size-20k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")) -> list[Path]:
+    """The paper's Fig. 1 (|d| maps) and Fig. 2 (d_r(r) with the fits) of the lowest seed
+    of every protocol in ``groups``, from the inflation folders under :data:`WORK`
+    (which hold the maps; the run files do not)."""
+    from screening.figures import fig1_maps, fig2_profiles
+
+    out = []
+    for group in groups:
+        tasks = {}
+        for n, p, s, spec in sorted(GROUPS[group], key=lambda g: g[2]):
+            key = run_key(n, p, s, *spec)
+            if (WORK / key / "kappa.json").exists() and spec[0] not in tasks:
+                tasks[spec[0]] = (f"N = {n}, P = {p:g}, seed {s}, {spec[0]}", WORK / key)
+        if tasks:
+            out += [fig1_maps(list(tasks.values()), OUT / f"fig1_{group}.png"),
+                    fig2_profiles(list(tasks.values()), OUT / f"fig2_{group}.png")]
+    return out
+
+
 def main(argv):
     cmd = argv[1] if len(argv) > 1 else "run"
     if cmd == "report":
         print(report())
         return
-    groups = argv[2:] or list(GROUPS)
+    if cmd == "figures":
+        print("\n".join(map(str, paper_figures())))
+        print(report())
+        return
+    args = argv[2:]
+    only = {}
+    for flag in ("--seed", "--protocol"):  # e.g. one process per seed, or the cheap protocols first
+        if flag in args:
+            i = args.index(flag)
+            only[flag] = set(args[i + 1].split(","))
+            del args[i:i + 2]
+    groups = args or list(GROUPS)
     for g in groups:
         if g not in GROUPS:
             raise SystemExit(f"unknown group {g!r}; groups: {list(GROUPS)}")
     for g in groups:
         for n, p, s, spec in GROUPS[g]:
-            run_one(n, p, s, spec)
+            if str(s) in only.get("--seed", {str(s)}) and spec[0] in only.get("--protocol", {spec[0]}):
+                run_one(n, p, s, spec)
             report()
 
 
