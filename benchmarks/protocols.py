@@ -39,6 +39,7 @@ Usage::
     python benchmarks/protocols.py run [GROUP ...] [--seed S,...] [--protocol NAME,...]   # default: all
     python benchmarks/protocols.py report
     python benchmarks/protocols.py figures   # Fig. 1 / 2 from the work folders, then report
+    python benchmarks/protocols.py inflight  # log the unfinished damped runs, then report
 """
 
 from __future__ import annotations
@@ -202,7 +203,10 @@ def report():
              "inflation). The same packings inflated by each protocol, every inflation analysed by the "
              "same estimator (`screening.sweep.analyse`, 200 sector-bootstrap replicates). Verdict: the "
              "estimator's selected model; kappa2 by the profile fit and by the dipole integral (± 1 sigma "
-             "bootstrap); chi2/dof of every model; r_p the two-zone core radius; rattlers (fewer than 3 "
+             "bootstrap); chi2/dof of every model against the nominal bin errors (the verdict uses the "
+             "calibrated null-world bootstrap test instead); r_p the two-zone core radius (± 1 sigma) and "
+             "the calibrated p of the two-zone model against Eq. 1 (a core is significant for p < 0.01); "
+             "rattlers (fewer than 3 "
              "contacts after the inflation) are left out of the analysis, except where marked (kept): there "
              "the inflation unjammed whole radial bins. Cost: the inflation's "
              "wall time on this 2-core machine under the load noted in each run file (shared with other "
@@ -216,7 +220,7 @@ def report():
         if not rows:
             continue
         lines += ["| seed | protocol | dt | kn_wall/kn | by | verdict | kappa2 fit | kappa2 dipole | chi2/dof elastic | "
-                  "compliant | screened | localised | graded power | two-zone | r_p | P before | P after | "
+                  "compliant | screened | localised | graded power | two-zone | r_p (p vs Eq. 1) | P before | P after | "
                   "rattlers after | inflation [s] | evaluations |", "|" + "---|" * 20]
         for r in sorted(rows, key=lambda r: (r["seed"], r["key"])):
             w = r["row"]
@@ -228,11 +232,13 @@ def report():
                 f"{_fmt(w.get('chi2_dof_elastic'))} | {_fmt(w.get('chi2_dof_elastic_compliant'))} | "
                 f"{_fmt(w.get('chi2_dof_screened'))} | {_fmt(w.get('chi2_dof_localised'))} | "
                 f"{_fmt(w.get('chi2_dof_graded_power'))} | {_fmt(w.get('chi2_dof_two_zone'))} | "
-                f"{_fmt(w.get('r_p_two_zone'))} | {r['pressure_before']:.3g} | {r['pressure_after']:.3g} | "
+                f"{_fmt(w.get('r_p_two_zone'))} ± {_fmt(w.get('r_p_two_zone_err'), '.2g')} "
+                f"(p {_fmt(w.get('p_two_zone'), '.2g')}) | {r['pressure_before']:.3g} | {r['pressure_after']:.3g} | "
                 f"{_fmt(r.get('rattlers_after'), '.1%')}{'' if r.get('rattlers_excluded', True) else ' (kept)'} | "
                 f"{r['inflation_wall_s']:.0f} | {r['inflation_evaluations']} |")
         lines.append("")
     lines += _size_series(recs)
+    lines += _inflight_lines(recs)
     pending = [k for g in GROUPS.values() for n, p, s, spec in g
                if (k := run_key(n, p, s, *spec)) not in {r["key"] for r in recs}]
     lines += ["## Not yet run", "", "Runs of the groups above without a result file: " +
@@ -267,7 +273,7 @@ def _size_series(recs) -> list[str]:
              "above the measured mean. kappa bound: sqrt of the 95 % upper bound on kappa2 (mean + 1.96 "
              "error).", "",
              "| N | r_out | protocol | seeds | kappa2 fit | kappa2 dipole | paper at (fit) | paper at (dipole) | "
-             "kappa bound (fit) | kappa_1 | r_p two-zone |", "|" + "---|" * 11]
+             "kappa bound (fit) | kappa_1 | two-zone r_p (p vs Eq. 1) |", "|" + "---|" * 11]
     for n, protocol in sorted({(r["n"], r["protocol"]) for r in sel}):
         rs = [r for r in sel if (r["n"], r["protocol"]) == (n, protocol)]
         cells = []
@@ -279,12 +285,13 @@ def _size_series(recs) -> list[str]:
         (mf, ef), (md, ed) = cells
         bound = mf + 1.96 * ef
         k1 = resonances(rs[0]["r_in"], rs[0]["r_out"], 1)[0]
-        rp = [r["row"].get("r_p_two_zone") for r in rs if r["row"].get("r_p_two_zone") is not None]
+        rp = [(r["row"]["r_p_two_zone"], r["row"]["p_two_zone"]) for r in rs
+              if r["row"].get("r_p_two_zone") is not None]
         lines.append(
             f"| {n} | {rs[0]['r_out']:.1f} | {protocol} | {len(rs)} | {mf:.3g} ± {ef:.2g} | {md:.3g} ± {ed:.2g} | "
             f"{(KAPPA_PAPER ** 2 - mf) / ef:.1f} | {(KAPPA_PAPER ** 2 - md) / ed:.1f} | "
             f"{np.sqrt(bound) if bound > 0 else 0:.3g} | {k1:.4f} | "
-            f"{', '.join(f'{x:.0f}' for x in rp)} |")
+            f"{', '.join(f'{x:.0f} (p {q:.2g})' for x, q in rp)} |")
     return lines + [""]
 
 
@@ -350,9 +357,61 @@ def paper_figures(groups=("size-20k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")
     return out
 
 
+def inflight() -> Path:
+    """Append the state of every unfinished damped inflation under :data:`WORK` (from its
+    last checkpoint, judged in numpy) to ``inflight.json``: a damped run near jamming can
+    creep for longer than a session, and its course is a result too."""
+    from screening.contacts import summary
+
+    path = OUT / "inflight.json"
+    rec = json.loads(path.read_text()) if path.exists() else {}
+    for folder in sorted(WORK.glob("n*_step-damped_*")):
+        state = folder / "inflation_state.npz"
+        if (OUT / "runs" / f"{folder.name}.json").exists() or not state.exists():
+            continue
+        with np.load(state) as z, np.load(folder / "packing.npz") as pk:
+            ident = json.loads(str(z["identity"]))
+            if str(z["phase"]) != "damped":
+                continue
+            s = summary(z["x"], pk["radius"], float(pk["r_out"]), float(pk["r_c"]) * (1 + ident["by"]),
+                        float(pk["kn"]), float(ident["kn_wall"]))
+            entry = {"step": int(z["step"]), "pressure": s["pressure"], "fmax": s["fmax"],
+                     "ke": 0.5 * float(np.mean(np.sum(z["v"] ** 2, axis=1))),
+                     "rattlers": s["n_rattlers"] / len(pk["radius"]), "wall_time_s": float(z["wall_time_s"]),
+                     "pressure_before": float(pk["pressure"]), "dt": ident["dt"], "handover": ident["handover"]}
+        runs = rec.setdefault(folder.name, [])
+        if not runs or runs[-1]["step"] != entry["step"]:
+            runs.append(entry)
+    write_json(path, rec)
+    return path
+
+
+def _inflight_lines(recs) -> list[str]:
+    path = OUT / "inflight.json"
+    done = {r["key"] for r in recs}
+    runs = {k: v for k, v in json.loads(path.read_text()).items() if k not in done} if path.exists() else {}
+    if not runs:
+        return []
+    lines = ["## Damped inflations still running", "",
+             "Read from their last checkpoints (`protocols.py inflight`, numpy contact balance): the step, "
+             "the pressure, max |contact force|, kinetic energy per disk and the rattler fraction. The "
+             "run stops at rest (max|F| < 1e-6) or hands over to FIRE once max|F| and sqrt(KE) are "
+             "below handover x min(P before, P now) x mean diameter.", "",
+             "| run | P before | step | P | max F | KE/disk | rattlers | wall [s] |", "|" + "---|" * 8]
+    for key, entries in sorted(runs.items()):
+        for e in entries:
+            lines.append(f"| {key} | {e['pressure_before']:.3g} | {e['step']} | {e['pressure']:.3g} | "
+                         f"{e['fmax']:.2g} | {e['ke']:.2g} | {e['rattlers']:.1%} | {e['wall_time_s']:.0f} |")
+    return lines + [""]
+
+
 def main(argv):
     cmd = argv[1] if len(argv) > 1 else "run"
     if cmd == "report":
+        print(report())
+        return
+    if cmd == "inflight":
+        print(inflight())
         print(report())
         return
     if cmd == "figures":
