@@ -255,6 +255,24 @@ def report():
     return OUT / "report.md"
 
 
+def paper_delta_chi2(rec) -> float:
+    """χ² of the binned profile under Eq. 2 at the paper's κ minus χ² under Eq. 1 (each
+    with its amplitude fitted), over χ²/dof of Eq. 1: how much worse the paper's κ fits,
+    in units of the Eq. 1 misfit (so understated bin errors do not inflate it).  A direct
+    comparison that stays valid past the first resonance, where a Gaussian error on κ²
+    does not."""
+    from screening.theory import radial_displacement
+
+    pr = rec["profile"]
+    r, y, e = (np.asarray(pr[m], float) for m in ("r", "d_r", "d_r_err"))
+    chi2 = []
+    for kappa2 in (0.0, KAPPA_PAPER ** 2):
+        g = radial_displacement(r, rec["r_in"], rec["r_out"], 1.0, kappa2)
+        a = np.sum(g * y / e ** 2) / np.sum(g * g / e ** 2)
+        chi2.append(float(np.sum(((y - a * g) / e) ** 2)))
+    return (chi2[1] - chi2[0]) / (chi2[0] / (len(r) - 1))
+
+
 def _size_series(recs) -> list[str]:
     """κ² against the container size at P = 0.4 (25 % amplitude, kn_wall = kn): the seed
     mean per (N, protocol), its 95 % bound, and how far the paper's κ lies from it."""
@@ -271,9 +289,10 @@ def _size_series(recs) -> list[str]:
              "follow kappa_1 = (first Dirichlet resonance of the radial operator) ~ 3.83 / r_out. "
              "'paper at' is (0.023^2 - mean) / error: how many errors the paper's kappa2 = 5.3e-4 lies "
              "above the measured mean. kappa bound: sqrt of the 95 % upper bound on kappa2 (mean + 1.96 "
-             "error).", "",
+             "error). Delta chi2: `paper_delta_chi2` per run, > 0 where the paper's kappa fits worse "
+             "than Eq. 1 (~ the square of a significance, in units of the Eq. 1 misfit).", "",
              "| N | r_out | protocol | seeds | kappa2 fit | kappa2 dipole | paper at (fit) | paper at (dipole) | "
-             "kappa bound (fit) | kappa_1 | two-zone r_p (p vs Eq. 1) |", "|" + "---|" * 11]
+             "kappa bound (fit) | kappa_1 | Delta chi2 paper kappa | two-zone r_p (p vs Eq. 1) |", "|" + "---|" * 12]
     for n, protocol in sorted({(r["n"], r["protocol"]) for r in sel}):
         rs = [r for r in sel if (r["n"], r["protocol"]) == (n, protocol)]
         cells = []
@@ -291,6 +310,7 @@ def _size_series(recs) -> list[str]:
             f"| {n} | {rs[0]['r_out']:.1f} | {protocol} | {len(rs)} | {mf:.3g} ± {ef:.2g} | {md:.3g} ± {ed:.2g} | "
             f"{(KAPPA_PAPER ** 2 - mf) / ef:.1f} | {(KAPPA_PAPER ** 2 - md) / ed:.1f} | "
             f"{np.sqrt(bound) if bound > 0 else 0:.3g} | {k1:.4f} | "
+            f"{', '.join(f'{paper_delta_chi2(r):.3g}' for r in rs)} | "
             f"{', '.join(f'{x:.0f} (p {q:.2g})' for x, q in rp)} |")
     return lines + [""]
 

@@ -247,3 +247,25 @@ def test_warm_sweep_runs_each_sample_along_one_decompression_history(tmp_path):
     with pytest.raises(ParameterError, match="warm"):
         run_sweep(SweepSpec(n=300, pressures=(20.0, 2.0), samples=1, seed=1, bootstrap=200, fe_check=False,
                             protocol="step-fire"), tmp_path / "w")
+
+
+def test_paper_delta_chi2_tells_eq1_from_the_papers_kappa():
+    """The report's direct comparison: > 0 on an Eq. 1 profile, < 0 on an Eq. 2 profile at
+    the paper's κ (past the first resonance of the paper's annulus, too), and in units of
+    the Eq. 1 misfit, so scaling every bin error leaves it unchanged."""
+    from screening.theory import radial_displacement
+
+    spec = importlib.util.spec_from_file_location("protocols", ROOT / "benchmarks" / "protocols.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rng = np.random.default_rng(3)
+    for r_out in (85.45, 171.45):  # below and above κ₁ = 0.0224 at r_out = 171.45
+        r = np.linspace(8.0, r_out - 3.0, 30)
+        err = np.full_like(r, 0.01)
+        for kappa2, sign in ((0.0, 1), (mod.KAPPA_PAPER ** 2, -1)):
+            y = radial_displacement(r, 5.55, r_out, 1.25, kappa2) + rng.normal(0, 0.01, r.size)
+            rec = {"profile": {"r": r, "d_r": y, "d_r_err": err}, "r_in": 5.55, "r_out": r_out}
+            d = mod.paper_delta_chi2(rec)
+            assert np.sign(d) == sign, (r_out, kappa2, d)
+            rec["profile"]["d_r_err"] = 3 * err
+            assert mod.paper_delta_chi2(rec) == pytest.approx(d, rel=1e-12)
