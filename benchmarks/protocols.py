@@ -239,6 +239,7 @@ def report():
         lines.append("")
     lines += _size_series(recs)
     lines += _inflight_lines(recs)
+    lines += _packing_lines()
     pending = [k for g in GROUPS.values() for n, p, s, spec in g
                if (k := run_key(n, p, s, *spec)) not in {r["key"] for r in recs}]
     lines += ["## Not yet run", "", "Runs of the groups above without a result file: " +
@@ -404,6 +405,33 @@ def inflight() -> Path:
             runs.append(entry)
     write_json(path, rec)
     return path
+
+
+def _packings() -> dict:
+    """The packings of the work folder with their cost, merged into ``packings.json``
+    (the work folder does not outlive the machine; the packing costs belong to the
+    experiment's record)."""
+    path = OUT / "packings.json"
+    rec = json.loads(path.read_text()) if path.exists() else {}
+    for f in sorted(WORK.glob("pack_*/packing.json")):
+        d = json.loads(f.read_text())
+        rec[f.parent.name] = {k: d.get(k) for k in ("n", "target_pressure", "pressure", "phi", "z", "n_rattlers",
+                                                   "force_evaluations", "wall_time_s", "stages", "seed", "loadavg")}
+        rec[f.parent.name]["finished"] = time.strftime("%Y-%m-%d %H:%M", time.gmtime(f.stat().st_mtime))
+    if rec:
+        write_json(path, rec)
+    return rec
+
+
+def _packing_lines() -> list[str]:
+    rec = _packings()
+    lines = ["## Packings", "", "`screening pack` (FIRE search, defaults) of the runs above, from `packings.json`; "
+             "wall time on one core of this machine, at the load average (1 min) noted.", "",
+             "| packing | P | phi | Z | evaluations | wall [s] | load |", "|" + "---|" * 7]
+    for key, d in sorted(rec.items(), key=lambda kv: (kv[1]["n"] or 0, kv[0])):
+        lines.append(f"| {key} | {d['pressure']:.4g} | {d['phi']:.4f} | {d['z']:.3f} | {d['force_evaluations']} | "
+                     f"{d['wall_time_s']:.0f} | {_fmt((d.get('loadavg') or [None])[0], '.2g')} |")
+    return lines + [""] if rec else []
 
 
 def _inflight_lines(recs) -> list[str]:
