@@ -23,6 +23,8 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     damped run checkpoints and resumes.
 ``paper-80k-P29.35``
     The paper's scene at its high pressure P = 29.35, seed 1: step-damped, step-fire.
+``size-45k-P0.4``
+    N = 45 000 (r_out = 129) at P = 0.4, seeds 1-3: step-fire, staged-fire.
 ``size-20k-P0.4``
     N = 20 000 (r_out = 86) at P = 0.4, seeds 1-3: step-fire, step-damped, staged-fire.
     The smallest size of the size series, and the smallest at which κ = 0.023 is
@@ -75,6 +77,7 @@ GROUPS = {
     "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
     "paper-80k-P0.4": [(80000, 0.4, 1, p) for p in [ALL[2], ALL[1]]],
     "paper-80k-P29.35": [(80000, 29.35, 1, p) for p in [ALL[2], ALL[1]]],
+    "size-45k-P0.4": [(45000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[0]]],
     "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
 }
 
@@ -83,7 +86,7 @@ _SMALL = ("At r_out = 43 the paper's kappa = 0.023 is kappa r_out = 1: Eq. 2 lie
           "(figure), and the kappa2 errors here (~1e-3) exceed kappa2 = 5.3e-4, so these runs test whether the "
           "protocol changes the profile and the pressure, not whether kappa = 0.023.")
 #: groups whose profile overlay the report draws
-FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")
+FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "size-45k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")
 NOTES = {
     "ablation-5k-P0.4": _SMALL,
     "ablation-5k-P20": _SMALL,
