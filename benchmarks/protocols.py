@@ -23,6 +23,10 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     damped run checkpoints and resumes.
 ``paper-80k-P29.35``
     The paper's scene at its high pressure P = 29.35, seed 1: step-damped, step-fire.
+``amplitude-20k-P0.4``
+    N = 20 000, P = 0.4: one FIRE step of 5 % against 25 % (from ``size-20k-P0.4``), on
+    the same packings.  FIRE, because the damped protocol does not come to rest at this
+    pressure and size (see the in-flight table of the report).
 ``size-45k-P0.4``
     N = 45 000 (r_out = 129) at P = 0.4, seeds 1-3: step-fire, staged-fire.
 ``size-20k-P0.4``
@@ -77,6 +81,7 @@ GROUPS = {
     "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
     "paper-80k-P0.4": [(80000, 0.4, 1, p) for p in [ALL[2], ALL[1]]],
     "paper-80k-P29.35": [(80000, 29.35, 1, p) for p in [ALL[2], ALL[1]]],
+    "amplitude-20k-P0.4": [(20000, 0.4, seed, ("step-fire", 1, 0.05)) for seed in (1, 2, 3)],
     "size-45k-P0.4": [(45000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[0]]],
     "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
 }
@@ -362,7 +367,7 @@ def _figure(recs, group="ablation-5k-P0.4"):
     return path
 
 
-def paper_figures(groups=("size-20k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")) -> list[Path]:
+def paper_figures(groups=("size-20k-P0.4", "size-45k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")) -> list[Path]:
     """The paper's Fig. 1 (|d| maps) and Fig. 2 (d_r(r) with the fits) of the lowest seed
     of every protocol in ``groups``, from the inflation folders under :data:`WORK`
     (which hold the maps; the run files do not)."""
@@ -374,7 +379,7 @@ def paper_figures(groups=("size-20k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")
         for n, p, s, spec in sorted(GROUPS[group], key=lambda g: g[2]):
             key = run_key(n, p, s, *spec)
             if (WORK / key / "kappa.json").exists() and spec[0] not in tasks:
-                tasks[spec[0]] = (f"N = {n}, P = {p:g}, seed {s}, {spec[0]}", WORK / key)
+                tasks[spec[0]] = (f"N = {n}, P = {p:g}, seed {s}\n{spec[0]}", WORK / key)
         if tasks:
             out += [fig1_maps(list(tasks.values()), OUT / f"fig1_{group}.png"),
                     fig2_profiles(list(tasks.values()), OUT / f"fig2_{group}.png")]
