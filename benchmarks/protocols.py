@@ -252,8 +252,7 @@ def report():
                if (k := run_key(n, p, s, *spec)) not in {r["key"] for r in recs}]
     lines += ["## Not yet run", "", "Runs of the groups above without a result file: " +
               (", ".join(pending) if pending else "none") + ".",
-              "Not in this script yet: further samples of the paper's scene, N = 45 000 at P = 0.4 "
-              "(size series and ablation) and at P = 20.", ""]
+              "Not in this script yet: further samples of the paper's scene, and N = 45 000 at P = 20.", ""]
     for group in FIGURES:
         fig = _figure(recs, group)
         if fig:
@@ -448,8 +447,8 @@ def _inflight_lines(recs) -> list[str]:
     runs = {k: v for k, v in json.loads(path.read_text()).items() if k not in done} if path.exists() else {}
     if not runs:
         return []
-    lines = ["## Damped inflations still running", "",
-             "Read from their last checkpoints (`protocols.py inflight`, numpy contact balance): the step, "
+    lines = ["## Damped inflations not finished (running, or stopped and resumable)", "",
+             "Read from their checkpoints (`protocols.py inflight`, numpy contact balance): the step, "
              "the pressure, max |contact force|, kinetic energy per disk and the rattler fraction. The "
              "run stops at rest (max|F| < 1e-6) or hands over to FIRE once max|F| and sqrt(KE) are "
              "below handover x min(P before, P now) x mean diameter.", "",
@@ -489,7 +488,7 @@ def main(argv):
         for n, p, s, spec in GROUPS[g]:
             if str(s) in only.get("--seed", {str(s)}) and spec[0] in only.get("--protocol", {spec[0]}):
                 run_one(n, p, s, spec)
-            report()
+                report()
 
 
 if __name__ == "__main__":
