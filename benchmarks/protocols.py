@@ -90,7 +90,7 @@ GROUPS = {
 _SMALL = ("At r_out = 43 the paper's kappa = 0.023 is kappa r_out = 1: Eq. 2 lies within 2 % of Eq. 1 "
           "(figure), and the kappa2 errors here (~1e-3) exceed kappa2 = 5.3e-4, so these runs test whether the "
           "protocol changes the profile and the pressure, not whether kappa = 0.023.")
-#: groups whose profile overlay the report draws
+#: groups whose figures are drawn: the profile overlay (report) and Fig. 1/2 (figures)
 FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "size-45k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")
 NOTES = {
     "ablation-5k-P0.4": _SMALL,
@@ -269,16 +269,14 @@ def paper_delta_chi2(rec) -> float:
     in units of the Eq. 1 misfit (so understated bin errors do not inflate it).  A direct
     comparison that stays valid past the first resonance, where a Gaussian error on κ²
     does not."""
+    from screening.kappa.graded import chi2_fixed_shapes
     from screening.theory import radial_displacement
 
     pr = rec["profile"]
     r, y, e = (np.asarray(pr[m], float) for m in ("r", "d_r", "d_r_err"))
-    chi2 = []
-    for kappa2 in (0.0, KAPPA_PAPER ** 2):
-        g = radial_displacement(r, rec["r_in"], rec["r_out"], 1.0, kappa2)
-        a = np.sum(g * y / e ** 2) / np.sum(g * g / e ** 2)
-        chi2.append(float(np.sum(((y - a * g) / e) ** 2)))
-    return (chi2[1] - chi2[0]) / (chi2[0] / (len(r) - 1))
+    shapes = np.array([radial_displacement(r, rec["r_in"], rec["r_out"], 1.0, k2) for k2 in (0.0, KAPPA_PAPER ** 2)])
+    elastic, paper = chi2_fixed_shapes(shapes, y[None], e[None])[0]
+    return (paper - elastic) / (elastic / (len(r) - 1))
 
 
 def _size_series(recs) -> list[str]:
@@ -366,9 +364,9 @@ def _figure(recs, group="ablation-5k-P0.4"):
     return path
 
 
-def paper_figures(groups=("size-20k-P0.4", "size-45k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")) -> list[Path]:
+def paper_figures(groups=FIGURES) -> list[Path]:
     """The paper's Fig. 1 (|d| maps) and Fig. 2 (d_r(r) with the fits) of the lowest seed
-    of every protocol in ``groups``, from the inflation folders under :data:`WORK`
+    of every protocol in ``groups`` whose inflation folders are under :data:`WORK`
     (which hold the maps; the run files do not)."""
     from screening.figures import fig1_maps, fig2_profiles
 
