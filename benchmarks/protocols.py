@@ -79,10 +79,12 @@ GROUPS = {
     "ablation-5k-P0.4": [(5000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
     "ablation-5k-P20": [(5000, 20.0, 1, p) for p in ALL[:3]],
     "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
-    "paper-80k-P0.4": [(80000, 0.4, 1, p) for p in [ALL[2], ALL[1]]],
+    "paper-80k-P0.4": [(80000, 0.4, 1, ALL[2])] + [(80000, 0.4, seed, ALL[1]) for seed in (1, 2, 3)],
     "paper-80k-P29.35": [(80000, 29.35, 1, p) for p in [ALL[2], ALL[1]]],
     "amplitude-20k-P0.4": [(20000, 0.4, seed, ("step-fire", 1, 0.05)) for seed in (1, 2, 3)],
     "size-45k-P0.4": [(45000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[0]]],
+    "ablation-45k-P20": [(45000, 20.0, 1, p) for p in [ALL[1], ALL[2], ALL[0]]],
+    "amplitude-45k-P0.4": [(45000, 0.4, seed, ("step-fire", 1, 0.05)) for seed in (1, 2, 3)],
     "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
 }
 
@@ -91,7 +93,8 @@ _SMALL = ("At r_out = 43 the paper's kappa = 0.023 is kappa r_out = 1: Eq. 2 lie
           "(figure), and the kappa2 errors here (~1e-3) exceed kappa2 = 5.3e-4, so these runs test whether the "
           "protocol changes the profile and the pressure, not whether kappa = 0.023.")
 #: groups whose figures are drawn: the profile overlay (report) and Fig. 1/2 (figures)
-FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "size-45k-P0.4", "paper-80k-P0.4", "paper-80k-P29.35")
+FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "size-45k-P0.4", "ablation-45k-P20", "paper-80k-P0.4",
+           "paper-80k-P29.35")
 NOTES = {
     "ablation-5k-P0.4": _SMALL,
     "ablation-5k-P20": _SMALL,
@@ -246,13 +249,13 @@ def report():
                 f"{r['inflation_wall_s']:.0f} | {r['inflation_evaluations']} |")
         lines.append("")
     lines += _size_series(recs)
+    lines += _amplitude_lines(recs)
     lines += _inflight_lines(recs)
     lines += _packing_lines()
     pending = [k for g in GROUPS.values() for n, p, s, spec in g
                if (k := run_key(n, p, s, *spec)) not in {r["key"] for r in recs}]
     lines += ["## Not yet run", "", "Runs of the groups above without a result file: " +
-              (", ".join(pending) if pending else "none") + ".",
-              "Not in this script yet: further samples of the paper's scene, and N = 45 000 at P = 20.", ""]
+              (", ".join(pending) if pending else "none") + ".", ""]
     for group in FIGURES:
         fig = _figure(recs, group)
         if fig:
@@ -318,6 +321,29 @@ def _size_series(recs) -> list[str]:
             f"{np.sqrt(bound) if bound > 0 else 0:.3g} | {k1:.4f} | "
             f"{', '.join(f'{paper_delta_chi2(r):.3g}' for r in rs)} | "
             f"{', '.join(f'{x:.0f} (p {q:.2g})' for x, q in rp)} |")
+    return lines + [""]
+
+
+def _amplitude_lines(recs) -> list[str]:
+    """5 % against 25 % on the same packings (same protocol, kn_wall = kn): the test of a
+    plastic core whose size follows the perturbation's (two-zone r_p), beside κ²."""
+    runs = {(r["n"], r["pressure_target"], r["seed"], r["protocol"], r["by"]): r for r in recs
+            if r["kn_wall_factor"] == 1 and not r["key"].endswith("_bench")}
+    pairs = sorted(k[:4] for k in runs if k[4] == 0.05 and (*k[:4], 0.25) in runs)
+    if not pairs:
+        return []
+    lines = ["## Amplitude: 5 % against 25 % on the same packings", "",
+             "A plastic core of the perturbation's own size (the competing picture) would give an r_p "
+             "that grows with the amplitude, and a significant two-zone model (p < 0.01).", "",
+             "| N | P | seed | protocol | kappa2 fit 5 % | kappa2 fit 25 % | r_p 5 % (p) | r_p 25 % (p) | "
+             "P after 5 % | P after 25 % |", "|" + "---|" * 10]
+    for n, p, seed, protocol in pairs:
+        a, b = (runs[(n, p, seed, protocol, by)] for by in (0.05, 0.25))
+        k2 = [f"{_fmt(x['row']['kappa2_fit'])} ± {_fmt(x['row']['kappa2_fit_err'], '.2g')}" for x in (a, b)]
+        rp = [f"{_fmt(x['row'].get('r_p_two_zone'), '.0f')} ± {_fmt(x['row'].get('r_p_two_zone_err'), '.2g')} "
+              f"(p {_fmt(x['row'].get('p_two_zone'), '.2g')})" for x in (a, b)]
+        lines.append(f"| {n} | {p:g} | {seed} | {protocol} | {k2[0]} | {k2[1]} | {rp[0]} | {rp[1]} | "
+                     f"{a['pressure_after']:.3g} | {b['pressure_after']:.3g} |")
     return lines + [""]
 
 
