@@ -19,8 +19,8 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
 ``paper-80k-P0.4``
     The paper's scene, N = 80 000 (r_out = 172, r_c = 5) at P = 0.4 (the paper: 0.394),
     seed 1 (the packing of the N = 80 000 target of ``bench_particles.py``, copied into
-    this script's work folder): step-damped, then step-fire.  Hours each here; the
-    damped run checkpoints and resumes.
+    this script's work folder): step-damped, then step-fire; seeds 2 and 3: step-fire.
+    Hours each here; the damped run checkpoints and resumes.
 ``paper-80k-P29.35``
     The paper's scene at its high pressure P = 29.35, seed 1: step-damped, step-fire.
 ``amplitude-20k-P0.4``
@@ -29,6 +29,10 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     pressure and size (see the in-flight table of the report).
 ``size-45k-P0.4``
     N = 45 000 (r_out = 129) at P = 0.4, seeds 1-3: step-fire, staged-fire.
+``ablation-45k-P20``
+    N = 45 000 at P = 20, seed 1: step-fire, step-damped, staged-fire.
+``amplitude-45k-P0.4``
+    N = 45 000, P = 0.4: one FIRE step of 5 % against 25 % (from ``size-45k-P0.4``).
 ``size-20k-P0.4``
     N = 20 000 (r_out = 86) at P = 0.4, seeds 1-3: step-fire, step-damped, staged-fire.
     The smallest size of the size series, and the smallest at which κ = 0.023 is
@@ -207,6 +211,16 @@ def _fmt(v, spec=".3g"):
     return "-" if v is None else format(v, spec)
 
 
+def _pm(row, name, spec=".3g"):
+    """``row[name] ± row[name_err]`` of a κ table row."""
+    return f"{_fmt(row.get(name), spec)} ± {_fmt(row.get(f'{name}_err'), '.2g')}"
+
+
+def _two_zone(row, spec=".3g"):
+    """The two-zone core radius ± error, with its calibrated p against Eq. 1."""
+    return f"{_pm(row, 'r_p_two_zone', spec)} (p {_fmt(row.get('p_two_zone'), '.2g')})"
+
+
 def report():
     recs = _records()
     lines = ["# The protocol experiment", "",
@@ -238,13 +252,11 @@ def report():
             lines.append(
                 f"| {r['seed']} | {r['protocol']} | {_fmt(r['inflation_parameters'].get('dt'), 'g')} | "
                 f"{r['kn_wall_factor']:g} | {r['by']:g} | {w['model']} | "
-                f"{_fmt(w['kappa2_fit'])} ± {_fmt(w['kappa2_fit_err'], '.2g')} | "
-                f"{_fmt(w['kappa2_dipole'])} ± {_fmt(w['kappa2_dipole_err'], '.2g')} | "
+                f"{_pm(w, 'kappa2_fit')} | {_pm(w, 'kappa2_dipole')} | "
                 f"{_fmt(w.get('chi2_dof_elastic'))} | {_fmt(w.get('chi2_dof_elastic_compliant'))} | "
                 f"{_fmt(w.get('chi2_dof_screened'))} | {_fmt(w.get('chi2_dof_localised'))} | "
                 f"{_fmt(w.get('chi2_dof_graded_power'))} | {_fmt(w.get('chi2_dof_two_zone'))} | "
-                f"{_fmt(w.get('r_p_two_zone'))} ± {_fmt(w.get('r_p_two_zone_err'), '.2g')} "
-                f"(p {_fmt(w.get('p_two_zone'), '.2g')}) | {r['pressure_before']:.3g} | {r['pressure_after']:.3g} | "
+                f"{_two_zone(w)} | {r['pressure_before']:.3g} | {r['pressure_after']:.3g} | "
                 f"{_fmt(r.get('rattlers_after'), '.1%')}{'' if r.get('rattlers_excluded', True) else ' (kept)'} | "
                 f"{r['inflation_wall_s']:.0f} | {r['inflation_evaluations']} |")
         lines.append("")
@@ -339,10 +351,8 @@ def _amplitude_lines(recs) -> list[str]:
              "P after 5 % | P after 25 % |", "|" + "---|" * 10]
     for n, p, seed, protocol in pairs:
         a, b = (runs[(n, p, seed, protocol, by)] for by in (0.05, 0.25))
-        k2 = [f"{_fmt(x['row']['kappa2_fit'])} ± {_fmt(x['row']['kappa2_fit_err'], '.2g')}" for x in (a, b)]
-        rp = [f"{_fmt(x['row'].get('r_p_two_zone'), '.0f')} ± {_fmt(x['row'].get('r_p_two_zone_err'), '.2g')} "
-              f"(p {_fmt(x['row'].get('p_two_zone'), '.2g')})" for x in (a, b)]
-        lines.append(f"| {n} | {p:g} | {seed} | {protocol} | {k2[0]} | {k2[1]} | {rp[0]} | {rp[1]} | "
+        lines.append(f"| {n} | {p:g} | {seed} | {protocol} | {_pm(a['row'], 'kappa2_fit')} | "
+                     f"{_pm(b['row'], 'kappa2_fit')} | {_two_zone(a['row'], '.0f')} | {_two_zone(b['row'], '.0f')} | "
                      f"{a['pressure_after']:.3g} | {b['pressure_after']:.3g} |")
     return lines + [""]
 
