@@ -29,6 +29,11 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     pressure and size (see the in-flight table of the report).
 ``size-45k-P0.4``
     N = 45 000 (r_out = 129) at P = 0.4, seeds 1-3: step-fire, staged-fire.
+``ablation-45k-P0.4``
+    The same packings, every protocol (the step-fire and staged-fire runs are those of
+    ``size-45k-P0.4``).  The damped runs do not come to rest within a session; their
+    checkpoints are analysed as they are and after a FIRE relaxation (``inflight``,
+    ``rest``).
 ``ablation-45k-P20``
     N = 45 000 at P = 20, seed 1: step-fire, step-damped, staged-fire.
 ``amplitude-45k-P0.4``
@@ -49,7 +54,8 @@ Usage::
     python benchmarks/protocols.py run [GROUP ...] [--seed S,...] [--protocol NAME,...]   # default: all
     python benchmarks/protocols.py report
     python benchmarks/protocols.py figures   # Fig. 1 / 2 from the work folders, then report
-    python benchmarks/protocols.py inflight  # log the unfinished damped runs, then report
+    python benchmarks/protocols.py inflight  # analyse the unfinished damped runs' checkpoints, then report
+    python benchmarks/protocols.py rest [RUN ...]  # FIRE from those checkpoints to rest, analysed
 """
 
 from __future__ import annotations
@@ -67,7 +73,7 @@ from screening.errors import ParameterError
 from screening.inflation import InflateParams, inflate
 from screening.kappa import read_inflation
 from screening.packing import PackParams, pack
-from screening.provenance import machine, versions, write_json, write_text
+from screening.provenance import machine, versions, write_json, write_npz, write_text
 from screening.sweep import analyse, table_row
 
 ROOT = Path(__file__).resolve().parent
@@ -87,6 +93,7 @@ GROUPS = {
     "paper-80k-P29.35": [(80000, 29.35, 1, p) for p in [ALL[2], ALL[1]]],
     "amplitude-20k-P0.4": [(20000, 0.4, seed, ("step-fire", 1, 0.05)) for seed in (1, 2, 3)],
     "size-45k-P0.4": [(45000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[0]]],
+    "ablation-45k-P0.4": [(45000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
     "ablation-45k-P20": [(45000, 20.0, 1, p) for p in [ALL[1], ALL[2], ALL[0]]],
     "amplitude-45k-P0.4": [(45000, 0.4, seed, ("step-fire", 1, 0.05)) for seed in (1, 2, 3)],
     "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
@@ -97,7 +104,7 @@ _SMALL = ("At r_out = 43 the paper's kappa = 0.023 is kappa r_out = 1: Eq. 2 lie
           "(figure), and the kappa2 errors here (~1e-3) exceed kappa2 = 5.3e-4, so these runs test whether the "
           "protocol changes the profile and the pressure, not whether kappa = 0.023.")
 #: groups whose figures are drawn: the profile overlay (report) and Fig. 1/2 (figures)
-FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "size-45k-P0.4", "ablation-45k-P20", "paper-80k-P0.4",
+FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "ablation-45k-P0.4", "ablation-45k-P20", "paper-80k-P0.4",
            "paper-80k-P29.35")
 NOTES = {
     "ablation-5k-P0.4": _SMALL,
@@ -162,16 +169,7 @@ def run_one(n, pressure, seed, spec) -> dict:
             raise RuntimeError(f"{folder} holds a {inf['inflation_parameters']} inflation, not {protocol}")
     else:
         inf = inflate(folder, ip, progress=_log if n >= 20000 else None)
-    excluded = True
-    try:
-        k = analyse(read_inflation(folder), folder, bootstrap=200, fe_check=False, seed=seed)
-    except ParameterError as exc:
-        # an inflation that unjams a region leaves bins with no load-bearing disk: the
-        # field of all disks is analysed instead (and the report says so)
-        _log(f"{key}: {exc}; analysing all disks, rattlers included")
-        excluded = False
-        k = analyse(read_inflation(folder, exclude_rattlers=False), folder, bootstrap=200, fe_check=False,
-                    seed=seed)
+    k, excluded = _analyse(folder, folder, seed, key)
     summary = json.loads((src / "packing.json").read_text()) if (src / "packing.json").exists() else \
         {"pressure": inf["pressure_before"], "pressure_wall": None, "phi": None, "z": None}
     row = table_row(n, pressure, 0, seed, summary, k)
@@ -262,6 +260,7 @@ def report():
         lines.append("")
     lines += _size_series(recs)
     lines += _amplitude_lines(recs)
+    lines += _damped_lines(recs)
     lines += _inflight_lines(recs)
     lines += _packing_lines()
     pending = [k for g in GROUPS.values() for n, p, s, spec in g
@@ -316,13 +315,7 @@ def _size_series(recs) -> list[str]:
              "kappa bound (fit) | kappa_1 | Delta chi2 paper kappa | two-zone r_p (p vs Eq. 1) |", "|" + "---|" * 12]
     for n, protocol in sorted({(r["n"], r["protocol"]) for r in sel}):
         rs = [r for r in sel if (r["n"], r["protocol"]) == (n, protocol)]
-        cells = []
-        for name in ("kappa2_fit", "kappa2_dipole"):
-            v = np.array([r["row"][name] for r in rs])
-            e = np.array([r["row"][f"{name}_err"] for r in rs])
-            m, err = v.mean(), np.sqrt(np.sum(e ** 2)) / len(rs)
-            cells.append((m, err))
-        (mf, ef), (md, ed) = cells
+        (mf, ef), (md, ed) = (_mean([r["row"] for r in rs], name) for name in ("kappa2_fit", "kappa2_dipole"))
         bound = mf + 1.96 * ef
         k1 = resonances(rs[0]["r_in"], rs[0]["r_out"], 1)[0]
         rp = [(r["row"]["r_p_two_zone"], r["row"]["p_two_zone"]) for r in rs
@@ -357,6 +350,55 @@ def _amplitude_lines(recs) -> list[str]:
     return lines + [""]
 
 
+def _mean(rows, name="kappa2_fit"):
+    """Seed mean of a κ-table column with its error (the per-run errors combined)."""
+    v = np.array([r[name] for r in rows])
+    return v.mean(), np.sqrt(np.sum(np.array([r[f"{name}_err"] for r in rows]) ** 2)) / len(rows)
+
+
+def _damped_lines(recs) -> list[str]:
+    """The group's damped dynamics against one FIRE step on the same packings (P = 0.4,
+    25 %, kn_wall = kn): the unfinished damped runs' last snapshot and its FIRE rest
+    (``inflight.json``) beside the step-fire run, then the seed means per N."""
+    path = OUT / "inflight.json"
+    flight = json.loads(path.read_text()) if path.exists() else {}
+    fire = {(r["n"], r["seed"]): r for r in recs if r["protocol"] == "step-fire" and r["by"] == 0.25
+            and r["kn_wall_factor"] == 1 and r["pressure_target"] == 0.4 and not r["key"].endswith("_bench")}
+    pairs = []
+    for (n, seed), f in sorted(fire.items()):
+        e = (flight.get(run_key(n, 0.4, seed, "step-damped", 1, 0.25)) or [{}])[-1]
+        if "snapshot" in e:
+            pairs.append((n, seed, f, e))
+    if not pairs:
+        return []
+    lines = ["## The group's dynamics against one FIRE step (P = 0.4, same packings)", "",
+             "One step of 25 % on the same packing, relaxed by FIRE (step-fire, at rest) or by the group's "
+             "underdamped dynamics (step-damped, which does not come to rest here: its last checkpoint, "
+             "analysed as it is and after FIRE from it to max|F| < 1e-6). Delta chi2 paper as above "
+             "(< 0: the paper's kappa = 0.023 fits better than Eq. 1).", "",
+             "| N | seed | step-fire kappa2 fit | P after | Delta chi2 | damped step | P | kappa2 fit (snapshot) | "
+             "Delta chi2 | P at rest | kappa2 fit (then FIRE) | Delta chi2 |", "|" + "---|" * 12]
+    for n, seed, f, e in pairs:
+        sn, rs = e["snapshot"], e.get("rest")
+        lines.append(f"| {n} | {seed} | {_pm(f['row'], 'kappa2_fit')} | {f['pressure_after']:.3g} | "
+                     f"{paper_delta_chi2(f):.3g} | {e['step']} | {e['pressure']:.2g} | {_pm(sn['row'], 'kappa2_fit')} | "
+                     f"{sn['paper_delta_chi2']:.3g} | " + (f"{rs['pressure']:.2g} | {_pm(rs['row'], 'kappa2_fit')} | "
+                                                          f"{rs['paper_delta_chi2']:.3g} |" if rs else "- | - | - |"))
+    lines += ["", "Seed means (error of the mean from the per-run errors); 'differ' is (damped − FIRE) over "
+              "the combined error, 'paper at' as in the size series.", "",
+              "| N | seeds | step-fire kappa2 fit | damped kappa2 fit | damped field | differ | paper at (damped) |",
+              "|" + "---|" * 7]
+    for n in sorted({p[0] for p in pairs}):
+        sel = [p for p in pairs if p[0] == n]
+        rest = all("rest" in e for *_, e in sel)
+        mf, ef = _mean([f["row"] for _, _, f, _ in sel])
+        md, ed = _mean([e["rest" if rest else "snapshot"]["row"] for *_, e in sel])
+        lines.append(f"| {n} | {len(sel)} | {mf:.3g} ± {ef:.2g} | {md:.3g} ± {ed:.2g} | "
+                     f"{'then FIRE, at rest' if rest else 'snapshot'} | {(md - mf) / np.hypot(ef, ed):.1f} | "
+                     f"{(KAPPA_PAPER ** 2 - md) / ed:.1f} |")
+    return lines + [""]
+
+
 def _figure(recs, group="ablation-5k-P0.4"):
     """d_r(r)/d0 of every protocol (seed mean, band: ±1σ of the bins), with Eq. 1 and
     Eq. 2 at the paper's κ for this r_out."""
@@ -369,6 +411,7 @@ def _figure(recs, group="ablation-5k-P0.4"):
 
     keys = {run_key(n, p, s, *spec) for n, p, s, spec in GROUPS[group]}
     rows = [r for r in recs if r["key"] in keys]
+    rows += _inflight_fields(keys - {r["key"] for r in rows})
     if not rows:
         return None
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
@@ -400,6 +443,21 @@ def _figure(recs, group="ablation-5k-P0.4"):
     return path
 
 
+def _inflight_fields(keys) -> list[dict]:
+    """The last in-flight snapshot (and its FIRE rest) of each unfinished damped run of
+    ``keys``, shaped like run records for :func:`_figure`."""
+    path = OUT / "inflight.json"
+    rec = json.loads(path.read_text()) if path.exists() else {}
+    out = []
+    for key in sorted(keys & set(rec)):
+        e = rec[key][-1]
+        kw = float(key.split("_kw")[1].split("_")[0])
+        for name, label in (("snapshot", "step-damped, not at rest"), ("rest", "step-damped, then FIRE")):
+            if name in e:
+                out.append({**e[name], "protocol": label, "kn_wall_factor": kw})
+    return out
+
+
 def paper_figures(groups=FIGURES) -> list[Path]:
     """The paper's Fig. 1 (|d| maps) and Fig. 2 (d_r(r) with the fits) of the lowest seed
     of every protocol in ``groups`` whose inflation folders are under :data:`WORK`
@@ -413,16 +471,56 @@ def paper_figures(groups=FIGURES) -> list[Path]:
             key = run_key(n, p, s, *spec)
             if (WORK / key / "kappa.json").exists() and spec[0] not in tasks:
                 tasks[spec[0]] = (f"N = {n}, P = {p:g}, seed {s}\n{spec[0]}", WORK / key)
+            elif (WORK / key / "snapshot" / "kappa.json").exists() and spec[0] not in tasks:  # in flight
+                step = int(np.load(WORK / key / "snapshot" / "inflation.npz")["step"])
+                tasks[spec[0]] = (f"N = {n}, P = {p:g}, seed {s}\n{spec[0]}, step {step}, not at rest",
+                                  WORK / key / "snapshot")
         if tasks:
             out += [fig1_maps(list(tasks.values()), OUT / f"fig1_{group}.png"),
                     fig2_profiles(list(tasks.values()), OUT / f"fig2_{group}.png")]
     return out
 
 
+def _analyse(folder, source, seed, log_key):
+    """``analyse`` of an inflation ``source`` (folder or ``.npz``) into ``folder``, with
+    the rattlers left out; where that leaves radial bins without a load-bearing disk (an
+    inflation that unjammed a region) all disks are analysed instead.  Returns the κ
+    estimate and whether rattlers were excluded."""
+    try:
+        return analyse(read_inflation(source), folder, bootstrap=200, fe_check=False, seed=seed), True
+    except ParameterError as exc:
+        _log(f"{log_key}: {exc}; analysing all disks, rattlers included")
+        return analyse(read_inflation(source, exclude_rattlers=False), folder, bootstrap=200, fe_check=False,
+                       seed=seed), False
+
+
+def _field_record(out, x_before, x_after, pk, kn_wall, by, key, step) -> dict:
+    """The κ analysis of the displacement ``x_after − x_before`` of the packing ``pk``
+    (``packing.npz``) with its central disk inflated by ``by``, ``step`` steps of damped
+    dynamics after the inflation: the arrays ``analyse`` reads are written to
+    ``out/inflation.npz``, its result to ``out/kappa.json``."""
+    out.mkdir(exist_ok=True)
+    r_c = float(pk["r_c"])
+    write_npz(out / "inflation.npz", ids=pk["ids"], x_before=x_before, x_after=x_after, radius=pk["radius"],
+              r_c=r_c, r_c_after=r_c * (1 + by), r_out=float(pk["r_out"]), d0=by * r_c, kn=float(pk["kn"]),
+              kn_wall=kn_wall, step=step)
+    k, excluded = _analyse(out, out / "inflation.npz", int(pk["seed"]), key)
+    row = table_row(len(pk["radius"]), float(pk["target_pressure"]), 0, int(pk["seed"]),
+                    {"pressure": float(pk["pressure"]), "pressure_wall": None, "phi": None, "z": None}, k)
+    keep = ("model", "kappa2_fit", "kappa2_fit_err", "kappa2_dipole", "kappa2_dipole_err", "chi2_dof_elastic",
+            "r_p_two_zone", "r_p_two_zone_err", "p_two_zone")
+    rec = {"row": {m: row[m] for m in keep}, "rattlers_excluded": excluded,
+           "profile": {m: k["profile"][m] for m in ("r", "d_r", "d_r_err", "count")},
+           "r_in": k["r_in"], "r_out": k["r_out"], "d0": k["d0"]}
+    rec["paper_delta_chi2"] = paper_delta_chi2(rec)
+    return rec
+
+
 def inflight() -> Path:
     """Append the state of every unfinished damped inflation under :data:`WORK` (from its
-    last checkpoint, judged in numpy) to ``inflight.json``: a damped run near jamming can
-    creep for longer than a session, and its course is a result too."""
+    last checkpoint, judged in numpy) to ``inflight.json``, with the κ analysis of that
+    snapshot, a field not at rest: a damped run near jamming can creep for longer than a
+    session, and its course is a result too."""
     from screening.contacts import summary
 
     path = OUT / "inflight.json"
@@ -431,9 +529,11 @@ def inflight() -> Path:
         state = folder / "inflation_state.npz"
         if (OUT / "runs" / f"{folder.name}.json").exists() or not state.exists():
             continue
+        runs = rec.get(folder.name, [])
         with np.load(state) as z, np.load(folder / "packing.npz") as pk:
             ident = json.loads(str(z["identity"]))
-            if str(z["phase"]) != "damped":
+            if str(z["phase"]) != "damped" or (runs and runs[-1]["step"] == int(z["step"])
+                                               and "snapshot" in runs[-1]):
                 continue
             s = summary(z["x"], pk["radius"], float(pk["r_out"]), float(pk["r_c"]) * (1 + ident["by"]),
                         float(pk["kn"]), float(ident["kn_wall"]))
@@ -441,10 +541,63 @@ def inflight() -> Path:
                      "ke": 0.5 * float(np.mean(np.sum(z["v"] ** 2, axis=1))),
                      "rattlers": s["n_rattlers"] / len(pk["radius"]), "wall_time_s": float(z["wall_time_s"]),
                      "pressure_before": float(pk["pressure"]), "dt": ident["dt"], "handover": ident["handover"]}
-        runs = rec.setdefault(folder.name, [])
-        if not runs or runs[-1]["step"] != entry["step"]:
-            runs.append(entry)
+            _log(f"{folder.name}: analysing the snapshot at step {entry['step']}")
+            # the field not at rest (max|F| above), as a looser stop of the dynamics would leave it
+            entry["snapshot"] = _field_record(folder / "snapshot", z["x_before"], z["x"], pk,
+                                              float(ident["kn_wall"]), float(ident["by"]), folder.name,
+                                              entry["step"])
+        rec = _store(folder.name, lambda runs: runs[:-1] + [entry] if runs and runs[-1]["step"] == entry["step"]
+                     else runs + [entry])
+    return path
+
+
+def _store(key, update) -> dict:
+    """Replace ``inflight.json[key]`` by ``update(old list)``, read just before the write:
+    ``inflight`` and ``rest`` may run at once."""
+    path = OUT / "inflight.json"
+    rec = json.loads(path.read_text()) if path.exists() else {}
+    rec[key] = update(rec.get(key, []))
     write_json(path, rec)
+    return rec
+
+
+def rest(keys=None) -> Path:
+    """FIRE from the last in-flight snapshot of each unfinished damped run (or of the runs
+    ``keys``) to rest, max|F| < the packing's force tolerance, and the κ analysis of that
+    state, into the snapshot's ``inflight.json`` entry (``"rest"``): does what the
+    snapshot shows survive when the creep is cut short by an energy minimisation?"""
+    from screening.contacts import summary
+    from screening.inflation import _relax_fire
+    from screening.packing import PackParams, load_packing
+
+    path = OUT / "inflight.json"
+    rec = json.loads(path.read_text())
+    for key, entries in sorted(rec.items()):
+        e = entries[-1]
+        if (keys and key not in keys) or "snapshot" not in e or "rest" in e or not (WORK / key).exists():
+            continue
+        folder = WORK / key
+        snap = dict(np.load(folder / "snapshot" / "inflation.npz"))
+        if int(snap["step"]) != e["step"]:
+            raise RuntimeError(f"{folder}/snapshot holds step {int(snap['step'])}, inflight.json {e['step']}")
+        pp = PackParams(**json.loads((folder / "run.json").read_text())["parameters"]).resolved()
+        d = load_packing(folder)
+        counts = {"evals": 0, "iters": 0}
+        _log(f"{key}: FIRE from the snapshot at step {e['step']} to rest")
+        t = time.perf_counter()
+        x = _relax_fire(pp, d, snap["x_after"], float(snap["r_c_after"]), float(snap["kn_wall"]), pp.force_tol,
+                        None, counts, f"{key}: FIRE from step {e['step']}", _log, folder)
+        wall = time.perf_counter() - t
+        s = summary(x, d["radius"], float(d["r_out"]), float(snap["r_c_after"]), float(d["kn"]),
+                    float(snap["kn_wall"]))
+        with np.load(folder / "packing.npz") as pk:
+            r = _field_record(folder / "snapshot_rest", snap["x_before"], x, pk, float(snap["kn_wall"]),
+                              float(snap["d0"]) / float(snap["r_c"]), key, e["step"])
+        done = {**r, "from_step": e["step"], "pressure": s["pressure"], "fmax": s["fmax"],
+                "rattlers": s["n_rattlers"] / len(d["radius"]), "wall_time_s": wall,
+                "evaluations": counts["evals"], "force_tol": pp.force_tol}
+        _store(key, lambda runs: [{**f, "rest": done} if f["step"] == e["step"] else f for f in runs])
+        _log(f"{key}: at rest P {s['pressure']:.3g}, kappa2 fit {r['row']['kappa2_fit']:.3g}, {wall:.0f} s")
     return path
 
 
@@ -491,6 +644,26 @@ def _inflight_lines(recs) -> list[str]:
         for e in entries:
             lines.append(f"| {key} | {e['pressure_before']:.3g} | {e['step']} | {e['pressure']:.3g} | "
                          f"{e['fmax']:.2g} | {e['ke']:.2g} | {e['rattlers']:.1%} | {e['wall_time_s']:.0f} |")
+    fields = [(key, e, name, e[name]) for key, entries in sorted(runs.items()) for e in entries
+              for name in ("snapshot", "rest") if name in e]
+    if not fields:
+        return lines + [""]
+    lines += ["", "### The fields of the unfinished damped runs", "",
+              "Each checkpoint above analysed as it is (*snapshot*: not at rest, the field a looser stop of "
+              "the dynamics would leave), and the same state relaxed by FIRE to max|F| < 1e-6 (*at rest*, "
+              "`protocols.py rest`). Columns as in the run tables; Delta chi2 paper: chi2 of Eq. 2 at the "
+              "paper's kappa = 0.023 minus chi2 of Eq. 1, in units of the Eq. 1 chi2/dof (negative: the "
+              "paper's kappa fits better).", "",
+              "| run | step | field | P | max F | verdict | kappa2 fit | kappa2 dipole | chi2/dof elastic | "
+              "r_p (p vs Eq. 1) | Delta chi2 paper | rattlers | FIRE [s] |", "|" + "---|" * 13]
+    for key, e, name, f in fields:
+        at = f if name == "rest" else e
+        lines.append(f"| {key} | {e['step']} | {'at rest' if name == 'rest' else 'snapshot'} | "
+                     f"{at['pressure']:.3g} | {at['fmax']:.2g} | {f['row']['model']} | {_pm(f['row'], 'kappa2_fit')} | "
+                     f"{_pm(f['row'], 'kappa2_dipole')} | {_fmt(f['row']['chi2_dof_elastic'])} | "
+                     f"{_two_zone(f['row'])} | {f['paper_delta_chi2']:.3g} | "
+                     f"{at['rattlers']:.1%}{'' if f['rattlers_excluded'] else ' (kept)'} | "
+                     f"{_fmt(f.get('wall_time_s') if name == 'rest' else None, '.0f')} |")
     return lines + [""]
 
 
@@ -503,10 +676,19 @@ def main(argv):
         print(inflight())
         print(report())
         return
+    if cmd == "rest":
+        print(rest(set(argv[2:]) or None))
+        print(report())
+        return
     if cmd == "figures":
         print("\n".join(map(str, paper_figures())))
         print(report())
         return
+    if cmd in ("-h", "--help"):
+        print(__doc__.split("Usage::")[1].rstrip())
+        return
+    if cmd != "run":
+        raise SystemExit(f"unknown command {cmd!r}; usage:" + __doc__.split("Usage::")[1].rstrip())
     args = argv[2:]
     only = {}
     for flag in ("--seed", "--protocol"):  # e.g. one process per seed, or the cheap protocols first

@@ -269,3 +269,30 @@ def test_paper_delta_chi2_tells_eq1_from_the_papers_kappa():
             assert np.sign(d) == sign, (r_out, kappa2, d)
             rec["profile"]["d_r_err"] = 3 * err
             assert mod.paper_delta_chi2(rec) == pytest.approx(d, rel=1e-12)
+
+
+def test_inflight_snapshot_and_its_fire_rest_are_analysed(packing, tmp_path, monkeypatch):
+    """``protocols.py inflight`` analyses an unfinished damped run's checkpoint as it is,
+    and ``rest`` relaxes that very state by FIRE to a balance the numpy contacts confirm."""
+    spec = importlib.util.spec_from_file_location("protocols", ROOT / "benchmarks" / "protocols.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    monkeypatch.setattr(mod, "WORK", tmp_path / "work")
+    monkeypatch.setattr(mod, "OUT", tmp_path / "out")
+    monkeypatch.setattr(I, "DAMPED_BLOCK", 500)
+    folder = _copy(packing, tmp_path / "work" / "n300_p2_s4_step-damped_kw1_by0.25")
+    assert inflate(folder, InflateParams(protocol="step-damped", handover=0.0), progress=None,
+                   max_steps=500)["finished"] is False
+    entry = json.loads(mod.inflight().read_text())[folder.name][-1]
+    with np.load(folder / "inflation_state.npz") as z:
+        assert entry["step"] == int(z["step"]) and entry["fmax"] > 1e-6  # not at rest yet
+        with np.load(folder / "snapshot" / "inflation.npz") as s:
+            assert np.array_equal(s["x_after"], z["x"]) and np.array_equal(s["x_before"], z["x_before"])
+    assert entry["snapshot"]["row"]["model"] in ("elastic", "screened", "localised", "elastic_compliant")
+    rest = json.loads(mod.rest().read_text())[folder.name][-1]["rest"]
+    assert rest["from_step"] == entry["step"] and rest["fmax"] < 1e-6
+    with np.load(folder / "snapshot_rest" / "inflation.npz") as s:
+        c = C.contacts(s["x_after"], s["radius"], float(s["r_out"]), float(s["r_c_after"]), KN, KN)
+    assert np.hypot(*c.force.T).max() < 1e-6
+    assert "The fields of the unfinished damped runs" in (tmp_path / "out" / "report.md").read_text() \
+        if mod.report() else False

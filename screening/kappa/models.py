@@ -299,14 +299,19 @@ class ProfileFitter:
             a00, a01, a11 = W @ (X0 * X0), W @ (X0 * X1), W @ (X1 * X1)
             b0, b1 = WY @ X0, WY @ X1
             det = a00 * a11 - a01**2
-            A, B = (a11 * b0 - a01 * b1) / det, (a00 * b1 - a01 * b0) / det
+            # a replicate whose weights cannot tell r from 1/r (det = 0) has no compliant
+            # fit: its χ² is infinite below, as for the grid families
+            with np.errstate(invalid="ignore", divide="ignore"):
+                A, B = (a11 * b0 - a01 * b1) / det, (a00 * b1 - a01 * b0) / det
         else:
             base = d0 * self.r_in * self.lin[1]
             dirn = self.lin[0] - self.r_in**2 * self.lin[1]
             A = ((W * (Y - base)) @ dirn) / (W @ (dirn * dirn))
             B = d0 * self.r_in - A * self.r_in**2
-        res = Y - A[:, None] * self.lin[0] - B[:, None] * self.lin[1]
-        out["elastic_compliant"] = (np.sum(W * res * res, axis=1), np.zeros(len(Y)))
+        with np.errstate(invalid="ignore"):
+            res = Y - A[:, None] * self.lin[0] - B[:, None] * self.lin[1]
+            c = np.sum(W * res * res, axis=1)
+        out["elastic_compliant"] = (np.where(np.isfinite(c), c, np.inf), np.zeros(len(Y)))
         rows = np.arange(len(Y))
         for name, fam in self.families.items():
             c = grid(fam.M, fam.M2)
