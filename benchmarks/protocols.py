@@ -511,7 +511,7 @@ def _field_record(out, x_before, x_after, pk, kn_wall, by, key, step) -> dict:
             "r_p_two_zone", "r_p_two_zone_err", "p_two_zone")
     rec = {"row": {m: row[m] for m in keep}, "rattlers_excluded": excluded,
            "profile": {m: k["profile"][m] for m in ("r", "d_r", "d_r_err", "count")},
-           "r_in": k["r_in"], "r_out": k["r_out"], "d0": k["d0"]}
+           "r_in": k["r_in"], "r_out": k["r_out"], "d0": k["d0"], "versions": versions()}
     rec["paper_delta_chi2"] = paper_delta_chi2(rec)
     return rec
 
