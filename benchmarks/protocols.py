@@ -350,6 +350,12 @@ def _amplitude_lines(recs) -> list[str]:
     return lines + [""]
 
 
+def _inflight_record() -> dict:
+    """``inflight.json``: run key → its in-flight entries ({} before the first)."""
+    path = OUT / "inflight.json"
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
 def _mean(rows, name="kappa2_fit"):
     """Seed mean of a κ-table column with its error (the per-run errors combined)."""
     v = np.array([r[name] for r in rows])
@@ -360,8 +366,7 @@ def _damped_lines(recs) -> list[str]:
     """The group's damped dynamics against one FIRE step on the same packings (P = 0.4,
     25 %, kn_wall = kn): the unfinished damped runs' last snapshot and its FIRE rest
     (``inflight.json``) beside the step-fire run, then the seed means per N."""
-    path = OUT / "inflight.json"
-    flight = json.loads(path.read_text()) if path.exists() else {}
+    flight = _inflight_record()
     fire = {(r["n"], r["seed"]): r for r in recs if r["protocol"] == "step-fire" and r["by"] == 0.25
             and r["kn_wall_factor"] == 1 and r["pressure_target"] == 0.4 and not r["key"].endswith("_bench")}
     pairs = []
@@ -446,8 +451,7 @@ def _figure(recs, group="ablation-5k-P0.4"):
 def _inflight_fields(keys) -> list[dict]:
     """The last in-flight snapshot (and its FIRE rest) of each unfinished damped run of
     ``keys``, shaped like run records for :func:`_figure`."""
-    path = OUT / "inflight.json"
-    rec = json.loads(path.read_text()) if path.exists() else {}
+    rec = _inflight_record()
     out = []
     for key in sorted(keys & set(rec)):
         e = rec[key][-1]
@@ -472,7 +476,8 @@ def paper_figures(groups=FIGURES) -> list[Path]:
             if (WORK / key / "kappa.json").exists() and spec[0] not in tasks:
                 tasks[spec[0]] = (f"N = {n}, P = {p:g}, seed {s}\n{spec[0]}", WORK / key)
             elif (WORK / key / "snapshot" / "kappa.json").exists() and spec[0] not in tasks:  # in flight
-                step = int(np.load(WORK / key / "snapshot" / "inflation.npz")["step"])
+                with np.load(WORK / key / "snapshot" / "inflation.npz") as z:
+                    step = int(z["step"])
                 tasks[spec[0]] = (f"N = {n}, P = {p:g}, seed {s}\n{spec[0]}, step {step}, not at rest",
                                   WORK / key / "snapshot")
         if tasks:
@@ -523,8 +528,7 @@ def inflight() -> Path:
     session, and its course is a result too."""
     from screening.contacts import summary
 
-    path = OUT / "inflight.json"
-    rec = json.loads(path.read_text()) if path.exists() else {}
+    rec = _inflight_record()
     for folder in sorted(WORK.glob("n*_step-damped_*")):
         state = folder / "inflation_state.npz"
         if (OUT / "runs" / f"{folder.name}.json").exists() or not state.exists():
@@ -546,19 +550,17 @@ def inflight() -> Path:
             entry["snapshot"] = _field_record(folder / "snapshot", z["x_before"], z["x"], pk,
                                               float(ident["kn_wall"]), float(ident["by"]), folder.name,
                                               entry["step"])
-        rec = _store(folder.name, lambda runs: runs[:-1] + [entry] if runs and runs[-1]["step"] == entry["step"]
-                     else runs + [entry])
-    return path
+        _store(folder.name, lambda runs: runs[:-1] + [entry] if runs and runs[-1]["step"] == entry["step"]
+               else runs + [entry])
+    return OUT / "inflight.json"
 
 
-def _store(key, update) -> dict:
+def _store(key, update) -> Path:
     """Replace ``inflight.json[key]`` by ``update(old list)``, read just before the write:
     ``inflight`` and ``rest`` may run at once."""
-    path = OUT / "inflight.json"
-    rec = json.loads(path.read_text()) if path.exists() else {}
+    rec = _inflight_record()
     rec[key] = update(rec.get(key, []))
-    write_json(path, rec)
-    return rec
+    return write_json(OUT / "inflight.json", rec)
 
 
 def rest(keys=None) -> Path:
@@ -570,14 +572,13 @@ def rest(keys=None) -> Path:
     from screening.inflation import _relax_fire
     from screening.packing import PackParams, load_packing
 
-    path = OUT / "inflight.json"
-    rec = json.loads(path.read_text())
-    for key, entries in sorted(rec.items()):
+    for key, entries in sorted(_inflight_record().items()):
         e = entries[-1]
         if (keys and key not in keys) or "snapshot" not in e or "rest" in e or not (WORK / key).exists():
             continue
         folder = WORK / key
-        snap = dict(np.load(folder / "snapshot" / "inflation.npz"))
+        with np.load(folder / "snapshot" / "inflation.npz") as z:
+            snap = dict(z)
         if int(snap["step"]) != e["step"]:
             raise RuntimeError(f"{folder}/snapshot holds step {int(snap['step'])}, inflight.json {e['step']}")
         pp = PackParams(**json.loads((folder / "run.json").read_text())["parameters"]).resolved()
@@ -598,7 +599,7 @@ def rest(keys=None) -> Path:
                 "evaluations": counts["evals"], "force_tol": pp.force_tol}
         _store(key, lambda runs: [{**f, "rest": done} if f["step"] == e["step"] else f for f in runs])
         _log(f"{key}: at rest P {s['pressure']:.3g}, kappa2 fit {r['row']['kappa2_fit']:.3g}, {wall:.0f} s")
-    return path
+    return OUT / "inflight.json"
 
 
 def _packings() -> dict:
@@ -629,9 +630,8 @@ def _packing_lines() -> list[str]:
 
 
 def _inflight_lines(recs) -> list[str]:
-    path = OUT / "inflight.json"
     done = {r["key"] for r in recs}
-    runs = {k: v for k, v in json.loads(path.read_text()).items() if k not in done} if path.exists() else {}
+    runs = {k: v for k, v in _inflight_record().items() if k not in done}
     if not runs:
         return []
     lines = ["## Damped inflations not finished (running, or stopped and resumable)", "",

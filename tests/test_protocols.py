@@ -294,5 +294,4 @@ def test_inflight_snapshot_and_its_fire_rest_are_analysed(packing, tmp_path, mon
     with np.load(folder / "snapshot_rest" / "inflation.npz") as s:
         c = C.contacts(s["x_after"], s["radius"], float(s["r_out"]), float(s["r_c_after"]), KN, KN)
     assert np.hypot(*c.force.T).max() < 1e-6
-    assert "The fields of the unfinished damped runs" in (tmp_path / "out" / "report.md").read_text() \
-        if mod.report() else False
+    assert "The fields of the unfinished damped runs" in mod.report().read_text()
