@@ -18,9 +18,9 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     N = 5000, P = 0.4: step-damped at 5 % against 25 % (the latter from the ablation).
 ``paper-80k-P0.4``
     The paper's scene, N = 80 000 (r_out = 172, r_c = 5) at P = 0.4 (the paper: 0.394),
-    seed 1 (the packing of the N = 80 000 target of ``bench_particles.py``, copied into
-    this script's work folder): step-damped, then step-fire; seeds 2 and 3: step-fire.
-    Hours each here; the damped run checkpoints and resumes.
+    seeds 1-3 (seed 1 is the packing of the N = 80 000 target of ``bench_particles.py``,
+    copied into this script's work folder): step-damped, then step-fire.  Hours each
+    here; the damped runs checkpoint and resume.
 ``paper-80k-P29.35``
     The paper's scene at its high pressure P = 29.35, seed 1: step-damped, step-fire.
 ``amplitude-20k-P0.4``
@@ -89,7 +89,7 @@ GROUPS = {
     "ablation-5k-P0.4": [(5000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
     "ablation-5k-P20": [(5000, 20.0, 1, p) for p in ALL[:3]],
     "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
-    "paper-80k-P0.4": [(80000, 0.4, 1, ALL[2])] + [(80000, 0.4, seed, ALL[1]) for seed in (1, 2, 3)],
+    "paper-80k-P0.4": [(80000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[2], ALL[1]]],
     "paper-80k-P29.35": [(80000, 29.35, 1, p) for p in [ALL[2], ALL[1]]],
     "amplitude-20k-P0.4": [(20000, 0.4, seed, ("step-fire", 1, 0.05)) for seed in (1, 2, 3)],
     "size-45k-P0.4": [(45000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[0]]],
@@ -455,10 +455,9 @@ def _inflight_fields(keys) -> list[dict]:
     out = []
     for key in sorted(keys & set(rec)):
         e = rec[key][-1]
-        kw = float(key.split("_kw")[1].split("_")[0])
         for name, label in (("snapshot", "step-damped, not at rest"), ("rest", "step-damped, then FIRE")):
             if name in e:
-                out.append({**e[name], "protocol": label, "kn_wall_factor": kw})
+                out.append({**e[name], "protocol": label, "kn_wall_factor": e["kn_wall_factor"]})
     return out
 
 
@@ -544,7 +543,8 @@ def inflight() -> Path:
             entry = {"step": int(z["step"]), "pressure": s["pressure"], "fmax": s["fmax"],
                      "ke": 0.5 * float(np.mean(np.sum(z["v"] ** 2, axis=1))),
                      "rattlers": s["n_rattlers"] / len(pk["radius"]), "wall_time_s": float(z["wall_time_s"]),
-                     "pressure_before": float(pk["pressure"]), "dt": ident["dt"], "handover": ident["handover"]}
+                     "pressure_before": float(pk["pressure"]), "dt": ident["dt"], "handover": ident["handover"],
+                     "kn_wall_factor": float(ident["kn_wall"]) / float(pk["kn"])}
             _log(f"{folder.name}: analysing the snapshot at step {entry['step']}")
             # the field not at rest (max|F| above), as a looser stop of the dynamics would leave it
             entry["snapshot"] = _field_record(folder / "snapshot", z["x_before"], z["x"], pk,
@@ -569,8 +569,8 @@ def rest(keys=None) -> Path:
     state, into the snapshot's ``inflight.json`` entry (``"rest"``): does what the
     snapshot shows survive when the creep is cut short by an energy minimisation?"""
     from screening.contacts import summary
-    from screening.inflation import _relax_fire
-    from screening.packing import PackParams, load_packing
+    from screening.inflation import relax_state
+    from screening.packing import load_packing
 
     for key, entries in sorted(_inflight_record().items()):
         e = entries[-1]
@@ -581,14 +581,10 @@ def rest(keys=None) -> Path:
             snap = dict(z)
         if int(snap["step"]) != e["step"]:
             raise RuntimeError(f"{folder}/snapshot holds step {int(snap['step'])}, inflight.json {e['step']}")
-        pp = PackParams(**json.loads((folder / "run.json").read_text())["parameters"]).resolved()
-        d = load_packing(folder)
-        counts = {"evals": 0, "iters": 0}
         _log(f"{key}: FIRE from the snapshot at step {e['step']} to rest")
-        t = time.perf_counter()
-        x = _relax_fire(pp, d, snap["x_after"], float(snap["r_c_after"]), float(snap["kn_wall"]), pp.force_tol,
-                        None, counts, f"{key}: FIRE from step {e['step']}", _log, folder)
-        wall = time.perf_counter() - t
+        relaxed = relax_state(folder, snap["x_after"], float(snap["r_c_after"]), float(snap["kn_wall"]),
+                              progress=_log)
+        x, wall, d = relaxed["x"], relaxed["wall_time_s"], load_packing(folder)
         s = summary(x, d["radius"], float(d["r_out"]), float(snap["r_c_after"]), float(d["kn"]),
                     float(snap["kn_wall"]))
         with np.load(folder / "packing.npz") as pk:
@@ -596,7 +592,7 @@ def rest(keys=None) -> Path:
                               float(snap["d0"]) / float(snap["r_c"]), key, e["step"])
         done = {**r, "from_step": e["step"], "pressure": s["pressure"], "fmax": s["fmax"],
                 "rattlers": s["n_rattlers"] / len(d["radius"]), "wall_time_s": wall,
-                "evaluations": counts["evals"], "force_tol": pp.force_tol}
+                "evaluations": relaxed["force_evaluations"], "force_tol": relaxed["force_tol"]}
         _store(key, lambda runs: [{**f, "rest": done} if f["step"] == e["step"] else f for f in runs])
         _log(f"{key}: at rest P {s['pressure']:.3g}, kappa2 fit {r['row']['kappa2_fit']:.3g}, {wall:.0f} s")
     return OUT / "inflight.json"
@@ -700,11 +696,13 @@ def main(argv):
     for g in groups:
         if g not in GROUPS:
             raise SystemExit(f"unknown group {g!r}; groups: {list(GROUPS)}")
-    for g in groups:
-        for n, p, s, spec in GROUPS[g]:
-            if str(s) in only.get("--seed", {str(s)}) and spec[0] in only.get("--protocol", {spec[0]}):
-                run_one(n, p, s, spec)
-                report()
+    todo = [(n, p, s, spec) for g in groups for n, p, s, spec in GROUPS[g]
+            if str(s) in only.get("--seed", {str(s)}) and spec[0] in only.get("--protocol", {spec[0]})]
+    if not todo:
+        raise SystemExit(f"no run of {groups} matches {only}; see the groups in --help")
+    for n, p, s, spec in todo:
+        run_one(n, p, s, spec)
+        report()
 
 
 if __name__ == "__main__":

@@ -303,6 +303,57 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
     return {**result, "reused": False}
 
 
+def relax_state(folder, x, r_c: float, kn_wall: float | None = None, force_tol: float | None = None,
+                progress=_progress) -> dict:
+    """FIRE (the packing's method) from positions ``x`` of the packing in ``folder``.
+
+    For a state that some other dynamics left unfinished, e.g. the checkpoint of a
+    step-damped inflation still creeping: the energy minimum it relaxes into, with the
+    disks, wall and contact law of the packing.
+
+    Parameters
+    ----------
+    folder : path
+        A finished packing folder (its ``run.json`` gives kn, the FIRE method and the
+        default tolerance).
+    x : (N, 2) array
+        Disk centres (length units), in the packing's order.
+    r_c : float
+        Radius of the central disk in this state (length units, > 0).
+    kn_wall : float, optional
+        Wall stiffness (default: the packing's).
+    force_tol : float, optional
+        Stop when max |contact force| < force_tol (default: the packing's).
+    progress : callable or None
+
+    Returns
+    -------
+    dict
+        ``x`` (N, 2) relaxed centres, ``force_evaluations``, ``iterations``,
+        ``wall_time_s``.
+    """
+    folder = Path(folder)
+    run = json.loads((folder / RUN_FILE).read_text()) if (folder / RUN_FILE).exists() else {}
+    if run.get("status") != "done" or not (folder / PACKING_FILE).exists():
+        raise ParameterError("folder", f"{folder} holds no finished packing")
+    pp = PackParams(**run["parameters"]).resolved()
+    d = load_packing(folder)
+    x = np.asarray(x, dtype=float)
+    if x.shape != d["x"].shape or not np.isfinite(x).all():
+        raise ParameterError("x", f"must be finite, of shape {d['x'].shape} (the packing's), got {x.shape}")
+    if not 0 < require_positive("r_c", r_c) < float(d["r_out"]):
+        raise ParameterError("r_c", f"must satisfy 0 < r_c < r_out = {float(d['r_out']):g}, got {r_c!r}")
+    kn_wall = pp.kn_wall if kn_wall is None else require_positive("kn_wall", kn_wall)
+    force_tol = pp.force_tol if force_tol is None else require_positive("force_tol", force_tol)
+    counts = {"evals": 0, "iters": 0}
+    t = time.perf_counter()
+    x1 = _relax_fire(pp, d, x, float(r_c), float(kn_wall), float(force_tol), None, counts,
+                     f"relax {folder.name}", progress, folder)
+    return {"x": x1, "force_tol": float(force_tol), "force_evaluations": int(counts["evals"]),
+            "iterations": int(counts["iters"]),
+            "wall_time_s": time.perf_counter() - t}
+
+
 def _relax_fire(pp, d, x, r_c, kn_wall, force_tol, p_est, counts, label, progress, folder):
     """FIRE (the packing's method) from ``x`` at central radius ``r_c``: the relaxed x."""
     rx = Relaxer(pp.method_spec, d["ids"], d["types"], d["radius"], x, float(d["r_out"]), r_c, pp.kn,

@@ -295,3 +295,26 @@ def test_inflight_snapshot_and_its_fire_rest_are_analysed(packing, tmp_path, mon
         c = C.contacts(s["x_after"], s["radius"], float(s["r_out"]), float(s["r_c_after"]), KN, KN)
     assert np.hypot(*c.force.T).max() < 1e-6
     assert "The fields of the unfinished damped runs" in mod.report().read_text()
+
+
+def test_relax_state_balances_a_state_left_unfinished_and_refuses_bad_input(packing):
+    """``relax_state`` takes the disks from an arbitrary state (here the packing with its
+    central disk grown 10 % and not relaxed) to a balance the numpy contacts confirm."""
+    d = load_packing(packing)
+    r_c = 1.1 * float(d["r_c"])
+    assert np.hypot(*C.contacts(d["x"], d["radius"], float(d["r_out"]), r_c, KN, KN).force.T).max() > 1e-3
+    out = I.relax_state(packing, d["x"], r_c, progress=None)
+    c = C.contacts(out["x"], d["radius"], float(d["r_out"]), r_c, KN, KN)
+    assert np.hypot(*c.force.T).max() < out["force_tol"] == 1e-6 and out["force_evaluations"] > 0
+    with pytest.raises(ParameterError, match="x"):
+        I.relax_state(packing, d["x"][:-1], r_c, progress=None)
+    with pytest.raises(ParameterError, match="r_c"):
+        I.relax_state(packing, d["x"], float(d["r_out"]), progress=None)
+
+
+def test_protocols_run_refuses_a_selection_that_matches_nothing():
+    spec = importlib.util.spec_from_file_location("protocols", ROOT / "benchmarks" / "protocols.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    with pytest.raises(SystemExit, match="no run"):
+        mod.main(["protocols.py", "run", "paper-80k-P29.35", "--seed", "2"])
