@@ -366,6 +366,8 @@ def _damped_lines(recs) -> list[str]:
     """The group's damped dynamics against one FIRE step on the same packings (P = 0.4,
     25 %, kn_wall = kn): the unfinished damped runs' last snapshot and its FIRE rest
     (``inflight.json``) beside the step-fire run, then the seed means per N."""
+    from screening.theory import resonances
+
     flight = _inflight_record()
     fire = {(r["n"], r["seed"]): r for r in recs if r["protocol"] == "step-fire" and r["by"] == 0.25
             and r["kn_wall_factor"] == 1 and r["pressure_target"] == 0.4 and not r["key"].endswith("_bench")}
@@ -390,17 +392,24 @@ def _damped_lines(recs) -> list[str]:
                      f"{sn['paper_delta_chi2']:.3g} | " + (f"{rs['pressure']:.2g} | {_pm(rs['row'], 'kappa2_fit')} | "
                                                           f"{rs['paper_delta_chi2']:.3g} |" if rs else "- | - | - |"))
     lines += ["", "Seed means (error of the mean from the per-run errors); 'differ' is (damped − FIRE) over "
-              "the combined error, 'paper at' as in the size series.", "",
-              "| N | seeds | step-fire kappa2 fit | damped kappa2 fit | damped field | differ | paper at (damped) |",
-              "|" + "---|" * 7]
+              "the combined error, 'paper at' and the kappa bound as in the size series; kappa r_out of the "
+              "damped mean (where it is > 0) against the first resonance kappa_1 r_out: a material length "
+              "keeps kappa, a boundary resonance keeps kappa r_out.", "",
+              "| N | r_out | seeds | step-fire kappa2 fit | damped kappa2 fit | damped field | differ | "
+              "paper at (damped) | kappa bound (damped) | kappa r_out (damped) | kappa_1 r_out |", "|" + "---|" * 11]
     for n in sorted({p[0] for p in pairs}):
         sel = [p for p in pairs if p[0] == n]
         rest = all("rest" in e for *_, e in sel)
+        fields = [e["rest" if rest else "snapshot"] for *_, e in sel]
         mf, ef = _mean([f["row"] for _, _, f, _ in sel])
-        md, ed = _mean([e["rest" if rest else "snapshot"]["row"] for *_, e in sel])
-        lines.append(f"| {n} | {len(sel)} | {mf:.3g} ± {ef:.2g} | {md:.3g} ± {ed:.2g} | "
+        md, ed = _mean([f["row"] for f in fields])
+        r_in, r_out = fields[0]["r_in"], fields[0]["r_out"]
+        bound = md + 1.96 * ed
+        lines.append(f"| {n} | {r_out:.1f} | {len(sel)} | {mf:.3g} ± {ef:.2g} | {md:.3g} ± {ed:.2g} | "
                      f"{'then FIRE, at rest' if rest else 'snapshot'} | {(md - mf) / np.hypot(ef, ed):.1f} | "
-                     f"{(KAPPA_PAPER ** 2 - md) / ed:.1f} |")
+                     f"{(KAPPA_PAPER ** 2 - md) / ed:.1f} | {np.sqrt(bound) if bound > 0 else 0:.3g} | "
+                     + (f"{np.sqrt(md) * r_out:.2f}" if md > 0 else "-") + " | "
+                     f"{resonances(r_in, r_out, 1)[0] * r_out:.2f} |")
     return lines + [""]
 
 
