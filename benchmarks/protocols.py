@@ -37,7 +37,8 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
 ``ablation-45k-P20``
     N = 45 000 at P = 20, seed 1: step-fire, step-damped, staged-fire.
 ``amplitude-45k-P0.4``
-    N = 45 000, P = 0.4: one FIRE step of 5 % against 25 % (from ``size-45k-P0.4``).
+    N = 45 000, P = 0.4: one step of 5 % against 25 % (from ``size-45k-P0.4`` and
+    ``ablation-45k-P0.4``), relaxed by FIRE and by the group's dynamics.
 ``size-20k-P0.4``
     N = 20 000 (r_out = 86) at P = 0.4, seeds 1-3: step-fire, step-damped, staged-fire.
     The smallest size of the size series, and the smallest at which κ = 0.023 is
@@ -95,7 +96,8 @@ GROUPS = {
     "size-45k-P0.4": [(45000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[0]]],
     "ablation-45k-P0.4": [(45000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
     "ablation-45k-P20": [(45000, 20.0, 1, p) for p in [ALL[1], ALL[2], ALL[0]]],
-    "amplitude-45k-P0.4": [(45000, 0.4, seed, ("step-fire", 1, 0.05)) for seed in (1, 2, 3)],
+    "amplitude-45k-P0.4": [(45000, 0.4, seed, (protocol, 1, 0.05)) for seed in (1, 2, 3)
+                           for protocol in ("step-fire", "step-damped")],
     "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
 }
 
@@ -395,19 +397,23 @@ def _damped_lines(recs) -> list[str]:
               "the combined error, 'paper at' and the kappa bound as in the size series; kappa r_out of the "
               "damped mean (where it is > 0) against the first resonance kappa_1 r_out: a material length "
               "keeps kappa, a boundary resonance keeps kappa r_out.", "",
-              "| N | r_out | seeds | step-fire kappa2 fit | damped kappa2 fit | damped field | differ | "
-              "paper at (damped) | kappa bound (damped) | kappa r_out (damped) | kappa_1 r_out |", "|" + "---|" * 11]
+              "| N | r_out | seeds | step-fire kappa2 fit | damped kappa2 fit | damped kappa2 dipole | damped field | "
+              "differ | paper at (damped: fit, dipole) | kappa bound (damped) | kappa r_out (damped) | kappa_1 r_out |",
+              "|" + "---|" * 12]
     for n in sorted({p[0] for p in pairs}):
         sel = [p for p in pairs if p[0] == n]
         rest = all("rest" in e for *_, e in sel)
         fields = [e["rest" if rest else "snapshot"] for *_, e in sel]
         mf, ef = _mean([f["row"] for _, _, f, _ in sel])
         md, ed = _mean([f["row"] for f in fields])
+        mdd, edd = _mean([f["row"] for f in fields], "kappa2_dipole")
         r_in, r_out = fields[0]["r_in"], fields[0]["r_out"]
         bound = md + 1.96 * ed
         lines.append(f"| {n} | {r_out:.1f} | {len(sel)} | {mf:.3g} ± {ef:.2g} | {md:.3g} ± {ed:.2g} | "
+                     f"{mdd:.3g} ± {edd:.2g} | "
                      f"{'then FIRE, at rest' if rest else 'snapshot'} | {(md - mf) / np.hypot(ef, ed):.1f} | "
-                     f"{(KAPPA_PAPER ** 2 - md) / ed:.1f} | {np.sqrt(bound) if bound > 0 else 0:.3g} | "
+                     f"{(KAPPA_PAPER ** 2 - md) / ed:.1f}, {(KAPPA_PAPER ** 2 - mdd) / edd:.1f} | "
+                     f"{np.sqrt(bound) if bound > 0 else 0:.3g} | "
                      + (f"{np.sqrt(md) * r_out:.2f}" if md > 0 else "-") + " | "
                      f"{resonances(r_in, r_out, 1)[0] * r_out:.2f} |")
     return lines + [""]
