@@ -319,7 +319,7 @@ def relax_state(folder, x, r_c: float, kn_wall: float | None = None, force_tol: 
     x : (N, 2) array
         Disk centres (length units), in the packing's order.
     r_c : float
-        Radius of the central disk in this state (length units, > 0).
+        Radius of the central disk in this state (length units, 0 < r_c < r_out).
     kn_wall : float, optional
         Wall stiffness (default: the packing's).
     force_tol : float, optional
@@ -329,8 +329,8 @@ def relax_state(folder, x, r_c: float, kn_wall: float | None = None, force_tol: 
     Returns
     -------
     dict
-        ``x`` (N, 2) relaxed centres, ``force_evaluations``, ``iterations``,
-        ``wall_time_s``.
+        ``x`` (N, 2) relaxed centres, ``force_tol`` (the tolerance used),
+        ``force_evaluations``, ``iterations``, ``wall_time_s`` [s].
     """
     folder = Path(folder)
     run = json.loads((folder / RUN_FILE).read_text()) if (folder / RUN_FILE).exists() else {}
@@ -350,8 +350,7 @@ def relax_state(folder, x, r_c: float, kn_wall: float | None = None, force_tol: 
     x1 = _relax_fire(pp, d, x, float(r_c), float(kn_wall), float(force_tol), None, counts,
                      f"relax {folder.name}", progress, folder)
     return {"x": x1, "force_tol": float(force_tol), "force_evaluations": int(counts["evals"]),
-            "iterations": int(counts["iters"]),
-            "wall_time_s": time.perf_counter() - t}
+            "iterations": int(counts["iters"]), "wall_time_s": time.perf_counter() - t}
 
 
 def _relax_fire(pp, d, x, r_c, kn_wall, force_tol, p_est, counts, label, progress, folder):

@@ -306,10 +306,12 @@ def test_relax_state_balances_a_state_left_unfinished_and_refuses_bad_input(pack
     out = I.relax_state(packing, d["x"], r_c, progress=None)
     c = C.contacts(out["x"], d["radius"], float(d["r_out"]), r_c, KN, KN)
     assert np.hypot(*c.force.T).max() < out["force_tol"] == 1e-6 and out["force_evaluations"] > 0
-    with pytest.raises(ParameterError, match="x"):
+    with pytest.raises(ParameterError, match="shape") as bad:
         I.relax_state(packing, d["x"][:-1], r_c, progress=None)
-    with pytest.raises(ParameterError, match="r_c"):
+    assert bad.value.name == "x"
+    with pytest.raises(ParameterError, match="r_c < r_out") as bad:
         I.relax_state(packing, d["x"], float(d["r_out"]), progress=None)
+    assert bad.value.name == "r_c"
 
 
 def test_protocols_run_refuses_a_selection_that_matches_nothing():
