@@ -334,22 +334,38 @@ def _size_series(recs) -> list[str]:
 def _amplitude_lines(recs) -> list[str]:
     """5 % against 25 % on the same packings (same protocol, kn_wall = kn): the test of a
     plastic core whose size follows the perturbation's (two-zone r_p), beside κ²."""
-    runs = {(r["n"], r["pressure_target"], r["seed"], r["protocol"], r["by"]): r for r in recs
-            if r["kn_wall_factor"] == 1 and not r["key"].endswith("_bench")}
+    runs = {(r["n"], r["pressure_target"], r["seed"], r["protocol"], r["by"]): r
+            for r in recs + _rested_runs() if r["kn_wall_factor"] == 1 and not r["key"].endswith("_bench")}
     pairs = sorted(k[:4] for k in runs if k[4] == 0.05 and (*k[:4], 0.25) in runs)
     if not pairs:
         return []
     lines = ["## Amplitude: 5 % against 25 % on the same packings", "",
              "A plastic core of the perturbation's own size (the competing picture) would give an r_p "
-             "that grows with the amplitude, and a significant two-zone model (p < 0.01).", "",
+             "that grows with the amplitude, and a significant two-zone model (p < 0.01). A damped run "
+             "stopped before rest enters with its last checkpoint relaxed by FIRE (`rest`; marked *).", "",
              "| N | P | seed | protocol | kappa2 fit 5 % | kappa2 fit 25 % | r_p 5 % (p) | r_p 25 % (p) | "
              "P after 5 % | P after 25 % |", "|" + "---|" * 10]
     for n, p, seed, protocol in pairs:
         a, b = (runs[(n, p, seed, protocol, by)] for by in (0.05, 0.25))
-        lines.append(f"| {n} | {p:g} | {seed} | {protocol} | {_pm(a['row'], 'kappa2_fit')} | "
-                     f"{_pm(b['row'], 'kappa2_fit')} | {_two_zone(a['row'], '.0f')} | {_two_zone(b['row'], '.0f')} | "
-                     f"{a['pressure_after']:.3g} | {b['pressure_after']:.3g} |")
+        lines.append(f"| {n} | {p:g} | {seed} | {protocol} | {_pm(a['row'], 'kappa2_fit')}{a.get('mark', '')} | "
+                     f"{_pm(b['row'], 'kappa2_fit')}{b.get('mark', '')} | {_two_zone(a['row'], '.0f')} | "
+                     f"{_two_zone(b['row'], '.0f')} | {a['pressure_after']:.3g} | {b['pressure_after']:.3g} |")
     return lines + [""]
+
+
+def _rested_runs() -> list[dict]:
+    """The unfinished damped runs of :data:`GROUPS` whose last in-flight entry has a FIRE
+    rest, shaped like run records (the rest's field and pressure, ``mark`` "*")."""
+    rec = _inflight_record()
+    out = []
+    for n, p, seed, spec in {x for runs in GROUPS.values() for x in runs}:
+        key = run_key(n, p, seed, *spec)
+        entries = rec.get(key)
+        if entries and "rest" in entries[-1] and not (OUT / "runs" / f"{key}.json").exists():
+            r = entries[-1]["rest"]
+            out.append({"n": n, "pressure_target": p, "seed": seed, "protocol": spec[0], "kn_wall_factor": spec[1],
+                        "by": spec[2], "key": key, "row": r["row"], "pressure_after": r["pressure"], "mark": "*"})
+    return out
 
 
 def _inflight_record() -> dict:
