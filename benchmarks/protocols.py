@@ -335,7 +335,7 @@ def _amplitude_lines(recs) -> list[str]:
     """5 % against 25 % on the same packings (same protocol, kn_wall = kn): the test of a
     plastic core whose size follows the perturbation's (two-zone r_p), beside κ²."""
     runs = {(r["n"], r["pressure_target"], r["seed"], r["protocol"], r["by"]): r
-            for r in recs + _rested_runs() if r["kn_wall_factor"] == 1 and not r["key"].endswith("_bench")}
+            for r in recs + _rested_runs({r["key"] for r in recs}) if r["kn_wall_factor"] == 1 and not r["key"].endswith("_bench")}
     pairs = sorted(k[:4] for k in runs if k[4] == 0.05 and (*k[:4], 0.25) in runs)
     if not pairs:
         return []
@@ -353,15 +353,16 @@ def _amplitude_lines(recs) -> list[str]:
     return lines + [""]
 
 
-def _rested_runs() -> list[dict]:
-    """The unfinished damped runs of :data:`GROUPS` whose last in-flight entry has a FIRE
-    rest, shaped like run records (the rest's field and pressure, ``mark`` "*")."""
+def _rested_runs(done) -> list[dict]:
+    """The damped runs of :data:`GROUPS` not among the finished keys ``done`` whose last
+    in-flight entry has a FIRE rest, shaped like run records (the rest's field and
+    pressure, ``mark`` "*")."""
     rec = _inflight_record()
     out = []
     for n, p, seed, spec in {x for runs in GROUPS.values() for x in runs}:
         key = run_key(n, p, seed, *spec)
         entries = rec.get(key)
-        if entries and "rest" in entries[-1] and not (OUT / "runs" / f"{key}.json").exists():
+        if entries and "rest" in entries[-1] and key not in done:
             r = entries[-1]["rest"]
             out.append({"n": n, "pressure_target": p, "seed": seed, "protocol": spec[0], "kn_wall_factor": spec[1],
                         "by": spec[2], "key": key, "row": r["row"], "pressure_after": r["pressure"], "mark": "*"})
@@ -601,7 +602,6 @@ def rest(keys=None) -> Path:
     snapshot shows survive when the creep is cut short by an energy minimisation?"""
     from screening.contacts import summary
     from screening.inflation import relax_state
-    from screening.packing import load_packing
 
     for key, entries in sorted(_inflight_record().items()):
         e = entries[-1]
@@ -615,14 +615,15 @@ def rest(keys=None) -> Path:
         _log(f"{key}: FIRE from the snapshot at step {e['step']} to rest")
         relaxed = relax_state(folder, snap["x_after"], float(snap["r_c_after"]), float(snap["kn_wall"]),
                               progress=_log)
-        x, wall, d = relaxed["x"], relaxed["wall_time_s"], load_packing(folder)
-        s = summary(x, d["radius"], float(d["r_out"]), float(snap["r_c_after"]), float(d["kn"]),
-                    float(snap["kn_wall"]))
+        x, wall = relaxed["x"], relaxed["wall_time_s"]
         with np.load(folder / "packing.npz") as pk:
+            s = summary(x, pk["radius"], float(pk["r_out"]), float(snap["r_c_after"]), float(pk["kn"]),
+                        float(snap["kn_wall"]))
             r = _field_record(folder / "snapshot_rest", snap["x_before"], x, pk, float(snap["kn_wall"]),
                               float(snap["d0"]) / float(snap["r_c"]), key, e["step"])
+            n = len(pk["radius"])
         done = {**r, "from_step": e["step"], "pressure": s["pressure"], "fmax": s["fmax"],
-                "rattlers": s["n_rattlers"] / len(d["radius"]), "wall_time_s": wall,
+                "rattlers": s["n_rattlers"] / n, "wall_time_s": wall,
                 "evaluations": relaxed["force_evaluations"], "force_tol": relaxed["force_tol"]}
         _store(key, lambda runs: [{**f, "rest": done} if f["step"] == e["step"] else f for f in runs])
         _log(f"{key}: at rest P {s['pressure']:.3g}, kappa2 fit {r['row']['kappa2_fit']:.3g}, {wall:.0f} s")

@@ -195,6 +195,18 @@ def _relax_cascade(rx, force_tol, p_est, label, progress):
     return relax(rx, force_tol, max_evals=20_000_000, label=label, progress=progress)
 
 
+def _finished_packing(folder: Path, name: str) -> tuple[dict, PackParams]:
+    """``run.json`` of the finished packing in ``folder`` and its resolved parameters,
+    or a :class:`ParameterError` on ``name`` if there is none."""
+    if not (folder / PACKING_FILE).exists() or not (folder / RUN_FILE).exists():
+        raise ParameterError(name, f"{folder} holds no finished packing ({PACKING_FILE}); run "
+                             "'screening pack --out DIR' first")
+    run = json.loads((folder / RUN_FILE).read_text())
+    if run.get("status") != "done":
+        raise ParameterError(name, f"the packing in {folder} is not finished; rerun 'screening pack'")
+    return run, PackParams(**run["parameters"]).resolved()
+
+
 def inflate(folder, params: InflateParams = InflateParams(), force: bool = False,
             progress=_progress, max_stages: int | None = None, max_steps: int | None = None) -> dict:
     """Inflate the central disk of the packing in ``folder``; writes ``inflation.npz``.
@@ -229,13 +241,7 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
         if val is not None and (int(val) != val or val < 1):
             raise ParameterError(name, f"must be an integer >= 1 or None, got {val!r}")
     folder = Path(folder)
-    if not (folder / PACKING_FILE).exists() or not (folder / RUN_FILE).exists():
-        raise ParameterError("DIR", f"{folder} holds no finished packing ({PACKING_FILE}); run "
-                             "'screening pack --out DIR' first")
-    run = json.loads((folder / RUN_FILE).read_text())
-    if run.get("status") != "done":
-        raise ParameterError("DIR", f"the packing in {folder} is not finished; rerun 'screening pack'")
-    pp = PackParams(**run["parameters"]).resolved()
+    run, pp = _finished_packing(folder, "DIR")
     force_tol = pp.force_tol if ip.force_tol is None else float(ip.force_tol)
     kn_wall = pp.kn_wall if ip.kn_wall is None else float(ip.kn_wall)
     ident = runfolder.jsonable(ip.identity(force_tol, kn_wall))
@@ -333,10 +339,7 @@ def relax_state(folder, x, r_c: float, kn_wall: float | None = None, force_tol: 
         ``force_evaluations``, ``iterations``, ``wall_time_s`` [s].
     """
     folder = Path(folder)
-    run = json.loads((folder / RUN_FILE).read_text()) if (folder / RUN_FILE).exists() else {}
-    if run.get("status") != "done" or not (folder / PACKING_FILE).exists():
-        raise ParameterError("folder", f"{folder} holds no finished packing")
-    pp = PackParams(**run["parameters"]).resolved()
+    pp = _finished_packing(folder, "folder")[1]
     d = load_packing(folder)
     x = np.asarray(x, dtype=float)
     if x.shape != d["x"].shape or not np.isfinite(x).all():

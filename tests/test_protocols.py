@@ -38,6 +38,14 @@ def _copy(src: Path, dst: Path) -> Path:
     return dst
 
 
+def _protocols():
+    """``benchmarks/protocols.py`` as a module (it is a script, not part of the package)."""
+    spec = importlib.util.spec_from_file_location("protocols", ROOT / "benchmarks" / "protocols.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def _check_balanced(folder, kn_wall=KN):
     z = load_inflation(folder)
     c = C.contacts(z["x_after"], z["radius"], float(z["r_out"]), float(z["r_c_after"]), KN, kn_wall)
@@ -255,9 +263,7 @@ def test_paper_delta_chi2_tells_eq1_from_the_papers_kappa():
     the Eq. 1 misfit, so scaling every bin error leaves it unchanged."""
     from screening.theory import radial_displacement
 
-    spec = importlib.util.spec_from_file_location("protocols", ROOT / "benchmarks" / "protocols.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _protocols()
     rng = np.random.default_rng(3)
     for r_out in (85.45, 171.45):  # below and above κ₁ = 0.0224 at r_out = 171.45
         r = np.linspace(8.0, r_out - 3.0, 30)
@@ -274,9 +280,7 @@ def test_paper_delta_chi2_tells_eq1_from_the_papers_kappa():
 def test_inflight_snapshot_and_its_fire_rest_are_analysed(packing, tmp_path, monkeypatch):
     """``protocols.py inflight`` analyses an unfinished damped run's checkpoint as it is,
     and ``rest`` relaxes that very state by FIRE to a balance the numpy contacts confirm."""
-    spec = importlib.util.spec_from_file_location("protocols", ROOT / "benchmarks" / "protocols.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _protocols()
     monkeypatch.setattr(mod, "WORK", tmp_path / "work")
     monkeypatch.setattr(mod, "OUT", tmp_path / "out")
     monkeypatch.setattr(I, "DAMPED_BLOCK", 500)
@@ -315,8 +319,6 @@ def test_relax_state_balances_a_state_left_unfinished_and_refuses_bad_input(pack
 
 
 def test_protocols_run_refuses_a_selection_that_matches_nothing():
-    spec = importlib.util.spec_from_file_location("protocols", ROOT / "benchmarks" / "protocols.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _protocols()
     with pytest.raises(SystemExit, match="no run"):
         mod.main(["protocols.py", "run", "paper-80k-P29.35", "--seed", "2"])
