@@ -265,8 +265,9 @@ def report():
     lines += _damped_lines(recs)
     lines += _inflight_lines(recs)
     lines += _packing_lines()
-    pending = [k for g in GROUPS.values() for n, p, s, spec in g
-               if (k := run_key(n, p, s, *spec)) not in {r["key"] for r in recs}]
+    done = {r["key"] for r in recs}
+    pending = [k for k in dict.fromkeys(run_key(n, p, s, *spec) for g in GROUPS.values()
+                                        for n, p, s, spec in g) if k not in done]
     lines += ["## Not yet run", "", "Runs of the groups above without a result file: " +
               (", ".join(pending) if pending else "none") + ".", ""]
     for group in FIGURES:
