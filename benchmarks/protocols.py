@@ -164,13 +164,13 @@ def run_one(n, pressure, seed, spec) -> dict:
     src = _packing(n, pressure, seed)
     folder = _inflation_folder(src, key, protocol, by, kw, *source)
     ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN).validated()
-    t = time.perf_counter()
     if source:  # analysed as the benchmark ran it
         inf = json.loads((folder / "inflation.json").read_text())
         if inf["inflation_parameters"].get("protocol", "step-fire") != protocol:
             raise RuntimeError(f"{folder} holds a {inf['inflation_parameters']} inflation, not {protocol}")
     else:
         inf = inflate(folder, ip, progress=_log if n >= 20000 else None)
+    t = time.perf_counter()
     k, excluded = _analyse(folder, folder, seed, key)
     summary = json.loads((src / "packing.json").read_text()) if (src / "packing.json").exists() else \
         {"pressure": inf["pressure_before"], "pressure_wall": None, "phi": None, "z": None}
