@@ -266,8 +266,7 @@ def report():
     lines += _inflight_lines(recs)
     lines += _packing_lines()
     done = {r["key"] for r in recs}
-    pending = [k for k in dict.fromkeys(run_key(n, p, s, *spec) for g in GROUPS.values()
-                                        for n, p, s, spec in g) if k not in done]
+    pending = [k for n, p, s, spec in _group_runs() if (k := run_key(n, p, s, *spec)) not in done]
     lines += ["## Not yet run", "", "Runs of the groups above without a result file: " +
               (", ".join(pending) if pending else "none") + ".", ""]
     for group in FIGURES:
@@ -336,7 +335,8 @@ def _amplitude_lines(recs) -> list[str]:
     """5 % against 25 % on the same packings (same protocol, kn_wall = kn): the test of a
     plastic core whose size follows the perturbation's (two-zone r_p), beside κ²."""
     runs = {(r["n"], r["pressure_target"], r["seed"], r["protocol"], r["by"]): r
-            for r in recs + _rested_runs({r["key"] for r in recs}) if r["kn_wall_factor"] == 1 and not r["key"].endswith("_bench")}
+            for r in recs + _rested_runs({r["key"] for r in recs})
+            if r["kn_wall_factor"] == 1 and not r["key"].endswith("_bench")}
     pairs = sorted(k[:4] for k in runs if k[4] == 0.05 and (*k[:4], 0.25) in runs)
     if not pairs:
         return []
@@ -354,13 +354,19 @@ def _amplitude_lines(recs) -> list[str]:
     return lines + [""]
 
 
+def _group_runs() -> list[tuple]:
+    """Every run ``(n, pressure, seed, spec)`` of :data:`GROUPS` once, in group order
+    (groups share runs)."""
+    return list(dict.fromkeys(x for runs in GROUPS.values() for x in runs))
+
+
 def _rested_runs(done) -> list[dict]:
     """The damped runs of :data:`GROUPS` not among the finished keys ``done`` whose last
     in-flight entry has a FIRE rest, shaped like run records (the rest's field and
     pressure, ``mark`` "*")."""
     rec = _inflight_record()
     out = []
-    for n, p, seed, spec in {x for runs in GROUPS.values() for x in runs}:
+    for n, p, seed, spec in _group_runs():
         key = run_key(n, p, seed, *spec)
         entries = rec.get(key)
         if entries and "rest" in entries[-1] and key not in done:
