@@ -43,6 +43,9 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     N = 20 000 (r_out = 86) at P = 0.4, seeds 1-3: step-fire, step-damped, staged-fire.
     The smallest size of the size series, and the smallest at which κ = 0.023 is
     κ r_out = 2, far enough from κ r_out = 1 to separate Eq. 2 from Eq. 1.
+``trend-20k-P0.4``
+    N = 20 000, P = 0.4, seeds 4-11: step-damped, for the damped protocol's size trend
+    (with the seeds 1-3 of ``size-20k-P0.4``).
 
 Each finished run writes a small JSON under ``benchmarks/results/protocols/runs/``
 (the run's parameters, cost, pressures, the κ table row, the binned profile); a rerun
@@ -99,6 +102,7 @@ GROUPS = {
     "amplitude-45k-P0.4": [(45000, 0.4, seed, (protocol, 1, 0.05)) for seed in (1, 2, 3)
                            for protocol in ("step-fire", "step-damped")],
     "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
+    "trend-20k-P0.4": [(20000, 0.4, seed, ALL[2]) for seed in range(4, 12)],
 }
 
 
