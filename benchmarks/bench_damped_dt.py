@@ -32,10 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
-from screening.coarse import remove_rigid_rotation
-from screening.engine import LammpsError
-from screening.inflation import InflateParams, inflate, load_inflation
-from screening.packing import PackParams, pack
+from screening.analysis.coarse import remove_rigid_rotation
+from screening.particles.engine import LammpsError
+from screening.particles.inflation import InflateParams, inflate, load_inflation
+from screening.particles.packing import PackParams, pack
 from screening.provenance import versions, write_json, write_text
 
 ROOT = Path(__file__).resolve().parent

@@ -2,7 +2,7 @@
 
 Reference scene r_in = 5, r_out = 172, d0 = 1.25, kappa = 0.023 (next to the first
 resonance 0.02233) and kappa = 0.  Sweeps Q4/Q6/Q8 on the polar quadrilaterals that
-``screening.scene.solve`` uses for concentric scenes and P1/P2/P3 x mesh sizes on
+``screening.scene.core.solve`` uses for concentric scenes and P1/P2/P3 x mesh sizes on
 the polar-mapped structured triangles (``order``/``h`` given), compares
 the linear solvers and the gmsh (boundary-curved) meshes, times the model chosen by
 ``solve(tol=1e-6, model="fem2d")`` and the radial model, and runs the hard cases.
@@ -19,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from screening import fem, mesh
+from screening.fem import solver as fem
+from screening.fem import mesh
 from screening.provenance import machine, versions, write_json, write_text
-from screening.radial import solve_radial
-from screening.scene import Scene, _h_max, _l2_difference, solve
-from screening.theory import RadialSolution, resonances
+from screening.continuum.radial import solve_radial
+from screening.scene.core import Scene, _h_max, _l2_difference, solve
+from screening.continuum.theory import RadialSolution, resonances
 
 RESULTS = Path(__file__).parent / "results"
 REPEAT = 3

@@ -32,10 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
-from screening import fem
+from screening.fem import solver as fem
 from screening.provenance import machine, versions, write_json, write_text
-from screening.scene import Scene, solve
-from screening.theory import resonances
+from screening.scene.core import Scene, solve
+from screening.continuum.theory import resonances
 
 RESULTS = Path(__file__).parent / "results"
 R_OUT, D0 = 172.0, 1.0

@@ -6,7 +6,7 @@ displacements::
 
     d  →  d + [u_κ(r) − u_0(r)] r̂,     u_κ = Eq. 2 (u_0 = Eq. 1) with amplitude A,
 
-evaluated at each disk's initial position (:func:`screening.kappa.inject_screened`),
+evaluated at each disk's initial position (:func:`screening.analysis.kappa.inject_screened`),
 where A is the Eq. 1 amplitude fitted to the run itself.  The particle noise (non-affine
 motion, plastic events, sector-to-sector correlations) is the run's own, so the
 recovered κ and the verdict show what the estimator does with a screened response in
@@ -26,9 +26,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from screening.demo import shipped_large_runs  # noqa: E402
-from screening.kappa import KappaOptions, estimate_kappa, inject_screened, read  # noqa: E402
-from screening.provenance import machine, versions, write_json, write_text  # noqa: E402
+from screening.pipelines.demo import shipped_large_runs# noqa: E402
+from screening.analysis.kappa import KappaOptions, estimate_kappa, inject_screened, read# noqa: E402
+from screening.provenance import machine, versions, write_json, write_text# noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
 KAPPAS = [0.0, 0.01, 0.015, 0.02, 0.023]

@@ -17,8 +17,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from screening.kappa import KappaOptions, estimate_kappa  # noqa: E402
-from screening.provenance import machine, versions, write_json, write_text  # noqa: E402
+from screening.analysis.kappa import KappaOptions, estimate_kappa# noqa: E402
+from screening.provenance import machine, versions, write_json, write_text# noqa: E402
 from tests.synthetic import SCENE, inflation  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"

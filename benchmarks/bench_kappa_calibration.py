@@ -1,13 +1,13 @@
 """Calibration of the κ significance rule and error bars on binned synthetic profiles.
 
 The per-sector, per-bin sums of inflation data are drawn directly
-(:func:`screening.kappa.synthetic.binned_sums`: Poisson counts, the exact Eq. 1 / Eq. 2
+(:func:`screening.analysis.kappa.synthetic.binned_sums`: Poisson counts, the exact Eq. 1 / Eq. 2
 field as bin means plus the measured non-affine noise, 0.6 → 0.1 in d_r and 0.26 in
 d_θ per disk) for packings of N = 20 000, 45 000 and 80 000 disks at the measured
 density (r_c = 5, r_in = r_c + 0.55, r_out = wall − 0.55), binned as
-:func:`screening.kappa.estimate_kappa` bins by default with the measured mean
+:func:`screening.analysis.kappa.estimate_kappa` bins by default with the measured mean
 neighbour spacing of the shipped N = 45 000 runs (1.01).  Each seed goes through
-:func:`screening.kappa.analyse_binned` with the default settings (α = 0.01, 200 sector
+:func:`screening.analysis.kappa.analyse_binned` with the default settings (α = 0.01, 200 sector
 bootstrap replicates).
 
 Measured:
@@ -36,9 +36,9 @@ from scipy import stats
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from screening.kappa import KappaOptions, ProfileFitter, analyse_binned  # noqa: E402
-from screening.kappa.synthetic import binned_sums, default_binning, scene_for  # noqa: E402
-from screening.provenance import machine, versions, write_json, write_text  # noqa: E402
+from screening.analysis.kappa import KappaOptions, ProfileFitter, analyse_binned# noqa: E402
+from screening.analysis.kappa.synthetic import binned_sums, default_binning, scene_for# noqa: E402
+from screening.provenance import machine, versions, write_json, write_text# noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
 SPACING = 1.01

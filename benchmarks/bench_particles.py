@@ -33,9 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
-from screening import lammps_input as li
-from screening.engine import Relaxer, relax
-from screening.packing import R_LARGE, R_SMALL, PackParams, load_packing, pack
+from screening.particles.lammps import input as li
+from screening.particles.engine import Relaxer, relax
+from screening.particles.packing import R_LARGE, R_SMALL, PackParams, load_packing, pack
 from screening.provenance import versions, write_json, write_text
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -196,7 +196,7 @@ def section_mpi(n=20000, pressure=0.4, evals=2000):
     """Serial vs ``mpiexec -n 2`` (the mpich wheel's) on the same state."""
     import subprocess
 
-    from screening.lammps_runtime import mpiexec
+    from screening.particles.lammps.runtime import mpiexec
 
     src = WORK / f"scaling_n{n}_p{pressure}_fire_s1"
     if not (src / "packing.npz").exists():
@@ -247,7 +247,7 @@ def _dense_random(n, seed=1):
     """``n`` disks at the paper's density: random sequential positions (φ 0.4) with
     the radii grown to φ ≈ 0.84 — as many contacts per disk as a packing, so a fair
     stage for the cost of one force evaluation (the disks do not move)."""
-    from screening.packing import initial_configuration
+    from screening.particles.packing import initial_configuration
 
     p = PackParams(n=n, pressure=1.0, seed=seed).resolved()
     ids, types, r0, x, s = initial_configuration(p)
@@ -268,8 +268,8 @@ def section_cost(ns=(20000, 45000, 80000), steps=300):
     """ms per force evaluation of each engine on the same dense configuration (no
     motion: pair + boundary + fixes only), with ``lj/cut 2.5`` and ``harmonic/cut``
     on the same atoms as references, and the largest force error against numpy."""
-    from screening import contacts as C
-    from screening.lammps_runtime import new_lammps
+    from screening.particles import contacts as C
+    from screening.particles.lammps.runtime import new_lammps
 
     kn = 2e5
     for n in ns:
@@ -346,11 +346,11 @@ def sweep_packing(n, pressure, sample=0):
 
     The sweep keeps the positions (``screening/data/large_N*_P*.npz``, float32) and the
     packing summary (seed, radius scale); the disk types follow from the seed exactly
-    as :func:`screening.packing.initial_configuration` draws them.  float32 positions
+    as :func:`screening.particles.packing.initial_configuration` draws them.  float32 positions
     are ~1e-5 off, a tenth of a Hertz overlap at P = 0.1, so the state is relaxed
     again (FIRE to 1e-6) before use; returns ``(folder, relax_evaluations, wall_s)``.
     """
-    from screening import contacts as C
+    from screening.particles import contacts as C
     from screening import runfolder
 
     root = Path(__file__).resolve().parents[1]
@@ -396,7 +396,7 @@ def sweep_packing(n, pressure, sample=0):
 
 
 def _step_from_sweep(n, pressure):
-    from screening.inflation import InflateParams, inflate
+    from screening.particles.inflation import InflateParams, inflate
 
     folder, ev0, wall0 = sweep_packing(n, pressure)
     r = inflate(folder, InflateParams(by=0.25, stages=1),
@@ -414,7 +414,7 @@ DAMPED_HANDOVER = 1e-2
 
 
 def _damped_from_sweep(n, pressure):
-    from screening.inflation import InflateParams, inflate
+    from screening.particles.inflation import InflateParams, inflate
 
     src, _, _ = sweep_packing(n, pressure)
     folder = WORK / f"damped_N{n}_P{pressure}"
@@ -432,7 +432,7 @@ def _damped_from_sweep(n, pressure):
 def section_targets(keys=None):
     """Run each of :data:`TARGETS` not yet in ``particles_targets.json`` (resumable: a
     killed pack or inflation resumes from its folder under WORK)."""
-    from screening.inflation import InflateParams, inflate
+    from screening.particles.inflation import InflateParams, inflate
     from screening.provenance import machine
 
     # an unfinished target (recorded as a lower bound) resumes from its folder
@@ -493,7 +493,7 @@ def render(db=None):
         lines += ["## Cost of one force evaluation per engine (same dense configuration, no motion)", "",
                   "Pair + boundary + the fixes every method has; `lj/cut 2.5` and `harmonic/cut` on the same "
                   "atoms as references (no boundary). Force error: max over disks of |F_LAMMPS - F_numpy| / "
-                  "max |F_numpy| (`screening.contacts`).", "",
+                  "max |F_numpy| (`screening.particles.contacts`).", "",
                   "| N | engine | ms / evaluation | x LJ | x fire-gran | force error | load avg |",
                   "|---|---|---|---|---|---|---|"]
         for n in sorted({r["n"] for r in cost}):

@@ -1,4 +1,4 @@
-"""Speed and accuracy of the closed-form theory (`screening.theory`).
+"""Speed and accuracy of the closed-form theory (`screening.continuum.theory`).
 
 Times the evaluation of the radial profile at 1e6 radii for each branch (Eq. 1, Eq. 2,
 κ² < 0, thin-annulus series) and measures the worst error against 50-digit mpmath
@@ -14,8 +14,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from screening import theory  # noqa: E402
-from screening.provenance import machine, versions, write_json, write_text  # noqa: E402
+from screening.continuum import theory# noqa: E402
+from screening.provenance import machine, versions, write_json, write_text# noqa: E402
 from tests.reference import profile as ref_profile  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"

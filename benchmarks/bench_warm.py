@@ -20,7 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from screening.packing import PackParams, pack
+from screening.particles.packing import PackParams, pack
 from screening.provenance import machine, versions, write_json, write_text
 
 ROOT = Path(__file__).resolve().parent

@@ -1,5 +1,5 @@
 """Fit the a priori error model of fem2d Q_p on the polar quadrilaterals
-(screening.scene), for each order p:
+(screening.scene.core), for each order p:
 
     e ~ A_theta(p) (2 pi / n_theta)^(p+1) + A_r(p) s^(p+1)
 
@@ -11,7 +11,7 @@ benchmark's seed 15) one part is made coarse while the other is fine, and its
 constant is read off the true error (closed form, degree 2p+10 rule).  Also records the ratio of
 the solve's error check (``Solution.l2_error``, p+3 Gauss points per direction) to
 that true error, and the time of each solve (for the choice of p).  Writes
-``results/fem_calibration.json``; ``screening.scene`` uses the maxima over the family
+``results/fem_calibration.json``; ``screening.scene.core`` uses the maxima over the family
 (the refinement loop is the safety net).
 Run: ``python benchmarks/calibrate_polar.py [--scenes 10]``.
 """
@@ -29,8 +29,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_fem_family import RESULTS, family, scene_of  # noqa: E402
 
-from screening import fem, mesh  # noqa: E402
-from screening.provenance import machine, write_json  # noqa: E402
+from screening.fem import solver as fem
+from screening.fem import mesh# noqa: E402
+from screening.provenance import machine, write_json# noqa: E402
 
 ORDERS = (4, 5, 6, 8, 10)
 FINE = {"n_theta": 16, "step": 0.25}
@@ -86,7 +87,7 @@ def main():
 
 
 def fit(rows, floor=1e-11):
-    """The constants screening.scene uses: per order p, ``A_theta`` = max over the
+    """The constants screening.scene.core uses: per order p, ``A_theta`` = max over the
     family of e / (2 pi/n_theta)^(p+1); the radial rate q from a least-squares fit
     of log e against log s with one intercept per scene, and ``C_r`` = max of
     e / s^q; the cost model log t = log a + alpha log cells + beta log(p+1)."""

@@ -10,7 +10,7 @@ configuration of one annulus scene::
 
 and the answer line holds the wall times (mesh + curving, space + assembly, solve:
 what a user waits for), the number of free dofs and the relative L2 error against
-the closed form (:mod:`screening.theory`, imported from the checkout; computed
+the closed form (:mod:`screening.continuum.theory`, imported from the checkout; computed
 after the timing, not counted).
 
 Discretisation: netgen's 2D mesher on the two circles (``maxh=h_in`` on the inner
@@ -32,7 +32,7 @@ from ngsolve import (IntegrationRule, TRIG, VOL, BilinearForm, CoefficientFuncti
                      ngsglobals, specialcf, sqrt, x, y)
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from screening.theory import RadialSolution  # noqa: E402
+from screening.continuum.theory import RadialSolution# noqa: E402
 
 ngsglobals.msg_level = 0
 

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from screening.kappa import read_inflation
+from screening.analysis.kappa import read_inflation
 from screening.provenance import to_json, versions, write_json, write_npz
-from screening.sweep import collect, task_dir
+from screening.pipelines.sweep import collect, task_dir
 
 DATA = Path(__file__).resolve().parents[1] / "screening" / "data"
 

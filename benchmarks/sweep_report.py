@@ -2,7 +2,7 @@
 
 Reads only the small result files of a sweep folder (``result.json``, ``kappa.json``,
 ``map.npz``, ``packing.json``, ``inflation.json``), so it runs on a fresh checkout.
-Writes ``DIR/results.csv``/``results.json`` (via :func:`screening.sweep.collect`),
+Writes ``DIR/results.csv``/``results.json`` (via :func:`screening.pipelines.sweep.collect`),
 ``DIR/figures/fig1..5.{png,pdf}``, ``DIR/transition.json`` and ``DIR/report.md``.
 
 For the comparison with the paper, each pressure's fitted κ² (Eq. 2 fit with its
@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from screening.figures import PAPER_KAPPA, PAPER_P_C, sweep_figures
+from screening.pipelines.figures import PAPER_KAPPA, PAPER_P_C, sweep_figures
 from screening.provenance import machine, versions, write_json, write_text
-from screening.sweep import collect, task_dir
-from screening.transition import transition
+from screening.pipelines.sweep import collect, task_dir
+from screening.pipelines.transition import transition
 
 PAPER = {"n": 80000, "r_out": 172.0, "p_c": PAPER_P_C, "p_c_err": 0.3, "kappa": PAPER_KAPPA,
          "kappa_pressure": 0.394, "elastic_pressure": 29.35}

@@ -11,8 +11,8 @@ Run: ``python examples/fem_annulus.py``.
 
 import numpy as np
 
-from screening import fem
-from screening.scene import Scene, solve
+from screening.fem import solver as fem
+from screening.scene.core import Scene, solve
 
 
 def main():

@@ -22,9 +22,9 @@ import math
 
 import numpy as np
 
-from screening.material import Material
-from screening.scene import Scene, solve
-from screening.theory import RadialSolution
+from screening.continuum.material import Material
+from screening.scene.core import Scene, solve
+from screening.continuum.theory import RadialSolution
 
 R_IN, R_OUT, D0 = 5.0, 172.0, 1.25
 ALPHA, NU = -2.0 / 3.0, 1.0 / 3.0

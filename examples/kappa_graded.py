@@ -22,9 +22,9 @@ Run: ``python examples/kappa_graded.py``.
 import numpy as np
 
 from screening import KappaOptions, estimate_kappa, read
-from screening.demo import shipped_large_runs
-from screening.kappa.graded import two_zone_shape
-from screening.theory import RadialSolution
+from screening.pipelines.demo import shipped_large_runs
+from screening.analysis.kappa.graded import two_zone_shape
+from screening.continuum.theory import RadialSolution
 
 R_P, RATIO = 40.0, 0.3
 # the scans of the verdict are not needed here

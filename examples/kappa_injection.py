@@ -9,7 +9,7 @@ by your own run (`screening.read` takes an .npz, an inflation folder or a LAMMPS
 """
 
 from screening import KappaOptions, estimate_kappa, inject_screened, read
-from screening.demo import shipped_large_runs
+from screening.pipelines.demo import shipped_large_runs
 
 
 def main(kappas=(0.015, 0.023)):

@@ -11,7 +11,7 @@ your own (N, 2) arrays to analyse a simulation.
 import numpy as np
 
 from screening import KappaOptions, RadialSolution, estimate_kappa
-from screening.kappa.synthetic import NOISE_THETA, noise_std
+from screening.analysis.kappa.synthetic import NOISE_THETA, noise_std
 
 
 def synthetic(kappa=0.023, n=80000, r_in=5.0, r_out=172.0, d0=1.25, seed=0):

@@ -19,8 +19,8 @@ import tempfile
 
 import numpy as np
 
-from screening.inflation import InflateParams, inflate, load_inflation
-from screening.packing import PackParams, pack
+from screening.particles.inflation import InflateParams, inflate, load_inflation
+from screening.particles.packing import PackParams, pack
 
 
 def main(out: str | None = None, n: int = 400, pressure: float = 10.0, seed: int = 0) -> float:

@@ -8,9 +8,9 @@ N >~ 45 000 (see README).  Rerunning resumes: finished tasks are not recomputed.
 
 import sys
 
-from screening.figures import sweep_figures
-from screening.sweep import SweepSpec, run_sweep
-from screening.transition import transition
+from screening.pipelines.figures import sweep_figures
+from screening.pipelines.sweep import SweepSpec, run_sweep
+from screening.pipelines.transition import transition
 
 
 def main(out="sweep-example", n=1000, pressures=(20.0, 2.0), bootstrap=200, fe_check=True):

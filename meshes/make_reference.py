@@ -2,7 +2,7 @@
 load these files, so a user-style file path is exercised with fixed meshes).
 
 * ``annulus_paper_h1.msh``: the paper scene's annulus (r_in = 5, r_out = 172), gmsh
-  Frontal-Delaunay, inner size h = 1 graded like r (``screening.mesh.annulus(...,
+  Frontal-Delaunay, inner size h = 1 graded like r (``screening.fem.mesh.annulus(...,
   generator="gmsh")``), straight-sided, gmsh 2.2 with physical lines ``inner``,
   ``outer``.
 * ``hole_paper_offset40_h2.msh``: the disk r_out = 172 minus the hole r_in = 5 at
@@ -19,7 +19,7 @@ files, other gmsh versions may give other node counts).
 
 from pathlib import Path
 
-from screening import mesh
+from screening.fem import mesh
 
 OUT = Path(__file__).parent / "reference"
 

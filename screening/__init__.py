@@ -4,21 +4,21 @@ The public API (``from screening import …``; names resolve on first use, so
 ``import screening`` stays light):
 
 Scene and solve
-    :class:`Scene`, :func:`solve`, :class:`Result` (:mod:`screening.scene`);
+    :class:`Scene`, :func:`solve`, :class:`Result` (:mod:`screening.scene.core`);
     :class:`Material` (constant or graded in r), :func:`tabulated`
-    (:mod:`screening.material`); :func:`solve_radial` (:mod:`screening.radial`).
+    (:mod:`screening.continuum.material`); :func:`solve_radial` (:mod:`screening.continuum.radial`).
 Closed forms
     :class:`RadialSolution`, :func:`radial_displacement`, :func:`resonances`,
-    :func:`resonance_determinant` (:mod:`screening.theory`).
+    :func:`resonance_determinant` (:mod:`screening.continuum.theory`).
 κ from a displacement field
     :func:`estimate_kappa`, :class:`KappaOptions`, :class:`KappaResult`,
-    :func:`inject_screened` (:mod:`screening.kappa`).
+    :func:`inject_screened` (:mod:`screening.analysis.kappa`).
 Readers
     :func:`read`, :func:`read_lammps_dump`, :func:`read_dump_pair`,
-    :func:`read_inflation`, :class:`ParticleData` (:mod:`screening.kappa.readers`).
+    :func:`read_inflation`, :class:`ParticleData` (:mod:`screening.analysis.kappa.readers`).
 Particle runs
     :func:`pack`, :class:`PackParams`, :func:`inflate`, :class:`InflateParams`
-    (:mod:`screening.packing`, :mod:`screening.inflation`).
+    (:mod:`screening.particles.packing`, :mod:`screening.particles.inflation`).
 
 Modules, one per concept of ``docs/physics.md``:
 
@@ -47,16 +47,18 @@ from importlib import import_module
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "Scene": "scene", "Result": "scene", "solve": "scene",
-    "Material": "material", "tabulated": "material", "solve_radial": "radial",
-    "RadialSolution": "theory", "radial_displacement": "theory", "resonances": "theory",
-    "resonance_determinant": "theory",
-    "estimate_kappa": "kappa", "KappaOptions": "kappa", "KappaResult": "kappa",
-    "inject_screened": "kappa",
-    "read": "kappa", "read_lammps_dump": "kappa", "read_dump_pair": "kappa",
-    "read_inflation": "kappa", "ParticleData": "kappa",
-    "pack": "packing", "PackParams": "packing", "inflate": "inflation",
-    "InflateParams": "inflation",
+    "Scene": "scene.core", "Result": "scene.core", "solve": "scene.core",
+    "Material": "continuum.material", "tabulated": "continuum.material",
+    "solve_radial": "continuum.radial",
+    "RadialSolution": "continuum.theory", "radial_displacement": "continuum.theory",
+    "resonances": "continuum.theory", "resonance_determinant": "continuum.theory",
+    "estimate_kappa": "analysis.kappa", "KappaOptions": "analysis.kappa",
+    "KappaResult": "analysis.kappa", "inject_screened": "analysis.kappa",
+    "read": "analysis.kappa", "read_lammps_dump": "analysis.kappa",
+    "read_dump_pair": "analysis.kappa", "read_inflation": "analysis.kappa",
+    "ParticleData": "analysis.kappa",
+    "pack": "particles.packing", "PackParams": "particles.packing",
+    "inflate": "particles.inflation", "InflateParams": "particles.inflation",
     "ParameterError": "errors", "ResonanceError": "errors",
 }
 

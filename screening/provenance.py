@@ -26,7 +26,7 @@ def _dist_version(name: str) -> str | None:
 
 def versions() -> dict[str, str | None]:
     """Versions of the packages that determine a result (``None`` if not installed)."""
-    from . import __version__
+    from screening import __version__
 
     return {
         "screening": __version__,

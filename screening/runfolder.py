@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ParameterError
-from .provenance import to_json, write_npz
+from screening.errors import ParameterError
+from screening.provenance import to_json, write_npz
 
 
 def jsonable(obj) -> dict:

@@ -1,4 +1,4 @@
-"""50-digit mpmath references for the closed forms (independent of screening.theory)."""
+"""50-digit mpmath references for the closed forms (independent of screening.continuum.theory)."""
 
 import mpmath as mp
 import numpy as np

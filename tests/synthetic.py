@@ -1,13 +1,13 @@
 """Synthetic inflation data: the exact field of Eq. 2 at random disk positions plus
 non-affine noise of the size measured in real runs (docs/physics.md, field notes:
 per-disk std of d_r ~0.6 next to the inflated disk falling to ~0.1 at the wall,
-azimuthal std ~0.26; :mod:`screening.kappa.synthetic`), and a small rigid rotation (the
+azimuthal std ~0.26; :mod:`screening.analysis.kappa.synthetic`), and a small rigid rotation (the
 zero mode of the frictionless packing)."""
 
 import numpy as np
 
-from screening.kappa.synthetic import NOISE_THETA, noise_std
-from screening.theory import RadialSolution
+from screening.analysis.kappa.synthetic import NOISE_THETA, noise_std
+from screening.continuum.theory import RadialSolution
 
 SCENE = dict(r_in=5.0, r_out=172.0, d0=1.25)
 

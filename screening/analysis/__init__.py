@@ -1,0 +1,1 @@
+"""Analysis of a displacement field: coarse-graining (``coarse``) and κ (``kappa``)."""

@@ -1,0 +1,43 @@
+r"""κ from a displacement field: is the response elastic or dipole-screened?
+
+Two estimators, as in the paper, on the angular profile of the radial displacement
+after the rigid rotation is removed, with one significance rule and a sector bootstrap:
+
+:mod:`~screening.analysis.kappa.models`
+    The four candidate models (Eq. 1, A r + B/r, Eq. 2 with κ² > 0, the κ² < 0 form) and
+    their weighted least-squares fit to a binned profile.
+:mod:`~screening.analysis.kappa.graded`
+    Elastic null models with moduli varying in r, fitted beside the four and tested
+    against Eq. 1 (not part of the verdict): a power law in r, moduli ∝ P(r)^(1/3) from
+    the contact forces, and a two-zone medium (a core r < r_p with its own modulus).
+:mod:`~screening.analysis.kappa.dipole`
+    The weak-form ratio of the dipole and displacement fluxes.
+:mod:`~screening.analysis.kappa.selection`
+    The significance rule (likelihood ratio against Eq. 1, calibrated by a sector
+    bootstrap in the null world) and the goodness of fit.
+:mod:`~screening.analysis.kappa.bootstrap`
+    Shared sector resamples and the per-replicate combination of fit and dipole.
+:mod:`~screening.analysis.kappa.estimator`
+    :func:`estimate_kappa`: particle selection, units from the data, the scans of the
+    fit range and of the node r_out, the FE cross-check; :class:`KappaResult`.
+:mod:`~screening.analysis.kappa.readers`
+    LAMMPS dumps (``compute displace/atom``, or a before/after pair) and the package's
+    own ``.npz``.
+
+See ``docs/kappa.md`` for the method and its calibration.
+"""
+
+from screening.analysis.kappa.bootstrap import combine, sector_draws
+from screening.analysis.kappa.dipole import DipoleWindows
+from screening.analysis.kappa.graded import GRADED_MODELS, GradedFitter, pressure_profile
+from screening.analysis.kappa.estimator import (KappaOptions, KappaResult, analyse_binned, estimate_kappa, fe_cross_check, fit_centre, inject_screened, mean_spacing)
+from screening.analysis.kappa.models import KAPPA_MODELS, MODELS, ModelFit, ProfileFitter
+from screening.analysis.kappa.readers import (ParticleData, particle_data, read, read_dump_pair, read_inflation, read_lammps_dump)
+from screening.analysis.kappa.selection import NO_FIT_P, RULE, decide, decide_dipole
+
+__all__ = ["MODELS", "KAPPA_MODELS", "ModelFit", "ProfileFitter", "DipoleWindows",
+           "KappaOptions", "KappaResult", "estimate_kappa", "analyse_binned", "fit_centre",
+           "mean_spacing", "fe_cross_check", "inject_screened", "ParticleData", "read",
+           "read_lammps_dump", "read_dump_pair", "read_inflation", "particle_data",
+           "NO_FIT_P", "RULE", "decide", "decide_dipole", "combine", "sector_draws",
+           "GRADED_MODELS", "GradedFitter", "pressure_profile"]

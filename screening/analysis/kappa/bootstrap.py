@@ -1,0 +1,125 @@
+r"""Sector bootstrap: shared resamples of the fit and dipole profiles, and their
+combination per replicate.
+
+The annulus is cut into S angular sectors; a replicate draws S sectors with
+replacement (:func:`sector_draws`, seeded) and every profile is recomputed from the
+per-sector sums with those weights (:func:`screening.analysis.coarse.profile_from_sums`).  The
+fit profile and the fine dipole profile of one replicate come from the *same* draw, and
+a draw that leaves any bin of either too thin (:class:`Replicates`) is dropped from
+both, so the replicates of the two estimators line up.
+
+**Combination** (:func:`combine`): the inverse-variance weighted mean of the signed κ²
+of the two estimators, :math:`w_i \propto 1/\sigma_i^2`.  The combined value of each
+replicate is :math:`w\cdot(\kappa^{2*}_{fit}, \kappa^{2*}_{dip})` and the error is the
+standard deviation of those values, which keeps the correlation of two estimates made
+from the same particles (about 0.7 here).  The full-covariance (BLUE) weights were
+measured to be optimistic with 16 sectors: on binned synthetic data (N = 45 000,
+κ r_out = 2, 150 seeds) the standardised error of the BLUE combination had a standard
+deviation of 1.17, of the inverse-variance one 1.09 (fit alone 1.10, dipole 0.99).
+Every bootstrap error is multiplied by :math:`\sqrt{S/(S-1)}`, the small-sample
+correction of a cluster bootstrap with S clusters.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from screening.analysis import coarse
+
+__all__ = ["sector_draws", "Replicates", "profiles_many", "combine", "signed_err"]
+
+
+def sector_draws(sectors, replicates, seed):
+    """(replicates, sectors) int array: how often each sector is drawn in each replicate."""
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, sectors, size=(replicates, sectors))
+    return np.stack([np.bincount(i, minlength=sectors) for i in idx]) if replicates else \
+        np.zeros((0, sectors), int)
+
+
+class Replicates:
+    """Replicate profiles of several binnings of the same particles on shared draws.
+
+    Parameters
+    ----------
+    draws : (B, S) int array
+        From :func:`sector_draws`.
+    binnings : dict
+        name -> (edges, sums) with sums from :func:`screening.analysis.coarse.sector_sums`.
+    min_count : dict
+        name -> fewest particles a bin needs in a replicate (2 for a bin error, 1 for a
+        mean).
+
+    Attributes
+    ----------
+    valid : (B,) bool array
+        Draws in which every bin of every binning is populated enough.
+    """
+
+    def __init__(self, draws, binnings, min_count):
+        self.draws = np.asarray(draws)
+        self.binnings = binnings
+        ok = np.ones(len(self.draws), bool)
+        for name, (_, sums) in binnings.items():
+            counts = self.draws @ sums[0]  # (B, bins)
+            ok &= np.all(counts >= min_count[name], axis=1)
+        self.valid = ok
+
+    def profiles(self, name):
+        """Replicate :class:`~screening.analysis.coarse.RadialProfile` of ``name``, valid draws only."""
+        edges, sums = self.binnings[name]
+        return [coarse.profile_from_sums(edges, *sums, weights=w) for w in self.draws[self.valid]]
+
+
+def profiles_many(draws, n, sr, s1, s2, *_):
+    """Replicate bin means and standard errors of the first value (d_r) for all draws at
+    once: (B, bins) arrays (NaN where a bin is empty), as
+    :func:`screening.analysis.coarse.profile_from_sums` per draw."""
+    w = np.asarray(draws, float)
+    N = w @ n
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = (w @ s1) / N
+        var = np.maximum((w @ s2) / N - mean**2, 0.0) * N / np.maximum(N - 1, 1)
+        return mean, np.sqrt(var / N)
+
+
+def signed_err(values):
+    """Sample standard deviation of the finite values (NaN with fewer than 2)."""
+    v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
+    return float(np.std(v, ddof=1)) if len(v) > 1 else math.nan
+
+
+def combine(value_fit, value_dip, reps_fit, reps_dip, scale=1.0):
+    """Inverse-variance combination of two estimates, its error from their paired replicates.
+
+    Parameters
+    ----------
+    value_fit, value_dip : float
+        The two estimates on the data [1/length²].
+    reps_fit, reps_dip : (B,) arrays
+        Their values on the same replicates.
+    scale : float
+        Factor on the bootstrap spread (√(S/(S−1)) for S sectors).
+
+    Returns
+    -------
+    dict
+        ``kappa2``, ``kappa2_err``, ``weights`` (fit, dipole), ``correlation`` and
+        ``replicates``.
+    """
+    a, b = np.asarray(reps_fit, float), np.asarray(reps_dip, float)
+    ok = np.isfinite(a) & np.isfinite(b)
+    a, b = a[ok], b[ok]
+    if len(a) < 3:
+        return {"kappa2": math.nan, "kappa2_err": math.nan, "weights": [math.nan, math.nan],
+                "correlation": math.nan, "replicates": int(len(a))}
+    cov = np.cov(np.stack([a, b]))
+    sd = np.sqrt(np.diag(cov))
+    w = np.array([0.5, 0.5]) if not np.all(sd > 0) else (1 / sd**2) / np.sum(1 / sd**2)
+    comb = float(w[0] * value_fit + w[1] * value_dip)
+    err = float(scale * np.std(w[0] * a + w[1] * b, ddof=1))
+    corr = float(cov[0, 1] / (sd[0] * sd[1])) if np.all(sd > 0) else math.nan
+    return {"kappa2": comb, "kappa2_err": err, "weights": [float(w[0]), float(w[1])],
+            "correlation": corr, "replicates": int(len(a))}

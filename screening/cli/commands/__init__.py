@@ -1,0 +1,1 @@
+"""Subcommands of the ``screening`` console script, one module each (see ``screening.cli.main``)."""

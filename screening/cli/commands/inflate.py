@@ -1,0 +1,61 @@
+"""``screening inflate``: inflate the central disk of a packing, record displacements."""
+
+from __future__ import annotations
+
+import argparse
+
+from screening.cli.main import finite_float
+from screening.particles.lammps.input import DAMPED_DT
+
+PROTOCOLS = ("staged-fire", "step-fire", "step-damped")  # screening.particles.inflation.PROTOCOLS (checked by a test)
+
+HELP = "inflate the central disk of a packing made by 'screening pack'"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("dir", metavar="DIR", help="folder of a finished 'screening pack' run")
+    parser.add_argument("--by", type=finite_float, default=0.25,
+                        help="relative growth of the central-disk radius (default 0.25)")
+    parser.add_argument("--protocol", default="staged-fire", choices=PROTOCOLS,
+                        help="how the inflated state is reached (default staged-fire): staged-fire = "
+                             "--stages FIRE steps, step-fire = one step + FIRE, step-damped = one step + "
+                             "the research group's damped dynamics")
+    parser.add_argument("--stages", type=int, default=None,
+                        help="equal radius steps of staged-fire (default 5; the step protocols: 1)")
+    parser.add_argument("--kn-wall", type=finite_float, default=None,
+                        help="wall Hertz stiffness during the inflation (default: the packing's; "
+                             "another value re-relaxes the packing in that wall first)")
+    parser.add_argument("--dt", type=finite_float, default=None,
+                        help=f"time step of step-damped (default {DAMPED_DT:g})")
+    parser.add_argument("--handover", type=finite_float, default=None,
+                        help="step-damped: finish with FIRE once max|F| and sqrt(KE per disk) are below "
+                             "HANDOVER * P * mean diameter (default 0.01; 0: damped to the end)")
+    parser.add_argument("--force-tol", type=finite_float, default=None,
+                        help="force tolerance (default: the packing's)")
+    parser.add_argument("--force", action="store_true", help="recompute a finished inflation")
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def run(args) -> dict:
+    from screening.cli.commands.pack import _quiet_if_not_mpi_root
+
+    if _quiet_if_not_mpi_root():
+        args.quiet = True
+    from screening.particles.inflation import InflateParams, inflate
+    from screening.cli.commands.pack import _stderr
+
+    ip = InflateParams(by=args.by, protocol=args.protocol, stages=args.stages, force_tol=args.force_tol,
+                       kn_wall=args.kn_wall, dt=args.dt, handover=args.handover)
+    r = inflate(args.dir, ip, force=args.force, progress=None if args.quiet else _stderr)
+    keys = ["protocol", "d0", "pressure_after", "kn_wall", "damped_steps", "handover_at", "fmax", "force_evaluations", "wall_time_s", "pressure_before",
+            "pressure_wall_after", "pressure_centre_after", "r_c", "r_c_after", "rigid_rotation", "dir", "reused"]
+    return {k: r[k] for k in keys if k in r}
+
+
+def format_text(r: dict) -> str:
+    return (f"inflated central disk r_c {r['r_c']:.5g} -> {r['r_c_after']:.5g} (d0 = {r['d0']:.5g}, "
+            f"{r.get('protocol', 'staged-fire')}) in "
+            f"{r['dir']}{' (reused)' if r.get('reused') else ''}\n"
+            f"  pressure {r['pressure_before']:.6g} -> {r['pressure_after']:.6g}  max|F| {r['fmax']:.3g}\n"
+            f"  rigid rotation {r['rigid_rotation']:.3g} rad  force evaluations {r['force_evaluations']}  "
+            f"wall time {r['wall_time_s']:.1f} s")

@@ -1,0 +1,76 @@
+"""``screening pack``: a mechanically stable packing at a target pressure (LAMMPS)."""
+
+from __future__ import annotations
+
+import argparse
+
+from screening.cli.main import finite_float
+from screening.particles.lammps.input import DEFAULT_METHOD, METHODS
+
+HELP = "make a disk packing at a target pressure with LAMMPS (resumable)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--n", type=int, required=True, help="number of disks (>= 10)")
+    parser.add_argument("--pressure", type=finite_float, required=True,
+                        help="target virial pressure (force/length; docs/particles.md)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--out", required=True, help="output folder (resumed if it holds this run)")
+    parser.add_argument("--method", default=DEFAULT_METHOD, choices=sorted(METHODS),
+                        help=f"relaxation method (default {DEFAULT_METHOD})")
+    parser.add_argument("--force-tol", type=finite_float, default=1e-6,
+                        help="max |net contact force| per disk (default 1e-6)")
+    parser.add_argument("--pressure-tol", type=finite_float, default=0.01,
+                        help="relative pressure tolerance (default 0.01)")
+    parser.add_argument("--r-out", type=finite_float, default=None,
+                        help="wall radius (default 172*sqrt(N/80000))")
+    parser.add_argument("--r-c", type=finite_float, default=None,
+                        help="central-disk radius (default min(5, r_out/4))")
+    parser.add_argument("--kn", type=finite_float, default=2e5, help="Hertz stiffness (default 2e5)")
+    parser.add_argument("--kn-wall", type=finite_float, default=None, help="wall Hertz stiffness (default kn)")
+    parser.add_argument("--dt", type=finite_float, default=None,
+                        help="time step override (contact-time units for fire/md)")
+    parser.add_argument("--omp-threads", type=int, default=1, help="OpenMP threads (default 1)")
+    parser.add_argument("--force", action="store_true", help="recompute a finished run")
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def _quiet_if_not_mpi_root() -> bool:
+    """Under ``mpiexec`` (the mpich wheel's, which sets PMI_RANK) only rank 0 speaks."""
+    import os
+    import sys
+
+    if os.environ.get("PMI_RANK", "0") != "0":
+        sys.stdout = open(os.devnull, "w")
+        return True
+    return False
+
+
+def run(args) -> dict:
+    from screening.particles.packing import PackParams, pack
+
+    if _quiet_if_not_mpi_root():
+        args.quiet = True
+    p = PackParams(n=args.n, pressure=args.pressure, seed=args.seed, r_out=args.r_out, r_c=args.r_c,
+                   kn=args.kn, kn_wall=args.kn_wall, method=args.method, force_tol=args.force_tol,
+                   pressure_tol=args.pressure_tol, dt=args.dt, omp_threads=args.omp_threads)
+    r = pack(p, args.out, force=args.force, progress=None if args.quiet else _stderr)
+    keys = ["n", "pressure", "pressure_wall", "fmax", "phi", "z", "force_evaluations", "wall_time_s", "dir",
+            "pressure_centre", "n_rattlers", "radius_scale", "r_out", "r_c", "method", "engine", "seed", "reused"]
+    return {k: r[k] for k in keys if k in r}
+
+
+def _stderr(msg: str) -> None:
+    import sys
+
+    sys.stderr.write(msg + "\n")
+    sys.stderr.flush()
+
+
+def format_text(r: dict) -> str:
+    return (f"packing N={r['n']} in {r['dir']}{' (reused)' if r.get('reused') else ''}\n"
+            f"  pressure {r['pressure']:.6g} (wall {r['pressure_wall']:.6g}, central disk "
+            f"{r.get('pressure_centre', float('nan')):.6g})\n"
+            f"  phi {r['phi']:.5f}  Z (rattlers removed) {r['z']:.4f}  rattlers {r.get('n_rattlers')}\n"
+            f"  max|F| {r['fmax']:.3g}  force evaluations {r['force_evaluations']}  "
+            f"wall time {r['wall_time_s']:.1f} s")

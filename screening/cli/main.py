@@ -1,0 +1,104 @@
+"""The ``screening`` console script.
+
+Each subcommand lives in ``screening/commands/<name>.py`` and is discovered at start-up.
+A command module defines
+
+``HELP``
+    one-line description;
+``add_arguments(parser)``
+    its options (``--json`` is added here, for every command);
+``run(args) -> dict``
+    the work, returning a JSON-able dict;
+``format_text(result) -> str``
+    the readable output used without ``--json``.
+
+With ``--json`` a command prints exactly one JSON object on stdout and nothing else.
+Errors exit non-zero with one line on stderr naming the parameter and what is allowed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import math
+import pkgutil
+import sys
+
+from screening.cli import commands
+from screening.errors import ParameterError
+from screening.provenance import to_json
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    """argparse parser whose errors are a single line on stderr, exit status 2."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        sys.stderr.write(f"screening {self.prog.split(' ', 1)[-1]}: error: {message}\n"
+                         if " " in self.prog else f"screening: error: {message}\n")
+        sys.exit(2)
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite float (``nan``/``inf`` are rejected)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a finite real number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite real number, got {text!r}")
+    return value
+
+
+def _command_modules(only=None):
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda i: i.name):
+        if not info.name.startswith("_") and only in (None, info.name):
+            yield info.name, importlib.import_module(f"{commands.__name__}.{info.name}")
+
+
+def _requested_command(argv):
+    """The module name of the subcommand ``argv`` starts with, if it names one: only
+    that module is imported (a fresh ``screening solve`` need not import the others)."""
+    if not argv or argv[0].startswith("-"):
+        return None
+    name = argv[0].replace("-", "_")
+    names = {i.name for i in pkgutil.iter_modules(commands.__path__)}
+    return name if name in names and not name.startswith("_") else None
+
+
+def build_parser(argv=None) -> argparse.ArgumentParser:
+    """The argument parser with every discovered subcommand (only the one ``argv``
+    names, when it names one)."""
+    parser = _OneLineParser(prog="screening", description=__doc__.splitlines()[0])
+    from screening import __version__
+
+    parser.add_argument("--version", action="version", version=f"screening {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
+    sub.required = True
+    for name, module in _command_modules(_requested_command(argv)):
+        p = sub.add_parser(name.replace("_", "-"), help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+        p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+        p.set_defaults(_module=module)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
+    args = parser.parse_args(argv)
+    module = args._module
+    try:
+        result = module.run(args)
+    except ParameterError as exc:
+        sys.stderr.write(f"screening {args.command}: error: {exc}\n")
+        return 2
+    if args.json:
+        sys.stdout.write(to_json(result) + "\n")
+    else:
+        sys.stdout.write(module.format_text(result).rstrip("\n") + "\n")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

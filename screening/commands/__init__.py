@@ -1,1 +1,0 @@
-"""Subcommands of the ``screening`` console script, one module each (see ``screening.cli``)."""

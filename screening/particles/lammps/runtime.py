@@ -1,0 +1,79 @@
+"""Start LAMMPS from Python without any environment set-up by the user.
+
+The PyPI ``lammps`` wheel links against ``libmpi.so.12``, which ships in the
+``mpich`` wheel but is not on the loader path.  Loading it globally (``RTLD_GLOBAL``)
+before ``import lammps`` makes the symbol resolution succeed; setting
+``LD_LIBRARY_PATH`` from inside the running process would not (the loader reads it
+once at start-up).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import os
+from importlib import metadata
+from pathlib import Path
+
+from screening.errors import ParameterError
+
+
+def mpich_file(name: str, parent: str | None = None) -> Path | None:
+    """A file of the installed ``mpich`` wheel by name (and parent folder name), or
+    ``None``."""
+    try:
+        files = metadata.files("mpich") or []
+    except metadata.PackageNotFoundError:
+        return None
+    for f in files:
+        p = Path(str(f))
+        if p.name == name and (parent is None or p.parent.name == parent):
+            return Path(f.locate()).resolve()
+    return None
+
+
+@functools.lru_cache(maxsize=None)
+def _load_libmpi() -> str | None:
+    lib = mpich_file("libmpi.so.12")
+    if lib is None:
+        return None
+    ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
+    return str(lib)
+
+
+def mpiexec() -> str:
+    """Path of the ``mpiexec`` that matches the MPI library LAMMPS was loaded with."""
+    exe = mpich_file("mpiexec", "bin")
+    if exe is None:
+        raise ParameterError("mpich", "the mpich wheel (pip install mpich) provides mpiexec; not found")
+    return str(exe)
+
+
+def lammps_module():
+    """The ``lammps`` Python module, importable once ``libmpi.so.12`` is loaded."""
+    _load_libmpi()
+    import lammps
+
+    return lammps
+
+
+def new_lammps(log: str | os.PathLike | None = None, screen: bool = False, omp_threads: int = 1):
+    """A fresh :class:`lammps.lammps` instance, quiet by default.
+
+    Parameters
+    ----------
+    log : path, optional
+        LAMMPS log file; ``None`` disables it.
+    screen : bool
+        Echo LAMMPS output on the terminal (off: LAMMPS would otherwise write to
+        stdout, which must stay clean for ``--json``).
+    omp_threads : int
+        OpenMP threads for the OPENMP package styles (``-sf omp``); 1 disables it.
+    """
+    lm = lammps_module()
+    args = ["-nocite", "-log", str(log) if log else "none"]
+    if not screen:
+        args += ["-screen", "none"]
+    if omp_threads > 1:
+        args += ["-pk", "omp", str(int(omp_threads)), "-sf", "omp"]
+    return lm.lammps(cmdargs=args)

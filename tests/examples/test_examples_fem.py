@@ -1,0 +1,27 @@
+"""The FEM example runs and its FE field meets the issue-3 accuracy."""
+
+import importlib.util
+from pathlib import Path
+
+
+def _load(name):
+    path = Path(__file__).resolve().parents[2] / "examples" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_fem_annulus_example(capsys):
+    err = _load("fem_annulus").main()
+    assert 0 < err <= 1e-6
+    out = capsys.readouterr().out
+    assert "dipole ratio" in out
+
+
+def test_graded_radial_example(capsys):
+    err, fe = _load("graded_radial").main()
+    assert err < 1e-10  # radial model against the exact power-law solution
+    assert fe.error_estimate <= 1e-6 and fe.info["generator"] == "polar-quads"
+    out = capsys.readouterr().out
+    assert "exact power-law" in out

@@ -1,0 +1,16 @@
+import pytest
+
+from tests.examples.test_examples_theory import load
+
+
+def test_kappa_synthetic_example_recovers_kappa(capsys):
+    res = load("kappa_synthetic").main()
+    assert res.kappa == pytest.approx(0.023, rel=0.02)
+    assert res.scene["centre"] == pytest.approx([172.0, 172.0], abs=0.05)  # box corner at 0
+    assert "verdict: screened" in capsys.readouterr().out
+
+
+def test_kappa_lammps_dump_example_reads_the_dump_and_recovers_kappa(capsys):
+    res = load("kappa_lammps_dump").main()
+    assert res.model == "screened" and res.kappa == pytest.approx(0.023, rel=0.03)
+    assert "read 40000 atoms (columns c_MyDisp)" in capsys.readouterr().out

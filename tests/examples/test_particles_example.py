@@ -1,0 +1,13 @@
+"""The example script runs and its number is physical."""
+
+import importlib.util
+from pathlib import Path
+
+
+def test_pack_and_inflate_example(tmp_path):
+    path = Path(__file__).resolve().parents[2] / "examples" / "pack_and_inflate.py"
+    spec = importlib.util.spec_from_file_location("pack_and_inflate", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    ratio = mod.main(str(tmp_path / "run"), n=300)
+    assert 0.8 < ratio < 1.01
