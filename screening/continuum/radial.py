@@ -52,7 +52,6 @@ homogeneous material :math:`t_n = \kappa_n^2/\kappa^2`, the formula above).
 
 from __future__ import annotations
 
-import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -60,6 +59,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from screening.errors import ParameterError, ResonanceError, require_finite
+from screening.blas import one_blas_thread
 from screening.continuum.theory import RadialSolution, _resonances
 
 __all__ = ["RadialField", "solve_radial", "chebyshev"]
@@ -258,23 +258,6 @@ class RadialField:
         return 2 * np.pi * r_ * self.displacement(r)
 
 
-_BLAS = []
-
-
-def _single_thread_blas():
-    """Context limiting BLAS to one thread: the matrices here (N <= a few hundred) are
-    too small to share, and with another job on the cores a multithreaded OpenBLAS
-    was measured 25x slower (spinning threads), 1 thread 1-2x faster either way."""
-    try:
-        from threadpoolctl import ThreadpoolController
-    except ImportError:  # pragma: no cover - optional speed-up
-        return contextlib.nullcontext()
-    if not _BLAS:
-        np.linalg.solve(np.eye(2), np.ones(2))  # make sure LAPACK is loaded and seen
-        _BLAS.append(ThreadpoolController())
-    return _BLAS[0].limit(limits=1, user_api="blas")
-
-
 def _collocate(n, a, b, variable, kappa2, d0, clock):
     """Nodal f, f_s, f_ss on n+1 Chebyshev points of [a, b] in the variable s;
     ``clock`` accumulates the seconds spent building and solving."""
@@ -370,7 +353,7 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
     require = tol if require is None else require_finite("require", require)
     clock = {"assemble": 0.0, "solve": 0.0}
     amp = _resonance_amplification(r_in, r_out, kappa2)
-    with _single_thread_blas():
+    with one_blas_thread():
         est, s, vals, deg = _adapt(
             degrees, a, b,
             lambda deg: _collocate(deg, a, b, variable, kappa2, d0, clock),
@@ -542,7 +525,7 @@ def _solve_graded(t0, r_in, r_out, d0, material, load, tol, variable, n, require
             q = q / r  # r sigma -> sigma
         return s, np.vstack([f, fs, D @ fs, q, D @ q])
 
-    with _single_thread_blas():
+    with one_blas_thread():
         try:
             est, s, vals, deg = _adapt(degrees, a, b, collocate, n, tol, require,
                                        lambda: amp[-1])

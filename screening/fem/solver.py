@@ -25,7 +25,6 @@ equivalent used by :func:`solve`.
 
 from __future__ import annotations
 
-import contextlib
 import time
 from pathlib import Path
 
@@ -39,6 +38,7 @@ from skfem.helpers import ddot, dot, sym_grad, trace
 from skfem.refdom import RefQuad
 
 from screening.errors import ParameterError, require_finite
+from screening.blas import one_blas_thread
 from screening.continuum.material import Material
 
 __all__ = [
@@ -232,58 +232,6 @@ def _local_matrices(b, material):
     dofs = b.element_dofs.T  # (nel, nb)
     gd = (2 * dofs[:, :, None] + np.arange(2)[None, None, :]).reshape(nel, 2 * nb)
     return K, gd
-
-
-_OPENBLAS = []
-
-
-def _numpy_openblas():
-    """(set, get) thread-count functions of the OpenBLAS that numpy's matmul uses
-    (the scipy-openblas wheel library in ``numpy.libs``), or None."""
-    if not _OPENBLAS:
-        found = None
-        try:
-            import ctypes
-
-            libs = Path(np.__file__).resolve().parent.parent / "numpy.libs"
-            for lib in sorted(libs.glob("libscipy_openblas*.so*")):
-                dll = ctypes.CDLL(str(lib))
-                for suffix in ("64_", "_64_", ""):
-                    s = getattr(dll, f"scipy_openblas_set_num_threads{suffix}", None)
-                    g = getattr(dll, f"scipy_openblas_get_num_threads{suffix}", None)
-                    if s is not None and g is not None:
-                        s.argtypes, g.restype = [ctypes.c_int], ctypes.c_int
-                        found = (s, g)
-                        break
-                if found:
-                    break
-        except OSError:  # pragma: no cover - unusual numpy build
-            found = None
-        _OPENBLAS.append(found)
-    return _OPENBLAS[0]
-
-
-@contextlib.contextmanager
-def _one_blas_thread():
-    """BLAS limited to one thread: the per-cell products of the Q_p assembly are
-    too small to share (a multithreaded OpenBLAS was measured 5-10x slower on them
-    with other jobs on the 2 cores).  Calls numpy's OpenBLAS directly: threadpoolctl
-    (the fallback) scans every loaded library, 0.15-0.5 s once per process, which a
-    fresh ``screening solve`` cannot afford."""
-    fns = _numpy_openblas()
-    if fns is None:  # pragma: no cover - other BLAS: threadpoolctl
-        from screening.continuum.radial import _single_thread_blas
-
-        with _single_thread_blas():
-            yield
-        return
-    set_, get = fns
-    before = get()
-    set_(1)
-    try:
-        yield
-    finally:
-        set_(before)
 
 
 def _local_matrices_blocked(b, material):
@@ -682,7 +630,7 @@ def solve(mesh, order, material, load, solver="auto"):
     x = u.ravel()
     condensed = isinstance(b.elem, ElementQuadGLL)
     if condensed:
-        with _one_blas_thread():
+        with one_blas_thread():
             K, gd, (Xc, gi, gb) = _condense(b, *_local_matrices_blocked(b, material))
     else:
         K, gd = _local_matrices(b, material)
@@ -700,7 +648,7 @@ def solve(mesh, order, material, load, solver="auto"):
     x = x.copy()
     x[free] = xf
     if condensed:
-        with _one_blas_thread():
+        with one_blas_thread():
             x[gi] = -np.matmul(Xc, x[gb][:, :, None])[:, :, 0]
     t3 = time.perf_counter()
     if not np.all(np.isfinite(x)):

@@ -529,14 +529,14 @@ def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha):
         ``amplitude``, ``p_value`` (against Eq. 1), ``preferred`` (p < alpha),
         ``at_search_edge``; plus ``lam_over_mu``, ``nu`` and ``rule``.
     """
-    from screening.continuum.radial import _single_thread_blas
+    from screening.blas import one_blas_thread
     from screening.analysis.kappa.bootstrap import signed_err
     from screening.analysis.kappa.selection import bootstrap_p, null_world
 
     y, err = np.asarray(y, float), np.asarray(err, float)
     # (B, bins) x (bins, grid) products: a multithreaded BLAS sharing the cores with
     # another job was measured 10x slower on them than one thread
-    with _single_thread_blas():
+    with one_blas_thread():
         fits = gfitter.fit(y, err, d0)
         c_e, a_e = _chi2_rows(eq1[None, :], y, 1.0 / err**2, d0)
         mu0 = float(a_e[0]) * eq1

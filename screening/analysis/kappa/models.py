@@ -274,11 +274,11 @@ class ProfileFitter:
             model -> (chi2, kappa2) arrays of shape (B,); κ at the parabolic vertex of
             the grid minimum (as ``fit(..., refine=False)``).
         """
-        from screening.continuum.radial import _single_thread_blas
+        from screening.blas import one_blas_thread
 
         # (B, bins) x (bins, grid) products: with another job on the cores a
         # multithreaded BLAS was measured 10x slower on them than one thread
-        with _single_thread_blas():
+        with one_blas_thread():
             return self._fit_many(Y, E, d0)
 
     def _fit_many(self, Y, E, d0):
