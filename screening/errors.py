@@ -1,13 +1,18 @@
 """Exceptions raised by `screening`.
 
 Every user-facing check raises :class:`ParameterError` naming the parameter and the
-allowed range, before any expensive work.  The CLI turns it into one line on stderr
-and a non-zero exit status.
+allowed range, before any expensive work.  The library names its own parameters
+(``n``, ``out``, ``executor``); the CLI maps a parameter to the flag that sets it
+(:mod:`screening.cli.flags`) and turns the error into one line on stderr and a
+non-zero exit status.
 """
 
 from __future__ import annotations
 
 import math
+
+__all__ = ["ParameterError", "ResonanceError", "require_finite", "require_positive",
+           "require_annulus"]
 
 
 class ParameterError(ValueError):
@@ -16,13 +21,15 @@ class ParameterError(ValueError):
     Parameters
     ----------
     name : str
-        Name of the offending parameter, as the user spells it (``r_in``, ``--count``).
+        Name of the offending parameter as the function spells it (``r_in``, ``n``;
+        a CLI command names its own flags, ``--kappa``).
     message : str
         What is allowed, e.g. ``"must satisfy 0 < r_in < r_out"``.
     """
 
     def __init__(self, name: str, message: str):
         self.name = name
+        self.message = message
         super().__init__(f"{name}: {message}")
 
 

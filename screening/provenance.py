@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+__all__ = ["versions", "to_json", "write_json", "write_text", "write_npz", "machine"]
+
 
 def _dist_version(name: str) -> str | None:
     try:

@@ -24,6 +24,8 @@ import numpy as np
 from screening.errors import ParameterError
 from screening.provenance import to_json, write_npz
 
+__all__ = ["jsonable", "differing", "status", "save_state", "load_state"]
+
 
 def jsonable(obj) -> dict:
     """``obj`` (a dict of parameters) as it reads back from JSON (tuples become lists,
@@ -42,7 +44,7 @@ def status(out: Path, kind: str, identity: dict, done_files: tuple[str, ...], st
 
     Returns ``"new"`` (nothing to resume, or ``force``), ``"resume"`` (a state of this
     run exists) or ``"done"`` (its status is done and every file of ``done_files``
-    exists).  Raises :class:`ParameterError` (parameter ``--out``) for a path that is
+    exists).  Raises :class:`ParameterError` (parameter ``out``) for a path that is
     not a folder, a non-empty folder of something else, or a run of another kind or
     with other parameters.
     """
@@ -50,20 +52,20 @@ def status(out: Path, kind: str, identity: dict, done_files: tuple[str, ...], st
     if not out.exists():
         return "new"
     if not out.is_dir():
-        raise ParameterError("--out", f"{out} exists and is not a folder")
+        raise ParameterError("out", f"{out} exists and is not a folder")
     run = out / run_file
     if not run.exists():
         if any(not f.name.startswith(".") for f in out.iterdir()):
-            raise ParameterError("--out", f"{out} is not empty and holds no {run_file}: not a screening "
+            raise ParameterError("out", f"{out} is not empty and holds no {run_file}: not a screening "
                                  f"{kind} folder; choose another folder")
         return "new"
     saved = json.loads(run.read_text())
     if saved.get("kind") != kind:
-        raise ParameterError("--out", f"{out} holds a '{saved.get('kind')}' run, not a {kind} run")
+        raise ParameterError("out", f"{out} holds a '{saved.get('kind')}' run, not a {kind} run")
     mine = jsonable(identity)
     if saved.get("parameters") != mine:
         diff = differing(saved.get("parameters", {}), mine)
-        raise ParameterError("--out", f"{out} holds a different run (differs in {', '.join(diff)}); "
+        raise ParameterError("out", f"{out} holds a different run (differs in {', '.join(diff)}); "
                              "choose another folder")
     if force:
         return "new"

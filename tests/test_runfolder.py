@@ -37,8 +37,9 @@ def test_status_new_resume_done_and_refusals(tmp_path):
     with pytest.raises(ParameterError, match="holds no run.json"):
         runfolder.status(other, "pack", ident, (), "state.npz")
     (tmp_path / "file").write_text("x")
-    with pytest.raises(ParameterError, match="not a folder"):
+    with pytest.raises(ParameterError, match="^out: .* not a folder") as exc:
         runfolder.status(tmp_path / "file", "pack", ident, (), "state.npz")
+    assert exc.value.name == "out"  # the CLI prints it as --out (tests/cli/test_flags.py)
 
 
 def test_state_roundtrip_and_identity_check(tmp_path):

@@ -1,6 +1,6 @@
 """The ``screening`` console script.
 
-Each subcommand lives in ``screening/commands/<name>.py`` and is discovered at start-up.
+Each subcommand lives in ``screening/cli/commands/<name>.py`` and is discovered at start-up.
 A command module defines
 
 ``HELP``
@@ -13,7 +13,8 @@ A command module defines
     the readable output used without ``--json``.
 
 With ``--json`` a command prints exactly one JSON object on stdout and nothing else.
-Errors exit non-zero with one line on stderr naming the parameter and what is allowed.
+Errors exit non-zero with one line on stderr naming the parameter (by its flag,
+:mod:`screening.cli.flags`) and what is allowed.
 """
 
 from __future__ import annotations
@@ -25,8 +26,11 @@ import pkgutil
 import sys
 
 from screening.cli import commands
+from screening.cli.flags import error_text
 from screening.errors import ParameterError
 from screening.provenance import to_json
+
+__all__ = ["main", "build_parser", "finite_float"]
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -91,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         result = module.run(args)
     except ParameterError as exc:
-        sys.stderr.write(f"screening {args.command}: error: {exc}\n")
+        sys.stderr.write(f"screening {args.command}: error: {error_text(exc)}\n")
         return 2
     if args.json:
         sys.stdout.write(to_json(result) + "\n")

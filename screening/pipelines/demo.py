@@ -54,7 +54,7 @@ def shipped_sweep():
 
 
 def load_shipped_run(path):
-    """A shipped large run as (data, scalars): ``data`` as :func:`screening.pipelines.sweep.analyse`
+    """A shipped large run as (data, scalars): ``data`` as :func:`screening.pipelines.sweep.results.analyse`
     takes it (positions [length], ``r_in``, ``r_out``, ``d0``); ``scalars`` the run's
     pressure, φ, Z, N and seed."""
     with np.load(path) as z:
@@ -67,12 +67,72 @@ def load_shipped_run(path):
     return data, scalars
 
 
+def _large(root, bootstrap, say) -> list[dict]:
+    """The shipped large runs analysed afresh into ``root`` (a sweep-like folder); their rows."""
+    from screening.pipelines.sweep.results import analyse, collect, table_row
+    from screening.pipelines.sweep.task import task_dir
+
+    rows = []
+    for f in shipped_large_runs():
+        data, sc = load_shipped_run(f)
+        p = sc["pressure_target"]
+        say(f"[demo] large: analysing shipped N={int(sc['n'])} at P={p:g} ({f.name})")
+        folder = task_dir(root, p, 0)
+        folder.mkdir(parents=True, exist_ok=True)
+        k = analyse(data, folder, bootstrap, True, int(sc["seed"]),
+                    {"pressure_target": p, "sample": 0, "seed": int(sc["seed"])})
+        row = table_row(int(sc["n"]), p, 0, int(sc["seed"]), sc, k)
+        row["source"] = f"shipped run {f.name}"
+        write_json(folder / "result.json", row)
+        rows.append(row)
+    if rows:
+        write_json(root / "sweep.json", {"system": {"n": rows[0]["n"]}, "source": "shipped large runs"})
+        collect(root)
+    return rows
+
+
+def _ends(rows, root):
+    """The (label, task folder) of the highest and the lowest pressure of ``rows``."""
+    from screening.pipelines.sweep.task import task_dir
+
+    ends = [rows[0]] + ([rows[-1]] if len(rows) > 1 else [])
+    return [(f"N={r['n']}, P = {r['pressure_target']:g}", task_dir(root, r["pressure_target"], 0))
+            for r in ends]
+
+
+def _figures(out, live_rows, large_rows):
+    """The five figures (PNG and PDF) into ``out/figures``; returns the summary's
+    ``figures`` and ``transition`` blocks."""
+    from screening.pipelines.figures import fig1_maps, fig2_profiles, fig3_kappa, fig4_dipole, fig5_sketch
+    from screening.pipelines.transition import transition
+
+    if large_rows:
+        picks, fig_source = _ends(large_rows, out / "large"), "large"
+    else:
+        picks, fig_source = _ends(live_rows, out / "live"), "live (no shipped large run found)"
+    sweep = shipped_sweep()
+    if sweep and sweep.get("rows"):
+        kappa_rows, kappa_source = sweep["rows"], "shipped measured sweep"
+    else:
+        kappa_rows, kappa_source = large_rows + live_rows, "large + live runs (no shipped sweep found)"
+    trans = transition(kappa_rows) if len({r["pressure_target"] for r in kappa_rows}) > 1 else {}
+    figs, paths = out / "figures", []
+    for fmt in ("png", "pdf"):
+        paths += [fig1_maps(picks, figs / f"fig1_maps.{fmt}"),
+                  fig2_profiles(picks, figs / f"fig2_profiles.{fmt}"),
+                  fig3_kappa(kappa_rows, trans, figs / f"fig3_kappa.{fmt}"),
+                  fig4_dipole(picks[-1][1], figs / f"fig4_dipole.{fmt}"),
+                  fig5_sketch(kappa_rows, trans, figs / f"fig5_sketch.{fmt}")]
+    figures = {"files": [str(p) for p in paths],
+               "fig1_fig2_fig4_from": fig_source, "fig3_fig5_from": kappa_source}
+    return figures, {**trans, "source": kappa_source}
+
+
 def demo(out="demo-output", n_live=2000, live_pressures=(20.0, 1.0), bootstrap=200,
          progress=None):
     """Run the demo into folder ``out``; returns the summary dict."""
-    from screening.pipelines.figures import (fig1_maps, fig2_profiles, fig3_kappa, fig4_dipole, fig5_sketch)
-    from screening.pipelines.sweep import (SweepSpec, analyse, collect, run_sweep, table_row, task_dir)
-    from screening.pipelines.transition import transition
+    from screening.pipelines.sweep.run import run_sweep
+    from screening.pipelines.sweep.spec import SweepSpec
 
     say = progress or (lambda m: None)
     out = Path(out)
@@ -85,58 +145,11 @@ def demo(out="demo-output", n_live=2000, live_pressures=(20.0, 1.0), bootstrap=2
                      out / "live", progress=say)
     summary["live"] = {"source": "computed now on this machine", "rows": live["rows"],
                        "seconds": time.perf_counter() - t0}
-
     t1 = time.perf_counter()
-    large_root = out / "large"
-    large_rows = []
-    for f in shipped_large_runs():
-        data, sc = load_shipped_run(f)
-        p = sc["pressure_target"]
-        say(f"[demo] large: analysing shipped N={int(sc['n'])} at P={p:g} ({f.name})")
-        folder = task_dir(large_root, p, 0)
-        folder.mkdir(parents=True, exist_ok=True)
-        k = analyse(data, folder, bootstrap, True, int(sc["seed"]),
-                    {"pressure_target": p, "sample": 0, "seed": int(sc["seed"])})
-        row = table_row(int(sc["n"]), p, 0, int(sc["seed"]), sc, k)
-        row["source"] = f"shipped run {f.name}"
-        write_json(folder / "result.json", row)
-        large_rows.append(row)
-    if large_rows:
-        write_json(large_root / "sweep.json", {"system": {"n": large_rows[0]["n"]},
-                                               "source": "shipped large runs"})
-        collect(large_root)
+    large_rows = _large(out / "large", bootstrap, say)
     summary["large"] = {"source": "shipped runs made with this package, analysed now",
                         "rows": large_rows, "seconds": time.perf_counter() - t1}
-
-    sweep = shipped_sweep()
-    figs = out / "figures"
-    paths = []
-    if large_rows:
-        ends = [large_rows[0]] + ([large_rows[-1]] if len(large_rows) > 1 else [])
-        picks = [(f"N={r['n']}, P = {r['pressure_target']:g}",
-                  task_dir(large_root, r["pressure_target"], 0)) for r in ends]
-        fig_source = "large"
-    else:
-        rows = live["rows"]
-        ends = [rows[0]] + ([rows[-1]] if len(rows) > 1 else [])
-        picks = [(f"N={r['n']}, P = {r['pressure_target']:g}",
-                  task_dir(out / "live", r["pressure_target"], 0)) for r in ends]
-        fig_source = "live (no shipped large run found)"
-    if sweep and sweep.get("rows"):
-        kappa_rows, kappa_source = sweep["rows"], "shipped measured sweep"
-    else:
-        kappa_rows = large_rows + live["rows"]
-        kappa_source = "large + live runs (no shipped sweep found)"
-    trans = transition(kappa_rows) if len({r["pressure_target"] for r in kappa_rows}) > 1 else {}
-    for fmt in ("png", "pdf"):
-        paths += [fig1_maps(picks, figs / f"fig1_maps.{fmt}"),
-                  fig2_profiles(picks, figs / f"fig2_profiles.{fmt}"),
-                  fig3_kappa(kappa_rows, trans, figs / f"fig3_kappa.{fmt}"),
-                  fig4_dipole(picks[-1][1], figs / f"fig4_dipole.{fmt}"),
-                  fig5_sketch(kappa_rows, trans, figs / f"fig5_sketch.{fmt}")]
-    summary["figures"] = {"files": [str(p) for p in paths],
-                          "fig1_fig2_fig4_from": fig_source, "fig3_fig5_from": kappa_source}
-    summary["transition"] = {**trans, "source": kappa_source}
+    summary["figures"], summary["transition"] = _figures(out, live["rows"], large_rows)
     summary["seconds"] = time.perf_counter() - t0
     write_json(out / "summary.json", summary)
     write_text(out / "summary.txt", summary_text(summary))

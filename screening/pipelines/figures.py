@@ -316,7 +316,7 @@ def sweep_figures(sweep_dir, out=None, formats=("png", "pdf")):
     trans = transition(rows) if len({r["pressure_target"] for r in rows}) > 1 else {}
     hi = max(rows, key=lambda r: (r["pressure_target"], -r["sample"]))
     lo = min(rows, key=lambda r: (r["pressure_target"], r["sample"]))
-    from screening.pipelines.sweep import task_dir
+    from screening.pipelines.sweep.task import task_dir
 
     picks = [(f"P = {r['pressure_target']:g}", task_dir(root, r["pressure_target"], r["sample"]))
              for r in ([hi, lo] if hi is not lo else [hi])]

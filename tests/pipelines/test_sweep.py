@@ -67,10 +67,17 @@ def test_resume_skips_finished_tasks_and_matches_uninterrupted(uninterrupted, tm
     assert strip(table["rows"]) == strip(uninterrupted[1]["rows"])
 
 
-def test_folder_with_other_settings_is_refused(uninterrupted):
+def test_folder_with_other_settings_is_refused(uninterrupted, capsys):
     out, _ = uninterrupted
-    with pytest.raises(ParameterError, match="--n"):
+    # the library names the parameter, the CLI its flag
+    with pytest.raises(ParameterError, match=r"^n: .*'n': \(300, 400\).*use another --out") as exc:
         run_sweep(SweepSpec(**{**TINY, "n": 400}), out)
+    assert exc.value.name == "n"
+    assert main(["sweep", "--n", "400", "--pressures", "20", "2", "--seed", "1", "--no-fe",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"screening sweep: error: --n: {out} holds a sweep with different settings "
+                   "(folder, asked): {'n': (300, 400)}; use another --out\n")
 
 
 def test_transition_on_synthetic_step():

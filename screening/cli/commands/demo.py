@@ -4,10 +4,16 @@ from __future__ import annotations
 
 import sys
 
+from screening.cli.flags import as_flags
 from screening.cli.main import finite_float
+
+__all__ = ["HELP", "FLAGS", "add_arguments", "run", "format_text"]
 
 HELP = ("main job: live small system end to end + shipped large run + measured sweep "
         "-> five figures and a summary")
+
+# the parameters of the live sweep's spec that this command sets
+FLAGS = {"n": "--n", "pressures": "--pressures", "bootstrap": "--bootstrap"}
 
 
 def add_arguments(parser):
@@ -21,9 +27,10 @@ def add_arguments(parser):
 def run(args) -> dict:
     from screening.pipelines.demo import demo
 
-    return demo(args.out, n_live=args.n, live_pressures=tuple(args.pressures),
-                bootstrap=args.bootstrap,
-                progress=lambda m: (sys.stderr.write(m + "\n"), sys.stderr.flush()))
+    with as_flags(FLAGS):
+        return demo(args.out, n_live=args.n, live_pressures=tuple(args.pressures),
+                    bootstrap=args.bootstrap,
+                    progress=lambda m: (sys.stderr.write(m + "\n"), sys.stderr.flush()))
 
 
 def format_text(s: dict) -> str:

@@ -15,7 +15,7 @@ def run(args) -> dict:
 
     from screening.errors import ParameterError
     from screening.pipelines.figures import sweep_figures
-    from screening.pipelines.sweep import collect
+    from screening.pipelines.sweep.results import collect
 
     root = Path(args.dir)
     if not (root / "tasks").is_dir():

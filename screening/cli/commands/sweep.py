@@ -4,13 +4,26 @@ from __future__ import annotations
 
 import sys
 
+from screening.cli.flags import as_flags
 from screening.cli.main import finite_float
 from screening.errors import ParameterError
 
+__all__ = ["HELP", "FLAGS", "add_arguments", "spec_from_args", "run", "format_text"]
+
 HELP = "pressure sweep: pack + inflate + kappa per (P, sample) in parallel, resumable"
+
+# the flag of each parameter of SweepSpec, pressure_range and open_sweep; ``fe_check``
+# (set by --no-fe) keeps the name the folder-mismatch message has always printed
+FLAGS = {name: "--" + name.replace("_", "-") for name in (
+    "n", "pressures", "samples", "seed", "method", "force_tol", "by", "bootstrap", "fe_check",
+    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor")}
+FLAGS.update({"lo": "--pressure-range LO", "hi": "--pressure-range HI", "lo/hi": "--pressure-range"})
 
 
 def add_arguments(parser):
+    from screening.particles.inflation import DEFAULT_PROTOCOL, PROTOCOLS
+    from screening.pipelines.sweep.executor import KINDS
+
     parser.add_argument("--n", type=int, required=True, help="disks per packing (>= 10)")
     g = parser.add_mutually_exclusive_group()
     g.add_argument("--pressures", type=finite_float, nargs="+", metavar="P")
@@ -25,13 +38,13 @@ def add_arguments(parser):
                         help="LAMMPS OpenMP threads per worker (default 1: on shared cores "
                              "OpenMP threads spin-wait and run many times slower; use "
                              "--workers or mpiexec to use more cores)")
-    parser.add_argument("--executor", choices=("local", "dask", "mpi"), default="local")
+    parser.add_argument("--executor", choices=KINDS, default="local")
     parser.add_argument("--scheduler", help="Dask scheduler address (with --executor dask)")
     parser.add_argument("--method", default=None, help="relaxation method (see 'pack')")
     parser.add_argument("--force-tol", type=finite_float, default=1e-6)
     parser.add_argument("--by", type=finite_float, default=0.25, help="relative inflation")
-    parser.add_argument("--protocol", default="staged-fire", choices=("staged-fire", "step-fire", "step-damped"),
-                        help="inflation protocol (see 'inflate'; default staged-fire)")
+    parser.add_argument("--protocol", default=DEFAULT_PROTOCOL, choices=PROTOCOLS,
+                        help=f"inflation protocol (see 'inflate'; default {DEFAULT_PROTOCOL})")
     parser.add_argument("--kn-wall", type=finite_float, default=None, help="wall Hertz stiffness (default kn)")
     parser.add_argument("--warm", action="store_true",
                         help="prepare each sample's pressures along one decompression history (each "
@@ -43,7 +56,7 @@ def add_arguments(parser):
 
 
 def spec_from_args(args):
-    from screening.pipelines.sweep import SweepSpec, pressure_range
+    from screening.pipelines.sweep.spec import SweepSpec, pressure_range
 
     if args.pressures is None and args.pressure_range is None:
         raise ParameterError("--pressures/--pressure-range", "give --pressures P1 P2 ... or "
@@ -57,16 +70,19 @@ def spec_from_args(args):
 
 
 def run(args) -> dict:
-    from screening.pipelines.sweep import reanalyse, run_sweep
+    from screening.pipelines.sweep.run import open_sweep, reanalyse
 
     say = lambda m: (sys.stderr.write(m + "\n"), sys.stderr.flush())  # noqa: E731
     if args.reanalyse:
         table = reanalyse(args.out, progress=say)
         return {"dir": args.out, "tasks": len(table["rows"]), "rows": table["rows"]}
-    spec = spec_from_args(args)
-    table = run_sweep(spec, args.out, workers=args.workers, executor=args.executor,
-                      scheduler=args.scheduler, omp_threads=args.omp_threads,
-                      progress=say)
+    # errors about the arguments name their flags; a task's own (its packing's
+    # method, an inflation short of force_tol) keep their parameter's name
+    with as_flags(FLAGS):
+        sweep = open_sweep(spec_from_args(args), args.out, workers=args.workers,
+                           executor=args.executor, scheduler=args.scheduler,
+                           omp_threads=args.omp_threads, progress=say)
+    table = sweep.run()
     return {"dir": args.out, "tasks": len(table["rows"]), "rows": table["rows"]}
 
 

@@ -15,7 +15,7 @@ def run(args) -> dict:
     from pathlib import Path
 
     from screening.errors import ParameterError
-    from screening.pipelines.sweep import collect
+    from screening.pipelines.sweep.results import collect
     from screening.pipelines.transition import transition
 
     root = Path(args.dir)

@@ -1,0 +1,97 @@
+"""One adapter over the executors a sweep can run on: in this process, local worker
+processes (:class:`concurrent.futures.ProcessPoolExecutor`), a Dask distributed cluster
+or MPI (:class:`mpi4py.futures.MPIPoolExecutor`).
+
+The sweep hands it jobs and reads back results in the order they finish; which
+executor runs them, how a job is submitted (Dask needs ``pure=False``: two tasks with
+equal arguments are still two runs), how completion is awaited and how the executor is
+shut down is spelled here only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Hashable, Iterable, Iterator
+
+from screening.errors import ParameterError
+
+__all__ = ["KINDS", "Executor"]
+
+KINDS = ("local", "dask", "mpi")
+
+
+class Executor:
+    """Runs jobs on the executor of ``kind``; a context manager that shuts it down.
+
+    Parameters
+    ----------
+    kind : {"local", "dask", "mpi"}
+        ``local`` with ``workers == 1`` runs the jobs one after the other in this
+        process (no pool at all).
+    workers : int
+        Local worker processes (``local``; the size of a new Dask cluster).
+    scheduler : str, optional
+        Address of a running Dask scheduler.
+
+    Raises
+    ------
+    ParameterError
+        ``executor``: an unknown kind, or dask / mpi4py not installed.
+    """
+
+    def __init__(self, kind: str, workers: int = 1, scheduler: str | None = None):
+        self.kind = kind
+        self._pool = self._start(kind, workers, scheduler)
+
+    @staticmethod
+    def _start(kind, workers, scheduler):
+        if kind == "local":
+            if workers == 1:
+                return None
+            from concurrent.futures import ProcessPoolExecutor
+
+            return ProcessPoolExecutor(max_workers=workers)
+        if kind == "dask":
+            try:
+                from dask.distributed import Client
+            except ImportError:
+                raise ParameterError("executor", "dask needs 'pip install dask[distributed]'") from None
+            return Client(scheduler) if scheduler else Client(n_workers=workers, threads_per_worker=1)
+        if kind == "mpi":
+            try:
+                from mpi4py.futures import MPIPoolExecutor
+            except ImportError:
+                raise ParameterError("executor", "mpi needs 'pip install mpi4py'") from None
+            return MPIPoolExecutor()
+        raise ParameterError("executor", f"must be local, dask or mpi, got {kind!r}")
+
+    def results(self, fn: Callable, jobs: Iterable[tuple[Hashable, tuple]]) -> Iterator[tuple]:
+        """``(key, fn(*args))`` for each ``(key, args)`` of ``jobs``, in the order the
+        jobs finish (in submission order without a pool)."""
+        if self._pool is None:
+            for key, args in jobs:
+                yield key, fn(*args)
+            return
+        if self.kind == "dask":
+            from dask.distributed import as_completed
+
+            futures = {self._pool.submit(fn, *args, pure=False): key for key, args in jobs}
+        else:
+            from concurrent.futures import as_completed
+
+            futures = {self._pool.submit(fn, *args): key for key, args in jobs}
+        for f in as_completed(futures):
+            yield futures[f], f.result()
+
+    def close(self) -> None:
+        """Shut the executor down (waiting for its workers); idempotent."""
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        pool.close() if self.kind == "dask" else pool.shutdown()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
