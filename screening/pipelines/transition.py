@@ -93,31 +93,16 @@ def transition(rows, bootstrap=1000, seed=0):
     x = np.log(1 / p)
     y = screened_kappa(rows)
     x_c, ka, _ = step_fit(x, y)
-    rng = np.random.default_rng(seed)
     groups = [np.nonzero(x == lv)[0] for lv in np.unique(x)]
-    boot = []
-    for _ in range(int(bootstrap)):
-        idx = np.concatenate([rng.choice(g, size=len(g), replace=True) for g in groups])
-        boot.append(step_fit(x[idx], y[idx])[0])
-    boot = np.array(boot)
-
-    def to_p(xc):
-        # Outside the sampled range (no step seen): None.
-        return float(math.exp(-xc)) if math.isfinite(xc) else None
-
+    boot = _bootstrap_splits(x, y, groups, bootstrap, seed)
     finite = boot[np.isfinite(boot)]
-    lo_x, hi_x = (np.percentile(finite, [16, 84]) if len(finite) else (x_c, x_c))
-    # One sample per pressure: the interval is the grid cell around the step.
-    levels = np.unique(x)
-    if all(len(g) == 1 for g in groups) and math.isfinite(x_c):
-        i = np.searchsorted(levels, x_c)
-        lo_x, hi_x = levels[max(i - 1, 0)], levels[min(i, len(levels) - 1)]
+    lo_x, hi_x = _interval(x, x_c, groups, finite)
     anomalous = y[(x > x_c) & (y > 0)]
-    bounds = sorted(v for v in (to_p(lo_x), to_p(hi_x)) if v is not None)
+    bounds = sorted(v for v in (_to_p(lo_x), _to_p(hi_x)) if v is not None)
     return {
-        "p_c": to_p(x_c),
-        "p_c_low": bounds[0] if bounds and to_p(x_c) is not None else None,
-        "p_c_high": bounds[-1] if bounds and to_p(x_c) is not None else None,
+        "p_c": _to_p(x_c),
+        "p_c_low": bounds[0] if bounds and _to_p(x_c) is not None else None,
+        "p_c_high": bounds[-1] if bounds and _to_p(x_c) is not None else None,
         "bootstrap_fraction_with_step": float(len(finite) / len(boot)) if len(boot) else None,
         # No screened sample below P_c: there is no anomalous κ to report, not κ = 0.
         "kappa_anomalous": float(np.mean(anomalous)) if len(anomalous) else None,
@@ -127,3 +112,30 @@ def transition(rows, bootstrap=1000, seed=0):
         "pressures": sorted(set(p.tolist()), reverse=True),
         "method": "least-squares step in ln(1/P), bootstrap over samples (16-84 %)",
     }
+
+
+def _to_p(xc):
+    """P of a split in x = ln(1/P); None outside the sampled range (no step seen)."""
+    return float(math.exp(-xc)) if math.isfinite(xc) else None
+
+
+def _bootstrap_splits(x, y, groups, bootstrap, seed):
+    """The step's x_c of ``bootstrap`` resamples, each resampling the samples of every
+    pressure (``groups``: the row indices at each distinct x) with replacement."""
+    rng = np.random.default_rng(seed)
+    boot = []
+    for _ in range(int(bootstrap)):
+        idx = np.concatenate([rng.choice(g, size=len(g), replace=True) for g in groups])
+        boot.append(step_fit(x[idx], y[idx])[0])
+    return np.array(boot)
+
+
+def _interval(x, x_c, groups, finite):
+    """The 68 % interval of x_c: the 16th-84th percentiles of the bootstrap splits with a
+    step (``finite``), or with one sample per pressure the grid cell around the step."""
+    lo_x, hi_x = (np.percentile(finite, [16, 84]) if len(finite) else (x_c, x_c))
+    levels = np.unique(x)
+    if all(len(g) == 1 for g in groups) and math.isfinite(x_c):
+        i = np.searchsorted(levels, x_c)
+        lo_x, hi_x = levels[max(i - 1, 0)], levels[min(i, len(levels) - 1)]
+    return lo_x, hi_x
