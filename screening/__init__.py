@@ -19,27 +19,29 @@ Readers
 Particle runs
     :func:`pack`, :class:`PackParams`, :func:`inflate`, :class:`InflateParams`
     (:mod:`screening.particles.packing`, :mod:`screening.particles.inflation`).
+Errors
+    :class:`ParameterError` (names the parameter and what is allowed),
+    :class:`ResonanceError` (:mod:`screening.errors`).
 
-Modules, one per concept of ``docs/physics.md``:
+Subpackages, one per part of ``docs/physics.md``:
 
-``theory``
+``continuum``
     Closed-form radial solutions (Eq. 1 elastic, Eq. 2 Bessel, κ² < 0, κ → 0),
-    divergence, dipole line integrals and resonances.
-``radial``, ``mesh``, ``fem``, ``scene``
-    The 1D radial model, gmsh/structured annulus meshes, the scikit-fem solver for
-    classical and dipole-screened elasticity, and the scene dataclass with the
-    model-choosing ``solve``.
-``contacts``, ``lammps_input``, ``lammps_runtime``, ``packing``, ``inflation``
-    Particle runs with LAMMPS: Hertz contact bookkeeping in numpy, pure rendering of
-    LAMMPS input, loading the MPI runtime, packings at a target pressure and
-    central-disk inflation.
-``coarse``, ``kappa``
+    resonances, materials and the 1D radial model.
+``fem``, ``scene``
+    gmsh/structured annulus meshes and the scikit-fem solver for classical and
+    dipole-screened elasticity; the scene dataclass with the model-choosing ``solve``.
+``particles``
+    Particle runs with LAMMPS (``lammps``: input rendering, MPI runtime, plugin):
+    Hertz contact bookkeeping, packings at a target pressure, central-disk inflation.
+``analysis``
     Coarse-graining particle displacements (profiles, kernel, projection) and the κ
-    estimators (a subpackage: models, dipole, selection rule, bootstrap, estimator,
-    readers).
-``sweep``, ``transition``, ``figures``, ``demo``
-    Resumable pressure sweeps, the transition pressure, the paper's figures and the
-    main job.
+    estimators (``kappa``: models, dipole, selection rule, bootstrap, readers).
+``pipelines``
+    Resumable pressure sweeps (``sweep``), the transition pressure, the paper's
+    figures and the main job (``demo``).
+``cli``
+    The ``screening`` console script (parsing and formatting; ``commands``).
 """
 
 from importlib import import_module
