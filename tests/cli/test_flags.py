@@ -52,3 +52,16 @@ def test_demo_prints_the_sweep_flags(tmp_path, capsys):
     assert main(["demo", "--n", "5", "--out", str(tmp_path / "d")]) == 2
     assert capsys.readouterr().err.splitlines()[-1] == (
         "screening demo: error: --n: must be an integer >= 10, got 5")
+
+
+def test_a_task_s_own_error_keeps_its_parameter_name(tmp_path, capsys):
+    """--method is passed through to the packing, which checks it: that error names the
+    packing's parameter, as it always has (only the sweep's own checks print flags)."""
+    sweep = open_sweep(SweepSpec(n=300, pressures=(1.0,), method="bogus"), tmp_path / "lib")
+    with pytest.raises(ParameterError) as exc:
+        sweep.run()
+    assert exc.value.name == "method"
+    assert main(["sweep", "--n", "300", "--pressures", "1", "--method", "bogus",
+                 "--out", str(tmp_path / "cli")]) == 2
+    assert capsys.readouterr().err.splitlines()[-1] == f"screening sweep: error: {exc.value}"
+    assert str(exc.value).startswith("method: must be one of")

@@ -167,3 +167,31 @@ def test_bad_inputs(argv, needle, capsys, tmp_path, monkeypatch):
     out, err = capsys.readouterr()
     assert code != 0 and out == "" and err.count("\n") == 1 and needle in err
     assert not (tmp_path / "x" / "tasks").exists()
+
+
+def test_old_layout_folder_resumes_to_the_same_rows(uninterrupted, tmp_path):
+    """A folder written before protocol/kn_wall/warm existed ran their defaults: it
+    resumes (nothing to recompute) and its sweep.json gains the full system."""
+    out = tmp_path / "old"
+    shutil.copytree(uninterrupted[0], out)
+    meta = json.loads((out / "sweep.json").read_text())
+    for k in ("protocol", "kn_wall", "warm"):
+        del meta["system"][k]
+    (out / "sweep.json").write_text(json.dumps(meta))
+    messages = []
+    table = run_sweep(SweepSpec(**TINY), out, progress=messages.append)
+    assert messages == ["[sweep] 2/2 tasks already done, 0 to run (each task logs its progress to "
+                        f"{out / 'tasks'}/P*_s*/progress.log)"]
+    assert table["rows"] == json.loads(json.dumps(uninterrupted[1]["rows"]))
+    assert json.loads((out / "sweep.json").read_text())["system"] == SweepSpec(**TINY).system()
+
+
+def test_stored_old_layout_folder_is_checked_setting_by_setting(tmp_path):
+    from screening.pipelines.sweep.run import open_sweep
+
+    root = tmp_path / "tiny"
+    shutil.copytree(DATA, root)
+    # its bootstrap of 20 is below today's minimum: the only setting a rerun differs in
+    with pytest.raises(ParameterError) as exc:
+        open_sweep(SweepSpec(n=300, pressures=(20.0, 2.0), seed=1, fe_check=False), root)
+    assert exc.value.name == "bootstrap" and "{'bootstrap': (20, 200)}" in exc.value.message
