@@ -11,22 +11,22 @@ import pytest
 
 import screening
 
-# name -> the module the package docstring names as its home
-HOMES = {
-    "Scene": "scene.core", "Result": "scene.core", "solve": "scene.core",
-    "Material": "continuum.material", "tabulated": "continuum.material",
-    "solve_radial": "continuum.radial",
-    "RadialSolution": "continuum.theory", "radial_displacement": "continuum.theory",
-    "resonances": "continuum.theory", "resonance_determinant": "continuum.theory",
-    "estimate_kappa": "analysis.kappa", "KappaOptions": "analysis.kappa",
-    "KappaResult": "analysis.kappa", "inject_screened": "analysis.kappa",
-    "read": "analysis.kappa.readers", "read_lammps_dump": "analysis.kappa.readers",
-    "read_dump_pair": "analysis.kappa.readers", "read_inflation": "analysis.kappa.readers",
-    "ParticleData": "analysis.kappa.readers",
-    "pack": "particles.packing", "PackParams": "particles.packing",
-    "inflate": "particles.inflation", "InflateParams": "particles.inflation",
-    "ParameterError": "errors", "ResonanceError": "errors",
-}
+# the public names, in __all__'s order, under the module the package docstring names
+# as their home
+BY_HOME = [
+    ("scene.core", ["Scene", "Result", "solve"]),
+    ("continuum.material", ["Material", "tabulated"]),
+    ("continuum.radial", ["solve_radial"]),
+    ("continuum.theory", ["RadialSolution", "radial_displacement", "resonances",
+                          "resonance_determinant"]),
+    ("analysis.kappa", ["estimate_kappa", "KappaOptions", "KappaResult", "inject_screened"]),
+    ("analysis.kappa.readers", ["read", "read_lammps_dump", "read_dump_pair", "read_inflation",
+                                "ParticleData"]),
+    ("particles.packing", ["pack", "PackParams"]),
+    ("particles.inflation", ["inflate", "InflateParams"]),
+    ("errors", ["ParameterError", "ResonanceError"]),
+]
+HOMES = {name: home for home, names in BY_HOME for name in names}
 
 
 def test_all_is_the_documented_list():
