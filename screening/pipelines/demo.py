@@ -29,7 +29,7 @@ import numpy as np
 
 from screening.provenance import versions, write_json, write_text
 
-__all__ = ["shipped_large_runs", "shipped_sweep", "load_shipped_run", "demo"]
+__all__ = ["shipped_large_runs", "shipped_sweep", "load_shipped_run", "demo", "summary_text"]
 
 
 def _data_dir():

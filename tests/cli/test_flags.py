@@ -45,7 +45,8 @@ def test_library_raises_the_name_cli_prints_the_flag(call, name, argv, flag, tmp
 def test_runfolder_out_prints_as_out(tmp_path, capsys):
     (tmp_path / "f").write_text("")
     assert main(["pack", "--n", "300", "--pressure", "1", "--out", str(tmp_path / "f")]) == 2
-    assert capsys.readouterr().err == f"screening pack: error: --out: {tmp_path / 'f'} exists and is not a folder\n"
+    assert capsys.readouterr().err == (f"screening pack: error: --out: {tmp_path / 'f'} exists and "
+                                       "is not a folder\n")
 
 
 def test_demo_prints_the_sweep_flags(tmp_path, capsys):

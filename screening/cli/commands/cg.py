@@ -7,6 +7,8 @@ from pathlib import Path
 from screening.cli.main import finite_float
 from screening.errors import ParameterError
 
+__all__ = ["HELP", "add_arguments", "run", "format_text"]
+
 HELP = "coarse-grain particle displacements onto a curved P2 mesh; write .vtu (and a |d| map)"
 
 

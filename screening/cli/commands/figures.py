@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+__all__ = ["HELP", "add_arguments", "run", "format_text"]
+
 HELP = "write the paper's five figures (PNG and PDF) from a sweep folder"
 
 

@@ -6,6 +6,8 @@ import sys
 
 from screening.cli.main import finite_float
 
+__all__ = ["HELP", "add_arguments", "graded_lines", "run", "format_text"]
+
 HELP = ("kappa of a run (inflation folder or .npz, a LAMMPS dump with compute displace/atom "
         "columns, or two dumps before/after): verdict, fit and dipole estimates with "
         "bootstrap errors, scans, FE cross-check")

@@ -7,6 +7,8 @@ import numpy as np
 from screening.cli.main import finite_float
 from screening.errors import ParameterError
 
+__all__ = ["HELP", "add_arguments", "add_kappa_arguments", "kappa", "run", "format_text"]
+
 HELP = "closed-form profile, divergence and dipole/displacement fluxes of the annulus scene"
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from screening.cli.main import finite_float
 
+__all__ = ["HELP", "add_arguments", "run", "format_text"]
+
 HELP = "first N resonances kappa_n > 0 (zeros of D(kappa)) of the annulus r_in < r < r_out"
 
 

@@ -11,6 +11,8 @@ import numpy as np
 from screening.cli.main import finite_float
 from screening.errors import ParameterError
 
+__all__ = ["HELP", "add_arguments", "scene_from_args", "default_radii", "run", "format_text"]
+
 HELP = ("solve a scene (annulus or off-centre hole; radial or rotational load; elastic or "
         "screened) with the radial model or 2D FEM, reporting time and error estimate")
 

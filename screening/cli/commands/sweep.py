@@ -45,7 +45,8 @@ def add_arguments(parser):
     parser.add_argument("--by", type=finite_float, default=0.25, help="relative inflation")
     parser.add_argument("--protocol", default=DEFAULT_PROTOCOL, choices=PROTOCOLS,
                         help=f"inflation protocol (see 'inflate'; default {DEFAULT_PROTOCOL})")
-    parser.add_argument("--kn-wall", type=finite_float, default=None, help="wall Hertz stiffness (default kn)")
+    parser.add_argument("--kn-wall", type=finite_float, default=None,
+                        help="wall Hertz stiffness (default kn)")
     parser.add_argument("--warm", action="store_true",
                         help="prepare each sample's pressures along one decompression history (each "
                              "packing starts from the sample's packing at the next higher pressure)")

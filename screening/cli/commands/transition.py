@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+__all__ = ["HELP", "add_arguments", "run", "format_text"]
+
 HELP = "transition pressure P_c (step fit in ln 1/P, bootstrap over samples) of a sweep"
 
 
