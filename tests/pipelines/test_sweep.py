@@ -195,3 +195,11 @@ def test_stored_old_layout_folder_is_checked_setting_by_setting(tmp_path):
     with pytest.raises(ParameterError) as exc:
         open_sweep(SweepSpec(n=300, pressures=(20.0, 2.0), seed=1, fe_check=False), root)
     assert exc.value.name == "bootstrap" and "{'bootstrap': (20, 200)}" in exc.value.message
+
+
+def test_worker_processes_give_the_same_rows(uninterrupted, tmp_path):
+    """The tasks pickled to local worker processes (TaskSpec) compute what one process does."""
+    table = run_sweep(SweepSpec(**TINY), tmp_path / "pool", workers=2)
+    assert strip(table["rows"]) == strip(uninterrupted[1]["rows"])
+    assert (tmp_path / "pool" / "results.csv").read_text().splitlines()[0] == (
+        uninterrupted[0] / "results.csv").read_text().splitlines()[0]
