@@ -34,8 +34,11 @@ import numpy as np
 
 from screening.analysis.coarse import remove_rigid_rotation
 from screening.particles.engine import LammpsError
-from screening.particles.inflation import InflateParams, inflate, load_inflation
-from screening.particles.packing import PackParams, pack
+from screening.particles.inflation.driver import inflate
+from screening.particles.inflation.files import load_inflation
+from screening.particles.inflation.params import InflateParams
+from screening.particles.packing.driver import pack
+from screening.particles.packing.params import PackParams
 from screening.provenance import versions, write_json, write_text
 
 ROOT = Path(__file__).resolve().parent

@@ -34,8 +34,13 @@ from pathlib import Path
 import numpy as np
 
 from screening.particles.lammps import input as li
-from screening.particles.engine import Relaxer, relax
-from screening.particles.packing import R_LARGE, R_SMALL, PackParams, load_packing, pack
+from screening.particles.container import Container
+from screening.particles.engine import Disks, Relaxer
+from screening.particles.lammps.runtime import is_root
+from screening.particles.relax import relax
+from screening.particles.packing.driver import pack
+from screening.particles.packing.files import load_packing
+from screening.particles.packing.params import R_LARGE, R_SMALL, PackParams
 from screening.provenance import versions, write_json, write_text
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -98,8 +103,8 @@ def _relax_once(method_name, d, s_factor, tol, max_evals, dt=None, kn_wall=None)
     if dt is not None:
         m = dataclasses.replace(m, dt=dt)
     kn_wall = 2e5 if kn_wall is None else kn_wall
-    rx = Relaxer(m, d["ids"], d["types"], d["radius"], d["x"], float(d["r_out"]), float(d["r_c"]),
-                 2e5, kn_wall, workdir=WORK)
+    rx = Relaxer(m, Disks.of_packing(d), Container(float(d["r_out"]), float(d["r_c"]), 2e5, kn_wall),
+                 workdir=WORK)
     trace = []
     try:
         s = float(d["radius_scale"]) * s_factor
@@ -109,13 +114,13 @@ def _relax_once(method_name, d, s_factor, tol, max_evals, dt=None, kn_wall=None)
         block = 20000 if m.integrator == "md" else max_evals
         while True:
             r = relax(rx, tol, block, progress=None, block=block)
-            trace.append((rx.force_evaluations, r["fmax"], r["pressure"]))
-            if r["converged"] or rx.force_evaluations >= max_evals:
+            trace.append((rx.force_evaluations, r.state.fmax, r.state.pressure))
+            if r.converged or rx.force_evaluations >= max_evals:
                 break
         wall = time.perf_counter() - t
     finally:
         rx.close()
-    return r, rx.force_evaluations, wall, trace
+    return {**r.state.to_dict(), "converged": r.converged}, rx.force_evaluations, wall, trace
 
 
 def section_relax(n=2000, pressures=(30.0, 3.0, 0.4), tol=1e-6, group_cap=300_000):
@@ -178,8 +183,8 @@ def fixed_evals_ms(src, evals=2000, threads=1, pressure=3.0):
     """ms per force evaluation of FIRE on the packing in ``src`` (squeezed 0.02 %),
     for exactly ``evals`` iterations; MPI-aware (prints only on rank 0)."""
     d = load_packing(src)
-    rx = Relaxer(li.METHODS["fire"], d["ids"], d["types"], d["radius"], d["x"], float(d["r_out"]),
-                 float(d["r_c"]), 2e5, 2e5, omp_threads=threads, workdir=WORK)
+    rx = Relaxer(li.METHODS["fire"], Disks.of_packing(d), Container(float(d["r_out"]), float(d["r_c"]), 2e5, 2e5),
+                 omp_threads=threads, workdir=WORK)
     try:
         s = float(d["radius_scale"]) * 1.0002
         rx.set_radii(s * R_SMALL, s * R_LARGE)
@@ -187,7 +192,7 @@ def fixed_evals_ms(src, evals=2000, threads=1, pressure=3.0):
         t = time.perf_counter()
         rx._cmd([f"minimize 0.0 1e-30 {evals} {evals}"])
         wall = time.perf_counter() - t
-        return 1e3 * wall / rx.force_evaluations, rx.force_evaluations, rx.rank
+        return 1e3 * wall / rx.force_evaluations, rx.force_evaluations, 0 if is_root() else 1
     finally:
         rx.close()
 
@@ -223,8 +228,8 @@ def section_omp(n=20000, pressure=0.4, evals=3000):
     d = load_packing(src)
     for threads in (1, 2):
         m = li.METHODS["fire"]
-        rx = Relaxer(m, d["ids"], d["types"], d["radius"], d["x"], float(d["r_out"]), float(d["r_c"]),
-                     2e5, 2e5, omp_threads=threads, workdir=WORK)
+        rx = Relaxer(m, Disks.of_packing(d), Container(float(d["r_out"]), float(d["r_c"]), 2e5, 2e5),
+                     omp_threads=threads, workdir=WORK)
         try:
             s = float(d["radius_scale"]) * 1.0002
             rx.set_radii(s * R_SMALL, s * R_LARGE)
@@ -247,7 +252,7 @@ def _dense_random(n, seed=1):
     """``n`` disks at the paper's density: random sequential positions (φ 0.4) with
     the radii grown to φ ≈ 0.84 — as many contacts per disk as a packing, so a fair
     stage for the cost of one force evaluation (the disks do not move)."""
-    from screening.particles.packing import initial_configuration
+    from screening.particles.packing.initial import initial_configuration
 
     p = PackParams(n=n, pressure=1.0, seed=seed).resolved()
     ids, types, r0, x, s = initial_configuration(p)
@@ -274,10 +279,10 @@ def section_cost(ns=(20000, 45000, 80000), steps=300):
     kn = 2e5
     for n in ns:
         ids, types, radius, x, r_out, r_c = _dense_random(n)
-        ref = C.contacts(x, radius, r_out, r_c, kn, kn)
+        ref = C.contacts(x, radius, Container(r_out, r_c, kn, kn))
         for label, name, boundary in COST_ENGINES:
             m = li.METHODS[name] if boundary is None else dataclasses.replace(li.METHODS[name], boundary=boundary)
-            rx = Relaxer(m, ids, types, radius, x, r_out, r_c, kn, kn, workdir=WORK)
+            rx = Relaxer(m, Disks(ids, types, radius, x), Container(r_out, r_c, kn, kn), workdir=WORK)
             try:
                 rx._cmd(["run 0"])
                 load0 = os.getloadavg()
@@ -368,8 +373,8 @@ def sweep_packing(n, pressure, sample=0):
     params = summ["parameters"]
     if not (folder / "packing.npz").exists():
         m = li.METHODS["fire"]
-        rx = Relaxer(m, ids, types, radius, x, summ["r_out"], summ["r_c"], summ["kn"], summ["kn_wall"],
-                     workdir=WORK)
+        rx = Relaxer(m, Disks(ids, types, radius, x),
+                     Container(summ["r_out"], summ["r_c"], summ["kn"], summ["kn_wall"]), workdir=WORK)
         try:
             rx.set_dynamics(pressure)
             t = time.perf_counter()
@@ -380,15 +385,15 @@ def sweep_packing(n, pressure, sample=0):
             evals = rx.force_evaluations
         finally:
             rx.close()
-        if not r["converged"]:
+        if not r.converged:
             raise RuntimeError("the rebuilt sweep packing did not relax")
-        c = C.summary(x, radius, summ["r_out"], summ["r_c"], summ["kn"], summ["kn_wall"])
+        c = C.summary(x, radius, Container(summ["r_out"], summ["r_c"], summ["kn"], summ["kn_wall"]))
         folder.mkdir(parents=True, exist_ok=True)
-        write_json(folder / "relax.json", {"force_evaluations": evals, "wall_time_s": wall, **c})
+        write_json(folder / "relax.json", {"force_evaluations": evals, "wall_time_s": wall, **c.to_dict()})
         from screening.provenance import write_npz
 
         write_npz(folder / "packing.npz", ids=ids, types=types, x=x, radius=radius, r_out=summ["r_out"],
-                  r_c=summ["r_c"], kn=summ["kn"], kn_wall=summ["kn_wall"], pressure=c["pressure"])
+                  r_c=summ["r_c"], kn=summ["kn"], kn_wall=summ["kn_wall"], pressure=c.pressure)
         write_json(folder / "run.json", {"kind": "pack", "parameters": runfolder.jsonable(params),
                                          "status": "done", "versions": versions()})
     info = json.loads((folder / "relax.json").read_text())
@@ -396,7 +401,8 @@ def sweep_packing(n, pressure, sample=0):
 
 
 def _step_from_sweep(n, pressure):
-    from screening.particles.inflation import InflateParams, inflate
+    from screening.particles.inflation.driver import inflate
+    from screening.particles.inflation.params import InflateParams
 
     folder, ev0, wall0 = sweep_packing(n, pressure)
     r = inflate(folder, InflateParams(by=0.25, stages=1),
@@ -414,7 +420,8 @@ DAMPED_HANDOVER = 1e-2
 
 
 def _damped_from_sweep(n, pressure):
-    from screening.particles.inflation import InflateParams, inflate
+    from screening.particles.inflation.driver import inflate
+    from screening.particles.inflation.params import InflateParams
 
     src, _, _ = sweep_packing(n, pressure)
     folder = WORK / f"damped_N{n}_P{pressure}"
@@ -432,7 +439,8 @@ def _damped_from_sweep(n, pressure):
 def section_targets(keys=None):
     """Run each of :data:`TARGETS` not yet in ``particles_targets.json`` (resumable: a
     killed pack or inflation resumes from its folder under WORK)."""
-    from screening.particles.inflation import InflateParams, inflate
+    from screening.particles.inflation.driver import inflate
+    from screening.particles.inflation.params import InflateParams
     from screening.provenance import machine
 
     # an unfinished target (recorded as a lower bound) resumes from its folder

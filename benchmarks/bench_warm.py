@@ -20,7 +20,8 @@ import sys
 import time
 from pathlib import Path
 
-from screening.particles.packing import PackParams, pack
+from screening.particles.packing.driver import pack
+from screening.particles.packing.params import PackParams
 from screening.provenance import machine, versions, write_json, write_text
 
 ROOT = Path(__file__).resolve().parent

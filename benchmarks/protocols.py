@@ -74,9 +74,11 @@ from pathlib import Path
 import numpy as np
 
 from screening.errors import ParameterError
-from screening.particles.inflation import InflateParams, inflate
+from screening.particles.inflation.driver import inflate
+from screening.particles.inflation.params import InflateParams
 from screening.analysis.kappa import read_inflation
-from screening.particles.packing import PackParams, pack
+from screening.particles.packing.driver import pack
+from screening.particles.packing.params import PackParams
 from screening.provenance import machine, versions, write_json, write_npz, write_text
 from screening.pipelines.sweep import analyse, table_row
 
@@ -199,11 +201,12 @@ def run_one(n, pressure, seed, spec) -> dict:
 def _rattlers(folder) -> float:
     """Fraction of rattlers (fewer than 3 contacts) after the inflation."""
     from screening.particles import contacts as C
-    from screening.particles.inflation import load_inflation
+    from screening.particles.container import Container
+    from screening.particles.inflation.files import load_inflation
 
     z = load_inflation(folder)
-    c = C.contacts(z["x_after"], z["radius"], float(z["r_out"]), float(z["r_c_after"]), float(z["kn"]),
-                   float(z["kn_wall"]))
+    c = C.contacts(z["x_after"], z["radius"], Container(float(z["r_out"]), float(z["r_c_after"]), float(z["kn"]),
+                                                       float(z["kn_wall"])))
     return float(np.mean(C.rattlers(len(z["radius"]), c)))
 
 
@@ -569,6 +572,7 @@ def inflight() -> Path:
     snapshot, a field not at rest: a damped run near jamming can creep for longer than a
     session, and its course is a result too."""
     from screening.particles.contacts import summary
+    from screening.particles.container import Container
 
     rec = _inflight_record()
     for folder in sorted(WORK.glob("n*_step-damped_*")):
@@ -581,8 +585,8 @@ def inflight() -> Path:
             if str(z["phase"]) != "damped" or (runs and runs[-1]["step"] == int(z["step"])
                                                and "snapshot" in runs[-1]):
                 continue
-            s = summary(z["x"], pk["radius"], float(pk["r_out"]), float(pk["r_c"]) * (1 + ident["by"]),
-                        float(pk["kn"]), float(ident["kn_wall"]))
+            s = summary(z["x"], pk["radius"], Container(float(pk["r_out"]), float(pk["r_c"]) * (1 + ident["by"]),
+                                                        float(pk["kn"]), float(ident["kn_wall"]))).to_dict()
             entry = {"step": int(z["step"]), "pressure": s["pressure"], "fmax": s["fmax"],
                      "ke": 0.5 * float(np.mean(np.sum(z["v"] ** 2, axis=1))),
                      "rattlers": s["n_rattlers"] / len(pk["radius"]), "wall_time_s": float(z["wall_time_s"]),
@@ -612,7 +616,8 @@ def rest(keys=None) -> Path:
     state, into the snapshot's ``inflight.json`` entry (``"rest"``): does what the
     snapshot shows survive when the creep is cut short by an energy minimisation?"""
     from screening.particles.contacts import summary
-    from screening.particles.inflation import relax_state
+    from screening.particles.container import Container
+    from screening.particles.inflation.driver import relax_state
 
     for key, entries in sorted(_inflight_record().items()):
         e = entries[-1]
@@ -628,8 +633,8 @@ def rest(keys=None) -> Path:
                               progress=_log)
         x, wall = relaxed["x"], relaxed["wall_time_s"]
         with np.load(folder / "packing.npz") as pk:
-            s = summary(x, pk["radius"], float(pk["r_out"]), float(snap["r_c_after"]), float(pk["kn"]),
-                        float(snap["kn_wall"]))
+            s = summary(x, pk["radius"], Container(float(pk["r_out"]), float(snap["r_c_after"]), float(pk["kn"]),
+                                                   float(snap["kn_wall"]))).to_dict()
             r = _field_record(folder / "snapshot_rest", snap["x_before"], x, pk, float(snap["kn_wall"]),
                               float(snap["d0"]) / float(snap["r_c"]), key, e["step"])
             n = len(pk["radius"])

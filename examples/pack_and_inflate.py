@@ -19,8 +19,11 @@ import tempfile
 
 import numpy as np
 
-from screening.particles.inflation import InflateParams, inflate, load_inflation
-from screening.particles.packing import PackParams, pack
+from screening.particles.inflation.driver import inflate
+from screening.particles.inflation.files import load_inflation
+from screening.particles.inflation.params import InflateParams
+from screening.particles.packing.driver import pack
+from screening.particles.packing.params import PackParams
 
 
 def main(out: str | None = None, n: int = 400, pressure: float = 10.0, seed: int = 0) -> float:

@@ -57,8 +57,8 @@ _EXPORTS = {
     "read": "analysis.kappa", "read_lammps_dump": "analysis.kappa",
     "read_dump_pair": "analysis.kappa", "read_inflation": "analysis.kappa",
     "ParticleData": "analysis.kappa",
-    "pack": "particles.packing", "PackParams": "particles.packing",
-    "inflate": "particles.inflation", "InflateParams": "particles.inflation",
+    "pack": "particles.packing.driver", "PackParams": "particles.packing.params",
+    "inflate": "particles.inflation.driver", "InflateParams": "particles.inflation.params",
     "ParameterError": "errors", "ResonanceError": "errors",
 }
 

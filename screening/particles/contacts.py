@@ -34,6 +34,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from screening.particles.container import Container
+
+__all__ = ["Contacts", "ContactSummary", "contacts", "rattlers", "summary"]
+
 
 @dataclass(frozen=True)
 class Contacts:
@@ -45,6 +49,8 @@ class Contacts:
         Indices ``i < j`` (into the position array) of touching disks.
     f_pair : (M,) float array
         Magnitude of the repulsive force of each pair (force units).
+    l_pair : (M,) float array
+        Centre-to-centre distance of each pair (length units).
     wall, centre : (K,) int arrays
         Indices of disks touching the wall / the central disk.
     f_wall, f_centre : (K,) float arrays
@@ -69,12 +75,81 @@ class Contacts:
     virial: float
 
 
+@dataclass(frozen=True)
+class ContactSummary:
+    """Pressures and packing statistics of a configuration (all from numpy).
+
+    Attributes
+    ----------
+    pressure : float
+        Virial pressure of all contacts over the container area (force/length).
+    pressure_wall : float
+        ``Σ|f_wall| / 2π r_out`` (force/length).
+    pressure_centre : float
+        ``Σ|f_c| / 2π r_c`` (force/length); NaN without a central disk.
+    phi : float
+        Packing fraction (disk area over container area).
+    z : float
+        Mean contacts per non-rattler, boundary contacts included.
+    n_rattlers : int
+    n_contacts : int
+        All contacts, boundary contacts included.
+    fmax : float
+        Largest |net contact force| on a disk (force units).
+    energy : float
+        Total Hertz energy (energy units).
+    """
+
+    pressure: float
+    pressure_wall: float
+    pressure_centre: float
+    phi: float
+    z: float
+    n_rattlers: int
+    n_contacts: int
+    fmax: float
+    energy: float
+
+    def to_dict(self) -> dict:
+        """The fields as a dict, in the order above (the keys of the result files)."""
+        return {"pressure": self.pressure, "pressure_wall": self.pressure_wall,
+                "pressure_centre": self.pressure_centre, "phi": self.phi, "z": self.z,
+                "n_rattlers": self.n_rattlers, "n_contacts": self.n_contacts, "fmax": self.fmax,
+                "energy": self.energy}
+
+    @property
+    def p_scale(self) -> float:
+        """The larger of the container and the central-disk pressure (force/length): the
+        local pressure that sets a stable time step after an inflation step."""
+        return max(self.pressure, self.pressure_centre)
+
+
 def _hertz(k, r_eff, delta):
     sq = np.sqrt(r_eff) * k
     return sq * delta ** 1.5, 0.4 * sq * delta ** 2.5
 
 
-def contacts(x, radius, r_out, r_c, kn, kn_wall):
+def _pairs(x, radius, kn, force):
+    """Disk–disk contacts: (pairs, f, energies, branch lengths); adds to ``force``."""
+    pairs = cKDTree(x).query_pairs(2.0 * radius.max(), output_type="ndarray")
+    if not len(pairs):
+        return np.zeros((0, 2), dtype=int), np.zeros(0), np.zeros(0), np.zeros(0)
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = x[i] - x[j]
+    r = np.hypot(d[:, 0], d[:, 1])
+    delta = radius[i] + radius[j] - r
+    keep = delta > 0
+    pairs, d, r, delta = pairs[keep], d[keep], r[keep], delta[keep]
+    i, j = pairs[:, 0], pairs[:, 1]
+    r_eff = radius[i] * radius[j] / (radius[i] + radius[j])
+    f, e_pair = _hertz(kn, r_eff, delta)
+    fv = (f / r)[:, None] * d
+    np.add.at(force, i, fv)
+    np.add.at(force, j, -fv)
+    return pairs, f, e_pair, r
+
+
+def contacts(x, radius, container: Container) -> Contacts:
     """Compute every contact force of disks ``x`` (N, 2) with ``radius`` (N,).
 
     Parameters
@@ -83,41 +158,18 @@ def contacts(x, radius, r_out, r_c, kn, kn_wall):
         Disk centres (length units); the central disk is at the origin.
     radius : (N,) array
         Disk radii (length units).
-    r_out : float
-        Wall radius (length units).
-    r_c : float
-        Central-disk radius (length units); 0 for none.
-    kn, kn_wall : float
-        Hertz stiffness of disk–disk (and disk–central-disk) and disk–wall contacts
-        (force / length^{3/2}).
+    container : Container
+        Wall, central disk (``r_c = 0``: none) and the Hertz stiffnesses.
 
     Returns
     -------
     Contacts
     """
+    r_out, r_c, kn, kn_wall = container.r_out, container.r_c, container.kn, container.kn_wall
     x = np.asarray(x, dtype=float)[:, :2]
     radius = np.asarray(radius, dtype=float)
-    n = len(x)
-    force = np.zeros((n, 2))
-    tree = cKDTree(x)
-    pairs = tree.query_pairs(2.0 * radius.max(), output_type="ndarray")
-    if len(pairs):
-        i, j = pairs[:, 0], pairs[:, 1]
-        d = x[i] - x[j]
-        r = np.hypot(d[:, 0], d[:, 1])
-        delta = radius[i] + radius[j] - r
-        keep = delta > 0
-        pairs, d, r, delta = pairs[keep], d[keep], r[keep], delta[keep]
-        i, j = pairs[:, 0], pairs[:, 1]
-        r_eff = radius[i] * radius[j] / (radius[i] + radius[j])
-        f, e_pair = _hertz(kn, r_eff, delta)
-        fv = (f / r)[:, None] * d
-        np.add.at(force, i, fv)
-        np.add.at(force, j, -fv)
-        l_pair = r
-    else:
-        pairs = np.zeros((0, 2), dtype=int)
-        f = e_pair = l_pair = np.zeros(0)
+    force = np.zeros((len(x), 2))
+    pairs, f, e_pair, l_pair = _pairs(x, radius, kn, force)
     rho = np.hypot(x[:, 0], x[:, 1])
     unit = x / np.where(rho > 0, rho, 1.0)[:, None]
 
@@ -145,11 +197,6 @@ def contacts(x, radius, r_out, r_c, kn, kn_wall):
     )
 
 
-def container_area(r_out, r_c):
-    """Area between the wall and the central disk, ``π (r_out² − r_c²)``."""
-    return float(np.pi * (r_out ** 2 - r_c ** 2))
-
-
 def rattlers(n, c: Contacts, min_contacts: int = 3):
     """Boolean mask of rattlers: disks left with fewer than ``min_contacts`` contacts
     after iteratively removing rattlers (boundary contacts count; 3 = d + 1 in 2D)."""
@@ -164,33 +211,38 @@ def rattlers(n, c: Contacts, min_contacts: int = 3):
         is_r |= new
 
 
-def summary(x, radius, r_out, r_c, kn, kn_wall):
+def summary(x, radius, container: Container) -> ContactSummary:
     """Pressures and packing statistics of a configuration (all from numpy).
+
+    Parameters
+    ----------
+    x : (N, 2) array
+        Disk centres (length units).
+    radius : (N,) array
+        Disk radii (length units).
+    container : Container
 
     Returns
     -------
-    dict
-        ``pressure`` (virial, all contacts, over the container area), ``pressure_wall``
-        (Σ|f_wall| / 2π r_out), ``pressure_centre`` (Σ|f_c| / 2π r_c), ``phi``, ``z``
-        (mean contacts per non-rattler, boundary contacts included), ``n_rattlers``,
-        ``n_contacts``, ``fmax`` (largest |net contact force| on a disk), ``energy``.
+    ContactSummary
     """
-    c = contacts(x, radius, r_out, r_c, kn, kn_wall)
+    r_out, r_c = container.r_out, container.r_c
+    c = contacts(x, radius, container)
     n = len(radius)
-    area = container_area(r_out, r_c)
+    area = container.area
     rat = rattlers(n, c)
     keep = ~(rat[c.pairs[:, 0]] | rat[c.pairs[:, 1]]) if len(c.pairs) else np.zeros(0, bool)
     n_real = int(n - rat.sum())
     zsum = 2 * int(keep.sum()) + int((~rat[c.wall]).sum()) + int((~rat[c.centre]).sum())
     fnorm = np.hypot(c.force[:, 0], c.force[:, 1])
-    return {
-        "pressure": c.virial / (2.0 * area),
-        "pressure_wall": float(np.sum(c.f_wall) / (2 * np.pi * r_out)),
-        "pressure_centre": float(np.sum(c.f_centre) / (2 * np.pi * r_c)) if r_c > 0 else float("nan"),
-        "phi": float(np.sum(np.pi * radius ** 2) / area),
-        "z": zsum / n_real if n_real else 0.0,
-        "n_rattlers": int(rat.sum()),
-        "n_contacts": int(len(c.pairs) + len(c.wall) + len(c.centre)),
-        "fmax": float(fnorm.max()) if n else 0.0,
-        "energy": c.energy,
-    }
+    return ContactSummary(
+        pressure=c.virial / (2.0 * area),
+        pressure_wall=float(np.sum(c.f_wall) / (2 * np.pi * r_out)),
+        pressure_centre=float(np.sum(c.f_centre) / (2 * np.pi * r_c)) if r_c > 0 else float("nan"),
+        phi=float(np.sum(np.pi * radius ** 2) / area),
+        z=zsum / n_real if n_real else 0.0,
+        n_rattlers=int(rat.sum()),
+        n_contacts=int(len(c.pairs) + len(c.wall) + len(c.centre)),
+        fmax=float(fnorm.max()) if n else 0.0,
+        energy=c.energy,
+    )

@@ -121,7 +121,7 @@ class SweepSpec:
         require_positive("--force-tol", self.force_tol)
         if not 0 < self.by <= 1:
             raise ParameterError("--by", f"must be in (0, 1], got {self.by!r}")
-        from screening.particles.inflation import PROTOCOLS
+        from screening.particles.inflation.protocols import PROTOCOLS
 
         if self.protocol not in PROTOCOLS:
             raise ParameterError("--protocol", f"must be one of {list(PROTOCOLS)}, got {self.protocol!r}")
@@ -254,9 +254,11 @@ def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_thread
     ``tasks/P<pressure>_s<sample>/progress.log``.  ``start``: the folder of the
     packing to start from (a warm sweep, :func:`run_chain`).
     """
-    from screening.particles.inflation import InflateParams, inflate
+    from screening.particles.inflation.driver import inflate
+    from screening.particles.inflation.params import InflateParams
     from screening.analysis.kappa import read_inflation
-    from screening.particles.packing import PackParams, pack
+    from screening.particles.packing.driver import pack
+    from screening.particles.packing.params import PackParams
 
     folder = task_dir(root, pressure, sample)
     done = folder / "result.json"
@@ -293,7 +295,9 @@ def run_task(spec_sys: dict, pressure: float, sample: int, root: str, omp_thread
 def _task_packing(spec_sys: dict, pressure: float, sample: int, root: str, omp_threads: int, start):
     """The packing folder of a done task, made again if its bulky files are gone (a
     warm sweep resumed on another machine from its small result files alone)."""
-    from screening.particles.packing import PACKING_FILE, PackParams, pack
+    from screening.particles.packing.driver import pack
+    from screening.particles.packing.files import PACKING_FILE
+    from screening.particles.packing.params import PackParams
 
     folder = task_dir(root, pressure, sample)
     if not (folder / PACKING_FILE).exists():

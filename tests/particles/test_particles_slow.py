@@ -4,8 +4,13 @@ import numpy as np
 import pytest
 
 from screening.particles import contacts as C
-from screening.particles.inflation import InflateParams, inflate, load_inflation
-from screening.particles.packing import PackParams, load_packing, pack
+from screening.particles.container import Container
+from screening.particles.inflation.driver import inflate
+from screening.particles.inflation.files import load_inflation
+from screening.particles.inflation.params import InflateParams
+from screening.particles.packing.driver import pack
+from screening.particles.packing.files import load_packing
+from screening.particles.packing.params import PackParams
 
 
 @pytest.mark.slow
@@ -13,7 +18,7 @@ def test_low_pressure_packing_and_inflation_n5000(tmp_path):
     out = tmp_path / "n5000"
     res = pack(PackParams(n=5000, pressure=0.4, seed=1), out, progress=None)
     d = load_packing(out)
-    c = C.contacts(d["x"], d["radius"], float(d["r_out"]), float(d["r_c"]), 2e5, 2e5)
+    c = C.contacts(d["x"], d["radius"], Container(float(d["r_out"]), float(d["r_c"]), 2e5, 2e5))
     assert np.hypot(*c.force.T).max() < 1e-6
     assert abs(res["pressure"] / 0.4 - 1) <= 0.01
     assert abs(res["pressure_wall"] / res["pressure"] - 1) < 0.03

@@ -13,11 +13,16 @@ import numpy as np
 import pytest
 
 from screening.particles import contacts as C
-from screening.particles import inflation as I
+from screening.particles.container import Container
+from screening.particles.inflation import damped, params as inflation_params
 from screening.particles.lammps import input as li
 from screening.errors import ParameterError
-from screening.particles.inflation import InflateParams, inflate, load_inflation
-from screening.particles.packing import PackParams, load_packing, pack
+from screening.particles.inflation.driver import inflate, relax_state
+from screening.particles.inflation.files import load_inflation
+from screening.particles.inflation.params import InflateParams
+from screening.particles.packing.driver import pack
+from screening.particles.packing.files import load_packing
+from screening.particles.packing.params import PackParams
 
 KN = 2e5
 ROOT = Path(__file__).resolve().parents[2]
@@ -48,7 +53,8 @@ def _protocols():
 
 def _check_balanced(folder, kn_wall=KN):
     z = load_inflation(folder)
-    c = C.contacts(z["x_after"], z["radius"], float(z["r_out"]), float(z["r_c_after"]), KN, kn_wall)
+    box = Container(float(z["r_out"]), float(z["r_c_after"]), KN, kn_wall)
+    c = C.contacts(z["x_after"], z["radius"], box)
     assert np.hypot(*c.force.T).max() < 1e-6
     return z
 
@@ -67,13 +73,7 @@ def test_params_are_validated_before_any_work():
     # one FIRE stage is step-fire whatever it is called: one identity per state
     assert InflateParams(stages=1).validated().protocol == "step-fire"
     v = InflateParams(protocol="step-damped").validated()
-    assert (v.stages, v.dt, v.handover) == (1, li.DAMPED_DT, I.DEFAULT_HANDOVER)
-
-
-def test_cli_lists_the_same_protocols():
-    from screening.cli.commands import inflate as cmd
-
-    assert cmd.PROTOCOLS == I.PROTOCOLS
+    assert (v.stages, v.dt, v.handover) == (1, li.DAMPED_DT, inflation_params.DEFAULT_HANDOVER)
 
 
 @pytest.mark.parametrize("protocol", ["staged-fire", "step-fire", "step-damped"])
@@ -115,7 +115,7 @@ def test_all_damped_run_ends_at_rest_and_is_reproducible_bit_for_bit(packing, tm
 def test_killed_damped_run_resumes_to_the_same_state(packing, tmp_path, monkeypatch):
     """Checkpoints hold positions, velocities and LAMMPS's atom order: a run stopped
     after two blocks and resumed ends bit for bit where an uninterrupted run ends."""
-    monkeypatch.setattr(I, "DAMPED_BLOCK", 500)
+    monkeypatch.setattr(damped, "DAMPED_BLOCK", 500)
     ip = InflateParams(protocol="step-damped", handover=0.0)
     a, b = _copy(packing, tmp_path / "a"), _copy(packing, tmp_path / "b")
     whole = inflate(a, ip, progress=None)
@@ -151,7 +151,7 @@ def test_stiffer_wall_rerelaxes_the_reference_state(packing, tmp_path):
     folder = _copy(packing, tmp_path / "kw")
     res = inflate(folder, InflateParams(protocol="step-fire", kn_wall=5 * KN), progress=None)
     z = _check_balanced(folder, kn_wall=5 * KN)
-    c0 = C.contacts(z["x_before"], z["radius"], float(z["r_out"]), float(z["r_c"]), KN, 5 * KN)
+    c0 = C.contacts(z["x_before"], z["radius"], Container(float(z["r_out"]), float(z["r_c"]), KN, 5 * KN))
     assert np.hypot(*c0.force.T).max() < 1e-6  # x_before is balanced in the new wall
     assert not np.array_equal(z["x_before"], load_packing(folder)["x"])
     assert res["kn_wall"] == 5 * KN and float(z["kn_wall"]) == 5 * KN
@@ -226,7 +226,7 @@ def test_warm_start_decompresses_from_a_packing_of_the_same_disks(tmp_path):
     res = pack(PackParams(n=200, pressure=0.5, seed=3, start=str(hi)), tmp_path / "lo", progress=None)
     assert abs(res["pressure"] / 0.5 - 1) <= 0.01 and res["start_pressure"] == 5.0
     z = load_packing(tmp_path / "lo")
-    c = C.contacts(z["x"], z["radius"], float(z["r_out"]), float(z["r_c"]), KN, KN)
+    c = C.contacts(z["x"], z["radius"], Container(float(z["r_out"]), float(z["r_c"]), KN, KN))
     assert np.hypot(*c.force.T).max() < 1e-6
     run = json.loads((tmp_path / "lo" / "run.json").read_text())
     assert run["parameters"]["start"]["pressure"] == 5.0  # the start's identity, not its path
@@ -283,7 +283,7 @@ def test_inflight_snapshot_and_its_fire_rest_are_analysed(packing, tmp_path, mon
     mod = _protocols()
     monkeypatch.setattr(mod, "WORK", tmp_path / "work")
     monkeypatch.setattr(mod, "OUT", tmp_path / "out")
-    monkeypatch.setattr(I, "DAMPED_BLOCK", 500)
+    monkeypatch.setattr(damped, "DAMPED_BLOCK", 500)
     folder = _copy(packing, tmp_path / "work" / "n300_p2_s4_step-damped_kw1_by0.25")
     assert inflate(folder, InflateParams(protocol="step-damped", handover=0.0), progress=None,
                    max_steps=500)["finished"] is False
@@ -296,7 +296,7 @@ def test_inflight_snapshot_and_its_fire_rest_are_analysed(packing, tmp_path, mon
     rest = json.loads(mod.rest().read_text())[folder.name][-1]["rest"]
     assert rest["from_step"] == entry["step"] and rest["fmax"] < 1e-6
     with np.load(folder / "snapshot_rest" / "inflation.npz") as s:
-        c = C.contacts(s["x_after"], s["radius"], float(s["r_out"]), float(s["r_c_after"]), KN, KN)
+        c = C.contacts(s["x_after"], s["radius"], Container(float(s["r_out"]), float(s["r_c_after"]), KN, KN))
     assert np.hypot(*c.force.T).max() < 1e-6
     assert "The fields of the unfinished damped runs" in mod.report().read_text()
 
@@ -306,15 +306,16 @@ def test_relax_state_balances_a_state_left_unfinished_and_refuses_bad_input(pack
     central disk grown 10 % and not relaxed) to a balance the numpy contacts confirm."""
     d = load_packing(packing)
     r_c = 1.1 * float(d["r_c"])
-    assert np.hypot(*C.contacts(d["x"], d["radius"], float(d["r_out"]), r_c, KN, KN).force.T).max() > 1e-3
-    out = I.relax_state(packing, d["x"], r_c, progress=None)
-    c = C.contacts(out["x"], d["radius"], float(d["r_out"]), r_c, KN, KN)
+    box = Container(float(d["r_out"]), r_c, KN, KN)
+    assert np.hypot(*C.contacts(d["x"], d["radius"], box).force.T).max() > 1e-3
+    out = relax_state(packing, d["x"], r_c, progress=None)
+    c = C.contacts(out["x"], d["radius"], Container(float(d["r_out"]), r_c, KN, KN))
     assert np.hypot(*c.force.T).max() < out["force_tol"] == 1e-6 and out["force_evaluations"] > 0
     with pytest.raises(ParameterError, match="shape") as bad:
-        I.relax_state(packing, d["x"][:-1], r_c, progress=None)
+        relax_state(packing, d["x"][:-1], r_c, progress=None)
     assert bad.value.name == "x"
     with pytest.raises(ParameterError, match="r_c < r_out") as bad:
-        I.relax_state(packing, d["x"], float(d["r_out"]), progress=None)
+        relax_state(packing, d["x"], float(d["r_out"]), progress=None)
     assert bad.value.name == "r_c"
 
 

@@ -23,9 +23,11 @@ INJECTED_KAPPA2 = 0.12**2  # kappa r_out ≈ 2.2: far below the first resonance 
 
 
 def compute(folder):
-    from screening.particles.inflation import InflateParams, inflate
+    from screening.particles.inflation.driver import inflate
+    from screening.particles.inflation.params import InflateParams
     from screening.analysis.kappa import (KappaOptions, estimate_kappa, inject_screened, read_inflation)
-    from screening.particles.packing import PackParams, pack
+    from screening.particles.packing.driver import pack
+    from screening.particles.packing.params import PackParams
 
     ps = pack(PackParams(**SETTINGS), folder, progress=None)
     inflate(folder, InflateParams(), progress=None)

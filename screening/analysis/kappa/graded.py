@@ -259,6 +259,7 @@ def pressure_profile(x, radius, r_wall, r_c, kn, kn_wall, *, width=None, centre=
         [force/length], ``count``, ``edges`` [length].
     """
     from screening.particles.contacts import contacts
+    from screening.particles.container import Container
 
     x = np.asarray(x, float)[:, :2] - np.asarray(centre, float)
     radius = np.asarray(radius, float)
@@ -270,7 +271,7 @@ def pressure_profile(x, radius, r_wall, r_c, kn, kn_wall, *, width=None, centre=
     width = float(width)
     if not width > 0:
         raise ParameterError("width", f"must be > 0, got {width!r}")
-    c = contacts(x, radius, r_wall, r_c, kn, kn_wall)
+    c = contacts(x, radius, Container(r_wall, r_c, kn, kn_wall))
     rho = np.hypot(x[:, 0], x[:, 1])
     s = np.zeros(len(x))
     if len(c.pairs):

@@ -258,10 +258,11 @@ def read_dump_pair(before, after, *, frame_before=-1, frame_after=-1, centre=Non
 
 def _rattler_mask(x_before, x_after, radius, r_c, r_c_after, r_wall):
     from screening.particles.contacts import contacts, rattlers
+    from screening.particles.container import Container
 
     rat = np.zeros(len(x_before), bool)
     for x, rc in ((x_before, r_c), (x_after, r_c_after)):
-        rat |= rattlers(len(x), contacts(x, radius, r_wall, rc, 1.0, 1.0))
+        rat |= rattlers(len(x), contacts(x, radius, Container(r_wall, rc, 1.0, 1.0)))
     return ~rat
 
 

@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 
 from screening.cli.main import finite_float
+from screening.particles.inflation.protocols import DEFAULT_PROTOCOL, PROTOCOLS
 from screening.particles.lammps.input import DAMPED_DT
-
-PROTOCOLS = ("staged-fire", "step-fire", "step-damped")  # screening.particles.inflation.PROTOCOLS (checked by a test)
 
 HELP = "inflate the central disk of a packing made by 'screening pack'"
 
@@ -16,8 +15,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("dir", metavar="DIR", help="folder of a finished 'screening pack' run")
     parser.add_argument("--by", type=finite_float, default=0.25,
                         help="relative growth of the central-disk radius (default 0.25)")
-    parser.add_argument("--protocol", default="staged-fire", choices=PROTOCOLS,
-                        help="how the inflated state is reached (default staged-fire): staged-fire = "
+    parser.add_argument("--protocol", default=DEFAULT_PROTOCOL, choices=PROTOCOLS,
+                        help=f"how the inflated state is reached (default {DEFAULT_PROTOCOL}): staged-fire = "
                              "--stages FIRE steps, step-fire = one step + FIRE, step-damped = one step + "
                              "the research group's damped dynamics")
     parser.add_argument("--stages", type=int, default=None,
@@ -41,20 +40,22 @@ def run(args) -> dict:
 
     if _quiet_if_not_mpi_root():
         args.quiet = True
-    from screening.particles.inflation import InflateParams, inflate
+    from screening.particles.inflation.driver import inflate
+    from screening.particles.inflation.params import InflateParams
     from screening.cli.commands.pack import _stderr
 
     ip = InflateParams(by=args.by, protocol=args.protocol, stages=args.stages, force_tol=args.force_tol,
                        kn_wall=args.kn_wall, dt=args.dt, handover=args.handover)
     r = inflate(args.dir, ip, force=args.force, progress=None if args.quiet else _stderr)
-    keys = ["protocol", "d0", "pressure_after", "kn_wall", "damped_steps", "handover_at", "fmax", "force_evaluations", "wall_time_s", "pressure_before",
-            "pressure_wall_after", "pressure_centre_after", "r_c", "r_c_after", "rigid_rotation", "dir", "reused"]
+    keys = ["protocol", "d0", "pressure_after", "kn_wall", "damped_steps", "handover_at", "fmax",
+            "force_evaluations", "wall_time_s", "pressure_before", "pressure_wall_after",
+            "pressure_centre_after", "r_c", "r_c_after", "rigid_rotation", "dir", "reused"]
     return {k: r[k] for k in keys if k in r}
 
 
 def format_text(r: dict) -> str:
     return (f"inflated central disk r_c {r['r_c']:.5g} -> {r['r_c_after']:.5g} (d0 = {r['d0']:.5g}, "
-            f"{r.get('protocol', 'staged-fire')}) in "
+            f"{r.get('protocol', DEFAULT_PROTOCOL)}) in "
             f"{r['dir']}{' (reused)' if r.get('reused') else ''}\n"
             f"  pressure {r['pressure_before']:.6g} -> {r['pressure_after']:.6g}  max|F| {r['fmax']:.3g}\n"
             f"  rigid rotation {r['rigid_rotation']:.3g} rad  force evaluations {r['force_evaluations']}  "

@@ -27,7 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--r-c", type=finite_float, default=None,
                         help="central-disk radius (default min(5, r_out/4))")
     parser.add_argument("--kn", type=finite_float, default=2e5, help="Hertz stiffness (default 2e5)")
-    parser.add_argument("--kn-wall", type=finite_float, default=None, help="wall Hertz stiffness (default kn)")
+    parser.add_argument("--kn-wall", type=finite_float, default=None,
+                        help="wall Hertz stiffness (default kn)")
     parser.add_argument("--dt", type=finite_float, default=None,
                         help="time step override (contact-time units for fire/md)")
     parser.add_argument("--omp-threads", type=int, default=1, help="OpenMP threads (default 1)")
@@ -36,18 +37,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _quiet_if_not_mpi_root() -> bool:
-    """Under ``mpiexec`` (the mpich wheel's, which sets PMI_RANK) only rank 0 speaks."""
+    """Under ``mpiexec`` only rank 0 speaks (:func:`screening.particles.lammps.runtime.is_root`)."""
     import os
     import sys
 
-    if os.environ.get("PMI_RANK", "0") != "0":
+    from screening.particles.lammps.runtime import is_root
+
+    if not is_root():
         sys.stdout = open(os.devnull, "w")
         return True
     return False
 
 
 def run(args) -> dict:
-    from screening.particles.packing import PackParams, pack
+    from screening.particles.packing.driver import pack
+    from screening.particles.packing.params import PackParams
 
     if _quiet_if_not_mpi_root():
         args.quiet = True
@@ -56,7 +60,8 @@ def run(args) -> dict:
                    pressure_tol=args.pressure_tol, dt=args.dt, omp_threads=args.omp_threads)
     r = pack(p, args.out, force=args.force, progress=None if args.quiet else _stderr)
     keys = ["n", "pressure", "pressure_wall", "fmax", "phi", "z", "force_evaluations", "wall_time_s", "dir",
-            "pressure_centre", "n_rattlers", "radius_scale", "r_out", "r_c", "method", "engine", "seed", "reused"]
+            "pressure_centre", "n_rattlers", "radius_scale", "r_out", "r_c", "method", "engine", "seed",
+            "reused"]
     return {k: r[k] for k in keys if k in r}
 
 

@@ -52,6 +52,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from screening.particles.container import Container
+
+__all__ = ["D_MEAN", "DAMPED_DT", "DEFAULT_METHOD", "LARGE", "METHODS", "Method", "R_EFF_TYPICAL", "SMALL",
+           "contact_time", "render_boundary", "render_data", "render_dynamics", "render_fire", "render_md",
+           "render_pair", "render_r_c", "render_radii", "render_setup", "without_plugin"]
+
 SMALL, LARGE = 1, 2  # atom types: radius 0.45 s and 0.65 s
 
 
@@ -203,7 +209,8 @@ def render_pair(method: Method, kn: float, r_max: float, plugin: str | None = No
     """
     if method.pair == "screening/hertz":
         if plugin is None:
-            raise ValueError("pair screening/hertz needs the native plugin (screening.particles.lammps.plugin.plugin_path)")
+            raise ValueError("pair screening/hertz needs the native plugin "
+                             "(screening.particles.lammps.plugin.plugin)")
         # the cutoff is 2 max(radius), re-taken by the plugin at every run
         damping = f" {method.gamma_n:.17g}" if method.gamma_n > 0 else ""
         return [f"plugin load {plugin}", f"pair_style screening/hertz {kn:.17g}{damping}", "pair_coeff * *"]
@@ -217,8 +224,8 @@ def render_pair(method: Method, kn: float, r_max: float, plugin: str | None = No
     raise ValueError(f"unknown pair {method.pair!r}")
 
 
-def render_boundary(method: Method, r_out: float, r_c: float, kn: float, kn_wall: float,
-                    plugin: str | None = None, progress_every: int = 1000) -> list[str]:
+def render_boundary(method: Method, container: Container, plugin: str | None = None,
+                    progress_every: int = 1000) -> list[str]:
     """The boundary fix (wall and central disk), then the progress hook.
 
     ``native``: ``fix boundary all screening/annulus`` (plugin), plus a ``fix external``
@@ -226,12 +233,15 @@ def render_boundary(method: Method, r_out: float, r_c: float, kn: float, kn_wall
     adds no force.  ``callback``: ``fix external`` computes the boundary forces in
     Python at every evaluation (:class:`screening.particles.engine.Boundary`).
     """
+    c = container
     if method.boundary == "native":
         if plugin is None:
-            raise ValueError("boundary native needs the native plugin (screening.particles.lammps.plugin.plugin_path)")
+            raise ValueError("boundary native needs the native plugin "
+                             "(screening.particles.lammps.plugin.plugin)")
         load = [] if method.pair == "screening/hertz" else [f"plugin load {plugin}"]
+        annulus = f"{c.r_out:.17g} {c.r_c:.17g} {c.kn:.17g} {c.kn_wall:.17g}"
         return [*load,
-                f"fix boundary all screening/annulus {r_out:.17g} {r_c:.17g} {kn:.17g} {kn_wall:.17g}",
+                f"fix boundary all screening/annulus {annulus}",
                 "fix_modify boundary energy yes",
                 f"fix progress all external pf/callback {int(progress_every)} {int(progress_every)}"]
     if method.boundary == "callback":
@@ -245,9 +255,12 @@ def render_r_c(method: Method, r_c: float) -> list[str]:
     return [f"fix_modify boundary r_c {r_c:.17g}"] if method.boundary == "native" else []
 
 
-def render_setup(data_path: str, method: Method, kn: float, r_max: float, r_out: float, r_c: float,
-                 kn_wall: float, plugin: str | None = None) -> list[str]:
+def render_setup(data_path: str, method: Method, container: Container, r_max: float,
+                 plugin: str | None = None) -> list[str]:
     """Commands that read a packing and define the force field and fixes.
+
+    ``container`` gives the boundary and both stiffnesses; ``r_max`` is the largest disk
+    radius (:func:`render_pair`), ``plugin`` the native plugin's path.
 
     The fix order matters: the boundary (:func:`render_boundary`), then ``fix
     store/force`` (records the pure contact force, before the viscous drag is added —
@@ -263,11 +276,11 @@ def render_setup(data_path: str, method: Method, kn: float, r_max: float, r_out:
         "comm_modify vel yes",
         f"read_data {data_path}",
         "set group all mass 1.0",
-        *render_pair(method, kn, r_max, plugin),
+        *render_pair(method, container.kn, r_max, plugin),
         # skin ~ 1/3 of the smallest radius: rebuilds are rare in a quasi-static packing
         "neighbor 0.15 bin",
         "neigh_modify delay 0 every 1 check yes",
-        *render_boundary(method, r_out, r_c, kn, kn_wall, plugin),
+        *render_boundary(method, container, plugin),
         "fix contact all store/force",
     ]
     if method.integrator == "md":

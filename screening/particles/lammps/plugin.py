@@ -15,7 +15,7 @@ It is compiled once, on first use, with the system C++ compiler (``$CXX``, else
 ``c++``/``g++``) into a cache folder (``$SCREENING_CACHE``, else
 ``$XDG_CACHE_HOME/screening``, else ``~/.cache/screening``), named by a hash of the
 source, the LAMMPS library and the compiler, and written atomically.  Without a
-compiler :func:`plugin_path` returns ``None`` and says why; the relaxation methods
+compiler :func:`plugin` holds no path but the reason; the relaxation methods
 that need the plugin then fall back to the slower styles with the same force law
 (see :mod:`screening.particles.engine`).
 """
@@ -27,11 +27,30 @@ import hashlib
 import os
 import shutil
 import subprocess
+from dataclasses import dataclass
 from pathlib import Path
 
 from screening.particles.lammps.runtime import mpich_file
 
+__all__ = ["SOURCE", "Plugin", "cache_dir", "plugin"]
+
 SOURCE = Path(__file__).with_name("screening_hertz.cpp")
+
+
+@dataclass(frozen=True)
+class Plugin:
+    """The outcome of building the plugin: its library path, or why there is none.
+
+    Attributes
+    ----------
+    path : str or None
+        The compiled shared library (``plugin load`` it into LAMMPS).
+    reason : str or None
+        Why it could not be built (``None`` when ``path`` is set).
+    """
+
+    path: str | None
+    reason: str | None = None
 
 
 def cache_dir() -> Path:
@@ -58,27 +77,12 @@ def _compiler() -> str | None:
     return None
 
 
-_why_not: str | None = None
-
-
-def unavailable_reason() -> str | None:
-    """Why the plugin could not be built in this process (``None`` if it was, or was
-    not tried yet)."""
-    return _why_not
-
-
-@functools.lru_cache(maxsize=None)
-def plugin_path() -> str | None:
-    """Path of the compiled plugin, building it if needed; ``None`` if impossible.
-
-    The reason of a failure is kept in :func:`unavailable_reason`.
-    """
-    global _why_not
+def _toolchain() -> tuple[str, Path, Path, Path] | str:
+    """(compiler, LAMMPS library, LAMMPS include folder, mpi.h folder), or why not."""
     try:
         lam = _lammps_dir()
     except FileNotFoundError as exc:
-        _why_not = str(exc)
-        return None
+        return str(exc)
     lib = lam / "liblammps.so.0"
     if not lib.exists():
         lib = lam / "liblammps.so"
@@ -87,23 +91,36 @@ def plugin_path() -> str | None:
     mpi_inc = None if mpi_h is None else mpi_h.parent
     cxx = _compiler()
     if cxx is None:
-        _why_not = "no C++ compiler found (set CXX or install g++)"
-        return None
+        return "no C++ compiler found (set CXX or install g++)"
     if not (inc / "pair.h").exists() or not lib.exists() or mpi_inc is None:
-        _why_not = f"LAMMPS headers ({inc}), library ({lib}) or mpi.h (mpich wheel) not found"
-        return None
+        return f"LAMMPS headers ({inc}), library ({lib}) or mpi.h (mpich wheel) not found"
+    return cxx, lib, inc, mpi_inc
+
+
+@functools.cache
+def plugin() -> Plugin:
+    """The compiled plugin, built on first use in this process (then cached).
+
+    Returns
+    -------
+    Plugin
+        Its path, or ``path=None`` and the reason it could not be built.
+    """
+    tools = _toolchain()
+    if isinstance(tools, str):
+        return Plugin(None, tools)
+    cxx, lib, inc, mpi_inc = tools
     try:
         cxx_version = subprocess.run([cxx, "--version"], capture_output=True, text=True, timeout=30).stdout
     except (OSError, subprocess.SubprocessError) as exc:
-        _why_not = f"{cxx} --version failed: {exc}"
-        return None
+        return Plugin(None, f"{cxx} --version failed: {exc}")
     st = lib.stat()
     key = hashlib.sha256(b"\0".join([SOURCE.read_bytes(), str(lib.resolve()).encode(),
                                      str(st.st_size).encode(), str(int(st.st_mtime)).encode(),
                                      cxx_version.encode()])).hexdigest()[:16]
     out = cache_dir() / f"screening_hertz-{key}.so"
     if out.exists():
-        return str(out)
+        return Plugin(str(out))
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
     cmd = [cxx, "-O3", "-std=c++17", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG",
@@ -112,11 +129,9 @@ def plugin_path() -> str | None:
     try:
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     except (OSError, subprocess.SubprocessError) as exc:
-        _why_not = f"compiling the plugin failed: {exc}"
-        return None
+        return Plugin(None, f"compiling the plugin failed: {exc}")
     if r.returncode != 0:
         tmp.unlink(missing_ok=True)
-        _why_not = "compiling the plugin failed:\n" + (r.stderr or r.stdout)[-2000:]
-        return None
+        return Plugin(None, "compiling the plugin failed:\n" + (r.stderr or r.stdout)[-2000:])
     os.replace(tmp, out)
-    return str(out)
+    return Plugin(str(out))

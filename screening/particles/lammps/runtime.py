@@ -17,6 +17,20 @@ from pathlib import Path
 
 from screening.errors import ParameterError
 
+__all__ = ["is_root", "lammps_module", "mpich_file", "mpiexec", "new_lammps"]
+
+
+def is_root() -> bool:
+    """Whether this process is MPI rank 0 (or serial): the one that reports and writes.
+
+    Under ``mpiexec`` every rank runs the same code on identical gathered data.  The
+    launcher of the mpich wheel (the MPI library LAMMPS is linked against, see
+    :func:`mpiexec`) gives each process its rank in ``PMI_RANK`` — the rank LAMMPS's
+    ``MPI_COMM_WORLD`` reports; a serial run has none.  Read on every call (not
+    cached): the environment is the process's.
+    """
+    return os.environ.get("PMI_RANK", "0") == "0"
+
 
 def mpich_file(name: str, parent: str | None = None) -> Path | None:
     """A file of the installed ``mpich`` wheel by name (and parent folder name), or

@@ -10,7 +10,8 @@ import pytest
 from scipy import stats
 
 from screening.analysis import coarse
-from screening.particles.contacts import contacts, container_area, summary
+from screening.particles.contacts import contacts, summary
+from screening.particles.container import Container, container_area
 from screening.errors import ParameterError
 from screening.analysis.kappa import KappaOptions, estimate_kappa
 from screening.analysis.kappa.bootstrap import Replicates, profiles_many, sector_draws
@@ -108,9 +109,9 @@ def test_pressure_profile_of_a_compressed_lattice_is_its_virial_per_area():
     assert np.count_nonzero(inner) >= 4
     # the profile's total is the container pressure of the independent summary
     xs = x * 1.0
-    s = summary(xs, radius, r_wall, r_c, kn, kn)
+    s = summary(xs, radius, Container(r_wall, r_c, kn, kn))
     assert np.sum(p["pressure"] * 2 * area[: len(p["r"])]) == pytest.approx(
-        s["pressure"] * 2 * container_area(r_wall, r_c), rel=1e-12)
+        s.pressure * 2 * container_area(r_wall, r_c), rel=1e-12)
 
 
 def test_pressure_profile_counts_boundary_contacts():
@@ -126,7 +127,7 @@ def test_pressure_profile_counts_boundary_contacts():
     counts = np.bincount(np.clip(np.searchsorted(p["edges"], rho, "right") - 1, 0,
                                  len(area) - 1), minlength=len(area))
     total = np.sum(p["pressure"] * 2 * area[counts > 0])
-    assert total == pytest.approx(contacts(x, radius, 10.0, 2.0, 50.0, 250.0).virial, rel=1e-12)
+    assert total == pytest.approx(contacts(x, radius, Container(10.0, 2.0, 50.0, 250.0)).virial, rel=1e-12)
     assert total > 0
 
 

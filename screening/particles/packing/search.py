@@ -5,7 +5,8 @@ fixed container.  Near jamming the Hertz law gives ``P ≈ A kn (φ − φ_J)^{3
 ``g = P^{2/3}`` is linear in φ: :func:`first_phi` places the first jammed state,
 :func:`next_scale` takes a safeguarded secant step on ``g(φ)`` from the history of
 relaxed states.  Pure functions of numbers: no LAMMPS here
-(:mod:`screening.particles.packing` runs the search, :mod:`screening.particles.engine` relaxes).
+(:mod:`screening.particles.packing.driver` runs the search, :mod:`screening.particles.engine`
+relaxes).
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import math
 import numpy as np
 
 from screening.errors import ParameterError
+
+__all__ = ["HERTZ_A_PER_KN", "PHI_J_GUESS", "first_phi", "next_scale", "phi_j_estimate", "phi_of_scale"]
 
 PHI_J_GUESS = 0.84  # φ_J of the 50:50, 1:1.44 mixture (docs/physics.md), bulk
 HERTZ_A_PER_KN = 0.2  # P ≈ 0.2 kn (φ − φ_J)^{3/2}, measured on N = 500 (kn = 2e5: A ≈ 4e4)
@@ -32,25 +35,19 @@ def first_phi(pressure: float, kn: float, r_out: float = math.inf, r_c: float = 
     return phi_j + (pressure / (HERTZ_A_PER_KN * kn)) ** (2.0 / 3.0)
 
 
-def _phi_of_scale(s, r0, area):
+def phi_of_scale(s, r0, area):
+    """Packing fraction of radii ``s · r0`` in a container of area ``area``."""
     return float(np.sum(math.pi * (s * r0) ** 2) / area)
 
 
-def next_scale(history, p, r0, area):
-    """Next radius scale from the search history ``[(s, P, tol), ...]`` (pure function).
+def _recent_states(history):
+    """The ``(s, P)`` of the history that still describe the current packing, oldest first.
 
-    ``p`` holds the target (``p.pressure``) and the container (``p.r_out``, ``p.r_c``),
-    e.g. a resolved :class:`screening.particles.packing.PackParams`.
-    ``g = P^{2/3}`` is linear in φ above jamming (Hertz).  From above the target, step
-    down 50–80 % of the way the local slope of ``g(φ)`` predicts (never below the
-    target, where part of the packing unjams); from below, step up to 10 % past it,
-    inside the bracket.
+    Near jamming the packing creeps: relaxing further, or a rearrangement, changes P
+    at a given scale.  Use only states relaxed as finely as the newest one, and the
+    newest stretch of those in which P still increases with φ (older ones describe
+    another packing); a state at (almost) the newest scale is superseded by it.
     """
-    target = p.pressure
-    # Near jamming the packing creeps: relaxing further, or a rearrangement, changes P
-    # at a given scale.  Use only states relaxed as finely as the newest one, and the
-    # newest stretch of those in which P still increases with φ (older ones describe
-    # another packing); a state at (almost) the newest scale is superseded by it.
     tol_now = history[-1][2] if len(history[-1]) > 2 else 0.0  # relative force tolerance
     fine = [h for h in history if (h[2] if len(h) > 2 else 0.0) <= tol_now * (1 + 1e-9)]
     recent = [fine[-1][:2]]
@@ -62,7 +59,21 @@ def next_scale(history, p, r0, area):
             break
         recent.append((s_old, p_old))
     recent.reverse()
-    phi = [(_phi_of_scale(s, r0, area), P) for s, P in recent]
+    return recent
+
+
+def next_scale(history, p, r0, area):
+    """Next radius scale from the search history ``[(s, P, tol), ...]`` (pure function).
+
+    ``p`` holds the target (``p.pressure``) and the container (``p.r_out``, ``p.r_c``),
+    e.g. a resolved :class:`screening.particles.packing.params.PackParams`.
+    ``g = P^{2/3}`` is linear in φ above jamming (Hertz).  From above the target, step
+    down 50–80 % of the way the local slope of ``g(φ)`` predicts (never below the
+    target, where part of the packing unjams); from below, step up to 10 % past it,
+    inside the bracket.
+    """
+    target = p.pressure
+    phi = [(phi_of_scale(s, r0, area), P) for s, P in _recent_states(history)]
     g_t = target ** (2 / 3)
     f_last, p_last = phi[-1]
     g_last = p_last ** (2 / 3)
@@ -96,4 +107,4 @@ def next_scale(history, p, r0, area):
     if not (0.5 < phi_new < 0.99):
         raise ParameterError("pressure", f"the search left the physical range of φ (got {phi_new:.4f}); "
                              f"pressure {target} cannot be reached in this container")
-    return math.sqrt(phi_new / _phi_of_scale(1.0, r0, area))
+    return math.sqrt(phi_new / phi_of_scale(1.0, r0, area))

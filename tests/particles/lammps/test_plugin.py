@@ -9,10 +9,12 @@ import numpy as np
 import pytest
 
 from screening.particles import contacts as C
+from screening.particles.container import Container
 from screening.particles.lammps import input as li
 from screening.particles.lammps import plugin as native
-from screening.particles.engine import Relaxer
-from screening.particles.packing import PackParams, initial_configuration
+from screening.particles.engine import Disks, Relaxer
+from screening.particles.packing.initial import initial_configuration
+from screening.particles.packing.params import PackParams
 
 KN, KN_WALL = 2e5, 1e6
 HAVE_CXX = any(shutil.which(c) for c in ("c++", "g++", "clang++"))
@@ -36,9 +38,9 @@ def _lammps_forces(rx):
 
 @pytest.mark.skipif(not HAVE_CXX, reason="no C++ compiler: the plugin cannot be built here")
 def test_plugin_builds_and_is_cached():
-    path = native.plugin_path()
-    assert path is not None, native.unavailable_reason()
-    assert path.endswith(".so") and native.plugin_path() == path
+    built = native.plugin()
+    assert built.path is not None, built.reason
+    assert built.path.endswith(".so") and built.reason is None and native.plugin() is built
 
 
 @pytest.mark.skipif(not HAVE_CXX, reason="no C++ compiler: the plugin cannot be built here")
@@ -48,11 +50,11 @@ def test_native_forces_and_energy_equal_numpy(overlapping, method):
     forces; ``group`` keeps gran/hertz/history (its γ_n damping) with the native
     boundary."""
     ids, types, radius, x, r_out, r_c = overlapping
-    rx = Relaxer(li.METHODS[method], ids, types, radius, x, r_out, r_c, KN, KN_WALL)
+    rx = Relaxer(li.METHODS[method], Disks(ids, types, radius, x), Container(r_out, r_c, KN, KN_WALL))
     try:
         assert rx.engine == {"pair": li.METHODS[method].pair, "boundary": "native"}
         f, e = _lammps_forces(rx)
-        c = C.contacts(x, radius, r_out, r_c, KN, KN_WALL)
+        c = C.contacts(x, radius, Container(r_out, r_c, KN, KN_WALL))
         assert len(c.wall) > 0 and len(c.centre) > 0 and len(c.pairs) > 300
         tol = 1e-12 if method != "group" else 1e-9
         assert np.abs(f - c.force).max() < tol * np.abs(c.force).max()
@@ -61,7 +63,7 @@ def test_native_forces_and_energy_equal_numpy(overlapping, method):
         # inflating the central disk in place (fix_modify r_c)
         rx.set_r_c(1.25 * r_c)
         f2, _ = _lammps_forces(rx)
-        c2 = C.contacts(x, radius, r_out, 1.25 * r_c, KN, KN_WALL)
+        c2 = C.contacts(x, radius, Container(r_out, 1.25 * r_c, KN, KN_WALL))
         assert len(c2.centre) > len(c.centre)
         assert np.abs(f2 - c2.force).max() < tol * np.abs(c2.force).max()
     finally:
@@ -77,7 +79,7 @@ def test_native_damping_equals_gran_hertz_history(overlapping):
     forces = []
     for pair in ("screening/hertz", "gran/hertz/history"):
         m = dataclasses.replace(li.METHODS["damped"], pair=pair)
-        rx = Relaxer(m, ids, types, radius, x, r_out, r_c, KN, KN_WALL)
+        rx = Relaxer(m, Disks(ids, types, radius, x), Container(r_out, r_c, KN, KN_WALL))
         try:
             rx._cmd(["fix drag all viscous 0.0"])  # compare the contact forces alone
             v3 = np.zeros((len(ids), 3))
@@ -86,7 +88,7 @@ def test_native_damping_equals_gran_hertz_history(overlapping):
             forces.append(_lammps_forces(rx)[0])
         finally:
             rx.close()
-    c = C.contacts(x, radius, r_out, r_c, KN, KN_WALL)
+    c = C.contacts(x, radius, Container(r_out, r_c, KN, KN_WALL))
     damping = forces[0] - c.force
     assert np.abs(damping).max() > 1e-3 * np.abs(c.force).max()  # the damping is really there
     assert np.abs(forces[0] - forces[1]).max() < 1e-9 * np.abs(c.force).max()
@@ -95,7 +97,7 @@ def test_native_damping_equals_gran_hertz_history(overlapping):
 @pytest.mark.skipif(not HAVE_CXX, reason="no C++ compiler: the plugin cannot be built here")
 def test_native_counts_force_evaluations(overlapping):
     ids, types, radius, x, r_out, r_c = overlapping
-    rx = Relaxer(li.METHODS["fire"], ids, types, 0.6 * radius, x, r_out, r_c, KN, KN_WALL)
+    rx = Relaxer(li.METHODS["fire"], Disks(ids, types, 0.6 * radius, x), Container(r_out, r_c, KN, KN_WALL))
     try:
         n0 = rx.force_evaluations
         rx._cmd(["run 25 pre yes post no"])
@@ -108,12 +110,12 @@ def test_cutoff_follows_radii_changed_between_runs(overlapping):
     """The pair cutoff is re-taken from the radii at each run: growing the disks by
     40 % (beyond any fixed reserve) still gives the numpy forces."""
     ids, types, radius, x, r_out, r_c = overlapping
-    rx = Relaxer(li.METHODS["fire"], ids, types, radius / 1.4, x, r_out, r_c, KN, KN_WALL)
+    rx = Relaxer(li.METHODS["fire"], Disks(ids, types, radius / 1.4, x), Container(r_out, r_c, KN, KN_WALL))
     try:
         rx.set_radii(radius[types == li.SMALL][0], radius[types == li.LARGE][0])
         xs, r = rx.gather()
         f, _ = _lammps_forces(rx)
-        c = C.contacts(xs, r, r_out, r_c, KN, KN_WALL)
+        c = C.contacts(xs, r, Container(r_out, r_c, KN, KN_WALL))
         assert np.abs(f - c.force).max() < 1e-9 * np.abs(c.force).max()
     finally:
         rx.close()
@@ -121,15 +123,16 @@ def test_cutoff_follows_radii_changed_between_runs(overlapping):
 
 def test_fallback_without_plugin_same_forces(overlapping, monkeypatch):
     ids, types, radius, x, r_out, r_c = overlapping
-    monkeypatch.setattr(native, "plugin_path", lambda: None)
+    monkeypatch.setattr(native, "plugin", lambda: native.Plugin(None, "no compiler in this test"))
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
-        rx = Relaxer(li.METHODS["fire"], ids, types, radius, x, r_out, r_c, KN, KN_WALL)
+        rx = Relaxer(li.METHODS["fire"], Disks(ids, types, radius, x), Container(r_out, r_c, KN, KN_WALL))
     try:
-        assert any("native LAMMPS plugin is unavailable" in str(m.message) for m in w)
+        why = "native LAMMPS plugin is unavailable (no compiler in this test)"
+        assert any(why in str(m.message) for m in w)
         assert rx.engine == {"pair": "gran/hertz/history", "boundary": "callback"}
         f, _ = _lammps_forces(rx)
-        c = C.contacts(x, radius, r_out, r_c, KN, KN_WALL)
+        c = C.contacts(x, radius, Container(r_out, r_c, KN, KN_WALL))
         assert np.abs(f - c.force).max() < 1e-9 * np.abs(c.force).max()
     finally:
         rx.close()
@@ -137,7 +140,7 @@ def test_fallback_without_plugin_same_forces(overlapping, monkeypatch):
 
 def test_render_native_commands():
     m = li.METHODS["fire"]
-    cmds = li.render_setup("a.data", m, KN, 0.65, r_out=40.0, r_c=5.0, kn_wall=KN_WALL, plugin="/p.so")
+    cmds = li.render_setup("a.data", m, Container(40.0, 5.0, KN, KN_WALL), 0.65, plugin="/p.so")
     assert cmds.count("plugin load /p.so") == 1
     i_b = next(i for i, c in enumerate(cmds) if c.startswith("fix boundary all screening/annulus 40 5 "))
     i_s = cmds.index("fix contact all store/force")
@@ -151,10 +154,11 @@ def test_render_native_commands():
 def test_engine_that_misses_contacts_is_an_error_not_a_hang(overlapping):
     """A LAMMPS force field that sees no contacts while numpy sees deep overlaps (the
     failure mode of a stale pair cutoff) must raise at the first check."""
-    from screening.particles.engine import LammpsError, relax
+    from screening.particles.engine import LammpsError
+    from screening.particles.relax import relax
 
     ids, types, radius, x, r_out, r_c = overlapping
-    rx = Relaxer(li.METHODS["fire"], ids, types, radius, x, r_out, r_c, KN, KN_WALL)
+    rx = Relaxer(li.METHODS["fire"], Disks(ids, types, radius, x), Container(r_out, r_c, KN, KN_WALL))
     try:
         rx._cmd(["pair_style zero 1.0", "pair_coeff * *"])
         with pytest.raises(LammpsError, match="disagree with the numpy Hertz forces"):

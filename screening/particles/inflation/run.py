@@ -1,0 +1,114 @@
+"""The records an inflation passes between its steps.
+
+:class:`Source` is the finished packing it starts from, :class:`Checkpoint` writes
+``inflation_state.npz``, and :class:`InflationRun` is the context every protocol
+receives instead of a long list of parameters.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from screening import runfolder
+from screening.particles.container import Container
+from screening.particles.engine import Disks
+from screening.particles.inflation.params import InflateParams
+from screening.particles.packing.files import finished_run, load_packing
+from screening.particles.packing.params import PackParams
+from screening.particles.tally import RunTally
+
+__all__ = ["Checkpoint", "InflationRun", "Source", "finished_packing"]
+
+
+def finished_packing(folder: Path, name: str) -> tuple[dict, PackParams]:
+    """``run.json`` of the finished packing in ``folder`` and its resolved parameters,
+    or a :class:`ParameterError` on ``name`` if there is none."""
+    run = finished_run(folder, name, missing="; run 'screening pack --out DIR' first",
+                       unfinished="; rerun 'screening pack'")
+    return run, PackParams(**run["parameters"]).resolved()
+
+
+@dataclass(frozen=True, eq=False)
+class Source:
+    """The finished packing an inflation (or :func:`relax_state`) starts from.
+
+    Attributes
+    ----------
+    folder : Path
+    params : PackParams
+        Its resolved parameters (kn, the FIRE method, the force tolerance).
+    arrays : dict
+        ``packing.npz`` (:func:`screening.particles.packing.files.load_packing`).
+    """
+
+    folder: Path
+    params: PackParams
+    arrays: dict
+
+    @classmethod
+    def load(cls, folder: Path, params: PackParams) -> "Source":
+        return cls(folder, params, load_packing(folder))
+
+    def disks(self, x) -> Disks:
+        """The packing's disks at positions ``x``."""
+        return Disks.of_packing(self.arrays, x)
+
+    def container(self, r_c: float, kn_wall: float) -> Container:
+        """The packing's wall and ``kn``, with central radius ``r_c`` and wall stiffness ``kn_wall``."""
+        return Container(float(self.arrays["r_out"]), r_c, self.params.kn, kn_wall)
+
+
+@dataclass(frozen=True, eq=False)
+class Checkpoint:
+    """Writes the state of an unfinished inflation (``inflation_state.npz``, atomically).
+
+    Every checkpoint holds the reference positions, the tally so far (the wall time of
+    this call added) and the protocol's own arrays.
+    """
+
+    path: Path
+    identity: dict
+    x_before: object
+    tally: RunTally
+    t0: float
+
+    def save(self, **arrays) -> None:
+        runfolder.save_state(self.path, self.identity, x_before=self.x_before,
+                             force_evaluations=self.tally.evaluations, iterations=self.tally.iterations,
+                             wall_time_s=self.tally.wall_s + time.perf_counter() - self.t0, **arrays)
+
+
+@dataclass(frozen=True, eq=False)
+class InflationRun:
+    """Everything a protocol needs to run an inflation.
+
+    Attributes
+    ----------
+    source : Source
+    params : InflateParams
+        Validated.
+    container : Container
+        Before the inflation: the packing's central disk, the inflation's wall stiffness.
+    force_tol : float
+        Of every relaxation (force units).
+    tally : RunTally
+        The whole inflation's cost (resumed calls included).
+    checkpoint : Checkpoint
+    progress : callable or None
+    """
+
+    source: Source
+    params: InflateParams
+    container: Container
+    force_tol: float
+    tally: RunTally
+    checkpoint: Checkpoint
+    progress: Callable[[str], None] | None
+
+    @property
+    def r_c_after(self) -> float:
+        """Central-disk radius after the inflation (length units)."""
+        return self.container.r_c * (1.0 + self.params.by)

@@ -1,0 +1,93 @@
+"""Real packings: checked independently in numpy, resumed, reused."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from screening.errors import ParameterError
+from screening.particles import contacts as C
+from screening.particles.container import Container
+from screening.particles.packing.driver import pack
+from screening.particles.packing.files import load_packing
+from screening.particles.packing.params import PackParams
+from tests.particles.conftest import PACKED
+
+
+def test_lost_atoms_is_a_clear_error_and_writes_no_packing(tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(ParameterError, match="lost atoms"):
+        pack(PackParams(n=100, pressure=30.0, method="md", dt=40.0), out, progress=None)
+    assert not (out / "packing.npz").exists()
+
+
+def test_folder_with_other_content_is_refused(tmp_path):
+    (tmp_path / "x.txt").write_text("mine")
+    with pytest.raises(ParameterError, match="not a screening pack folder"):
+        pack(PackParams(n=50, pressure=10.0), tmp_path, progress=None)
+
+
+def test_packing_meets_force_tolerance_independently(packed):
+    out, res = packed
+    d = load_packing(out)
+    box = Container(float(d["r_out"]), float(d["r_c"]), float(d["kn"]), float(d["kn_wall"]))
+    c = C.contacts(d["x"], d["radius"], box)
+    fmax = np.hypot(*c.force.T).max()
+    assert fmax < 1e-6
+    assert res["fmax"] == pytest.approx(fmax, rel=1e-9)
+    # every disk inside the wall and outside the central disk (up to a Hertz overlap)
+    rho = np.hypot(*d["x"].T)
+    assert np.all(rho + d["radius"] < float(d["r_out"]) + 0.05)
+    assert np.all(rho - d["radius"] > float(d["r_c"]) - 0.05)
+
+
+def test_pressure_hits_target_and_virial_matches_wall(packed):
+    out, res = packed
+    assert abs(res["pressure"] / 30.0 - 1) <= 0.01
+    assert abs(res["pressure_wall"] / res["pressure"] - 1) < 0.03
+    assert 0.80 < res["phi"] < 0.90 and 4.0 < res["z"] < 5.0
+
+
+def test_result_files_and_provenance(packed):
+    out, res = packed
+    d = load_packing(out)
+    for k in ["ids", "x", "radius", "force", "r_out", "r_c", "kn", "kn_wall", "pressure", "pressure_wall",
+              "phi", "z", "n_rattlers", "fmax"]:
+        assert k in d, k
+    assert d["x"].shape == (600, 2) and np.all(d["ids"] == np.arange(1, 601))
+    summ = json.loads((out / "packing.json").read_text())
+    assert summ["parameters"]["seed"] == 3 and summ["versions"]["lammps"]
+    assert summ["r_c"] == pytest.approx(float(d["r_c"]))
+    data = (out / "packing.data").read_text()
+    assert "600 atoms" in data and "Atoms # sphere" in data
+    assert not (out / "state.npz").exists()
+
+
+def test_finished_folder_is_reused_and_other_run_refused(packed):
+    out, _ = packed
+    again = pack(PACKED, out, progress=None)
+    assert again["reused"] is True
+    with pytest.raises(ParameterError, match="different run"):
+        pack(PackParams(n=600, pressure=30.0, seed=4), out, progress=None)
+
+
+def test_same_seed_identical_packing(tmp_path):
+    a = pack(PackParams(n=120, pressure=10.0, seed=11), tmp_path / "a", progress=None)
+    b = pack(PackParams(n=120, pressure=10.0, seed=11), tmp_path / "b", progress=None)
+    da, db = load_packing(tmp_path / "a"), load_packing(tmp_path / "b")
+    assert np.array_equal(da["x"], db["x"]) and np.array_equal(da["radius"], db["radius"])
+    assert a["pressure"] == b["pressure"]
+
+
+def test_unfinished_run_resumes(tmp_path):
+    out = tmp_path / "r"
+    p = PackParams(n=150, pressure=5.0, seed=2)
+    with pytest.raises(ParameterError, match="not reached"):
+        pack(p, out, progress=None, max_stages=2)
+    assert (out / "state.npz").exists() and not (out / "packing.npz").exists()
+    msgs = []
+    res = pack(p, out, progress=msgs.append)
+    assert any("resuming" in m for m in msgs)
+    assert res["stages"] > 2 and abs(res["pressure"] / 5.0 - 1) <= 0.01 and res["fmax"] < 1e-6
