@@ -13,7 +13,7 @@ from screening.particles.container import Container
 from screening.particles.packing.driver import pack
 from screening.particles.packing.files import load_packing
 from screening.particles.packing.params import PackParams
-from tests.particles.conftest import PACKED
+from tests.particles.conftest import KN, PACKED
 
 
 def test_lost_atoms_is_a_clear_error_and_writes_no_packing(tmp_path):
@@ -91,3 +91,33 @@ def test_unfinished_run_resumes(tmp_path):
     res = pack(p, out, progress=msgs.append)
     assert any("resuming" in m for m in msgs)
     assert res["stages"] > 2 and abs(res["pressure"] / 5.0 - 1) <= 0.01 and res["fmax"] < 1e-6
+
+
+def test_compress_preparation_reaches_the_target_from_below(tmp_path):
+    p = PackParams(n=200, pressure=1.0, seed=2, prepare="compress")
+    res = pack(p, tmp_path / "c", progress=None)
+    assert abs(res["pressure"] - 1.0) <= 0.01 and res["fmax"] < 1e-6
+    run = json.loads((tmp_path / "c" / "run.json").read_text())
+    assert run["parameters"]["prepare"] == "compress"
+    # the default adds nothing to the identity: folders made before the option resume
+    assert "prepare" not in PackParams(n=200, pressure=1.0).resolved().identity()
+    with pytest.raises(ParameterError, match="prepare"):
+        PackParams(n=200, pressure=1.0, prepare="shrink").resolved()
+
+
+def test_warm_start_decompresses_from_a_packing_of_the_same_disks(tmp_path):
+    hi = tmp_path / "hi"
+    pack(PackParams(n=200, pressure=5.0, seed=3), hi, progress=None)
+    res = pack(PackParams(n=200, pressure=0.5, seed=3, start=str(hi)), tmp_path / "lo", progress=None)
+    assert abs(res["pressure"] / 0.5 - 1) <= 0.01 and res["start_pressure"] == 5.0
+    z = load_packing(tmp_path / "lo")
+    c = C.contacts(z["x"], z["radius"], Container(float(z["r_out"]), float(z["r_c"]), KN, KN))
+    assert np.hypot(*c.force.T).max() < 1e-6
+    run = json.loads((tmp_path / "lo" / "run.json").read_text())
+    assert run["parameters"]["start"]["pressure"] == 5.0  # the start's identity, not its path
+    with pytest.raises(ParameterError, match="start.*other disks"):
+        PackParams(n=200, pressure=0.5, seed=4, start=str(hi)).resolved()
+    with pytest.raises(ParameterError, match="must exceed the target"):
+        PackParams(n=200, pressure=8.0, seed=3, start=str(hi)).resolved()
+    with pytest.raises(ParameterError, match="no finished packing"):
+        PackParams(n=200, pressure=0.5, seed=3, start=str(tmp_path)).resolved()
