@@ -29,6 +29,7 @@ the mean stress of the annulus.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -112,10 +113,7 @@ class ContactSummary:
 
     def to_dict(self) -> dict:
         """The fields as a dict, in the order above (the keys of the result files)."""
-        return {"pressure": self.pressure, "pressure_wall": self.pressure_wall,
-                "pressure_centre": self.pressure_centre, "phi": self.phi, "z": self.z,
-                "n_rattlers": self.n_rattlers, "n_contacts": self.n_contacts, "fmax": self.fmax,
-                "energy": self.energy}
+        return dataclasses.asdict(self)
 
     @property
     def p_scale(self) -> float:

@@ -8,6 +8,8 @@ from screening.cli.main import finite_float
 from screening.particles.inflation.protocols import DEFAULT_PROTOCOL, PROTOCOLS
 from screening.particles.lammps.input import DAMPED_DT
 
+__all__ = ["HELP", "add_arguments", "format_text", "run"]
+
 HELP = "inflate the central disk of a packing made by 'screening pack'"
 
 
@@ -42,11 +44,11 @@ def run(args) -> dict:
         args.quiet = True
     from screening.particles.inflation.driver import inflate
     from screening.particles.inflation.params import InflateParams
-    from screening.cli.commands.pack import _stderr
+    from screening.particles.relax import stderr_progress
 
     ip = InflateParams(by=args.by, protocol=args.protocol, stages=args.stages, force_tol=args.force_tol,
                        kn_wall=args.kn_wall, dt=args.dt, handover=args.handover)
-    r = inflate(args.dir, ip, force=args.force, progress=None if args.quiet else _stderr)
+    r = inflate(args.dir, ip, force=args.force, progress=None if args.quiet else stderr_progress)
     keys = ["protocol", "d0", "pressure_after", "kn_wall", "damped_steps", "handover_at", "fmax",
             "force_evaluations", "wall_time_s", "pressure_before", "pressure_wall_after",
             "pressure_centre_after", "r_c", "r_c_after", "rigid_rotation", "dir", "reused"]

@@ -7,6 +7,8 @@ import argparse
 from screening.cli.main import finite_float
 from screening.particles.lammps.input import DEFAULT_METHOD, METHODS
 
+__all__ = ["HELP", "add_arguments", "format_text", "run"]
+
 HELP = "make a disk packing at a target pressure with LAMMPS (resumable)"
 
 
@@ -52,24 +54,18 @@ def _quiet_if_not_mpi_root() -> bool:
 def run(args) -> dict:
     from screening.particles.packing.driver import pack
     from screening.particles.packing.params import PackParams
+    from screening.particles.relax import stderr_progress
 
     if _quiet_if_not_mpi_root():
         args.quiet = True
     p = PackParams(n=args.n, pressure=args.pressure, seed=args.seed, r_out=args.r_out, r_c=args.r_c,
                    kn=args.kn, kn_wall=args.kn_wall, method=args.method, force_tol=args.force_tol,
                    pressure_tol=args.pressure_tol, dt=args.dt, omp_threads=args.omp_threads)
-    r = pack(p, args.out, force=args.force, progress=None if args.quiet else _stderr)
+    r = pack(p, args.out, force=args.force, progress=None if args.quiet else stderr_progress)
     keys = ["n", "pressure", "pressure_wall", "fmax", "phi", "z", "force_evaluations", "wall_time_s", "dir",
             "pressure_centre", "n_rattlers", "radius_scale", "r_out", "r_c", "method", "engine", "seed",
             "reused"]
     return {k: r[k] for k in keys if k in r}
-
-
-def _stderr(msg: str) -> None:
-    import sys
-
-    sys.stderr.write(msg + "\n")
-    sys.stderr.flush()
 
 
 def format_text(r: dict) -> str:

@@ -8,7 +8,7 @@ Geometry.  The disks are LAMMPS atoms (``atom_style sphere``, 2D).  The wall (ra
 ``r_out``) and the fixed central disk (radius ``r_c``) are not atoms: their Hertz forces
 and energy come either from the package's native fix ``screening/annulus`` (a LAMMPS
 plugin built by :mod:`screening.particles.lammps.plugin`) or from a Python ``fix external`` callback
-(:class:`screening.particles.engine.Boundary`); both carry the energy, so they work under
+(:class:`screening.particles.boundary.Boundary`); both carry the energy, so they work under
 ``minimize``, and the central disk is inflated by changing one number.
 
 Relaxation methods (:data:`METHODS`); every one uses the same contact law:
@@ -231,7 +231,7 @@ def render_boundary(method: Method, container: Container, plugin: str | None = N
     ``native``: ``fix boundary all screening/annulus`` (plugin), plus a ``fix external``
     whose Python callback only reports progress every ``progress_every`` steps and
     adds no force.  ``callback``: ``fix external`` computes the boundary forces in
-    Python at every evaluation (:class:`screening.particles.engine.Boundary`).
+    Python at every evaluation (:class:`screening.particles.boundary.Boundary`).
     """
     c = container
     if method.boundary == "native":
