@@ -22,8 +22,10 @@ BY_HOME = [
     ("analysis.kappa", ["estimate_kappa", "KappaOptions", "KappaResult", "inject_screened"]),
     ("analysis.kappa.readers", ["read", "read_lammps_dump", "read_dump_pair", "read_inflation",
                                 "ParticleData"]),
-    ("particles.packing", ["pack", "PackParams"]),
-    ("particles.inflation", ["inflate", "InflateParams"]),
+    ("particles.packing.driver", ["pack"]),
+    ("particles.packing.params", ["PackParams"]),
+    ("particles.inflation.driver", ["inflate"]),
+    ("particles.inflation.params", ["InflateParams"]),
     ("errors", ["ParameterError", "ResonanceError"]),
 ]
 HOMES = {name: home for home, names in BY_HOME for name in names}

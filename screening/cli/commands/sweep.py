@@ -21,7 +21,7 @@ FLAGS.update({"lo": "--pressure-range LO", "hi": "--pressure-range HI", "lo/hi":
 
 
 def add_arguments(parser):
-    from screening.particles.inflation import DEFAULT_PROTOCOL, PROTOCOLS
+    from screening.particles.inflation.protocols import DEFAULT_PROTOCOL, PROTOCOLS
     from screening.pipelines.sweep.executor import KINDS
 
     parser.add_argument("--n", type=int, required=True, help="disks per packing (>= 10)")

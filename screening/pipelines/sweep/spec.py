@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from screening.errors import ParameterError, require_positive
-from screening.particles.inflation import DEFAULT_PROTOCOL, PROTOCOLS
+from screening.particles.inflation.protocols import DEFAULT_PROTOCOL, PROTOCOLS
 
 __all__ = ["SweepSpec", "TaskSpec", "SYSTEM_DEFAULTS", "pressure_range"]
 

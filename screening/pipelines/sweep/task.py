@@ -32,7 +32,7 @@ def _file_log(path):
 def _pack_params(task: TaskSpec, omp_threads: int, start):
     """The packing parameters of ``task`` (``start``: the folder of the packing to start
     from, or None); the method and wall stiffness default as the packing's own."""
-    from screening.particles.packing import PackParams
+    from screening.particles.packing.params import PackParams
 
     kw = dict(n=task.n, pressure=task.pressure, seed=task.seed, force_tol=task.force_tol,
               omp_threads=omp_threads)
@@ -54,8 +54,9 @@ def run_task(task: TaskSpec, root: str, omp_threads: int = 1, log=None, start=No
     packing to start from (a warm sweep, :func:`run_chain`).
     """
     from screening.analysis.kappa import read_inflation
-    from screening.particles.inflation import InflateParams, inflate
-    from screening.particles.packing import pack
+    from screening.particles.inflation.driver import inflate
+    from screening.particles.inflation.params import InflateParams
+    from screening.particles.packing.driver import pack
 
     folder = task_dir(root, task.pressure, task.sample)
     done = folder / "result.json"
@@ -82,7 +83,8 @@ def run_task(task: TaskSpec, root: str, omp_threads: int = 1, log=None, start=No
 def _task_packing(task: TaskSpec, root: str, omp_threads: int, start) -> Path:
     """The packing folder of a done task, made again if its bulky files are gone (a
     warm sweep resumed on another machine from its small result files alone)."""
-    from screening.particles.packing import PACKING_FILE, pack
+    from screening.particles.packing.driver import pack
+    from screening.particles.packing.files import PACKING_FILE
 
     folder = task_dir(root, task.pressure, task.sample)
     if not (folder / PACKING_FILE).exists():

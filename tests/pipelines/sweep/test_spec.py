@@ -5,7 +5,7 @@ import dataclasses
 import pytest
 
 from screening.errors import ParameterError
-from screening.particles.inflation import PROTOCOLS
+from screening.particles.inflation.protocols import PROTOCOLS
 from screening.pipelines.sweep.spec import SYSTEM_DEFAULTS, SweepSpec, TaskSpec, pressure_range
 
 
