@@ -11,7 +11,6 @@ measured noise, a box with its corner at the origin), reads it with
 ``screening kappa run.dump --r-in 5 --r-out 172 --json``.
 """
 
-import sys
 import tempfile
 from pathlib import Path
 
@@ -19,8 +18,8 @@ import numpy as np
 
 from screening import KappaOptions, estimate_kappa, read_lammps_dump
 
-sys.path.insert(0, str(Path(__file__).parent))
-from kappa_synthetic import synthetic  # noqa: E402
+# the sibling example: Python puts a script's own folder first on sys.path
+from kappa_synthetic import synthetic
 
 
 def write_dump(path, x_reference, d):

@@ -1,6 +1,6 @@
 import pytest
 
-from tests.examples.test_examples_theory import load
+from tests.examples.test_examples_theory import EXAMPLES, load
 
 
 def test_kappa_synthetic_example_recovers_kappa(capsys):
@@ -10,7 +10,8 @@ def test_kappa_synthetic_example_recovers_kappa(capsys):
     assert "verdict: screened" in capsys.readouterr().out
 
 
-def test_kappa_lammps_dump_example_reads_the_dump_and_recovers_kappa(capsys):
+def test_kappa_lammps_dump_example_reads_the_dump_and_recovers_kappa(capsys, monkeypatch):
+    monkeypatch.syspath_prepend(str(EXAMPLES))  # as for `python examples/kappa_lammps_dump.py`
     res = load("kappa_lammps_dump").main()
     assert res.model == "screened" and res.kappa == pytest.approx(0.023, rel=0.03)
     assert "read 40000 atoms (columns c_MyDisp)" in capsys.readouterr().out

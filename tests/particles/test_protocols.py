@@ -4,7 +4,7 @@ preparation — each checked independently in numpy."""
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import json
 import shutil
 from pathlib import Path
@@ -20,7 +20,6 @@ from screening.particles.inflation import InflateParams, inflate, load_inflation
 from screening.particles.packing import PackParams, load_packing, pack
 
 KN = 2e5
-ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
@@ -39,11 +38,8 @@ def _copy(src: Path, dst: Path) -> Path:
 
 
 def _protocols():
-    """``benchmarks/protocols.py`` as a module (it is a script, not part of the package)."""
-    spec = importlib.util.spec_from_file_location("protocols", ROOT / "benchmarks" / "protocols.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    """The protocol study, :mod:`benchmarks.studies.protocols` (not part of the package)."""
+    return importlib.import_module("benchmarks.studies.protocols")
 
 
 def _check_balanced(folder, kn_wall=KN):
@@ -170,10 +166,7 @@ def test_inflation_written_before_protocols_is_still_reused(packing, tmp_path):
 
 
 def _bench_damped_dt():
-    spec = importlib.util.spec_from_file_location("bench_damped_dt", ROOT / "benchmarks" / "bench_damped_dt.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return importlib.import_module("benchmarks.calibration.bench_damped_dt")
 
 
 def test_dt_criterion_can_fail():
@@ -190,7 +183,7 @@ def test_dt_criterion_can_fail():
 
 @pytest.mark.slow  # ~50 s on an idle core: six damped runs
 def test_default_damped_time_step_passes_the_dt_study_at_n500(tmp_path, monkeypatch):
-    """The study's criterion (benchmarks/bench_damped_dt.py) at N = 500 on 3 samples:
+    """The study's criterion (benchmarks.calibration.bench_damped_dt) at N = 500 on 3 samples:
     dt -> dt/2 moves the profile d_r(r)/d0 and the pressure after the inflation less
     than changing the sample does."""
     b = _bench_damped_dt()

@@ -117,12 +117,8 @@ def test_transition_and_figures_cli_on_stored_tiny_result(tmp_path, capsys):
 
 
 def test_sweep_report_on_stored_tiny_result(tmp_path):
-    import importlib.util
+    from benchmarks.studies import sweep_report as mod
 
-    spec = importlib.util.spec_from_file_location(
-        "sweep_report", Path(__file__).parents[2] / "benchmarks" / "sweep_report.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
     root = tmp_path / "tiny"
     shutil.copytree(DATA, root)
     out = mod.report(root)

@@ -4,19 +4,20 @@ the research group's protocol side by side, OpenMP speed-up.
 Run sections separately (each appends to ``benchmarks/results/particles.json``,
 written atomically, and re-renders ``particles.md`` and ``particles.png``)::
 
-    python benchmarks/bench_particles.py methods      # fire vs md vs fire-lepton, full pack, N=2000
-    python benchmarks/bench_particles.py relax        # same state relaxed by every method + group (capped)
-    python benchmarks/bench_particles.py scaling      # fire packs, N x P grid
-    python benchmarks/bench_particles.py omp          # 1 vs 2 OpenMP threads
-    python benchmarks/bench_particles.py mpi          # serial vs mpiexec -n 2
-    python benchmarks/bench_particles.py relax:20000:fire,md   # same-state relaxation at N = 20000
-    python benchmarks/bench_particles.py cost         # ms per force evaluation of every engine (+ LJ)
-    python benchmarks/bench_particles.py targets      # issue 12's targets, measured (resumable)
-    python benchmarks/bench_particles.py targets:pack80k   # only these targets
-    python benchmarks/bench_particles.py report       # re-render markdown + plot only
+    python -m benchmarks.perf.bench_particles methods      # fire vs md vs fire-lepton, full pack, N=2000
+    python -m benchmarks.perf.bench_particles relax        # same state relaxed by every method + group (capped)
+    python -m benchmarks.perf.bench_particles scaling      # fire packs, N x P grid
+    python -m benchmarks.perf.bench_particles omp          # 1 vs 2 OpenMP threads
+    python -m benchmarks.perf.bench_particles mpi          # serial vs mpiexec -n 2
+    python -m benchmarks.perf.bench_particles relax:20000:fire,md   # same-state relaxation at N = 20000
+    python -m benchmarks.perf.bench_particles cost         # ms per force evaluation of every engine (+ LJ)
+    python -m benchmarks.perf.bench_particles targets      # issue 12's targets, measured (resumable)
+    python -m benchmarks.perf.bench_particles targets:pack80k   # only these targets
+    python -m benchmarks.perf.bench_particles report       # re-render markdown + plot only
 
-Every record carries ``os.getloadavg()``: another engineer's FEM benchmarks share the
-2 cores, so only ratios measured in the same section are compared.
+Every record carries the load average before and after (``benchmarks.record``): another
+engineer's FEM benchmarks share the 2 cores, so only ratios measured in the same section are
+compared.
 """
 
 from __future__ import annotations
@@ -33,13 +34,17 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks import record
 from screening.particles.lammps import input as li
 from screening.particles.engine import Relaxer, relax
 from screening.particles.packing import R_LARGE, R_SMALL, PackParams, load_packing, pack
-from screening.provenance import versions, write_json, write_text
+from screening.provenance import versions, write_json
 
-RESULTS = Path(__file__).resolve().parent / "results"
-JSON_PATH = RESULTS / "particles.json"
+__all__ = ["section_methods", "section_relax", "section_scaling", "section_mpi", "section_omp",
+           "section_relax_methods", "section_cost", "section_targets", "fixed_evals_ms", "sweep_packing",
+           "render", "main"]
+
+JSON_PATH = record.RESULTS / "particles.json"
 WORK = Path(os.environ.get("SCREENING_BENCH_WORK", tempfile.gettempdir())) / "screening-bench-particles"
 
 
@@ -58,25 +63,25 @@ def _save(rec):
     import fcntl
 
     # several sections may run at once: read-modify-write under an exclusive lock
-    with open(RESULTS / ".particles.lock", "w") as lock:
+    with open(record.RESULTS / ".particles.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         db = _load()
         db["versions"] = versions()
         db["records"].append(rec)
-        write_json(JSON_PATH, db)
+        record.write_result("particles", db)
         render(db)
 
 
 def _pack_record(section, n, pressure, method, seed=1, **kw):
     out = WORK / f"{section}_n{n}_p{pressure}_{method}_s{seed}"
     t = time.perf_counter()
-    load0 = os.getloadavg()
+    load0 = record.loadavg()
     r = pack(PackParams(n=n, pressure=pressure, seed=seed, method=method, **kw), out, force=True,
              progress=lambda m: _log(m) if "stage" in m and "step" not in m else None)
     rec = {"section": section, "n": n, "target_pressure": pressure, "method": method, "seed": seed,
            "pressure": r["pressure"], "pressure_wall": r["pressure_wall"], "fmax": r["fmax"], "phi": r["phi"],
            "z": r["z"], "force_evaluations": r["force_evaluations"], "wall_time_s": r["wall_time_s"],
-           "stages": r["stages"], "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg()),
+           "stages": r["stages"], **record.load_span(load0),
            "elapsed_s": time.perf_counter() - t, "dir": str(out), **kw}
     rec["atom_evals_per_s"] = n * r["force_evaluations"] / r["wall_time_s"]
     _log(f"{section} n={n} P={pressure} {method}: evals {rec['force_evaluations']} "
@@ -129,13 +134,12 @@ def section_relax(n=2000, pressures=(30.0, 3.0, 0.4), tol=1e-6, group_cap=300_00
             src = _pack_record("methods", n, p, "fire")
         d = load_packing(src)
         for m in ("fire", "md", "fire-lepton", "group"):
-            load0 = os.getloadavg()
+            load0 = record.loadavg()
             cap = group_cap if m == "group" else 5_000_000
             r, evals, wall, trace = _relax_once(m, d, 1.0002, tol, cap)
             rec = {"section": "relax", "n": n, "target_pressure": p, "method": m, "tol": tol,
                    "converged": r["converged"], "force_evaluations": evals, "wall_time_s": wall,
-                   "pressure": r["pressure"], "fmax": r["fmax"], "loadavg_before": list(load0),
-                   "loadavg_after": list(os.getloadavg()), "trace": trace}
+                   "pressure": r["pressure"], "fmax": r["fmax"], **record.load_span(load0), "trace": trace}
             if not r["converged"] and len(trace) >= 2:
                 # log-linear decay of max|F| over the second half of the capped run
                 e = np.array([t[0] for t in trace], float)
@@ -158,12 +162,11 @@ def section_relax_methods(n, methods, pressures=(30.0, 3.0, 0.4), tol=1e-6):
             src = _pack_record("scaling", n, p, "fire")
         d = load_packing(src)
         for m in methods:
-            load0 = os.getloadavg()
+            load0 = record.loadavg()
             r, evals, wall, trace = _relax_once(m, d, 1.0002, tol, 3_000_000)
             rec = {"section": "relax", "n": n, "target_pressure": p, "method": m, "tol": tol,
                    "converged": r["converged"], "force_evaluations": evals, "wall_time_s": wall,
-                   "pressure": r["pressure"], "fmax": r["fmax"], "loadavg_before": list(load0),
-                   "loadavg_after": list(os.getloadavg()), "trace": trace}
+                   "pressure": r["pressure"], "fmax": r["fmax"], **record.load_span(load0), "trace": trace}
             _log(f"relax n={n} P={p} {m}: evals {evals} conv {r['converged']} P {r['pressure']:.6g}")
             _save(rec)
 
@@ -201,16 +204,16 @@ def section_mpi(n=20000, pressure=0.4, evals=2000):
     src = WORK / f"scaling_n{n}_p{pressure}_fire_s1"
     if not (src / "packing.npz").exists():
         src = _pack_record("scaling", n, pressure, "fire")
-    code = ("import sys; sys.path.insert(0, %r); import bench_particles as b; "
+    code = ("from benchmarks.perf import bench_particles as b; "
             "ms, ev, rank = b.fixed_evals_ms(%r, %d); rank == 0 and print('RESULT', ms, ev)"
-            % (str(Path(__file__).parent), str(src), evals))
+            % (str(src), evals))
     for ranks in (1, 2):
-        load0 = os.getloadavg()
+        load0 = record.loadavg()
         cmd = [sys.executable, "-c", code] if ranks == 1 else [mpiexec(), "-n", "2", sys.executable, "-c", code]
-        out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+        out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=record.child_env()).stdout
         ms, ev = [float(v) for v in out.split("RESULT")[1].split()]
         rec = {"section": "mpi", "n": n, "target_pressure": pressure, "ranks": ranks, "force_evaluations": ev,
-               "ms_per_eval": ms, "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg())}
+               "ms_per_eval": ms, **record.load_span(load0)}
         _log(f"mpi ranks={ranks}: {ms:.3f} ms/eval")
         _save(rec)
 
@@ -229,7 +232,7 @@ def section_omp(n=20000, pressure=0.4, evals=3000):
             s = float(d["radius_scale"]) * 1.0002
             rx.set_radii(s * R_SMALL, s * R_LARGE)
             rx.set_dynamics(pressure)
-            load0 = os.getloadavg()
+            load0 = record.loadavg()
             t = time.perf_counter()
             rx._cmd([f"minimize 0.0 1e-30 {evals} {evals}"])
             wall = time.perf_counter() - t
@@ -237,8 +240,7 @@ def section_omp(n=20000, pressure=0.4, evals=3000):
         finally:
             rx.close()
         rec = {"section": "omp", "n": n, "target_pressure": pressure, "threads": threads, "force_evaluations": ev,
-               "wall_time_s": wall, "ms_per_eval": 1e3 * wall / ev, "loadavg_before": list(load0),
-               "loadavg_after": list(os.getloadavg())}
+               "wall_time_s": wall, "ms_per_eval": 1e3 * wall / ev, **record.load_span(load0)}
         _log(f"omp threads={threads}: {rec['ms_per_eval']:.3f} ms/eval")
         _save(rec)
 
@@ -280,7 +282,7 @@ def section_cost(ns=(20000, 45000, 80000), steps=300):
             rx = Relaxer(m, ids, types, radius, x, r_out, r_c, kn, kn, workdir=WORK)
             try:
                 rx._cmd(["run 0"])
-                load0 = os.getloadavg()
+                load0 = record.loadavg()
                 t = time.perf_counter()
                 rx._cmd([f"run {steps} pre no post no"])
                 ms = 1e3 * (time.perf_counter() - t) / steps
@@ -291,7 +293,7 @@ def section_cost(ns=(20000, 45000, 80000), steps=300):
             finally:
                 rx.close()
             rec = {"section": "cost", "n": n, "engine": label, "method": name, **engine, "ms_per_eval": ms,
-                   "force_rel_error": err, "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg())}
+                   "force_rel_error": err, **record.load_span(load0)}
             _log(f"cost n={n} {label}: {ms:.2f} ms/eval, force error {err:.1e}")
             _save(rec)
         data = WORK / f"cost_n{n}.data"
@@ -305,19 +307,19 @@ def section_cost(ns=(20000, 45000, 80000), steps=300):
                           *pair, "neighbor 0.15 bin", "neigh_modify delay 0 every 1 check yes",
                           "fix contact all store/force", "fix e2d all enforce2d", "thermo 0", "run 0"]:
                     lmp.command(c)
-                load0 = os.getloadavg()
+                load0 = record.loadavg()
                 t = time.perf_counter()
                 lmp.command(f"run {steps} pre no post no")
                 ms = 1e3 * (time.perf_counter() - t) / steps
             finally:
                 lmp.close()
             rec = {"section": "cost", "n": n, "engine": label, "method": None, "ms_per_eval": ms,
-                   "force_rel_error": None, "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg())}
+                   "force_rel_error": None, **record.load_span(load0)}
             _log(f"cost n={n} {label}: {ms:.2f} ms/eval")
             _save(rec)
 
 
-TARGETS_JSON = RESULTS / "particles_targets.json"
+TARGETS_JSON = record.RESULTS / "particles_targets.json"
 # (key, what, n, pressure, target_s): issue 12's targets, wall time on this machine
 TARGETS = [
     ("step45k-sweep", "one-step 25% inflation N=45000 P=0.1, FIRE to 1e-6, from the measured sweep's packing",
@@ -338,7 +340,7 @@ def _target_done():
 
 def _target_save(rec):
     recs = [r for r in _target_done() if r["key"] != rec["key"]] + [rec]
-    write_json(TARGETS_JSON, recs)
+    record.write_result(TARGETS_JSON.stem, recs)
 
 
 def sweep_packing(n, pressure, sample=0):
@@ -353,8 +355,8 @@ def sweep_packing(n, pressure, sample=0):
     from screening.particles import contacts as C
     from screening import runfolder
 
-    root = Path(__file__).resolve().parents[1]
-    task = root / "benchmarks" / "results" / f"sweep_N{n}" / "tasks" / f"P{pressure:g}_s{sample}"
+    root = record.ROOT
+    task = record.RESULTS / f"sweep_N{n}" / "tasks" / f"P{pressure:g}_s{sample}"
     summ = json.loads((task / "packing.json").read_text())
     with np.load(root / "screening" / "data" / f"large_N{n}_P{pressure:g}.npz") as z:
         x = z["x_before"].astype(float)
@@ -433,15 +435,13 @@ def section_targets(keys=None):
     """Run each of :data:`TARGETS` not yet in ``particles_targets.json`` (resumable: a
     killed pack or inflation resumes from its folder under WORK)."""
     from screening.particles.inflation import InflateParams, inflate
-    from screening.provenance import machine
-
     # an unfinished target (recorded as a lower bound) resumes from its folder
     done = {r["key"] for r in _target_done() if r.get("finished", True)}
     progress = lambda m: _log(m) if "step" not in m else None  # noqa: E731
     for key, what, n, pressure, target in TARGETS:
         if key in done or (keys and key not in keys):
             continue
-        load0 = os.getloadavg()
+        load0 = record.loadavg()
         t = time.perf_counter()
         pk = WORK / f"target_pack_n{n}_p{pressure}"
         if key == "step45k-sweep":
@@ -470,8 +470,8 @@ def section_targets(keys=None):
         rec = {"key": key, "what": what, "n": n, "pressure": pressure, "measured_s": measured,
                "target_s": target, "force_evaluations": int(evals),
                "method": "damped" if key.startswith("damped") else "fire",
-               "loadavg_before": list(load0), "loadavg_after": list(os.getloadavg()),
-               "elapsed_s": time.perf_counter() - t, "machine": machine(), "versions": versions(), **extra}
+               **record.load_span(load0),
+               "elapsed_s": time.perf_counter() - t, **record.header(), **extra}
         _log(f"target {key}: {measured:.0f} s (target {target}), {evals} evaluations")
         _target_save(rec)
         render()
@@ -483,7 +483,7 @@ def render(db=None):
     db = db or _load()
     recs = db["records"]
     lines = ["# Particle benchmarks (issues 4 and 12)", "",
-             "Generated by `benchmarks/bench_particles.py` on this machine (2 cores, shared with other "
+             "Generated by `python -m benchmarks.perf.bench_particles` on this machine (2 cores, shared with other "
              "developers' jobs: compare only ratios within a table; load averages are in particles.json).",
              f"Versions: {db.get('versions')}", "",
              "Records made before the native plugin (no `engine` field) ran `fire` and `md` on "
@@ -563,7 +563,7 @@ def render(db=None):
             lines.append(f"| {r['n']} | {r.get('threads', 1)} | {r.get('ranks', 1)} | {r['ms_per_eval']:.3f} | "
                          f"{r['loadavg_before'][0]:.2f} |")
         lines.append("")
-    write_text(RESULTS / "particles.md", "\n".join(lines) + "\n")
+    record.write_markdown(record.RESULTS / "particles.md", lines)
     _plot(sc)
 
 
@@ -616,16 +616,16 @@ def _plot(sc):
         a.legend()
         a.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    tmp = RESULTS / ".particles.png.tmp.png"
+    tmp = record.RESULTS / ".particles.png.tmp.png"
     fig.savefig(tmp, dpi=110)
-    os.replace(tmp, RESULTS / "particles.png")
+    os.replace(tmp, record.RESULTS / "particles.png")
     plt.close(fig)
 
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     WORK.mkdir(parents=True, exist_ok=True)
-    RESULTS.mkdir(parents=True, exist_ok=True)
+    record.RESULTS.mkdir(parents=True, exist_ok=True)
     for name in argv or ["report"]:
         if name == "report":
             render()

@@ -11,7 +11,7 @@ sector-bootstrap error) is set against the paper's κ = 0.023 (κ² = 5.29e-4) a
 side of the paper's P_c are also combined (inverse-variance mean of κ²_fit, with the
 χ²/dof of their scatter about it, which tells whether the bootstrap errors are honest).
 
-Run: ``python benchmarks/sweep_report.py benchmarks/results/sweep_N45000``.
+Run: ``python -m benchmarks.studies.sweep_report benchmarks/results/sweep_N45000``.
 """
 
 import json
@@ -20,10 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks import record
 from screening.pipelines.figures import PAPER_KAPPA, PAPER_P_C, sweep_figures
-from screening.provenance import machine, versions, write_json, write_text
+from screening.provenance import write_json
 from screening.pipelines.sweep import collect, task_dir
 from screening.pipelines.transition import transition
+
+__all__ = ["PAPER", "report"]
 
 PAPER = {"n": 80000, "r_out": 172.0, "p_c": PAPER_P_C, "p_c_err": 0.3, "kappa": PAPER_KAPPA,
          "kappa_pressure": 0.394, "elastic_pressure": 29.35}
@@ -115,17 +118,16 @@ def report(sweep_dir):
     sweep = table["sweep"]
     combined = [c for c in (_combined(lines, False), _combined(lines, True)) if c]
     out = {"sweep": sweep, "rows": lines, "combined": combined, "transition": trans,
-           "paper": PAPER, "figures": figures, "machine": machine(), "versions": versions()}
+           "paper": PAPER, "figures": figures, **record.header()}
     write_json(root / "transition.json", trans or {})
-    write_json(root / "report.json", out)
+    record.write_result("report", out, folder=root)
 
     pressures = " ".join(f"{p:g}" for p in sweep.get("pressures", []))
     done = sorted({r["pressure_target"] for r in rows}, reverse=True)
     missing = _unfinished(root, sweep)
     ran_on = sorted({(r.get("machine") or {}).get("cpu") or "not recorded" for r in rows})
     md = [f"# Measured sweep, N = {n}", "",
-          f"Report written on: {out['machine'].get('cpu')}, {out['machine'].get('cores')} "
-          f"cores.  Tasks ran on (2-core machines, one per session; compare wall times "
+          f"Report written on: {record.machine_line(out['machine'])}.  Tasks ran on (2-core machines, one per session; compare wall times "
           f"only within one machine): {'; '.join(ran_on)}.  "
           f"Versions: " + ", ".join(f"{k} {v}" for k, v in out["versions"].items()) + ".", "",
           "Commands (resumable: rerunning the first continues unfinished tasks and adds "
@@ -134,7 +136,7 @@ def report(sweep_dir):
           f"screening sweep --n {n} --pressures {pressures} --samples "
           f"{sweep.get('samples', 1)} --seed {sweep['system']['seed']} --out {root} "
           "--omp-threads 1",
-          f"python benchmarks/sweep_report.py {root}", "```", "",
+          f"python -m benchmarks.studies.sweep_report {root}", "```", "",
           f"Finished pressures: {', '.join(f'{p:g}' for p in done)}"
           + ("; still to run: " + ", ".join(f"P = {p:g} sample {s} ({st})"
                                             for p, s, st in missing) + "."
@@ -185,7 +187,7 @@ def report(sweep_dir):
     if figures:
         md += ["## Figures", ""] + [f"![]({Path(p).relative_to(root)})" for p in figures
                                     if p.endswith(".png")] + [""]
-    write_text(root / "report.md", "\n".join(md))
+    record.write_markdown(root / "report.md", "\n".join(md))
     print("\n".join(md))
     return out
 

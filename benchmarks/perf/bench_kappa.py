@@ -7,21 +7,19 @@ exact field plus non-affine noise of the size seen in real runs (per-disk std of
 Reported: the verdict frequencies, the median and 90th percentile of |κ/κ_true - 1| by
 the fit and by the dipole ratio, and the coverage of the bootstrap 1σ error bars.
 Writes ``benchmarks/results/kappa.json`` and ``kappa.md``.
+Run: ``python -m benchmarks.perf.bench_kappa``.
 """
 
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks import record
+from screening.analysis.kappa import KappaOptions, estimate_kappa
+from tests.synthetic import SCENE, inflation
 
-from screening.analysis.kappa import KappaOptions, estimate_kappa# noqa: E402
-from screening.provenance import machine, versions, write_json, write_text# noqa: E402
-from tests.synthetic import SCENE, inflation  # noqa: E402
+__all__ = ["run_case", "main"]
 
-RESULTS = Path(__file__).parent / "results"
 SEEDS = 20
 CASES = [0.0, 0.015**2, 0.023**2, 0.04**2, -(0.02**2)]
 
@@ -67,13 +65,12 @@ def main():
             c = run_case(k2, noise)
             print(c, flush=True)
             cases.append(c)
-    result = {"machine": machine(), "versions": versions(), "cases": cases,
+    result = {**record.header(), "cases": cases,
               "scene": SCENE, "n_particles": 80000}
-    write_json(RESULTS / "kappa.json", result)
     lines = ["# κ estimators on synthetic data", "",
              f"80 000 disks, r_in = 5, r_out = 172, d0 = 1.25; {SEEDS} noise seeds per case; "
              "noise 1× = the non-affine scatter of real runs. Machine: "
-             f"{result['machine']['cpu']}, {result['machine']['cores']} cores.", "",
+             f"{record.machine_line(result['machine'])}.", "",
              "| κ² true | noise | verdicts | fit: median / p90 / max rel. err of κ | "
              "dipole: median / p90 / max | 1σ coverage fit / dipole | s per estimate |",
              "|---|---|---|---|---|---|---|"]
@@ -88,7 +85,7 @@ def main():
         lines.append(f"| {c['kappa2_true']:.3g} | {c['noise']:g}× | {verd} | {f} | {d} | "
                      f"{c['coverage_fit_1sigma']:.0%} / {c['coverage_dipole_1sigma']:.0%} | "
                      f"{c['seconds_per_estimate']:.2f} |")
-    write_text(RESULTS / "kappa.md", "\n".join(lines) + "\n")
+    record.write_result("kappa", result, lines)
     print("\n".join(lines))
 
 

@@ -10,7 +10,7 @@ and tol in {1e-4, 1e-6, 1e-8}:
   best of ``REPEAT``; the time is ``time_s["total"]``: every attempt of the
   refinement loop and the error estimate, i.e. all the user waits for.  The
   achieved error is recomputed against the closed form afterwards (not timed).
-* NGSolve (``benchmarks/ngsolve_worker.py`` in a separate warm Python that has
+* NGSolve (``benchmarks/perf/ngsolve_worker.py`` in a separate warm Python that has
   NGSolve, default ``/tmp/ngvenv/bin/python``, or ``$NGSOLVE_PYTHON``): a grid of
   orders 3-6 and mesh sizes; its time to ``tol`` is the *fastest grid point whose
   true error is <= tol*, i.e. an oracle that knows the error and pays for no
@@ -18,7 +18,7 @@ and tol in {1e-4, 1e-6, 1e-8}:
 
 Both run interleaved scene by scene, so a load change affects both; the load
 average before and after is recorded.  Writes ``results/fem_family.json`` and
-``fem_family.md``.  Run: ``python benchmarks/bench_fem_family.py [--scenes 30]``.
+``fem_family.md``.  Run: ``python -m benchmarks.perf.bench_fem_family [--scenes 30]``.
 """
 
 import argparse
@@ -28,21 +28,22 @@ import os
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
+from benchmarks import record
 from screening.fem import solver as fem
-from screening.provenance import machine, versions, write_json, write_text
 from screening.scene.core import Scene, solve
 from screening.continuum.theory import resonances
 
-RESULTS = Path(__file__).parent / "results"
 R_OUT, D0 = 172.0, 1.0
 TOLS = (1e-4, 1e-6, 1e-8)
 REPEAT = 2
 NG_ORDERS = (3, 4, 5, 6)
 NG_SCALES = (1.2, 0.8, 0.5, 0.3, 0.18, 0.11, 0.07)
+
+__all__ = ["family", "scene_of", "true_error", "run_screening", "NGSolve", "run_ngsolve", "ng_best",
+           "summarise", "markdown", "main"]
 
 
 def family(n, seed):
@@ -95,10 +96,10 @@ def run_screening(s, tol):
 
 class NGSolve:
     def __init__(self, python):
-        worker = Path(__file__).parent / "ngsolve_worker.py"
-        env = dict(os.environ, OMP_NUM_THREADS="1")
-        self.p = subprocess.Popen([python, str(worker)], stdin=subprocess.PIPE,
-                                  stdout=subprocess.PIPE, text=True, env=env)
+        # the worker imports screening.continuum.theory from this checkout
+        self.p = subprocess.Popen([python, "-m", "benchmarks.perf.ngsolve_worker"],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                                  env=record.child_env(OMP_NUM_THREADS="1"))
 
     def __call__(self, **q):
         self.p.stdin.write(json.dumps(q) + "\n")
@@ -136,7 +137,7 @@ def main():
     ap.add_argument("--ngsolve-python",
                     default=os.environ.get("NGSOLVE_PYTHON", "/tmp/ngvenv/bin/python"))
     args = ap.parse_args()
-    load0 = list(os.getloadavg())
+    load0 = record.loadavg()
     ng = NGSolve(args.ngsolve_python)
     # warm both sides (imports, JIT, PARDISO/MKL discovery)
     warm = family(1, 999)[0]
@@ -171,12 +172,11 @@ def main():
         rows.append(row)
     ng.p.stdin.close()
     summary = summarise(rows)
-    data = {"machine": machine(), "versions": versions(), "load_before": load0,
-            "load_after": list(os.getloadavg()), "seed": args.seed, "repeat": REPEAT,
+    data = {**record.header(), "load_before": load0,
+            "load_after": record.loadavg(), "seed": args.seed, "repeat": REPEAT,
             "ngsolve_grid": {"orders": NG_ORDERS, "scales": NG_SCALES},
             "summary": summary, "rows": rows}
-    write_json(RESULTS / f"{args.out}.json", data)
-    write_text(RESULTS / f"{args.out}.md", markdown(data))
+    record.write_result(args.out, data, markdown(data))
 
 
 def _query(s, order, scale):
@@ -211,7 +211,7 @@ def summarise(rows):
 
 def markdown(d):
     L = ["# fem2d against NGSolve on random annulus scenes", "",
-         f"Machine: {d['machine']}; load average before {d['load_before']}, after "
+         f"Machine: {record.machine_line(d['machine'])}; load average before {d['load_before']}, after "
          f"{d['load_after']} (two other developers' jobs share the 2 cores: compare the "
          "ratios, measured interleaved scene by scene). Seed "
          f"{d['seed']}; screening best of {d['repeat']}; NGSolve: fastest point of the "

@@ -1,4 +1,4 @@
-"""NGSolve side of ``bench_fem_family.py``: a warm worker answering JSON lines.
+"""NGSolve side of :mod:`benchmarks.perf.bench_fem_family`: a warm worker answering JSON lines.
 
 Runs in a separate Python that has NGSolve (NGSolve is *not* a dependency of
 ``screening``; install it in a throwaway venv: ``python -m venv /tmp/ngvenv &&
@@ -11,7 +11,8 @@ configuration of one annulus scene::
 and the answer line holds the wall times (mesh + curving, space + assembly, solve:
 what a user waits for), the number of free dofs and the relative L2 error against
 the closed form (:mod:`screening.continuum.theory`, imported from the checkout; computed
-after the timing, not counted).
+after the timing, not counted).  Started as ``python -m benchmarks.perf.ngsolve_worker``
+with the repository root on ``PYTHONPATH`` (:func:`benchmarks.record.child_env`).
 
 Discretisation: netgen's 2D mesher on the two circles (``maxh=h_in`` on the inner
 one, ``maxh`` elsewhere, default grading 0.3), curved to the element order
@@ -23,7 +24,6 @@ sparse Cholesky (LDL^T) on the free dofs.
 import json
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 from netgen.geom2d import SplineGeometry
@@ -31,8 +31,9 @@ from ngsolve import (IntegrationRule, TRIG, VOL, BilinearForm, CoefficientFuncti
                      GridFunction, InnerProduct, Mesh, Sym, VectorH1, div, dx, grad,
                      ngsglobals, specialcf, sqrt, x, y)
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from screening.continuum.theory import RadialSolution# noqa: E402
+from screening.continuum.theory import RadialSolution
+
+__all__ = ["run", "main"]
 
 ngsglobals.msg_level = 0
 

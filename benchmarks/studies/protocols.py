@@ -9,7 +9,7 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
 ``ablation-45k-P0.1``
     N = 45 000 (r_out = 129) at P = 0.1, the measured sweep's own packing: the
     step-fire and step-damped inflations that the targets of
-    ``benchmarks/bench_particles.py`` made of it, analysed as they were run (their
+    ``benchmarks.perf.bench_particles`` made of it, analysed as they were run (their
     parameters, e.g. the step-damped time step, are in each run file); and step-damped
     again with today's defaults (dt 1e-3, hand-over on the current pressure).
 ``ablation-5k-P0.4`` / ``ablation-5k-P20``
@@ -18,7 +18,7 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     N = 5000, P = 0.4: step-damped at 5 % against 25 % (the latter from the ablation).
 ``paper-80k-P0.4``
     The paper's scene, N = 80 000 (r_out = 172, r_c = 5) at P = 0.4 (the paper: 0.394),
-    seeds 1-3 (seed 1 is the packing of the N = 80 000 target of ``bench_particles.py``,
+    seeds 1-3 (seed 1 is the packing of the N = 80 000 target of ``bench_particles``,
     copied into this script's work folder): step-damped, then step-fire.  Hours each
     here; the damped runs checkpoint and resume.
 ``paper-80k-P29.35``
@@ -55,11 +55,11 @@ profile overlay figure from the JSON files alone.
 
 Usage::
 
-    python benchmarks/protocols.py run [GROUP ...] [--seed S,...] [--protocol NAME,...]   # default: all
-    python benchmarks/protocols.py report
-    python benchmarks/protocols.py figures   # Fig. 1 / 2 from the work folders, then report
-    python benchmarks/protocols.py inflight  # analyse the unfinished damped runs' checkpoints, then report
-    python benchmarks/protocols.py rest [RUN ...]  # FIRE from those checkpoints to rest, analysed
+    python -m benchmarks.studies.protocols run [GROUP ...] [--seed S,...] [--protocol NAME,...]  # default: all
+    python -m benchmarks.studies.protocols report
+    python -m benchmarks.studies.protocols figures   # Fig. 1 / 2 from the work folders, then report
+    python -m benchmarks.studies.protocols inflight  # the unfinished damped runs' checkpoints, then report
+    python -m benchmarks.studies.protocols rest [RUN ...]  # FIRE from those checkpoints to rest, analysed
 """
 
 from __future__ import annotations
@@ -73,15 +73,18 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks import record
 from screening.errors import ParameterError
 from screening.particles.inflation import InflateParams, inflate
 from screening.analysis.kappa import read_inflation
 from screening.particles.packing import PackParams, pack
-from screening.provenance import machine, versions, write_json, write_npz, write_text
+from screening.provenance import versions, write_json, write_npz
 from screening.pipelines.sweep import analyse, table_row
 
-ROOT = Path(__file__).resolve().parent
-OUT = ROOT / "results" / "protocols"
+__all__ = ["GROUPS", "run_key", "run_one", "report", "paper_delta_chi2", "paper_figures", "inflight",
+           "rest", "main"]
+
+OUT = record.RESULTS / "protocols"
 WORK = Path(os.environ.get("SCREENING_PROTOCOLS_WORK", "/tmp/screening-protocols"))
 KN = 2e5
 KAPPA_PAPER = 0.023
@@ -134,8 +137,7 @@ def _packing(n, pressure, seed) -> Path:
     """The packing folder of (n, pressure, seed): the sweep's own N = 45 000 packing for
     seed 0, else a fresh ``screening pack``."""
     if seed == 0:
-        sys.path.insert(0, str(ROOT))
-        import bench_particles
+        from benchmarks.perf import bench_particles
 
         return bench_particles.sweep_packing(n, pressure)[0]
     folder = WORK / f"pack_n{n}_p{pressure:g}_s{seed}"
@@ -144,7 +146,7 @@ def _packing(n, pressure, seed) -> Path:
 
 
 def _inflation_folder(src: Path, key: str, protocol: str, by: float, kw: float, source=None) -> Path:
-    # the targets of bench_particles.py ran these two on the sweep's packing
+    # the targets of bench_particles ran these two on the sweep's packing
     if source == "bench" and protocol == "step-fire":
         return src
     if source == "bench" and protocol == "step-damped":
@@ -189,7 +191,7 @@ def run_one(n, pressure, seed, spec) -> dict:
            "analysis_s": time.perf_counter() - t, "row": row,
            "profile": {m: k["profile"][m] for m in ("r", "d_r", "d_r_err", "count")},
            "r_in": k["r_in"], "r_out": k["r_out"], "d0": k["d0"],
-           "machine": machine(), "loadavg": list(os.getloadavg()), "versions": versions()}
+           "machine": record.machine(), "loadavg": record.loadavg(), "versions": versions()}
     write_json(out, rec)
     _log(f"{key}: {row['model']} kappa2 fit {row['kappa2_fit']:.3g} dipole {row['kappa2_dipole']:.3g}, "
          f"P {inf['pressure_before']:.3g} -> {inf['pressure_after']:.3g}, {inf['wall_time_s']:.0f} s")
@@ -228,7 +230,7 @@ def _two_zone(row, spec=".3g"):
 def report():
     recs = _records()
     lines = ["# The protocol experiment", "",
-             "Generated by `benchmarks/protocols.py report` from the run files in `runs/` (one per "
+             "Generated by `python -m benchmarks.studies.protocols report` from the run files in `runs/` (one per "
              "inflation). The same packings inflated by each protocol, every inflation analysed by the "
              "same estimator (`screening.pipelines.sweep.analyse`, 200 sector-bootstrap replicates). Verdict: the "
              "estimator's selected model; kappa2 by the profile fit and by the dipole integral (± 1 sigma "
@@ -279,7 +281,7 @@ def report():
             lines += [f"![d_r(r)/d0 of every protocol, {group}]({fig.name})", ""]
     for name in sorted(p.name for p in OUT.glob("fig[12]_*.png")):
         lines += [f"![{name}]({name})", ""]
-    write_text(OUT / "report.md", "\n".join(lines))
+    record.write_markdown(OUT / "report.md", "\n".join(lines))
     return OUT / "report.md"
 
 

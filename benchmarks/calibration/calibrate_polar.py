@@ -13,25 +13,24 @@ the solve's error check (``Solution.l2_error``, p+3 Gauss points per direction) 
 that true error, and the time of each solve (for the choice of p).  Writes
 ``results/fem_calibration.json``; ``screening.scene.core`` uses the maxima over the family
 (the refinement loop is the safety net).
-Run: ``python benchmarks/calibrate_polar.py [--scenes 10]``.
+Run: ``python -m benchmarks.calibration.calibrate_polar [--scenes 10]``.
 """
 
 import argparse
 import json
 import math
-import os
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
-from bench_fem_family import RESULTS, family, scene_of  # noqa: E402
-
+from benchmarks import record
+from benchmarks.perf.bench_fem_family import family, scene_of
+from benchmarks.record import RESULTS
+from screening.fem import mesh
 from screening.fem import solver as fem
-from screening.fem import mesh# noqa: E402
-from screening.provenance import machine, write_json# noqa: E402
+from screening.provenance import write_json
+
+__all__ = ["run", "main", "fit"]
 
 ORDERS = (4, 5, 6, 8, 10)
 FINE = {"n_theta": 16, "step": 0.25}
@@ -80,7 +79,7 @@ def main():
                           f"{s['kappa_r_out']:+.2f}", p, part, v, dofs,
                           f"{e:.2e}", f"check/true {check / e:.4f}",
                           f"A = {e / base ** (p + 1):.2e}", flush=True)
-    data = {"machine": machine(), "load": list(os.getloadavg()), "orders": ORDERS,
+    data = {"machine": record.machine(), "load": record.loadavg(), "orders": ORDERS,
             "fine": FINE, "levels": LEVELS, "rows": rows}
     data.update(fit(rows))
     write_json(RESULTS / "fem_calibration.json", data)

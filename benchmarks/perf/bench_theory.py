@@ -3,22 +3,18 @@
 Times the evaluation of the radial profile at 1e6 radii for each branch (Eq. 1, Eq. 2,
 κ² < 0, thin-annulus series) and measures the worst error against 50-digit mpmath
 references on the hard cases.  Writes ``benchmarks/results/theory.json`` and
-``theory.md``.  Run: ``python benchmarks/bench_theory.py``.
+``theory.md``.  Run: ``python -m benchmarks.perf.bench_theory``.
 """
 
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks import record
+from screening.continuum import theory
+from tests.reference import profile as ref_profile
 
-from screening.continuum import theory# noqa: E402
-from screening.provenance import machine, versions, write_json, write_text# noqa: E402
-from tests.reference import profile as ref_profile  # noqa: E402
-
-RESULTS = Path(__file__).parent / "results"
+__all__ = ["reference", "timing", "accuracy", "main"]
 
 
 def reference(r, r_in, r_out, d0, k2):
@@ -75,18 +71,17 @@ def accuracy():
 
 
 def main():
-    result = {"machine": machine(), "versions": versions(), "timing": timing(),
+    result = {**record.header(), "timing": timing(),
               "accuracy": accuracy()}
-    write_json(RESULTS / "theory.json", result)
     lines = ["# Closed-form theory: speed and accuracy", "",
-             f"Machine: {result['machine']['cpu']}, {result['machine']['cores']} cores, "
-             f"load {result['machine']['loadavg']}; screening {result['versions']['screening']}.",
+             f"Machine: {record.machine_line(result['machine'])}; "
+             f"screening {result['versions']['screening']}.",
              "", "| profile at 1e6 radii | best [s] | median [s] |", "|---|---|---|"]
     lines += [f"| {t['case']} | {t['best_s']:.4f} | {t['median_s']:.4f} |" for t in result["timing"]]
     lines += ["", "Accuracy against 50-digit mpmath, max |d - d_ref| / max |d_ref|:", "",
               "| case | max rel. error |", "|---|---|"]
     lines += [f"| {a['case']} | {a['max_rel_error']:.2e} |" for a in result["accuracy"]]
-    write_text(RESULTS / "theory.md", "\n".join(lines) + "\n")
+    record.write_result("theory", result, lines)
     print("\n".join(lines))
     return result
 

@@ -23,24 +23,21 @@ Measured:
   (200 seeds at N = 45 000, κ r_out = 2 and 3).
 
 Writes ``benchmarks/results/kappa_calibration.json`` and ``kappa_calibration.md``.
-Run: ``OMP_NUM_THREADS=1 python benchmarks/bench_kappa_calibration.py`` (about 5 min
+Run: ``OMP_NUM_THREADS=1 python -m benchmarks.calibration.bench_kappa_calibration`` (about 5 min
 on one core).
 """
 
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 from scipy import stats
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks import record
+from screening.analysis.kappa import KappaOptions, ProfileFitter, analyse_binned
+from screening.analysis.kappa.synthetic import binned_sums, default_binning, scene_for
 
-from screening.analysis.kappa import KappaOptions, ProfileFitter, analyse_binned# noqa: E402
-from screening.analysis.kappa.synthetic import binned_sums, default_binning, scene_for# noqa: E402
-from screening.provenance import machine, versions, write_json, write_text# noqa: E402
+__all__ = ["Scene", "band", "false_positives", "power", "coverage", "main", "report"]
 
-RESULTS = Path(__file__).parent / "results"
 SPACING = 1.01
 SIZES = (20000, 45000, 80000)
 FPR_SEEDS = {20000: 200, 45000: 200, 80000: 500}
@@ -131,7 +128,7 @@ def main():
     cov = [coverage(scenes[COVERAGE["n"]], kr, COVERAGE["seeds"])
            for kr in COVERAGE["kappa_r_out"]]
     print("coverage", cov, flush=True)
-    result = {"machine": machine(), "versions": versions(), "spacing": SPACING,
+    result = {**record.header(), "spacing": SPACING,
               "options": {k: v for k, v in OPTIONS.__dict__.items()
                           if isinstance(v, (int, float, str, type(None)))},
               "scenes": {n: {"r_in": s.r_in, "r_out": s.r_out, "fit_bins": (len(s.fine) - 1)
@@ -139,17 +136,16 @@ def main():
                          for n, s in scenes.items()},
               "false_positives": fpr, "power": pw, "coverage": cov,
               "seconds": time.perf_counter() - t0}
-    write_json(RESULTS / "kappa_calibration.json", result)
-    write_text(RESULTS / "kappa_calibration.md", report(result))
+    record.write_result("kappa_calibration", result, report(result))
     print(f"done in {result['seconds']:.0f} s")
 
 
 def report(res):
     m = res["machine"]
     lines = ["# Calibration of the κ rule on binned synthetic profiles", "",
-             f"Machine: {m['cpu']}, {m['cores']} cores (load {m['loadavg'][0]:.1f}); "
+             f"Machine: {record.machine_line(m)}; "
              f"{res['seconds']:.0f} s on one core.  Command: "
-             "`OMP_NUM_THREADS=1 python benchmarks/bench_kappa_calibration.py`.", "",
+             "`OMP_NUM_THREADS=1 python -m benchmarks.calibration.bench_kappa_calibration`.", "",
              "Exact Eq. 1 / Eq. 2 bin means plus the measured per-disk noise, binned as "
              "`estimate_kappa` does by default (mean spacing 1.01, as in the shipped "
              "N = 45 000 runs); default settings: α = 0.01, 200 sector-bootstrap "

@@ -5,7 +5,7 @@ Runs the console script ``REPEAT`` times in new processes, recording the wall ti
 the CPU time of the child (user + sys: what the process itself costs, less
 sensitive to the other jobs on the machine than the wall time) and the load average,
 plus the solver's own ``time_s``.  Writes ``results/fem_cli.json`` and ``.md``.
-Run: ``python benchmarks/bench_cli_cold.py``.
+Run: ``python -m benchmarks.perf.bench_cli_cold``.
 """
 
 import json
@@ -15,11 +15,11 @@ import shutil
 import statistics
 import subprocess
 import time
-from pathlib import Path
 
-from screening.provenance import machine, versions, write_json, write_text
+from benchmarks import record
 
-RESULTS = Path(__file__).parent / "results"
+__all__ = ["main"]
+
 REPEAT = 5
 ARGS = ["solve", "--r-in", "5", "--r-out", "172", "--d0", "1.25", "--kappa", "0.023",
         "--model", "fem2d", "--tol", "1e-6", "--json"]
@@ -30,7 +30,7 @@ def main():
     env = dict(os.environ, OMP_NUM_THREADS="1")
     rows = []
     for _ in range(REPEAT):
-        load = os.getloadavg()[0]
+        load = record.loadavg()[0]
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t = time.perf_counter()
         out = subprocess.run([exe, *ARGS], capture_output=True, text=True, env=env,
@@ -45,12 +45,11 @@ def main():
         print(f"wall {wall:.2f} s, cpu {cpu:.2f} s, load {load:.1f}, "
               f"solve total {res['time_s']['total']:.3f} s", flush=True)
     best = min(rows, key=lambda r: r["wall_s"])
-    data = {"machine": machine(), "versions": versions(), "command": ["screening", *ARGS],
+    data = {**record.header(), "command": ["screening", *ARGS],
             "rows": rows, "best_wall_s": best["wall_s"],
             "best_cpu_s": min(r["cpu_s"] for r in rows),
             "median_wall_s": statistics.median(r["wall_s"] for r in rows),
             "median_cpu_s": statistics.median(r["cpu_s"] for r in rows)}
-    write_json(RESULTS / "fem_cli.json", data)
     lines = ["# Fresh-process `screening solve --model fem2d`, paper scene, tol 1e-6", "",
              f"Machine: {data['machine']}. Command: `{' '.join(data['command'])}`. "
              "CPU = user + sys of the child process (imports included); the wall time "
@@ -65,7 +64,7 @@ def main():
     lines += ["", f"Best wall {data['best_wall_s']:.2f} s, median wall "
               f"{data['median_wall_s']:.2f} s; best CPU {data['best_cpu_s']:.2f} s, median "
               f"CPU {data['median_cpu_s']:.2f} s (target: 1.5 s wall)."]
-    write_text(RESULTS / "fem_cli.md", "\n".join(lines) + "\n")
+    record.write_result("fem_cli", data, lines)
 
 
 if __name__ == "__main__":

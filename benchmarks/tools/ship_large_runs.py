@@ -4,7 +4,7 @@ as float32, ~0.7 MB per 45 000 disks compressed) and the sweep's results table
 (``screening/data/sweep_N<N>.json``), for ``screening demo``.  Sample 0 of each end is
 shipped.
 
-Run: ``python benchmarks/ship_large_runs.py benchmarks/results/sweep_N45000``.
+Run: ``python -m benchmarks.tools.ship_large_runs benchmarks/results/sweep_N45000``.
 """
 
 import json
@@ -13,11 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.record import ROOT
 from screening.analysis.kappa import read_inflation
 from screening.provenance import to_json, versions, write_json, write_npz
 from screening.pipelines.sweep import collect, task_dir
 
-DATA = Path(__file__).resolve().parents[1] / "screening" / "data"
+__all__ = ["main"]
+
+DATA = ROOT / "screening" / "data"
 
 
 def main(sweep_dir):

@@ -10,23 +10,23 @@ the linear solvers and the gmsh (boundary-curved) meshes, times the model chosen
 Writes ``benchmarks/results/fem.json``, ``fem.md`` and ``fem.png``.  Every timing is
 the best of ``REPEAT`` runs in this process; the load average before and after is
 recorded (another job may share the 2 cores: compare ratios within one run only).
-Run: ``python benchmarks/bench_fem.py`` (about 3 minutes).
+Run: ``python -m benchmarks.perf.bench_fem`` (about 3 minutes).
 """
 
-import os
 import time
-from pathlib import Path
 
 import numpy as np
 
+from benchmarks import record
 from screening.fem import solver as fem
 from screening.fem import mesh
-from screening.provenance import machine, versions, write_json, write_text
 from screening.continuum.radial import solve_radial
 from screening.scene.core import Scene, _h_max, _l2_difference, solve
 from screening.continuum.theory import RadialSolution, resonances
 
-RESULTS = Path(__file__).parent / "results"
+__all__ = ["sweep", "target", "quad_sweep", "solvers", "gmsh_meshes", "radial_model", "hard_cases",
+           "plot", "markdown", "main"]
+
 REPEAT = 3
 R_IN, R_OUT, D0 = 5.0, 172.0, 1.25
 KAPPAS = {"kappa=0": 0.0, "kappa=0.023": 0.023**2}
@@ -297,7 +297,7 @@ def _fmt_t(t):
 def markdown(res):
     m = res["machine"]
     L = ["# 2D FEM and radial model: speed against error", "",
-         f"Machine: {m['cpu']}, {m['cores']} cores; load average before "
+         f"Machine: {record.machine_line(m)}; load average before "
          f"{[round(v, 2) for v in res['load_before']]}, after "
          f"{[round(v, 2) for v in res['load_after']]}; scikit-fem "
          f"{res['versions']['scikit-fem']}, screening {res['versions']['screening']}. "
@@ -384,10 +384,9 @@ def markdown(res):
 def main():
     import tempfile
 
-    RESULTS.mkdir(parents=True, exist_ok=True)
     # warm-up: imports, MKL and gmsh initialisation are not what we measure
     solve(Scene(R_IN, R_OUT, D0, tol=1e-3), model="fem2d")
-    res = {"machine": machine(), "versions": versions(), "load_before": os.getloadavg()}
+    res = {**record.header(), "load_before": record.loadavg()}
     with tempfile.TemporaryDirectory() as tmp:
         res["target"] = target()
         res["radial"] = radial_model()
@@ -396,11 +395,10 @@ def main():
         res["solvers"] = solvers()
         res["gmsh"] = gmsh_meshes(tmp)
         res["hard"] = hard_cases(tmp)
-    res["load_after"] = os.getloadavg()
-    write_json(RESULTS / "fem.json", res)
-    plot(res["sweep"], RESULTS / "fem.png")
+    res["load_after"] = record.loadavg()
     text = markdown(res)
-    write_text(RESULTS / "fem.md", text)
+    record.write_result("fem", res, text)
+    plot(res["sweep"], record.RESULTS / "fem.png")
     print(text)
     worst = max(t["l2_rel_true"] for t in res["target"])
     return worst

@@ -15,22 +15,19 @@ Reported per (run, injected κ): the verdict, κ² by fit and by dipole ratio wi
 sector-bootstrap errors, and the time.  Writes ``benchmarks/results/injection.json`` and
 ``injection.md``.
 
-Run: ``python benchmarks/bench_injection.py``  (≈ 5 s per case on one core).
+Run: ``python -m benchmarks.studies.bench_injection``  (≈ 5 s per case on one core).
 """
 
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks import record
+from screening.analysis.kappa import KappaOptions, estimate_kappa, inject_screened, read
+from screening.pipelines.demo import shipped_large_runs
 
-from screening.pipelines.demo import shipped_large_runs# noqa: E402
-from screening.analysis.kappa import KappaOptions, estimate_kappa, inject_screened, read# noqa: E402
-from screening.provenance import machine, versions, write_json, write_text# noqa: E402
+__all__ = ["run_case", "main"]
 
-RESULTS = Path(__file__).parent / "results"
 KAPPAS = [0.0, 0.01, 0.015, 0.02, 0.023]
 OPTIONS = KappaOptions(bootstrap=200, fe_check=False, seed=0)
 
@@ -68,15 +65,13 @@ def main():
         runs.append({"file": f.name, "pressure_target": sc["pressure_target"],
                      "n": int(sc["n"]), "r_in": data.r_in, "r_out": data.r_out,
                      "amplitude": amplitude, "cases": cases})
-    result = {"machine": machine(), "versions": versions(), "kappas": KAPPAS,
+    result = {**record.header(), "kappas": KAPPAS,
               "options": {k: v for k, v in OPTIONS.__dict__.items()
                           if isinstance(v, (int, float, str, type(None)))},
               "runs": runs}
-    write_json(RESULTS / "injection.json", result)
     lines = ["# Signal injection into the measured N = 45 000 runs", "",
-             f"Machine: {result['machine']['cpu']}, {result['machine']['cores']} cores "
-             f"(load {result['machine']['loadavg'][0]:.1f}).  "
-             "Command: `python benchmarks/bench_injection.py`.", "",
+             f"Machine: {record.machine_line(result['machine'])}.  "
+             "Command: `python -m benchmarks.studies.bench_injection`.", "",
              "A·(Eq. 2 − Eq. 1) r̂ added to each run's own particle displacements; A is the "
              "run's fitted Eq. 1 amplitude.  Errors: sector bootstrap, 1σ.", "",
              "| run | κ injected | κ² injected | verdict (p; goodness p of the model) | κ² fit ± err | "
@@ -91,7 +86,7 @@ def main():
                 f"{c['kappa2_fit']:.2e} ± {c['kappa2_fit_err']:.1e} | "
                 f"{c['kappa2_dipole']:.2e} ± {c['kappa2_dipole_err']:.1e} | "
                 f"{c['time_s']:.0f} |")
-    write_text(RESULTS / "injection.md", "\n".join(lines) + "\n")
+    record.write_result("injection", result, lines)
     print("\n".join(lines))
 
 
