@@ -14,6 +14,7 @@ Run: ``python -m benchmarks.perf.bench_fem`` (about 3 minutes).
 """
 
 import time
+from pathlib import Path
 
 import numpy as np
 
