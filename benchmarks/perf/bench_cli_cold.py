@@ -51,16 +51,14 @@ def main():
             "median_wall_s": statistics.median(r["wall_s"] for r in rows),
             "median_cpu_s": statistics.median(r["cpu_s"] for r in rows)}
     lines = ["# Fresh-process `screening solve --model fem2d`, paper scene, tol 1e-6", "",
-             f"Machine: {data['machine']}. Command: `{' '.join(data['command'])}`. "
+             f"Machine: {record.machine_line(data['machine'])}. Command: `{' '.join(data['command'])}`. "
              "CPU = user + sys of the child process (imports included); the wall time "
              "also holds the waits for the two cores, which other developers' jobs "
-             "shared (load average per run below).", "",
-             "| run | wall [s] | CPU [s] | load avg (1 min) | solve total [s] | dofs | "
-             "estimate |", "|---|---|---|---|---|---|---|"]
-    for i, r in enumerate(rows):
-        lines.append(f"| {i} | {r['wall_s']:.2f} | {r['cpu_s']:.2f} | {r['load1']:.1f} | "
-                     f"{r['time_s']['total']:.3f} | {r['dofs']} | "
-                     f"{r['error_estimate']:.2e} |")
+             "shared (load average per run below).", ""]
+    lines += record.table(
+        ["run", "wall [s]", "CPU [s]", "load avg (1 min)", "solve total [s]", "dofs", "estimate"],
+        [(i, f"{r['wall_s']:.2f}", f"{r['cpu_s']:.2f}", f"{r['load1']:.1f}", f"{r['time_s']['total']:.3f}",
+          r["dofs"], f"{r['error_estimate']:.2e}") for i, r in enumerate(rows)])
     lines += ["", f"Best wall {data['best_wall_s']:.2f} s, median wall "
               f"{data['median_wall_s']:.2f} s; best CPU {data['best_cpu_s']:.2f} s, median "
               f"CPU {data['median_cpu_s']:.2f} s (target: 1.5 s wall)."]

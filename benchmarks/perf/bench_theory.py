@@ -75,12 +75,12 @@ def main():
               "accuracy": accuracy()}
     lines = ["# Closed-form theory: speed and accuracy", "",
              f"Machine: {record.machine_line(result['machine'])}; "
-             f"screening {result['versions']['screening']}.",
-             "", "| profile at 1e6 radii | best [s] | median [s] |", "|---|---|---|"]
-    lines += [f"| {t['case']} | {t['best_s']:.4f} | {t['median_s']:.4f} |" for t in result["timing"]]
-    lines += ["", "Accuracy against 50-digit mpmath, max |d - d_ref| / max |d_ref|:", "",
-              "| case | max rel. error |", "|---|---|"]
-    lines += [f"| {a['case']} | {a['max_rel_error']:.2e} |" for a in result["accuracy"]]
+             f"screening {result['versions']['screening']}.", ""]
+    lines += record.table(["profile at 1e6 radii", "best [s]", "median [s]"],
+                          [(t["case"], f"{t['best_s']:.4f}", f"{t['median_s']:.4f}") for t in result["timing"]])
+    lines += ["", "Accuracy against 50-digit mpmath, max |d - d_ref| / max |d_ref|:", ""]
+    lines += record.table(["case", "max rel. error"],
+                          [(a["case"], f"{a['max_rel_error']:.2e}") for a in result["accuracy"]])
     record.write_result("theory", result, lines)
     print("\n".join(lines))
     return result

@@ -73,19 +73,15 @@ def main():
              f"Machine: {record.machine_line(result['machine'])}.  "
              "Command: `python -m benchmarks.studies.bench_injection`.", "",
              "A·(Eq. 2 − Eq. 1) r̂ added to each run's own particle displacements; A is the "
-             "run's fitted Eq. 1 amplitude.  Errors: sector bootstrap, 1σ.", "",
-             "| run | κ injected | κ² injected | verdict (p; goodness p of the model) | κ² fit ± err | "
-             "κ² dipole ± err | s |",
-             "|---|---|---|---|---|---|---|"]
-    for run in runs:
-        for c in run["cases"]:
-            lines.append(
-                f"| P = {run['pressure_target']:g} | {c['kappa_injected']:g} | "
-                f"{c['kappa_injected'] ** 2:.2e} | {c['model']} ({c['p_value']:.2g}; "
-                f"{c['goodness_p']:.1g}) | "
-                f"{c['kappa2_fit']:.2e} ± {c['kappa2_fit_err']:.1e} | "
-                f"{c['kappa2_dipole']:.2e} ± {c['kappa2_dipole_err']:.1e} | "
-                f"{c['time_s']:.0f} |")
+             "run's fitted Eq. 1 amplitude.  Errors: sector bootstrap, 1σ.", ""]
+    lines += record.table(
+        ["run", "κ injected", "κ² injected", "verdict (p; goodness p of the model)", "κ² fit ± err",
+         "κ² dipole ± err", "s"],
+        [(f"P = {run['pressure_target']:g}", f"{c['kappa_injected']:g}", f"{c['kappa_injected'] ** 2:.2e}",
+          f"{c['model']} ({c['p_value']:.2g}; {c['goodness_p']:.1g})",
+          f"{c['kappa2_fit']:.2e} ± {c['kappa2_fit_err']:.1e}",
+          f"{c['kappa2_dipole']:.2e} ± {c['kappa2_dipole_err']:.1e}", f"{c['time_s']:.0f}")
+         for run in runs for c in run["cases"]])
     record.write_result("injection", result, lines)
     print("\n".join(lines))
 
