@@ -310,7 +310,8 @@ def markdown(res):
          "≤ 1e-6 | ≤ 0.5 s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for t in res["target"]:
         ts = t["time_s"]
-        L.append(f"| {t['case']} | {t.get('element', 'P%d' % t['order'])} | {t['dofs']} | {_fmt_t(ts['mesh'])} | "
+        L.append(f"| {t['case']} | {t.get('element', 'P%d' % t['order'])} | {t['dofs']} | "
+                 f"{_fmt_t(ts['mesh'])} | "
                  f"{_fmt_t(ts['assemble'])} | {_fmt_t(ts['solve'])} | "
                  f"{_fmt_t(t['mesh_assemble_solve_s'])} | {_fmt_t(ts['estimate'])} | "
                  f"{t['l2_rel_true']:.2e} | {'yes' if t['meets_1e-6'] else 'NO'} | "

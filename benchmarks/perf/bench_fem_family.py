@@ -240,8 +240,8 @@ def markdown(d):
             if "error" in o:
                 ours = f"refused ({o['error'][:60]}) | | | | "
             else:
-                ours = (f"{o['time_s']['total']:.3f} | {o.get('element', 'P%d' % o['order'])} | {o['dofs']} | "
-                        f"{o['attempts']} | {o['l2_rel']:.1e}")
+                ours = (f"{o['time_s']['total']:.3f} | {o.get('element', 'P%d' % o['order'])} | {o['dofs']} "
+                        f"| {o['attempts']} | {o['l2_rel']:.1e}")
             ngs = (f"{b['total']:.3f} | P{b['order']} | {b['l2_rel']:.1e}" if b else
                    "not reached | | ")
             ratio = "-" if c["ratio"] is None else f"{c['ratio']:.2f}"

@@ -77,8 +77,10 @@ def main():
     for c in cases:
         verd = ", ".join(f"{m} {v:.0%}" for m, v in c["verdicts"].items())
         if c["kappa2_true"] != 0:
-            f = f"{c['fit_rel_error_median']:.3f} / {c['fit_rel_error_p90']:.3f} / {c['fit_rel_error_max']:.3f}"
-            d = f"{c['dipole_rel_error_median']:.3f} / {c['dipole_rel_error_p90']:.3f} / {c['dipole_rel_error_max']:.3f}"
+            f = (f"{c['fit_rel_error_median']:.3f} / {c['fit_rel_error_p90']:.3f} / "
+                 f"{c['fit_rel_error_max']:.3f}")
+            d = (f"{c['dipole_rel_error_median']:.3f} / {c['dipole_rel_error_p90']:.3f} / "
+                 f"{c['dipole_rel_error_max']:.3f}")
         else:
             f = f"spread of κ² {c['fit_kappa2_spread']:.1e}"
             d = f"spread of κ² {c['dipole_kappa2_spread']:.1e}"

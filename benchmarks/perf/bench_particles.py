@@ -5,7 +5,7 @@ Run sections separately (each appends to ``benchmarks/results/particles.json``,
 written atomically, and re-renders ``particles.md`` and ``particles.png``)::
 
     python -m benchmarks.perf.bench_particles methods      # fire vs md vs fire-lepton, full pack, N=2000
-    python -m benchmarks.perf.bench_particles relax        # same state relaxed by every method + group (capped)
+    python -m benchmarks.perf.bench_particles relax        # same state, every method + group (capped)
     python -m benchmarks.perf.bench_particles scaling      # fire packs, N x P grid
     python -m benchmarks.perf.bench_particles omp          # 1 vs 2 OpenMP threads
     python -m benchmarks.perf.bench_particles mpi          # serial vs mpiexec -n 2
@@ -139,9 +139,11 @@ def section_relax(n=2000, pressures=(30.0, 3.0, 0.4), tol=1e-6, group_cap=300_00
                 e = np.array([t[0] for t in trace], float)
                 f = np.log(np.array([t[1] for t in trace], float))
                 half = e >= e[-1] / 2
-                rate = np.polyfit(e[half], f[half], 1)[0] if half.sum() >= 2 else (f[-1] - f[0]) / (e[-1] - e[0])
+                rate = np.polyfit(e[half], f[half],
+                                  1)[0] if half.sum() >= 2 else (f[-1] - f[0]) / (e[-1] - e[0])
                 rec["decay_rate_per_eval"] = rate
-                rec["extrapolated_evaluations"] = (evals + (math.log(tol) - f[-1]) / rate) if rate < 0 else None
+                rec["extrapolated_evaluations"] = ((evals + (math.log(tol) - f[-1]) / rate) if rate < 0
+                                                   else None)
                 rec["extrapolated"] = True
             _log(f"relax n={n} P={p} {m}: evals {evals} conv {r['converged']} P {r['pressure']:.6g} "
                  f"extrap {rec.get('extrapolated_evaluations')}")
@@ -203,7 +205,8 @@ def section_mpi(n=20000, pressure=0.4, evals=2000):
             % (str(src), evals))
     for ranks in (1, 2):
         load0 = record.loadavg()
-        cmd = [sys.executable, "-c", code] if ranks == 1 else [mpiexec(), "-n", "2", sys.executable, "-c", code]
+        cmd = [sys.executable, "-c", code] if ranks == 1 else [mpiexec(), "-n", "2", sys.executable, "-c",
+                                                               code]
         out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=record.child_env()).stdout
         ms, ev = [float(v) for v in out.split("RESULT")[1].split()]
         rec = {"section": "mpi", "n": n, "target_pressure": pressure, "ranks": ranks, "force_evaluations": ev,
@@ -233,7 +236,8 @@ def section_omp(n=20000, pressure=0.4, evals=3000):
             ev = rx.force_evaluations
         finally:
             rx.close()
-        rec = {"section": "omp", "n": n, "target_pressure": pressure, "threads": threads, "force_evaluations": ev,
+        rec = {"section": "omp", "n": n, "target_pressure": pressure, "threads": threads,
+               "force_evaluations": ev,
                "wall_time_s": wall, "ms_per_eval": 1e3 * wall / ev, **record.load_span(load0)}
         _log(f"omp threads={threads}: {rec['ms_per_eval']:.3f} ms/eval")
         _save(rec)
@@ -272,7 +276,8 @@ def section_cost(ns=(20000, 45000, 80000), steps=300):
         ids, types, radius, x, r_out, r_c = _dense_random(n)
         ref = C.contacts(x, radius, r_out, r_c, kn, kn)
         for label, name, boundary in COST_ENGINES:
-            m = li.METHODS[name] if boundary is None else dataclasses.replace(li.METHODS[name], boundary=boundary)
+            m = li.METHODS[name] if boundary is None else dataclasses.replace(li.METHODS[name],
+                                                                              boundary=boundary)
             rx = Relaxer(m, ids, types, radius, x, r_out, r_c, kn, kn, workdir=WORK)
             try:
                 rx._cmd(["run 0"])
@@ -293,11 +298,13 @@ def section_cost(ns=(20000, 45000, 80000), steps=300):
         data = WORK / f"cost_n{n}.data"
         data.write_text(li.render_data(ids, types, radius, x, box_half=r_out + 2.0))
         for label, pair in (("lj/cut 2.5 (reference)", ["pair_style lj/cut 2.5", "pair_coeff * * 1e-6 1.0"]),
-                            ("harmonic/cut (reference)", ["pair_style harmonic/cut", "pair_coeff * * 100 1.3"])):
+                            ("harmonic/cut (reference)", ["pair_style harmonic/cut",
+                                                          "pair_coeff * * 100 1.3"])):
             lmp = new_lammps()
             try:
                 for c in ["units lj", "dimension 2", "atom_style sphere", "atom_modify map array",
-                          "boundary f f p", "comm_modify vel yes", f"read_data {data}", "set group all mass 1.0",
+                          "boundary f f p", "comm_modify vel yes", f"read_data {data}",
+                          "set group all mass 1.0",
                           *pair, "neighbor 0.15 bin", "neigh_modify delay 0 every 1 check yes",
                           "fix contact all store/force", "fix e2d all enforce2d", "thermo 0", "run 0"]:
                     lmp.command(c)
@@ -417,11 +424,13 @@ def _damped_from_sweep(n, pressure):
         folder.mkdir(parents=True, exist_ok=True)
         for name in ("run.json", "packing.npz"):
             shutil.copy(src / name, folder / name)
-    r = inflate(folder, InflateParams(by=0.25, protocol="step-damped", handover=DAMPED_HANDOVER), progress=_log)
+    r = inflate(folder, InflateParams(by=0.25, protocol="step-damped", handover=DAMPED_HANDOVER),
+                progress=_log)
     return r["wall_time_s"], r["force_evaluations"], {
         "pressure_before": r["pressure_before"], "pressure_after": r["pressure_after"], "fmax": r["fmax"],
         "stages": 1, "engine": r["engine"], "protocol": "step-damped", "damped_steps": r["damped_steps"],
-        "handover": DAMPED_HANDOVER, "handover_at": r["handover_at"], "ke_after_damped": r.get("ke_after_damped")}
+        "handover": DAMPED_HANDOVER, "handover_at": r["handover_at"],
+        "ke_after_damped": r.get("ke_after_damped")}
 
 
 def section_targets(keys=None):
@@ -488,7 +497,8 @@ def main(argv=None):
         elif name.startswith("scaling"):
             # scaling or scaling:N1,N2:P1,P2
             parts = name.split(":")
-            ns = tuple(int(v) for v in parts[1].split(",")) if len(parts) > 1 else (1000, 2000, 5000, 10000, 20000)
+            ns = tuple(int(v) for v in parts[1].split(",")) if len(parts) > 1 else (1000, 2000, 5000, 10000,
+                                                                                    20000)
             ps = tuple(float(v) for v in parts[2].split(",")) if len(parts) > 2 else (30.0, 3.0, 0.4)
             section_scaling(ns, ps)
         else:

@@ -77,7 +77,8 @@ def main():
              f"Machine: {record.machine_line(result['machine'])}; "
              f"screening {result['versions']['screening']}.", ""]
     lines += record.table(["profile at 1e6 radii", "best [s]", "median [s]"],
-                          [(t["case"], f"{t['best_s']:.4f}", f"{t['median_s']:.4f}") for t in result["timing"]])
+                          [(t["case"], f"{t['best_s']:.4f}",
+                            f"{t['median_s']:.4f}") for t in result["timing"]])
     lines += ["", "Accuracy against 50-digit mpmath, max |d - d_ref| / max |d_ref|:", ""]
     lines += record.table(["case", "max rel. error"],
                           [(a["case"], f"{a['max_rel_error']:.2e}") for a in result["accuracy"]])

@@ -55,7 +55,7 @@ profile overlay figure from the JSON files alone.
 
 Usage::
 
-    python -m benchmarks.studies.protocols run [GROUP ...] [--seed S,...] [--protocol NAME,...]  # default: all
+    python -m benchmarks.studies.protocols run [GROUP ...] [--seed S,...] [--protocol NAME,...] # default: all
     python -m benchmarks.studies.protocols report
     python -m benchmarks.studies.protocols figures   # Fig. 1 / 2 from the work folders, then report
     python -m benchmarks.studies.protocols inflight  # the unfinished damped runs' checkpoints, then report
@@ -84,7 +84,8 @@ from screening.particles.packing import PackParams, pack
 from screening.provenance import versions, write_json, write_npz
 from screening.pipelines.sweep import analyse, table_row
 
-__all__ = ["GROUPS", "KAPPA_PAPER", "run_key", "run_one", "report", "paper_delta_chi2", "paper_figures", "inflight",
+__all__ = ["GROUPS", "KAPPA_PAPER", "run_key", "run_one", "report", "paper_delta_chi2", "paper_figures",
+           "inflight",
            "rest", "main"]
 
 OUT = record.RESULTS / "protocols"
@@ -94,7 +95,8 @@ KN = 2e5
 # (protocol, kn_wall factor, by)
 ALL = [("staged-fire", 1, 0.25), ("step-fire", 1, 0.25), ("step-damped", 1, 0.25), ("step-damped", 5, 0.25)]
 GROUPS = {
-    "ablation-45k-P0.1": [(45000, 0.1, 0, (*p, "bench")) for p in [ALL[1], ALL[2]]] + [(45000, 0.1, 0, ALL[2])],
+    "ablation-45k-P0.1": [(45000, 0.1, 0, (*p, "bench")) for p in [ALL[1], ALL[2]]] + [(45000, 0.1, 0,
+                                                                                        ALL[2])],
     "ablation-5k-P0.4": [(5000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
     "ablation-5k-P20": [(5000, 20.0, 1, p) for p in ALL[:3]],
     "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
@@ -112,8 +114,8 @@ GROUPS = {
 
 
 _SMALL = ("At r_out = 43 the paper's kappa = 0.023 is kappa r_out = 1: Eq. 2 lies within 2 % of Eq. 1 "
-          "(figure), and the kappa2 errors here (~1e-3) exceed kappa2 = 5.3e-4, so these runs test whether the "
-          "protocol changes the profile and the pressure, not whether kappa = 0.023.")
+          "(figure), and the kappa2 errors here (~1e-3) exceed kappa2 = 5.3e-4, so these runs test whether "
+          "the protocol changes the profile and the pressure, not whether kappa = 0.023.")
 #: groups whose figures are drawn: the profile overlay (report) and Fig. 1/2 (figures)
 FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "ablation-45k-P0.4", "ablation-45k-P20", "paper-80k-P0.4",
            "paper-80k-P29.35")
@@ -122,8 +124,8 @@ NOTES = {
     "ablation-5k-P20": _SMALL,
     "amplitude-5k-P0.4": _SMALL,
     "ablation-45k-P0.1": "Analysed as the particle benchmark ran them: the step-damped run used dt = 2e-3 "
-                         "and a hand-over threshold on the packing's pressure (before the dt study chose 1e-3 "
-                         "and the threshold was made to follow the current pressure).",
+                         "and a hand-over threshold on the packing's pressure (before the dt study chose "
+                         "1e-3 and the threshold was made to follow the current pressure).",
 }
 
 
@@ -184,7 +186,8 @@ def run_one(n, pressure, seed, spec) -> dict:
         {"pressure": inf["pressure_before"], "pressure_wall": None, "phi": None, "z": None}
     row = table_row(n, pressure, 0, seed, summary, k)
     rec = {"key": key, "n": n, "pressure_target": pressure, "seed": seed, "protocol": protocol,
-           "inflation_parameters": json.loads((folder / "inflation.json").read_text())["inflation_parameters"],
+           "inflation_parameters":
+               json.loads((folder / "inflation.json").read_text())["inflation_parameters"],
            "rattlers_after": _rattlers(folder), "rattlers_excluded": excluded,
            "kn_wall_factor": kw, "by": by, "handover": ip.handover if protocol == "step-damped" else None,
            "pressure_before": inf["pressure_before"], "pressure_after": inf["pressure_after"],
@@ -266,8 +269,10 @@ def _rested_runs(done) -> list[dict]:
         entries = rec.get(key)
         if entries and "rest" in entries[-1] and key not in done:
             r = entries[-1]["rest"]
-            out.append({"n": n, "pressure_target": p, "seed": seed, "protocol": spec[0], "kn_wall_factor": spec[1],
-                        "by": spec[2], "key": key, "row": r["row"], "pressure_after": r["pressure"], "mark": "*"})
+            out.append({"n": n, "pressure_target": p, "seed": seed, "protocol": spec[0],
+                        "kn_wall_factor": spec[1],
+                        "by": spec[2], "key": key, "row": r["row"], "pressure_after": r["pressure"],
+                        "mark": "*"})
     return out
 
 
@@ -383,7 +388,8 @@ def inflight() -> Path:
             entry = {"step": int(z["step"]), "pressure": s["pressure"], "fmax": s["fmax"],
                      "ke": 0.5 * float(np.mean(np.sum(z["v"] ** 2, axis=1))),
                      "rattlers": s["n_rattlers"] / len(pk["radius"]), "wall_time_s": float(z["wall_time_s"]),
-                     "pressure_before": float(pk["pressure"]), "dt": ident["dt"], "handover": ident["handover"],
+                     "pressure_before": float(pk["pressure"]), "dt": ident["dt"],
+                     "handover": ident["handover"],
                      "kn_wall_factor": float(ident["kn_wall"]) / float(pk["kn"])}
             _log(f"{folder.name}: analysing the snapshot at step {entry['step']}")
             # the field not at rest (max|F| above), as a looser stop of the dynamics would leave it
@@ -446,8 +452,10 @@ def _packings() -> dict:
     rec = json.loads(path.read_text()) if path.exists() else {}
     for f in sorted(WORK.glob("pack_*/packing.json")):
         d = json.loads(f.read_text())
-        rec[f.parent.name] = {k: d.get(k) for k in ("n", "target_pressure", "pressure", "phi", "z", "n_rattlers",
-                                                   "force_evaluations", "wall_time_s", "stages", "seed", "loadavg")}
+        rec[f.parent.name] = {k: d.get(k) for k in ("n", "target_pressure", "pressure", "phi", "z",
+                                                    "n_rattlers",
+                                                   "force_evaluations", "wall_time_s", "stages", "seed",
+                                                   "loadavg")}
         rec[f.parent.name]["finished"] = time.strftime("%Y-%m-%d %H:%M", time.gmtime(f.stat().st_mtime))
     if rec:
         write_json(path, rec)

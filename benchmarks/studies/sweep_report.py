@@ -127,25 +127,24 @@ def report(sweep_dir):
     missing = _unfinished(root, sweep)
     ran_on = sorted({(r.get("machine") or {}).get("cpu") or "not recorded" for r in rows})
     md = [f"# Measured sweep, N = {n}", "",
-          f"Report written on: {record.machine_line(out['machine'])}.  Tasks ran on (2-core machines, one per session; compare wall times "
+          f"Report written on: {record.machine_line(out['machine'])}.  Tasks ran on (2-core machines, one "
+          f"per session; compare wall times "
           f"only within one machine): {'; '.join(ran_on)}.  "
           f"Versions: " + ", ".join(f"{k} {v}" for k, v in out["versions"].items()) + ".", "",
           "Commands (resumable: rerunning the first continues unfinished tasks and adds "
           "missing samples; it was run as two or three processes on disjoint pressure "
           "lists, the same command with fewer pressures or samples each):", "", "```",
-          f"screening sweep --n {n} --pressures {pressures} --samples "
-          f"{sweep.get('samples', 1)} --seed {sweep['system']['seed']} --out {root} "
-          "--omp-threads 1",
+          f"screening sweep --n {n} --pressures {pressures} --samples {sweep.get('samples', 1)} --seed "
+          f"{sweep['system']['seed']} --out {root} --omp-threads 1",
           f"python -m benchmarks.studies.sweep_report {root}", "```", "",
           f"Finished pressures: {', '.join(f'{p:g}' for p in done)}"
           + ("; still to run: " + ", ".join(f"P = {p:g} sample {s} ({st})"
                                             for p, s, st in missing) + "."
              if missing else "."),
           "",
-          "| P target | sample | P virial | φ | Z | verdict | κ²_fit ± err | "
-          "κ²_dipole ± err | "
-          "χ²/dof Eq.1 / Ar+B/r / Eq.2 / κ²<0 | κ²_fit vs 0, vs 0.023² [σ] | "
-          "pack evals, s | inflate evals, s | P after inflation |",
+          "| P target | sample | P virial | φ | Z | verdict | κ²_fit ± err | κ²_dipole ± err | χ²/dof Eq.1 / "
+          "Ar+B/r / Eq.2 / κ²<0 | κ²_fit vs 0, vs 0.023² [σ] | pack evals, s | inflate evals, s | P after "
+          "inflation |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for l in lines:
         md.append(

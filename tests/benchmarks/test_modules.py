@@ -42,7 +42,8 @@ def test_no_sys_path_edits():
 
 
 def test_help_from_the_repository_root():
-    for args in (["benchmarks.studies.protocols", "--help"], ["benchmarks.calibration.calibrate_polar", "--help"]):
+    for args in (["benchmarks.studies.protocols", "--help"], ["benchmarks.calibration.calibrate_polar",
+                                                              "--help"]):
         out = subprocess.run([sys.executable, "-m", *args], cwd=record.ROOT, env=record.child_env(),
                              capture_output=True, text=True, timeout=120)
         assert out.returncode == 0, out.stderr

@@ -16,7 +16,8 @@ def _run(seed, key, **kw):
 def test_run_table_one_line_per_run_by_seed():
     lines = T.run_table([_run(2, "b"), _run(1, "a", rattlers_excluded=False)])
     assert lines[1] == "|" + "---|" * 20 and len(lines) == 4
-    assert lines[2].startswith("| 1 | step-fire | - | 1 | 0.25 | elastic | 0.0001 ± 2e-05 | -3e-05 ± 4e-05 | 1.5 |")
+    assert lines[2].startswith("| 1 | step-fire | - | 1 | 0.25 | elastic | 0.0001 ± 2e-05 | -3e-05 ± 4e-05 | "
+                               "1.5 |")
     assert "5.0% (kept)" in lines[2] and "| 40 ± 9 (p 0.3) |" in lines[2]
     assert lines[3].startswith("| 2 |") and "(kept)" not in lines[3]
 
@@ -36,7 +37,8 @@ def test_packing_lines():
 
 
 def test_inflight_lines_list_the_course_of_an_unfinished_run():
-    entry = {"pressure_before": 0.4, "step": 1000, "pressure": 0.01, "fmax": 1e-3, "ke": 1e-9, "rattlers": 0.1,
+    entry = {"pressure_before": 0.4, "step": 1000, "pressure": 0.01, "fmax": 1e-3, "ke": 1e-9,
+             "rattlers": 0.1,
              "wall_time_s": 60.0}
     lines = T.inflight_lines([], {"run": [entry]})
     assert "| run | 0.4 | 1000 | 0.01 | 0.001 | 1e-09 | 10.0% | 60 |" in lines
