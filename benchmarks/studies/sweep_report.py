@@ -73,15 +73,15 @@ def _combined(lines, low):
     """Inverse-variance mean of κ²_fit over the samples below (``low``) or at and above
     the paper's P_c, the χ²/dof of their scatter about it, and how many samples the
     κ² < 0 form fits best (lowest χ²/dof of the four models)."""
-    sel = [l for l in lines if (l["pressure_target"] < PAPER["p_c"]) == low
-           and l["kappa2_fit_err"]]
+    sel = [row for row in lines if (row["pressure_target"] < PAPER["p_c"]) == low
+           and row["kappa2_fit_err"]]
     if not sel:
         return None
-    k = np.array([l["kappa2_fit"] for l in sel])
-    w = 1 / np.array([l["kappa2_fit_err"] for l in sel]) ** 2
+    k = np.array([row["kappa2_fit"] for row in sel])
+    w = 1 / np.array([row["kappa2_fit_err"] for row in sel]) ** 2
     mean, err = float((w * k).sum() / w.sum()), float(w.sum() ** -0.5)
-    chi2 = [[l[c] for c in ("chi2_dof_elastic", "chi2_dof_elastic_compliant",
-                            "chi2_dof_screened", "chi2_dof_localised")] for l in sel]
+    chi2 = [[row[c] for c in ("chi2_dof_elastic", "chi2_dof_elastic_compliant",
+                              "chi2_dof_screened", "chi2_dof_localised")] for row in sel]
     return {"side": "P < P_c(paper)" if low else "P >= P_c(paper)", "samples": len(sel),
             "kappa2_fit_mean": mean, "kappa2_fit_mean_err": err,
             "scatter_chi2_dof": float((w * (k - mean) ** 2).sum() / (len(sel) - 1))
@@ -95,6 +95,8 @@ def _fmt(v, spec=".3g"):
 
 
 def report(sweep_dir):
+    """Write the report of the sweep folder ``sweep_dir`` (see the module docstring);
+    returns what ``report.json`` holds."""
     root = Path(sweep_dir)
     table = collect(root)
     rows = table["rows"]
@@ -102,6 +104,23 @@ def report(sweep_dir):
         raise SystemExit(f"{root}: no finished task")
     trans = transition(rows) if len({r["pressure_target"] for r in rows}) > 1 else None
     figures = [str(p) for p in sweep_figures(root)] if trans else []
+    lines = _report_rows(root, rows)
+    sweep = table["sweep"]
+    combined = [c for c in (_combined(lines, False), _combined(lines, True)) if c]
+    out = {"sweep": sweep, "rows": lines, "combined": combined, "transition": trans,
+           "paper": PAPER, "figures": figures, **record.header()}
+    write_json(root / "transition.json", trans or {})
+    record.write_result("report", out, folder=root)
+    md = (_head_lines(root, rows, sweep, out) + _table_lines(lines) + _combined_lines(combined)
+          + _transition_lines(trans) + _figure_lines(root, figures))
+    record.write_markdown(root / "report.md", "\n".join(md))
+    print("\n".join(md))
+    return out
+
+
+def _report_rows(root, rows) -> list[dict]:
+    """Each finished task's row of the table, with its z-scores against 0 and the paper's κ²
+    and its costs."""
     k2p = PAPER["kappa"] ** 2
     lines = []
     for r in rows:
@@ -114,22 +133,19 @@ def report(sweep_dir):
                                            "chi2_dof_screened", "chi2_dof_localised")},
                       "z_zero": r["kappa2_fit"] / err if err else None,
                       "z_paper": (r["kappa2_fit"] - k2p) / err if err else None, **c})
-    n = rows[0]["n"]
-    sweep = table["sweep"]
-    combined = [c for c in (_combined(lines, False), _combined(lines, True)) if c]
-    out = {"sweep": sweep, "rows": lines, "combined": combined, "transition": trans,
-           "paper": PAPER, "figures": figures, **record.header()}
-    write_json(root / "transition.json", trans or {})
-    record.write_result("report", out, folder=root)
+    return lines
 
+
+def _head_lines(root, rows, sweep, out) -> list[str]:
+    """The title, the machines, the commands and how far the sweep got."""
+    n = rows[0]["n"]
     pressures = " ".join(f"{p:g}" for p in sweep.get("pressures", []))
     done = sorted({r["pressure_target"] for r in rows}, reverse=True)
     missing = _unfinished(root, sweep)
     ran_on = sorted({(r.get("machine") or {}).get("cpu") or "not recorded" for r in rows})
     md = [f"# Measured sweep, N = {n}", "",
           f"Report written on: {record.machine_line(out['machine'])}.  Tasks ran on (2-core machines, one "
-          f"per session; compare wall times "
-          f"only within one machine): {'; '.join(ran_on)}.  "
+          f"per session; compare wall times only within one machine): {'; '.join(ran_on)}.  "
           f"Versions: " + ", ".join(f"{k} {v}" for k, v in out["versions"].items()) + ".", "",
           "Commands (resumable: rerunning the first continues unfinished tasks and adds "
           "missing samples; it was run as two or three processes on disjoint pressure "
@@ -141,26 +157,37 @@ def report(sweep_dir):
           + ("; still to run: " + ", ".join(f"P = {p:g} sample {s} ({st})"
                                             for p, s, st in missing) + "."
              if missing else "."),
-          "",
-          "| P target | sample | P virial | φ | Z | verdict | κ²_fit ± err | κ²_dipole ± err | χ²/dof Eq.1 / "
+          ""]
+    return md
+
+
+def _table_lines(lines) -> list[str]:
+    """The table, one line per finished task, and the particle time in all."""
+    md = ["| P target | sample | P virial | φ | Z | verdict | κ²_fit ± err | κ²_dipole ± err | χ²/dof Eq.1 / "
           "Ar+B/r / Eq.2 / κ²<0 | κ²_fit vs 0, vs 0.023² [σ] | pack evals, s | inflate evals, s | P after "
           "inflation |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for l in lines:
+    for row in lines:
         md.append(
-            f"| {l['pressure_target']:g} | {l['sample']} | {l['pressure']:.4g} | "
-            f"{l['phi']:.4f} | {l['z']:.3f} | "
-            f"{l['model']} | {l['kappa2_fit']:.2e} ± {l['kappa2_fit_err']:.1e} | "
-            f"{l['kappa2_dipole']:.2e} ± {l['kappa2_dipole_err']:.1e} | "
-            f"{_fmt(l['chi2_dof_elastic'])} / {_fmt(l['chi2_dof_elastic_compliant'])} / "
-            f"{_fmt(l['chi2_dof_screened'])} / {_fmt(l['chi2_dof_localised'])} | "
-            f"{_fmt(l['z_zero'], '+.1f')}, "
-            f"{_fmt(l['z_paper'], '+.1f')} | {_fmt(l['pack_evals'], 'd')}, "
-            f"{_fmt(l['pack_s'], '.0f')} | {_fmt(l['inflate_evals'], 'd')}, "
-            f"{_fmt(l['inflate_s'], '.0f')} | {_fmt(l['pressure_after'], '.3g')} |")
-    total = sum((l["pack_s"] or 0) + (l["inflate_s"] or 0) for l in lines)
+            f"| {row['pressure_target']:g} | {row['sample']} | {row['pressure']:.4g} | "
+            f"{row['phi']:.4f} | {row['z']:.3f} | "
+            f"{row['model']} | {row['kappa2_fit']:.2e} ± {row['kappa2_fit_err']:.1e} | "
+            f"{row['kappa2_dipole']:.2e} ± {row['kappa2_dipole_err']:.1e} | "
+            f"{_fmt(row['chi2_dof_elastic'])} / {_fmt(row['chi2_dof_elastic_compliant'])} / "
+            f"{_fmt(row['chi2_dof_screened'])} / {_fmt(row['chi2_dof_localised'])} | "
+            f"{_fmt(row['z_zero'], '+.1f')}, "
+            f"{_fmt(row['z_paper'], '+.1f')} | {_fmt(row['pack_evals'], 'd')}, "
+            f"{_fmt(row['pack_s'], '.0f')} | {_fmt(row['inflate_evals'], 'd')}, "
+            f"{_fmt(row['inflate_s'], '.0f')} | {_fmt(row['pressure_after'], '.3g')} |")
+    total = sum((row["pack_s"] or 0) + (row["inflate_s"] or 0) for row in lines)
     md += ["", f"Particle time of the finished tasks: {total / 3600:.1f} core-hours "
                f"(one LAMMPS rank per task, two or three tasks at a time, load ~2–5).", ""]
+    return md
+
+
+def _combined_lines(combined) -> list[str]:
+    """The samples on each side of the paper's P_c combined."""
+    md = []
     if combined:
         md += ["Combined samples on each side of the paper's P_c "
                "(inverse-variance mean of κ²_fit; scatter χ²/dof < 1 means the "
@@ -172,6 +199,12 @@ def report(sweep_dir):
                f"{c['z_zero']:+.1f}, {c['z_paper']:+.1f} | {c['localised_best']} of "
                f"{c['samples']} |" for c in combined]
         md += [""]
+    return md
+
+
+def _transition_lines(trans) -> list[str]:
+    """P_c against the paper's."""
+    md = []
     if trans:
         pc = trans["p_c"]
         md += ["## Transition", "",
@@ -183,13 +216,16 @@ def report(sweep_dir):
                f"Paper (N = {PAPER['n']}, r_out = {PAPER['r_out']:g}): P_c = "
                f"{PAPER['p_c']} ± {PAPER['p_c_err']}, κ = {PAPER['kappa']} at P = "
                f"{PAPER['kappa_pressure']}.", ""]
+    return md
+
+
+def _figure_lines(root, figures) -> list[str]:
+    """Links to the figures (``.png``), relative to the sweep folder."""
+    md = []
     if figures:
         md += ["## Figures", ""] + [f"![]({Path(p).relative_to(root)})" for p in figures
                                     if p.endswith(".png")] + [""]
-    record.write_markdown(root / "report.md", "\n".join(md))
-    print("\n".join(md))
-    return out
-
+    return md
 
 if __name__ == "__main__":
     report(sys.argv[1] if len(sys.argv) > 1 else "benchmarks/results/sweep_N45000")
