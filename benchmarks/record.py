@@ -66,13 +66,14 @@ def write_markdown(path: str | Path, lines: Sequence[str] | str) -> Path:
 
 
 def write_result(name: str, data: Any, markdown: Sequence[str] | str | None = None,
-                 folder: str | Path = RESULTS) -> Path:
+                 folder: str | Path | None = None) -> Path:
     """Write ``folder/name.json`` and, if given, ``folder/name.md``; returns the JSON path.
 
     ``data`` is what the benchmark measured, normally starting with :func:`header`;
-    ``markdown`` its report (see :func:`write_markdown`).
+    ``markdown`` its report (see :func:`write_markdown`); ``folder`` defaults to
+    :data:`RESULTS`.
     """
-    folder = Path(folder)
+    folder = RESULTS if folder is None else Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = provenance.write_json(folder / f"{name}.json", data)
     if markdown is not None:

@@ -23,34 +23,24 @@ compared.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
-import os
-import shutil
 import sys
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
 from benchmarks import record
-from benchmarks.perf.particles_report import TARGETS_JSON, load_db, render
+from benchmarks.perf.particles_report import load_db, render
+from benchmarks.perf.particles_targets import section_targets
+from benchmarks.perf.particles_work import WORK
+from benchmarks.perf.particles_work import log as _log
 from screening.particles.lammps import input as li
 from screening.particles.engine import Relaxer, relax
 from screening.particles.packing import R_LARGE, R_SMALL, PackParams, load_packing, pack
-from screening.provenance import versions, write_json
+from screening.provenance import versions
 
 __all__ = ["section_methods", "section_relax", "section_scaling", "section_mpi", "section_omp",
-           "section_relax_methods", "section_cost", "section_targets", "fixed_evals_ms", "sweep_packing",
-           "render", "main"]
-
-WORK = Path(os.environ.get("SCREENING_BENCH_WORK", tempfile.gettempdir())) / "screening-bench-particles"
-
-
-def _log(msg):
-    sys.stderr.write(f"[bench {time.strftime('%H:%M:%S')}] {msg}\n")
-    sys.stderr.flush()
+           "section_relax_methods", "section_cost", "section_targets", "fixed_evals_ms", "render", "main"]
 
 
 def _save(rec):
@@ -318,165 +308,6 @@ def section_cost(ns=(20000, 45000, 80000), steps=300):
                    "force_rel_error": None, **record.load_span(load0)}
             _log(f"cost n={n} {label}: {ms:.2f} ms/eval")
             _save(rec)
-
-
-# (key, what, n, pressure, target_s): issue 12's targets, wall time on this machine
-TARGETS = [
-    ("step45k-sweep", "one-step 25% inflation N=45000 P=0.1, FIRE to 1e-6, from the measured sweep's packing",
-     45000, 0.1, 900.0),
-    ("pack45k", "pack N=45000 P=0.1 (first half of a sweep's low-pressure task)", 45000, 0.1, None),
-    ("step45k", "one-step 25% inflation N=45000 P=0.1, FIRE to 1e-6", 45000, 0.1, 900.0),
-    ("damped45k-sweep", "one-step 25% inflation N=45000 P=0.1, the group's damped dynamics (step-damped) "
-     "handing over to FIRE after the avalanche, to max|F| < 1e-6, from the measured sweep's packing",
-     45000, 0.1, 1800.0),
-    ("pack80k", "pack N=80000 P=0.4 to max|F|<1e-6, |P/P_t-1|<1%", 80000, 0.4, 900.0),
-    ("task45k", "sweep low-pressure task N=45000 P=0.1: pack + 5-stage inflation", 45000, 0.1, 900.0),
-]
-
-
-def _target_done():
-    return json.loads(TARGETS_JSON.read_text()) if TARGETS_JSON.exists() else []
-
-
-def _target_save(rec):
-    recs = [r for r in _target_done() if r["key"] != rec["key"]] + [rec]
-    record.write_result(TARGETS_JSON.stem, recs)
-
-
-def sweep_packing(n, pressure, sample=0):
-    """The measured sweep's packing of (N, P, sample), rebuilt from the shipped files.
-
-    The sweep keeps the positions (``screening/data/large_N*_P*.npz``, float32) and the
-    packing summary (seed, radius scale); the disk types follow from the seed exactly
-    as :func:`screening.particles.packing.initial_configuration` draws them.  float32 positions
-    are ~1e-5 off, a tenth of a Hertz overlap at P = 0.1, so the state is relaxed
-    again (FIRE to 1e-6) before use; returns ``(folder, relax_evaluations, wall_s)``.
-    """
-    from screening.particles import contacts as C
-    from screening import runfolder
-
-    root = record.ROOT
-    task = record.RESULTS / f"sweep_N{n}" / "tasks" / f"P{pressure:g}_s{sample}"
-    summ = json.loads((task / "packing.json").read_text())
-    with np.load(root / "screening" / "data" / f"large_N{n}_P{pressure:g}.npz") as z:
-        x = z["x_before"].astype(float)
-        assert int(z["seed"]) == summ["seed"]
-    rng = np.random.default_rng(summ["seed"])
-    types = np.where(rng.permutation(n) < n // 2, li.SMALL, li.LARGE)
-    s = summ["radius_scale"]
-    radius = np.where(types == li.SMALL, R_SMALL, R_LARGE) * s
-    ids = np.arange(1, n + 1)
-    folder = WORK / f"sweep_packing_N{n}_P{pressure:g}_s{sample}"
-    params = summ["parameters"]
-    if not (folder / "packing.npz").exists():
-        m = li.METHODS["fire"]
-        rx = Relaxer(m, ids, types, radius, x, summ["r_out"], summ["r_c"], summ["kn"], summ["kn_wall"],
-                     workdir=WORK)
-        try:
-            rx.set_dynamics(pressure)
-            t = time.perf_counter()
-            r = relax(rx, params["force_tol"], 5_000_000, label="re-relax sweep packing",
-                      progress=lambda m: _log(m))
-            wall = time.perf_counter() - t
-            x, radius = rx.gather()
-            evals = rx.force_evaluations
-        finally:
-            rx.close()
-        if not r["converged"]:
-            raise RuntimeError("the rebuilt sweep packing did not relax")
-        c = C.summary(x, radius, summ["r_out"], summ["r_c"], summ["kn"], summ["kn_wall"])
-        folder.mkdir(parents=True, exist_ok=True)
-        write_json(folder / "relax.json", {"force_evaluations": evals, "wall_time_s": wall, **c})
-        from screening.provenance import write_npz
-
-        write_npz(folder / "packing.npz", ids=ids, types=types, x=x, radius=radius, r_out=summ["r_out"],
-                  r_c=summ["r_c"], kn=summ["kn"], kn_wall=summ["kn_wall"], pressure=c["pressure"])
-        write_json(folder / "run.json", {"kind": "pack", "parameters": runfolder.jsonable(params),
-                                         "status": "done", "versions": versions()})
-    info = json.loads((folder / "relax.json").read_text())
-    return folder, info["force_evaluations"], info["wall_time_s"]
-
-
-def _step_from_sweep(n, pressure):
-    from screening.particles.inflation import InflateParams, inflate
-
-    folder, ev0, wall0 = sweep_packing(n, pressure)
-    r = inflate(folder, InflateParams(by=0.25, stages=1),
-                progress=lambda m: _log(m) if "step" not in m else None)
-    info = json.loads((folder / "relax.json").read_text())
-    return r["wall_time_s"], r["force_evaluations"], {
-        "pressure_before": r["pressure_before"], "pressure_after": r["pressure_after"], "fmax": r["fmax"],
-        "stages": 1, "engine": r["engine"], "re_relax_evaluations": ev0, "re_relax_wall_s": wall0,
-        "re_relax_pressure": info["pressure"]}
-
-
-# the damped target hands over to FIRE after the avalanche (bench_damped_dt.py shows
-# that this ends where the all-damped run ends)
-DAMPED_HANDOVER = 1e-2
-
-
-def _damped_from_sweep(n, pressure):
-    from screening.particles.inflation import InflateParams, inflate
-
-    src, _, _ = sweep_packing(n, pressure)
-    folder = WORK / f"damped_N{n}_P{pressure}"
-    if not (folder / "packing.npz").exists():
-        folder.mkdir(parents=True, exist_ok=True)
-        for name in ("run.json", "packing.npz"):
-            shutil.copy(src / name, folder / name)
-    r = inflate(folder, InflateParams(by=0.25, protocol="step-damped", handover=DAMPED_HANDOVER),
-                progress=_log)
-    return r["wall_time_s"], r["force_evaluations"], {
-        "pressure_before": r["pressure_before"], "pressure_after": r["pressure_after"], "fmax": r["fmax"],
-        "stages": 1, "engine": r["engine"], "protocol": "step-damped", "damped_steps": r["damped_steps"],
-        "handover": DAMPED_HANDOVER, "handover_at": r["handover_at"],
-        "ke_after_damped": r.get("ke_after_damped")}
-
-
-def section_targets(keys=None):
-    """Run each of :data:`TARGETS` not yet in ``particles_targets.json`` (resumable: a
-    killed pack or inflation resumes from its folder under WORK)."""
-    from screening.particles.inflation import InflateParams, inflate
-    # an unfinished target (recorded as a lower bound) resumes from its folder
-    done = {r["key"] for r in _target_done() if r.get("finished", True)}
-    progress = lambda m: _log(m) if "step" not in m else None  # noqa: E731
-    for key, what, n, pressure, target in TARGETS:
-        if key in done or (keys and key not in keys):
-            continue
-        load0 = record.loadavg()
-        t = time.perf_counter()
-        pk = WORK / f"target_pack_n{n}_p{pressure}"
-        if key == "step45k-sweep":
-            measured, evals, extra = _step_from_sweep(n, pressure)
-        elif key == "damped45k-sweep":
-            measured, evals, extra = _damped_from_sweep(n, pressure)
-        elif key.startswith("pack"):
-            r = pack(PackParams(n=n, pressure=pressure, seed=1), pk, progress=progress)
-            measured, evals = r["wall_time_s"], r["force_evaluations"]
-            extra = {"pressure_reached": r["pressure"], "fmax": r["fmax"], "phi": r["phi"], "z": r["z"],
-                     "stages": r["stages"], "reused_packing": r["reused"]}
-        else:
-            rp = pack(PackParams(n=n, pressure=pressure, seed=1), pk, progress=progress)
-            folder = WORK / f"target_{key}"
-            if not (folder / "packing.npz").exists():
-                shutil.copytree(pk, folder, dirs_exist_ok=True)
-            stages = 1 if key.startswith("step") else 5
-            r = inflate(folder, InflateParams(by=0.25, stages=stages), progress=progress)
-            measured, evals = r["wall_time_s"], r["force_evaluations"]
-            extra = {"pressure_before": r["pressure_before"], "pressure_after": r["pressure_after"],
-                     "fmax": r["fmax"], "stages": stages}
-            if key.startswith("task"):
-                measured += rp["wall_time_s"]
-                evals += rp["force_evaluations"]
-                extra["pack_wall_time_s"] = rp["wall_time_s"]
-        rec = {"key": key, "what": what, "n": n, "pressure": pressure, "measured_s": measured,
-               "target_s": target, "force_evaluations": int(evals),
-               "method": "damped" if key.startswith("damped") else "fire",
-               **record.load_span(load0),
-               "elapsed_s": time.perf_counter() - t, **record.header(), **extra}
-        _log(f"target {key}: {measured:.0f} s (target {target}), {evals} evaluations")
-        _target_save(rec)
-        render()
 
 
 def main(argv=None):

@@ -137,9 +137,9 @@ def _packing(n, pressure, seed) -> Path:
     """The packing folder of (n, pressure, seed): the sweep's own N = 45 000 packing for
     seed 0, else a fresh ``screening pack``."""
     if seed == 0:
-        from benchmarks.perf import bench_particles
+        from benchmarks.perf.particles_targets import sweep_packing
 
-        return bench_particles.sweep_packing(n, pressure)[0]
+        return sweep_packing(n, pressure)[0]
     folder = WORK / f"pack_n{n}_p{pressure:g}_s{seed}"
     pack(PackParams(n=n, pressure=pressure, seed=seed), folder, progress=None)
     return folder

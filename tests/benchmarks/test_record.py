@@ -25,6 +25,11 @@ def test_write_result_writes_json_and_markdown_side_by_side(tmp_path):
     assert sorted(p.name for p in (tmp_path / "new").iterdir()) == ["x.json", "x.md"]  # no temporaries
 
 
+def test_write_result_defaults_to_the_results_folder_at_call_time(tmp_path, monkeypatch):
+    monkeypatch.setattr(record, "RESULTS", tmp_path)
+    assert record.write_result("y", {}) == tmp_path / "y.json"
+
+
 def test_write_result_without_markdown_and_a_string_report(tmp_path):
     record.write_result("only", [1], folder=tmp_path)
     assert not (tmp_path / "only.md").exists()
