@@ -1,5 +1,5 @@
-"""The research scripts built on the particle runs (``benchmarks/protocols.py``,
-``benchmarks/bench_damped_dt.py``) and the warm sweep."""
+"""The research scripts built on the particle runs (:mod:`benchmarks.studies.protocols`,
+:mod:`benchmarks.calibration.bench_damped_dt`) and the warm sweep."""
 
 from __future__ import annotations
 
@@ -12,8 +12,7 @@ from screening.errors import ParameterError
 from screening.particles import contacts as C
 from screening.particles.container import Container
 from screening.particles.lammps import input as li
-import importlib.util
-from pathlib import Path
+import importlib
 
 from screening.particles.inflation import damped
 from screening.particles.inflation.driver import inflate
@@ -22,23 +21,15 @@ from screening.particles.packing.driver import pack
 from screening.particles.packing.params import PackParams
 from tests.particles.conftest import KN, copy_packing
 
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def _protocols():
-    """``benchmarks/protocols.py`` as a module (it is a script, not part of the package)."""
-    spec = importlib.util.spec_from_file_location("protocols", ROOT / "benchmarks" / "protocols.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    """The protocol study, :mod:`benchmarks.studies.protocols` (not part of the package)."""
+    return importlib.import_module("benchmarks.studies.protocols")
 
 
 def _bench_damped_dt():
-    path = ROOT / "benchmarks" / "bench_damped_dt.py"
-    spec = importlib.util.spec_from_file_location("bench_damped_dt", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return importlib.import_module("benchmarks.calibration.bench_damped_dt")
 
 
 def test_dt_criterion_can_fail():
@@ -55,7 +46,7 @@ def test_dt_criterion_can_fail():
 
 @pytest.mark.slow  # ~50 s on an idle core: six damped runs
 def test_default_damped_time_step_passes_the_dt_study_at_n500(tmp_path, monkeypatch):
-    """The study's criterion (benchmarks/bench_damped_dt.py) at N = 500 on 3 samples:
+    """The study's criterion (benchmarks.calibration.bench_damped_dt) at N = 500 on 3 samples:
     dt -> dt/2 moves the profile d_r(r)/d0 and the pressure after the inflation less
     than changing the sample does."""
     b = _bench_damped_dt()

@@ -18,7 +18,7 @@ That is, the time step moves the answer less than the choice of sample does.  Th
 hand-over study runs the same inflations damped to the end and damped until the
 avalanche is over (``handover``), then FIRE, and compares end states directly.
 
-Usage: ``python benchmarks/bench_damped_dt.py [N] [P] [SEEDS]`` (default 2000 0.4 3).
+Usage: ``python -m benchmarks.calibration.bench_damped_dt [N] [P] [SEEDS]`` (default 2000 0.4 3).
 Writes ``benchmarks/results/damped_dt_n<N>_p<P>.json`` and ``.md``.
 """
 
@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks import record
 from screening.analysis.coarse import remove_rigid_rotation
 from screening.particles.engine import LammpsError
 from screening.particles.inflation.driver import inflate
@@ -39,9 +40,9 @@ from screening.particles.inflation.files import load_inflation
 from screening.particles.inflation.params import InflateParams
 from screening.particles.packing.driver import pack
 from screening.particles.packing.params import PackParams
-from screening.provenance import versions, write_json, write_text
 
-ROOT = Path(__file__).resolve().parent
+__all__ = ["distance", "profile", "accepts", "copy_packing", "run_one", "study", "verdicts", "main"]
+
 WORK = Path(os.environ.get("SCREENING_BENCH_WORK", "/tmp/screening-bench-damped"))
 DTS = (0.003, 0.002, 0.001, 0.0005)
 HANDOVERS = (1e-2, 1e-3)
@@ -101,8 +102,10 @@ def run_one(src, name, params, perturb=0.0):
     r = inflate(folder, params, progress=None)
     z = load_inflation(folder)
     prof = profile(z["x_before"], z["x_after"], float(z["r_c"]), float(z["r_out"]), float(z["d0"]))
-    return {"x_after": z["x_after"], "x_before": z["x_before"], "wall_s": time.perf_counter() - t, "profile": prof,
-            "steps": r.get("damped_steps"), "evals": r["force_evaluations"], "pressure_after": r["pressure_after"],
+    return {"x_after": z["x_after"], "x_before": z["x_before"], "wall_s": time.perf_counter() - t,
+            "profile": prof,
+            "steps": r.get("damped_steps"), "evals": r["force_evaluations"],
+            "pressure_after": r["pressure_after"],
             "fmax": r["fmax"], "ke": r.get("ke_after_damped")}
 
 
@@ -118,9 +121,11 @@ def study(n: int, pressure: float, seed: int, log) -> dict:
             out["dt"].append({"dt": dt, "unstable": str(exc)})
             log(f"N={n} P={pressure} seed={seed} dt={dt}: unstable ({exc})")
             continue
-        pert = run_one(src, f"dt{dt}p", InflateParams(protocol="step-damped", dt=dt, handover=0.0), PERTURBATION)
+        pert = run_one(src, f"dt{dt}p", InflateParams(protocol="step-damped", dt=dt, handover=0.0),
+                       PERTURBATION)
         x0 = runs[dt]["x_before"]
-        rms_d = float(np.sqrt(np.mean(np.sum(remove_rigid_rotation(x0, runs[dt]["x_after"])[0] ** 2, axis=1))))
+        rms_d = float(np.sqrt(np.mean(np.sum(remove_rigid_rotation(x0, runs[dt]["x_after"])[0] ** 2,
+                                             axis=1))))
         row = {"dt": dt, "steps": runs[dt]["steps"], "wall_s": runs[dt]["wall_s"],
                "profile": runs[dt]["profile"].tolist(),
                "pressure_after": runs[dt]["pressure_after"], "fmax": runs[dt]["fmax"], "ke": runs[dt]["ke"],
@@ -142,7 +147,8 @@ def study(n: int, pressure: float, seed: int, log) -> dict:
                "all_damped_steps": ref["steps"], "all_damped_wall_s": ref["wall_s"], "dt": HANDOVER_DT}
         out["handover"].append(row)
         log(f"N={n} P={pressure} seed={seed} handover={h}: {r['steps']} damped steps + FIRE, "
-            f"{r['wall_s']:.1f} s (all damped {ref['wall_s']:.1f} s), distance {row['distance_to_all_damped']:.3g}")
+            f"{r['wall_s']:.1f} s (all damped {ref['wall_s']:.1f} s), distance "
+            f"{row['distance_to_all_damped']:.3g}")
     return out
 
 
@@ -151,7 +157,8 @@ def verdicts(res) -> list[dict]:
     out = []
     for dt in DTS:
         rows = [{r["dt"]: r for r in s["dt"]} for s in res]
-        if all(dt in r and dt / 2 in r and "unstable" not in r[dt] and "unstable" not in r[dt / 2] for r in rows):
+        if all(dt in r and dt / 2 in r and "unstable" not in r[dt] and "unstable" not in r[dt / 2]
+               for r in rows):
             v = accepts([r[dt]["profile"] for r in rows], [r[dt / 2]["profile"] for r in rows],
                         [r[dt]["pressure_after"] for r in rows], [r[dt / 2]["pressure_after"] for r in rows])
             out.append({"dt": dt, **v})
@@ -168,13 +175,12 @@ def main(argv):
     t0 = time.time()
     res = [study(n, pressure, s, log) for s in range(1, seeds + 1)]
     ver = verdicts(res)
-    meta = {"machine": {"cores": os.cpu_count(), "loadavg": list(os.getloadavg())}, "versions": versions(),
-            "perturbation": PERTURBATION, "dts": DTS, "handovers": HANDOVERS, "wall_s": time.time() - t0}
+    meta = {**record.header(), "perturbation": PERTURBATION, "dts": DTS, "handovers": HANDOVERS,
+            "wall_s": time.time() - t0}
     tag = f"n{n}_p{pressure}"
-    write_json(ROOT / "results" / f"damped_dt_{tag}.json", {**meta, "verdicts": ver, "studies": res})
     lines = [f"# step-damped: time step and hand-over to FIRE (N = {n}, P = {pressure}, {seeds} seeds)", "",
-             f"Machine: {meta['machine']} (wall times carry that load). Generated by "
-             "`benchmarks/bench_damped_dt.py`; the criterion is in its docstring.", "",
+             f"Machine: {record.machine_line(meta['machine'])} (wall times carry that load). Generated by "
+             "`python -m benchmarks.calibration.bench_damped_dt`; the criterion is in its docstring.", "",
              "## The criterion: does dt -> dt/2 move the profile d_r(r)/d0 and the pressure after more than "
              "changing the sample does?", "",
              "| dt | profile change (dt vs dt/2) | profile spread over samples | P-after change | "
@@ -194,8 +200,9 @@ def main(argv):
             if "unstable" in r:
                 lines.append(f"| {s['seed']} | {r['dt']:g} | unstable (LAMMPS lost atoms) | | | | | | |")
                 continue
-            lines.append(f"| {s['seed']} | {r['dt']:g} | {r['steps']} | {r['wall_s']:.1f} | {r['pressure_after']:.4g} | "
-                         f"{r['pressure_after_perturbed']:.4g} | {r['rms_displacement']:.3g} | {r['noise']:.3g} | "
+            lines.append(f"| {s['seed']} | {r['dt']:g} | {r['steps']} | {r['wall_s']:.1f} | "
+                         f"{r['pressure_after']:.4g} | {r['pressure_after_perturbed']:.4g} | "
+                         f"{r['rms_displacement']:.3g} | {r['noise']:.3g} | "
                          f"{r.get('state_change', float('nan')):.3g} |")
     lines += ["", f"## Hand-over to FIRE after the avalanche (dt {HANDOVER_DT:g})", "",
               "| seed | handover [P d̄] | damped steps | wall [s] | all-damped steps | all-damped wall [s] | "
@@ -204,9 +211,9 @@ def main(argv):
         rms = next(r["rms_displacement"] for r in s["dt"] if r["dt"] == HANDOVER_DT)
         for r in s["handover"]:
             lines.append(f"| {s['seed']} | {r['handover']:g} | {r['damped_steps']} | {r['wall_s']:.1f} | "
-                         f"{r['all_damped_steps']} | {r['all_damped_wall_s']:.1f} | {r['distance_to_all_damped']:.3g} | "
-                         f"{rms:.3g} |")
-    write_text(ROOT / "results" / f"damped_dt_{tag}.md", "\n".join(lines) + "\n")
+                         f"{r['all_damped_steps']} | {r['all_damped_wall_s']:.1f} | "
+                         f"{r['distance_to_all_damped']:.3g} | {rms:.3g} |")
+    record.write_result(f"damped_dt_{tag}", {**meta, "verdicts": ver, "studies": res}, lines)
 
 
 if __name__ == "__main__":

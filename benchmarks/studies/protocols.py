@@ -1,0 +1,401 @@
+"""The protocol experiment: do the inflation protocols change the verdict?
+
+The same packings are inflated by each protocol of :mod:`screening.particles.inflation`
+(``staged-fire``, ``step-fire``, ``step-damped``, ``step-damped`` in a 5× stiffer wall)
+and every inflation is analysed by the same κ estimator (the sweep's
+:func:`screening.pipelines.sweep.analyse`: Eq. 1, Eq. 2, κ² < 0, the compliant elastic family,
+the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
+
+``ablation-45k-P0.1``
+    N = 45 000 (r_out = 129) at P = 0.1, the measured sweep's own packing: the
+    step-fire and step-damped inflations that the targets of
+    ``benchmarks.perf.bench_particles`` made of it, analysed as they were run (their
+    parameters, e.g. the step-damped time step, are in each run file); and step-damped
+    again with today's defaults (dt 1e-3, hand-over on the current pressure).
+``ablation-5k-P0.4`` / ``ablation-5k-P20``
+    N = 5000 (r_out = 43), three seeds at P = 0.4, one at P = 20, every protocol.
+``amplitude-5k-P0.4``
+    N = 5000, P = 0.4: step-damped at 5 % against 25 % (the latter from the ablation).
+``paper-80k-P0.4``
+    The paper's scene, N = 80 000 (r_out = 172, r_c = 5) at P = 0.4 (the paper: 0.394),
+    seeds 1-3 (seed 1 is the packing of the N = 80 000 target of ``bench_particles``,
+    copied into this script's work folder): step-damped, then step-fire.  Hours each
+    here; the damped runs checkpoint and resume.
+``paper-80k-P29.35``
+    The paper's scene at its high pressure P = 29.35, seed 1: step-damped, step-fire.
+``amplitude-20k-P0.4``
+    N = 20 000, P = 0.4: one FIRE step of 5 % against 25 % (from ``size-20k-P0.4``), on
+    the same packings.  FIRE, because the damped protocol does not come to rest at this
+    pressure and size (see the in-flight table of the report).
+``size-45k-P0.4``
+    N = 45 000 (r_out = 129) at P = 0.4, seeds 1-3: step-fire, staged-fire.
+``ablation-45k-P0.4``
+    The same packings, every protocol (the step-fire and staged-fire runs are those of
+    ``size-45k-P0.4``).  The damped runs do not come to rest within a session; their
+    checkpoints are analysed as they are and after a FIRE relaxation (``inflight``,
+    ``rest``).
+``ablation-45k-P20``
+    N = 45 000 at P = 20, seed 1: step-fire, step-damped, staged-fire.
+``amplitude-45k-P0.4``
+    N = 45 000, P = 0.4: one step of 5 % against 25 % (from ``size-45k-P0.4`` and
+    ``ablation-45k-P0.4``), relaxed by FIRE and by the group's dynamics.
+``size-20k-P0.4``
+    N = 20 000 (r_out = 86) at P = 0.4, seeds 1-3: step-fire, step-damped, staged-fire.
+    The smallest size of the size series, and the smallest at which κ = 0.023 is
+    κ r_out = 2, far enough from κ r_out = 1 to separate Eq. 2 from Eq. 1.
+``trend-20k-P0.4``
+    N = 20 000, P = 0.4, seeds 4-11: step-damped, for the damped protocol's size trend
+    (with the seeds 1-3 of ``size-20k-P0.4``).
+
+Each finished run writes a small JSON under ``benchmarks/results/protocols/runs/``
+(the run's parameters, cost, pressures, the κ table row, the binned profile); a rerun
+skips it, and a killed run resumes from its folder under ``$SCREENING_PROTOCOLS_WORK``
+(default ``/tmp/screening-protocols``).  ``report`` rewrites ``report.md`` and the
+profile overlay figure from the JSON files alone.
+
+Usage::
+
+    python -m benchmarks.studies.protocols run [GROUP ...] [--seed S,...] [--protocol NAME,...] # default: all
+    python -m benchmarks.studies.protocols report
+    python -m benchmarks.studies.protocols figures   # Fig. 1 / 2 from the work folders, then report
+    python -m benchmarks.studies.protocols inflight  # the unfinished damped runs' checkpoints, then report
+    python -m benchmarks.studies.protocols rest [RUN ...]  # FIRE from those checkpoints to rest, analysed
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks import record
+from benchmarks.studies import protocol_inflight
+from benchmarks.studies.protocol_inflight import analyse_inflation
+from benchmarks.studies.protocol_inflight import log as _log
+from benchmarks.studies.protocol_tables import (HEADER, KAPPA_PAPER, amplitude_lines, damped_lines,
+                                                inflight_lines, packing_lines, paper_delta_chi2,
+                                                profile_figure, run_table, size_series)
+from screening.particles.inflation.driver import inflate
+from screening.particles.inflation.params import InflateParams
+from screening.particles.packing.driver import pack
+from screening.particles.packing.params import PackParams
+from screening.pipelines.sweep import table_row
+from screening.provenance import versions, write_json
+
+__all__ = ["GROUPS", "KAPPA_PAPER", "run_key", "run_one", "report", "paper_delta_chi2", "paper_figures",
+           "inflight", "rest", "main"]
+
+OUT = record.RESULTS / "protocols"
+WORK = Path(os.environ.get("SCREENING_PROTOCOLS_WORK", "/tmp/screening-protocols"))
+KN = 2e5
+
+# (protocol, kn_wall factor, by)
+ALL = [("staged-fire", 1, 0.25), ("step-fire", 1, 0.25), ("step-damped", 1, 0.25), ("step-damped", 5, 0.25)]
+GROUPS = {
+    "ablation-45k-P0.1": [(45000, 0.1, 0, (*p, "bench")) for p in [ALL[1], ALL[2]]] + [(45000, 0.1, 0,
+                                                                                        ALL[2])],
+    "ablation-5k-P0.4": [(5000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
+    "ablation-5k-P20": [(5000, 20.0, 1, p) for p in ALL[:3]],
+    "amplitude-5k-P0.4": [(5000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (1, 2, 3)],
+    "paper-80k-P0.4": [(80000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[2], ALL[1]]],
+    "paper-80k-P29.35": [(80000, 29.35, 1, p) for p in [ALL[2], ALL[1]]],
+    "amplitude-20k-P0.4": [(20000, 0.4, seed, ("step-fire", 1, 0.05)) for seed in (1, 2, 3)],
+    "size-45k-P0.4": [(45000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[0]]],
+    "ablation-45k-P0.4": [(45000, 0.4, seed, p) for seed in (1, 2, 3) for p in ALL],
+    "ablation-45k-P20": [(45000, 20.0, 1, p) for p in [ALL[1], ALL[2], ALL[0]]],
+    "amplitude-45k-P0.4": [(45000, 0.4, seed, (protocol, 1, 0.05)) for seed in (1, 2, 3)
+                           for protocol in ("step-fire", "step-damped")],
+    "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
+    "trend-20k-P0.4": [(20000, 0.4, seed, ALL[2]) for seed in range(4, 12)],
+}
+
+
+_SMALL = ("At r_out = 43 the paper's kappa = 0.023 is kappa r_out = 1: Eq. 2 lies within 2 % of Eq. 1 "
+          "(figure), and the kappa2 errors here (~1e-3) exceed kappa2 = 5.3e-4, so these runs test whether "
+          "the protocol changes the profile and the pressure, not whether kappa = 0.023.")
+#: groups whose figures are drawn: the profile overlay (report) and Fig. 1/2 (figures)
+FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "ablation-45k-P0.4", "ablation-45k-P20", "paper-80k-P0.4",
+           "paper-80k-P29.35")
+NOTES = {
+    "ablation-5k-P0.4": _SMALL,
+    "ablation-5k-P20": _SMALL,
+    "amplitude-5k-P0.4": _SMALL,
+    "ablation-45k-P0.1": "Analysed as the particle benchmark ran them: the step-damped run used dt = 2e-3 "
+                         "and a hand-over threshold on the packing's pressure (before the dt study chose "
+                         "1e-3 and the threshold was made to follow the current pressure).",
+}
+
+
+def run_key(n, pressure, seed, protocol, kw, by, source=None):
+    return f"n{n}_p{pressure:g}_s{seed}_{protocol}_kw{kw:g}_by{by:g}" + (f"_{source}" if source else "")
+
+
+def _packing(n, pressure, seed) -> Path:
+    """The packing folder of (n, pressure, seed): the sweep's own N = 45 000 packing for
+    seed 0, else a fresh ``screening pack``."""
+    if seed == 0:
+        from benchmarks.perf.particles_targets import sweep_packing
+
+        return sweep_packing(n, pressure)[0]
+    folder = WORK / f"pack_n{n}_p{pressure:g}_s{seed}"
+    pack(PackParams(n=n, pressure=pressure, seed=seed), folder, progress=None)
+    return folder
+
+
+def _inflation_folder(src: Path, key: str, protocol: str, by: float, kw: float, source=None) -> Path:
+    # the targets of bench_particles ran these two on the sweep's packing
+    if source == "bench" and protocol == "step-fire":
+        return src
+    if source == "bench" and protocol == "step-damped":
+        return src.parent / "damped_N45000_P0.1"
+    folder = WORK / key
+    if not (folder / "packing.npz").exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        for name in ("run.json", "packing.npz", "packing.json"):
+            if (src / name).exists():
+                shutil.copy(src / name, folder / name)
+    return folder
+
+
+def run_one(n, pressure, seed, spec) -> dict:
+    protocol, kw, by, *source = spec
+    key = run_key(n, pressure, seed, *spec)
+    out = OUT / "runs" / f"{key}.json"
+    if out.exists():
+        return json.loads(out.read_text())
+    _log(f"{key}: start")
+    src = _packing(n, pressure, seed)
+    folder = _inflation_folder(src, key, protocol, by, kw, *source)
+    ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN).validated()
+    if source:  # analysed as the benchmark ran it
+        inf = json.loads((folder / "inflation.json").read_text())
+        if inf["inflation_parameters"].get("protocol", "step-fire") != protocol:
+            raise RuntimeError(f"{folder} holds a {inf['inflation_parameters']} inflation, not {protocol}")
+    else:
+        inf = inflate(folder, ip, progress=_log if n >= 20000 else None)
+    t = time.perf_counter()
+    k, excluded = analyse_inflation(folder, folder, seed, key)
+    summary = json.loads((src / "packing.json").read_text()) if (src / "packing.json").exists() else \
+        {"pressure": inf["pressure_before"], "pressure_wall": None, "phi": None, "z": None}
+    row = table_row(n, pressure, 0, seed, summary, k)
+    rec = {"key": key, "n": n, "pressure_target": pressure, "seed": seed, "protocol": protocol,
+           "inflation_parameters":
+               json.loads((folder / "inflation.json").read_text())["inflation_parameters"],
+           "rattlers_after": _rattlers(folder), "rattlers_excluded": excluded,
+           "kn_wall_factor": kw, "by": by, "handover": ip.handover if protocol == "step-damped" else None,
+           "pressure_before": inf["pressure_before"], "pressure_after": inf["pressure_after"],
+           "inflation_wall_s": inf["wall_time_s"], "inflation_evaluations": inf["force_evaluations"],
+           "damped_steps": inf.get("damped_steps"), "engine": inf.get("engine"),
+           "analysis_s": time.perf_counter() - t, "row": row,
+           "profile": {m: k["profile"][m] for m in ("r", "d_r", "d_r_err", "count")},
+           "r_in": k["r_in"], "r_out": k["r_out"], "d0": k["d0"],
+           "machine": record.machine(), "loadavg": record.loadavg(), "versions": versions()}
+    write_json(out, rec)
+    _log(f"{key}: {row['model']} kappa2 fit {row['kappa2_fit']:.3g} dipole {row['kappa2_dipole']:.3g}, "
+         f"P {inf['pressure_before']:.3g} -> {inf['pressure_after']:.3g}, {inf['wall_time_s']:.0f} s")
+    return rec
+
+
+def _rattlers(folder) -> float:
+    """Fraction of rattlers (fewer than 3 contacts) after the inflation."""
+    from screening.particles import contacts as C
+    from screening.particles.container import Container
+    from screening.particles.inflation.files import load_inflation
+
+    z = load_inflation(folder)
+    c = C.contacts(z["x_after"], z["radius"], Container(float(z["r_out"]), float(z["r_c_after"]), float(z["kn"]),
+                                                       float(z["kn_wall"])))
+    return float(np.mean(C.rattlers(len(z["radius"]), c)))
+
+
+def _records():
+    return [json.loads(p.read_text()) for p in sorted((OUT / "runs").glob("*.json"))]
+
+
+def report():
+    recs = _records()
+    lines = list(HEADER)
+    for group, runs in GROUPS.items():
+        keys = {run_key(n, p, s, *spec) for n, p, s, spec in runs}
+        rows = [r for r in recs if r["key"] in keys]
+        lines += [f"## {group}", "", f"{len(rows)} of {len(keys)} runs finished.", ""]
+        if group in NOTES:
+            lines += [NOTES[group], ""]
+        if not rows:
+            continue
+        lines += run_table(rows)
+        lines.append("")
+    flight = _inflight_record()
+    lines += size_series(recs)
+    lines += amplitude_lines(recs + _rested_runs({r["key"] for r in recs}))
+    lines += damped_lines(recs, lambda n, seed: (flight.get(run_key(n, 0.4, seed, "step-damped", 1, 0.25))
+                                                 or [{}])[-1])
+    lines += inflight_lines(recs, flight)
+    lines += packing_lines(_packings())
+    done = {r["key"] for r in recs}
+    pending = [k for n, p, s, spec in _group_runs() if (k := run_key(n, p, s, *spec)) not in done]
+    lines += ["## Not yet run", "", "Runs of the groups above without a result file: " +
+              (", ".join(pending) if pending else "none") + ".", ""]
+    for group in FIGURES:
+        fig = _figure(recs, group)
+        if fig:
+            lines += [f"![d_r(r)/d0 of every protocol, {group}]({fig.name})", ""]
+    for name in sorted(p.name for p in OUT.glob("fig[12]_*.png")):
+        lines += [f"![{name}]({name})", ""]
+    record.write_markdown(OUT / "report.md", "\n".join(lines))
+    return OUT / "report.md"
+
+
+def _group_runs() -> list[tuple]:
+    """Every run ``(n, pressure, seed, spec)`` of :data:`GROUPS` once, in group order
+    (groups share runs)."""
+    return list(dict.fromkeys(x for runs in GROUPS.values() for x in runs))
+
+
+def _rested_runs(done) -> list[dict]:
+    """The damped runs of :data:`GROUPS` not among the finished keys ``done`` whose last
+    in-flight entry has a FIRE rest, shaped like run records (the rest's field and
+    pressure, ``mark`` "*")."""
+    rec = _inflight_record()
+    out = []
+    for n, p, seed, spec in _group_runs():
+        key = run_key(n, p, seed, *spec)
+        entries = rec.get(key)
+        if entries and "rest" in entries[-1] and key not in done:
+            r = entries[-1]["rest"]
+            out.append({"n": n, "pressure_target": p, "seed": seed, "protocol": spec[0],
+                        "kn_wall_factor": spec[1],
+                        "by": spec[2], "key": key, "row": r["row"], "pressure_after": r["pressure"],
+                        "mark": "*"})
+    return out
+
+
+def _inflight_record() -> dict:
+    return protocol_inflight.inflight_record(OUT)
+
+
+def _figure(recs, group="ablation-5k-P0.4"):
+    """:func:`protocol_tables.profile_figure` of ``group``'s finished runs and its
+    unfinished damped runs' last fields, into ``profiles_<group>.png``."""
+    keys = {run_key(n, p, s, *spec) for n, p, s, spec in GROUPS[group]}
+    rows = [r for r in recs if r["key"] in keys]
+    rows += _inflight_fields(keys - {r["key"] for r in rows})
+    if not rows:
+        return None
+    return profile_figure(rows, group, OUT / f"profiles_{group}.png")
+
+
+def _inflight_fields(keys) -> list[dict]:
+    """The last in-flight snapshot (and its FIRE rest) of each unfinished damped run of
+    ``keys``, shaped like run records for :func:`_figure`."""
+    rec = _inflight_record()
+    out = []
+    for key in sorted(keys & set(rec)):
+        e = rec[key][-1]
+        for name, label in (("snapshot", "step-damped, not at rest"), ("rest", "step-damped, then FIRE")):
+            if name in e:
+                out.append({**e[name], "protocol": label, "kn_wall_factor": e["kn_wall_factor"]})
+    return out
+
+
+def paper_figures(groups=FIGURES) -> list[Path]:
+    """The paper's Fig. 1 (|d| maps) and Fig. 2 (d_r(r) with the fits) of the lowest seed
+    of every protocol in ``groups`` whose inflation folders are under :data:`WORK`
+    (which hold the maps; the run files do not)."""
+    from screening.pipelines.figures import fig1_maps, fig2_profiles
+
+    out = []
+    for group in groups:
+        tasks = {}
+        for n, p, s, spec in sorted(GROUPS[group], key=lambda g: g[2]):
+            key = run_key(n, p, s, *spec)
+            if (WORK / key / "kappa.json").exists() and spec[0] not in tasks:
+                tasks[spec[0]] = (f"N = {n}, P = {p:g}, seed {s}\n{spec[0]}", WORK / key)
+            elif (WORK / key / "snapshot" / "kappa.json").exists() and spec[0] not in tasks:  # in flight
+                with np.load(WORK / key / "snapshot" / "inflation.npz") as z:
+                    step = int(z["step"])
+                tasks[spec[0]] = (f"N = {n}, P = {p:g}, seed {s}\n{spec[0]}, step {step}, not at rest",
+                                  WORK / key / "snapshot")
+        if tasks:
+            out += [fig1_maps(list(tasks.values()), OUT / f"fig1_{group}.png"),
+                    fig2_profiles(list(tasks.values()), OUT / f"fig2_{group}.png")]
+    return out
+
+
+def inflight() -> Path:
+    """:func:`protocol_inflight.inflight` of this study's folders."""
+    return protocol_inflight.inflight(OUT, WORK)
+
+
+def rest(keys=None) -> Path:
+    """:func:`protocol_inflight.rest` of this study's folders."""
+    return protocol_inflight.rest(OUT, WORK, keys)
+
+
+def _packings() -> dict:
+    """The packings of the work folder with their cost, merged into ``packings.json``
+    (the work folder does not outlive the machine; the packing costs belong to the
+    experiment's record)."""
+    path = OUT / "packings.json"
+    rec = json.loads(path.read_text()) if path.exists() else {}
+    for f in sorted(WORK.glob("pack_*/packing.json")):
+        d = json.loads(f.read_text())
+        rec[f.parent.name] = {k: d.get(k) for k in ("n", "target_pressure", "pressure", "phi", "z",
+                                                    "n_rattlers",
+                                                   "force_evaluations", "wall_time_s", "stages", "seed",
+                                                   "loadavg")}
+        rec[f.parent.name]["finished"] = time.strftime("%Y-%m-%d %H:%M", time.gmtime(f.stat().st_mtime))
+    if rec:
+        write_json(path, rec)
+    return rec
+
+
+def main(argv):
+    cmd = argv[1] if len(argv) > 1 else "run"
+    if cmd == "report":
+        print(report())
+        return
+    if cmd == "inflight":
+        print(inflight())
+        print(report())
+        return
+    if cmd == "rest":
+        print(rest(set(argv[2:]) or None))
+        print(report())
+        return
+    if cmd == "figures":
+        print("\n".join(map(str, paper_figures())))
+        print(report())
+        return
+    if cmd in ("-h", "--help"):
+        print(__doc__.split("Usage::")[1].rstrip())
+        return
+    if cmd != "run":
+        raise SystemExit(f"unknown command {cmd!r}; usage:" + __doc__.split("Usage::")[1].rstrip())
+    args = argv[2:]
+    only = {}
+    for flag in ("--seed", "--protocol"):  # e.g. one process per seed, or the cheap protocols first
+        if flag in args:
+            i = args.index(flag)
+            only[flag] = set(args[i + 1].split(","))
+            del args[i:i + 2]
+    groups = args or list(GROUPS)
+    for g in groups:
+        if g not in GROUPS:
+            raise SystemExit(f"unknown group {g!r}; groups: {list(GROUPS)}")
+    todo = [(n, p, s, spec) for g in groups for n, p, s, spec in GROUPS[g]
+            if str(s) in only.get("--seed", {str(s)}) and spec[0] in only.get("--protocol", {spec[0]})]
+    if not todo:
+        raise SystemExit(f"no run of {groups} matches {only}; see the groups in --help")
+    for n, p, s, spec in todo:
+        run_one(n, p, s, spec)
+        report()
+
+
+if __name__ == "__main__":
+    main(sys.argv)
