@@ -23,8 +23,12 @@ from screening.fem import solver as fem
 from screening.fem import mesh
 from screening.provenance import machine, versions, write_json, write_text
 from screening.continuum.radial import solve_radial
-from screening.scene.core import Scene, _h_max, _l2_difference, solve
-from screening.continuum.theory import RadialSolution, resonances
+from screening.scene.estimate import l2_difference as _l2_difference
+from screening.scene.planning import size_cap as _h_max
+from screening.scene.scene import Scene
+from screening.scene.solve import solve
+from screening.continuum.resonances import resonances
+from screening.continuum.theory import RadialSolution
 
 RESULTS = Path(__file__).parent / "results"
 REPEAT = 3

@@ -34,8 +34,9 @@ import numpy as np
 
 from screening.fem import solver as fem
 from screening.provenance import machine, versions, write_json, write_text
-from screening.scene.core import Scene, solve
-from screening.continuum.theory import resonances
+from screening.scene.scene import Scene
+from screening.scene.solve import solve
+from screening.continuum.resonances import resonances
 
 RESULTS = Path(__file__).parent / "results"
 R_OUT, D0 = 172.0, 1.0

@@ -14,7 +14,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from screening.continuum import theory# noqa: E402
+from screening.continuum import resonances, theory# noqa: E402
 from screening.provenance import machine, versions, write_json, write_text# noqa: E402
 from tests.reference import profile as ref_profile  # noqa: E402
 
@@ -62,7 +62,7 @@ def accuracy():
                 ref = reference(r, r_in, r_out, 1.25, k2)
                 worst = max(worst, float(np.max(np.abs(d - ref)) / np.max(np.abs(ref))))
         rows.append({"case": label, "kappa_r_out": list(krs), "max_rel_error": worst})
-    k1 = theory.resonances(5.0, r_out, 1)[0]
+    k1 = resonances.resonances(5.0, r_out, 1)[0]
     for delta in (1e-3, 1e-6, 1e-9, 1e-12):
         k = k1 * (1 + delta)
         r = np.linspace(5.0, r_out, 15)

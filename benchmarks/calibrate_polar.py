@@ -1,5 +1,5 @@
 """Fit the a priori error model of fem2d Q_p on the polar quadrilaterals
-(screening.scene.core), for each order p:
+(screening.scene.planning), for each order p:
 
     e ~ A_theta(p) (2 pi / n_theta)^(p+1) + A_r(p) s^(p+1)
 
@@ -11,9 +11,12 @@ benchmark's seed 15) one part is made coarse while the other is fine, and its
 constant is read off the true error (closed form, degree 2p+10 rule).  Also records the ratio of
 the solve's error check (``Solution.l2_error``, p+3 Gauss points per direction) to
 that true error, and the time of each solve (for the choice of p).  Writes
-``results/fem_calibration.json``; ``screening.scene.core`` uses the maxima over the family
-(the refinement loop is the safety net).
-Run: ``python benchmarks/calibrate_polar.py [--scenes 10]``.
+``results/fem_calibration.json`` (every run) and ``screening/data/polar_model.json``, the
+constants the library reads (:func:`screening.scene.calibration.polar_model`): the maxima
+over the family (the refinement loop is the safety net), rounded to the digits in
+:data:`DIGITS`.
+Run: ``python benchmarks/calibrate_polar.py [--scenes 10]``, or ``--refit`` to refit the
+stored rows (seconds; rewrites both files).
 """
 
 import argparse
@@ -33,9 +36,13 @@ from screening.fem import solver as fem
 from screening.fem import mesh# noqa: E402
 from screening.provenance import machine, write_json# noqa: E402
 
+LIBRARY_DATA = Path(__file__).resolve().parents[1] / "screening" / "data" / "polar_model.json"
 ORDERS = (4, 5, 6, 8, 10)
 FINE = {"n_theta": 16, "step": 0.25}
 LEVELS = {"n_theta": (4, 6, 8), "step": (1.6, 1.1, 0.7)}
+# significant digits the library keeps of each fitted constant (the model only has to
+# order the meshes; beta multiplies ln(p+1) up to ln 11, hence one digit more)
+DIGITS = {"A_theta": 3, "C_r": 3, "q": 3, "a": 3, "alpha": 3, "beta": 4}
 
 
 def run(s, p, n_theta, step):
@@ -63,6 +70,7 @@ def main():
         data.pop("fit", None)
         data.update(fit(data["rows"]))
         write_json(RESULTS / "fem_calibration.json", data)
+        write_json(LIBRARY_DATA, library_constants(data, "--refit"))
         return
     rows = []
     for s in family(args.scenes, 7):
@@ -84,10 +92,11 @@ def main():
             "fine": FINE, "levels": LEVELS, "rows": rows}
     data.update(fit(rows))
     write_json(RESULTS / "fem_calibration.json", data)
+    write_json(LIBRARY_DATA, library_constants(data, f"--scenes {args.scenes}"))
 
 
 def fit(rows, floor=1e-11):
-    """The constants screening.scene.core uses: per order p, ``A_theta`` = max over the
+    """The fitted constants (:func:`library_constants` rounds them): per order p, ``A_theta`` = max over the
     family of e / (2 pi/n_theta)^(p+1); the radial rate q from a least-squares fit
     of log e against log s with one intercept per scene, and ``C_r`` = max of
     e / s^q; the cost model log t = log a + alpha log cells + beta log(p+1)."""
@@ -120,6 +129,32 @@ def fit(rows, floor=1e-11):
            "check_over_true": {"min": min(ratio), "max": max(ratio)}}
     print(json.dumps(out, indent=1))
     return out
+
+
+def _rounded(value, key):
+    return float(f"{value:.{DIGITS[key]}g}")
+
+
+def library_constants(data, flags):
+    """The content of ``screening/data/polar_model.json`` from a calibration ``data``
+    (with its fit): the constants rounded to :data:`DIGITS`, the calibrated range of
+    n_theta and s, and where they came from (``flags``: the arguments of this run)."""
+    model = {str(p): v for p, v in data["model"].items()}  # int keys before a JSON trip
+    return {
+        "about": "a priori error and cost model of fem2d Q_p on the polar quadrilaterals "
+                 "(screening.scene.planning): e ~ A_theta (2 pi/n_theta)^(p+1) + C_r s^q, "
+                 "predicted seconds a cells^alpha (p+1)^beta",
+        "regenerate": f"python benchmarks/calibrate_polar.py {flags}",
+        "source": "benchmarks/results/fem_calibration.json (the fit of its rows: a "
+                  "calibration family of seed 7, not the benchmark's seed 15)",
+        "calibration_machine": data.get("machine"),
+        "digits": DIGITS,
+        "orders": {str(p): {k: _rounded(model[str(p)][k], k) for k in ("A_theta", "C_r", "q")}
+                   for p in ORDERS},
+        "cost": {k: _rounded(v, k) for k, v in data["cost"].items()},
+        "n_theta_min": min(LEVELS["n_theta"]),
+        "step_max": max(LEVELS["step"]),
+    }
 
 
 if __name__ == "__main__":

@@ -302,7 +302,7 @@ def paper_delta_chi2(rec) -> float:
 def _size_series(recs) -> list[str]:
     """κ² against the container size at P = 0.4 (25 % amplitude, kn_wall = kn): the seed
     mean per (N, protocol), its 95 % bound, and how far the paper's κ lies from it."""
-    from screening.continuum.theory import resonances
+    from screening.continuum.resonances import resonances
 
     sel = [r for r in recs if r["pressure_target"] == 0.4 and r["by"] == 0.25 and r["kn_wall_factor"] == 1
            and not r["key"].endswith("_bench")]
@@ -396,7 +396,7 @@ def _damped_lines(recs) -> list[str]:
     """The group's damped dynamics against one FIRE step on the same packings (P = 0.4,
     25 %, kn_wall = kn): the unfinished damped runs' last snapshot and its FIRE rest
     (``inflight.json``) beside the step-fire run, then the seed means per N."""
-    from screening.continuum.theory import resonances
+    from screening.continuum.resonances import resonances
 
     flight = _inflight_record()
     fire = {(r["n"], r["seed"]): r for r in recs if r["protocol"] == "step-fire" and r["by"] == 0.25

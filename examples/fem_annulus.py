@@ -12,7 +12,8 @@ Run: ``python examples/fem_annulus.py``.
 import numpy as np
 
 from screening.fem import solver as fem
-from screening.scene.core import Scene, solve
+from screening.scene.scene import Scene
+from screening.scene.solve import solve
 
 
 def main():

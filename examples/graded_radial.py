@@ -23,7 +23,8 @@ import math
 import numpy as np
 
 from screening.continuum.material import Material
-from screening.scene.core import Scene, solve
+from screening.scene.scene import Scene
+from screening.scene.solve import solve
 from screening.continuum.theory import RadialSolution
 
 R_IN, R_OUT, D0 = 5.0, 172.0, 1.25

@@ -8,7 +8,8 @@ Copy it to start a comparison with your own data.
 
 import numpy as np
 
-from screening.continuum.theory import RadialSolution, resonances
+from screening.continuum.resonances import resonances
+from screening.continuum.theory import RadialSolution
 
 
 def main(kappa=0.023, r_in=5.0, r_out=172.0, d0=1.25):

@@ -4,12 +4,12 @@ The public API (``from screening import …``; names resolve on first use, so
 ``import screening`` stays light):
 
 Scene and solve
-    :class:`Scene`, :func:`solve`, :class:`Result` (:mod:`screening.scene.core`);
+    :class:`Scene`, :func:`solve`, :class:`Result` (:mod:`screening.scene.solve`);
     :class:`Material` (constant or graded in r), :func:`tabulated`
     (:mod:`screening.continuum.material`); :func:`solve_radial` (:mod:`screening.continuum.radial`).
 Closed forms
-    :class:`RadialSolution`, :func:`radial_displacement`, :func:`resonances`,
-    :func:`resonance_determinant` (:mod:`screening.continuum.theory`).
+    :class:`RadialSolution`, :func:`radial_displacement` (:mod:`screening.continuum.theory`);
+    :func:`resonances`, :func:`resonance_determinant` (:mod:`screening.continuum.resonances`).
 κ from a displacement field
     :func:`estimate_kappa`, :class:`KappaOptions`, :class:`KappaResult`,
     :func:`inject_screened` (:mod:`screening.analysis.kappa`).
@@ -47,11 +47,11 @@ from importlib import import_module
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "Scene": "scene.core", "Result": "scene.core", "solve": "scene.core",
+    "Scene": "scene.scene", "Result": "scene.scene", "solve": "scene.solve",
     "Material": "continuum.material", "tabulated": "continuum.material",
     "solve_radial": "continuum.radial",
     "RadialSolution": "continuum.theory", "radial_displacement": "continuum.theory",
-    "resonances": "continuum.theory", "resonance_determinant": "continuum.theory",
+    "resonances": "continuum.resonances", "resonance_determinant": "continuum.resonances",
     "estimate_kappa": "analysis.kappa", "KappaOptions": "analysis.kappa",
     "KappaResult": "analysis.kappa", "inject_screened": "analysis.kappa",
     "read": "analysis.kappa", "read_lammps_dump": "analysis.kappa",

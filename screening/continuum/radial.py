@@ -54,208 +54,22 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from screening.errors import ParameterError, ResonanceError, require_finite
 from screening.blas import one_blas_thread
-from screening.continuum.theory import RadialSolution, _resonances
+from screening.continuum.chebyshev import bary_weights, barycentric, chebyshev
+from screening.continuum.graded_operator import dirichlet, graded_amplification, graded_operator
+from screening.continuum.radial_field import RadialField
+from screening.continuum.resonances import resonance_amplification
+from screening.continuum.theory import RadialSolution
 
-__all__ = ["RadialField", "solve_radial", "chebyshev"]
+__all__ = ["solve_radial"]
 
 _N_START = 24
 _N_MAX = 4096
 _EPS = np.finfo(float).eps
-
-
-def chebyshev(n):
-    """Chebyshev–Lobatto points on [-1, 1] (descending) and the differentiation
-    matrix (Trefethen, *Spectral Methods in MATLAB*, with the negative-sum trick)."""
-    k = np.arange(n + 1)
-    x = np.cos(np.pi * k / n)
-    c = np.where((k == 0) | (k == n), 2.0, 1.0) * (-1.0) ** k
-    X = x[:, None] - x[None, :]
-    D = np.outer(c, 1.0 / c) / (X + np.eye(n + 1))
-    D -= np.diag(D.sum(axis=1))
-    return x, D
-
-
-def _bary_weights(n):
-    w = (-1.0) ** np.arange(n + 1)
-    w[0] *= 0.5
-    w[-1] *= 0.5
-    return w
-
-
-def _barycentric(xn, w, values, x):
-    """Interpolate nodal ``values`` (…, n+1) at points ``x`` (barycentric form 2)."""
-    x = np.asarray(x, dtype=float)
-    diff = x[..., None] - xn
-    exact = diff == 0
-    diff[exact] = 1.0
-    q = w / diff
-    out = (q @ values.T) / q.sum(axis=-1)[..., None] if values.ndim > 1 else \
-        (q @ values) / q.sum(axis=-1)
-    hit = exact.any(axis=-1)
-    if hit.any():
-        idx = np.argmax(exact, axis=-1)
-        if values.ndim > 1:
-            out[hit] = values[:, idx[hit]].T
-        else:
-            out[hit] = values[idx[hit]]
-    return out
-
-
-@dataclass(frozen=True)
-class RadialField:
-    r"""Spectral solution of the radial ODE.
-
-    Attributes
-    ----------
-    r_in, r_out, d0, kappa2, load
-        The scene (``kappa2`` is :math:`\kappa_T^2` for ``load="rotation"``).
-    n : int
-        Polynomial degree used.
-    variable : {"log", "linear"}
-        Collocation variable :math:`s = \ln r` or :math:`s = r`.
-    error_estimate : float
-        :math:`\max|f_N - f_{N'}| / \max|f|` between the last two resolutions.
-    time_s : float
-        Wall time of :func:`solve_radial` [s].
-    timings : dict
-        Seconds spent building the collocation matrices and solving, summed over
-        the resolutions tried.
-    material : screening.continuum.material.Material or None
-        The graded material (``kappa2`` is then None), or None for the homogeneous
-        ODE.
-    body_force : callable or None
-        :math:`b(r)` [force/area] of a graded solve.
-    """
-
-    r_in: float
-    r_out: float
-    d0: float
-    kappa2: float
-    load: str
-    n: int
-    variable: str
-    error_estimate: float
-    time_s: float
-    timings: dict = field(repr=False)  # seconds: "assemble" (matrices), "solve"
-    nodes: np.ndarray = field(repr=False)  # s at the Chebyshev points (descending)
-    values: np.ndarray = field(repr=False)  # f, f_s, f_ss (, q, q_s) at the nodes
-    material: object = None
-    body_force: object = field(default=None, repr=False)
-
-    @property
-    def graded(self) -> bool:
-        return self.material is not None
-
-    def _s(self, r):
-        r = np.asarray(r, dtype=float)
-        if r.size and not (np.all(np.isfinite(r)) and r.min() >= self.r_in * (1 - 1e-14)
-                           and r.max() <= self.r_out * (1 + 1e-14)):
-            raise ParameterError("r", f"must lie in [r_in, r_out] = [{self.r_in!r}, "
-                                      f"{self.r_out!r}]")
-        r = np.clip(r, self.r_in, self.r_out)
-        return (np.log(r) if self.variable == "log" else r), r
-
-    def _eval(self, r):
-        s, r = self._s(r)
-        a, b = self.nodes[-1], self.nodes[0]
-        x = (2 * s - (a + b)) / (b - a)
-        xn = np.cos(np.pi * np.arange(self.n + 1) / self.n)
-        v = _barycentric(xn, _bary_weights(self.n), self.values, x.ravel())
-        return v.T.reshape((len(self.values),) + np.shape(r)), r
-
-    def displacement(self, r):
-        r"""Profile :math:`f(r)` (:math:`d_r` or :math:`d_\theta`) [length]."""
-        return self._eval(r)[0][0]
-
-    __call__ = displacement
-
-    def derivative(self, r):
-        r""":math:`f'(r)` [dimensionless]."""
-        (f, fs, *_), r = self._eval(r)
-        return fs / r if self.variable == "log" else fs
-
-    def second_derivative(self, r):
-        r""":math:`f''(r)` [1/length]."""
-        (f, fs, fss, *_), r = self._eval(r)
-        return (fss - fs) / r**2 if self.variable == "log" else fss
-
-    def stress(self, r):
-        r"""Traction on circles: :math:`\sigma_{rr} = (\lambda+2\mu) f' + \lambda f/r`
-        (radial load) or :math:`\sigma_{r\theta} = \mu (f' - f/r)` (rotation)
-        [force/length in 2D].  Graded solves only (a homogeneous profile leaves the
-        moduli unspecified)."""
-        if not self.graded:
-            raise ParameterError("stress", "needs the material: solve with "
-                                           "material=Material(...)")
-        r_ = np.asarray(r, dtype=float)
-        lam, mu, _ = self.material.values(np.clip(r_, self.r_in, self.r_out))
-        f, fp = self.displacement(r), self.derivative(r)
-        if self.load == "rotation":
-            return mu * (fp - f / r_)
-        return (lam + 2 * mu) * fp + lam * f / r_
-
-    def divergence(self, r):
-        r""":math:`\nabla\cdot d = f' + f/r` (radial load; 0 for rotation)."""
-        f = self.displacement(r)
-        if self.load == "rotation":
-            return np.zeros(np.shape(f))
-        return self.derivative(r) + f / np.asarray(r, dtype=float)
-
-    def divergence_gradient(self, r):
-        r""":math:`\partial_r(\nabla\cdot d) = -\kappa^2 f` (radial load; 0 for
-        rotation).
-
-        This is the ODE, which the collocation solution satisfies at its nodes; the
-        spectral derivatives :math:`f'' + f'/r - f/r^2` give the same up to the
-        truncation error but lose digits to cancellation where :math:`\kappa r \ll 1`
-        (see :meth:`residual`).
-        """
-        f = self.displacement(r)
-        if self.load == "rotation":
-            return np.zeros(np.shape(f))
-        if self.graded:
-            # no constant kappa: the spectral derivatives (ODE only holds with the
-            # moduli's gradients)
-            r_ = np.asarray(r, dtype=float)
-            return self.second_derivative(r) + self.derivative(r) / r_ - f / r_**2
-        return -self.kappa2 * f
-
-    def residual(self, r):
-        r"""ODE residual from the spectral derivatives [1/length] (a check of the
-        solution between the nodes): :math:`f'' + f'/r - f/r^2 + \kappa^2 f`, or for a
-        graded material the flux form of the module docstring divided by
-        :math:`\lambda + 2\mu` (radial) or :math:`\mu` (rotation)."""
-        r_ = np.asarray(r, dtype=float)
-        f = self.displacement(r)
-        if self.graded:
-            (f, fs, _, q, qs), rc = self._eval(r)
-            lam, mu, gam = self.material.values(rc)
-            dq = qs / rc if self.variable == "log" else qs
-            b = _body(self.body_force, rc)
-            if self.load == "rotation":
-                return (dq + 2 * q / rc + gam * f + b) / mu
-            fp = fs / rc if self.variable == "log" else fs
-            return (dq + 2 * mu * (fp - f / rc) / rc + gam * f + b) / (lam + 2 * mu)
-        return self.second_derivative(r) + self.derivative(r) / r_ - f / r_**2 \
-            + self.kappa2 * f
-
-    def dipole_flux(self, r):
-        r""":math:`\oint\nabla(\nabla\cdot d)\cdot n\,dl = 2\pi r\,\partial_r(\nabla
-        \cdot d)` on the circle of radius r [dimensionless]."""
-        return 2 * np.pi * np.asarray(r, dtype=float) * self.divergence_gradient(r)
-
-    def displacement_flux(self, r):
-        r""":math:`\oint d\cdot n\,dl = 2\pi r f` (radial load) [length²]."""
-        r_ = np.asarray(r, dtype=float)
-        if self.load == "rotation":
-            return np.zeros(r_.shape)
-        return 2 * np.pi * r_ * self.displacement(r)
 
 
 def _collocate(n, a, b, variable, kappa2, d0, clock):
@@ -309,14 +123,12 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
         ``tol``) when ``tol`` itself is out of reach: N stops growing once the
         estimate stalls (rounding plateau, e.g. next to a resonance).
     material : screening.continuum.material.Material, optional
-        λ, μ, Γ (numbers or callables of r).  Replaces ``kappa2`` (which must then be
-        left at 0).  A homogeneous material without body force is solved as the ODE
-        with :math:`\kappa^2 = \kappa_L^2` (radial) or :math:`\kappa_T^2`
-        (rotation); a graded one in the flux form of the module docstring.
+        λ, μ, Γ (numbers or callables of r), replacing ``kappa2`` (leave it at 0):
+        homogeneous without body force, the ODE with :math:`\kappa_L^2` (radial) or
+        :math:`\kappa_T^2` (rotation); graded, the flux form of the module docstring.
     body_force : callable, optional
-        :math:`b(r)` [force/area], vectorised, along :math:`\hat r` (radial load)
-        or :math:`\hat\theta` (rotation); needs ``material``.  For manufactured
-        solutions and loaded media.
+        :math:`b(r)` [force/area], vectorised, along :math:`\hat r` (radial load) or
+        :math:`\hat\theta` (rotation); needs ``material`` (manufactured solutions).
 
     Returns
     -------
@@ -345,6 +157,11 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
         if graded:
             return _solve_graded(t0, r_in, r_out, d0, material, load, tol, variable, n,
                                  require, body_force)
+    return _solve_homogeneous(t0, r_in, r_out, d0, kappa2, load, tol, variable, n, require)
+
+
+def _solve_homogeneous(t0, r_in, r_out, d0, kappa2, load, tol, variable, n, require):
+    """Homogeneous branch of :func:`solve_radial`: the ODE with constant κ²."""
     # validates r_in, r_out, d0, kappa2, load and raises exactly on a resonance
     RadialSolution(r_in, r_out, d0, kappa2, load=load)
     r_in, r_out = float(r_in), float(r_out)
@@ -352,7 +169,7 @@ def solve_radial(r_in, r_out, d0, kappa2=0.0, load="radial", tol=1e-12,
     tol, variable, a, b, degrees = _setup(r_in, r_out, tol, variable, n, abs(kappa2))
     require = tol if require is None else require_finite("require", require)
     clock = {"assemble": 0.0, "solve": 0.0}
-    amp = _resonance_amplification(r_in, r_out, kappa2)
+    amp = resonance_amplification(r_in, r_out, kappa2)
     with one_blas_thread():
         est, s, vals, deg = _adapt(
             degrees, a, b,
@@ -407,91 +224,6 @@ def _material_kappa2(material, kappa2, load, body_force):
     return (material.kappa_t2 if load == "rotation" else material.kappa2), False
 
 
-def _body(body_force, r):
-    if body_force is None:
-        return 0.0
-    b = np.asarray(body_force(r), dtype=float)
-    if b.shape != np.shape(r):
-        b = np.broadcast_to(b, np.shape(r))
-    if not np.all(np.isfinite(b)):
-        raise ParameterError("body_force", "must be finite on [r_in, r_out]")
-    return b
-
-
-def _graded_operator(n, a, b, variable, material, load, body_force):
-    """Collocation matrix and right-hand side of the graded flux form (module
-    docstring) at n+1 Chebyshev points of [a, b], rows scaled by r^2/M (log) or 1/M
-    (linear), M = lam + 2 mu (mu for rotation); Dirichlet rows not yet set.
-
-    Returns (s, r, D, L0, W, rhs, T): the nodes, radii and differentiation matrix,
-    the elastic operator L0 and the diagonal W of the Gamma part (the operator is
-    L0 + diag(W)), and T, the matrix giving the nodal sigma_rr (or sigma_rtheta)
-    from f, times r in the log variable."""
-    x, D = chebyshev(n)
-    s = 0.5 * (a + b) + 0.5 * (b - a) * x
-    D = D * (2.0 / (b - a))
-    r = np.exp(s) if variable == "log" else s
-    lam, mu, gam = material.values(r)
-    bf = _body(body_force, r)
-    I = np.eye(n + 1)
-    if variable == "log":
-        # s = ln r: r q' = q_s, r f' = f_s; multiplied by r^2
-        if load == "rotation":
-            T = mu[:, None] * (D - I)  # r tau
-            L0 = D @ T + T
-        else:
-            Q = (lam + 2 * mu)[:, None] * D + np.diag(lam)  # r sigma_rr
-            L0 = D @ Q - lam[:, None] * D - np.diag(lam + 2 * mu)
-            T = Q
-        W = gam * r**2
-        rhs = -bf * r**2
-    else:
-        Ri = np.diag(1.0 / r)
-        if load == "rotation":
-            T = mu[:, None] * (D - Ri)  # tau
-            L0 = D @ T + 2 * Ri @ T
-        else:
-            T = (lam + 2 * mu)[:, None] * D + np.diag(lam / r)  # sigma_rr
-            L0 = D @ T + (2 * mu / r)[:, None] * (D - Ri)
-        W = gam.copy()
-        rhs = -bf * np.ones(n + 1)
-    scale = 1.0 / (mu if load == "rotation" else lam + 2 * mu)
-    L0 *= scale[:, None]
-    W *= scale
-    rhs = rhs * scale
-    return s, r, D, L0, W, rhs, T
-
-
-def _dirichlet(L, rhs, d0):
-    """Rows 0 (r_out: f = 0) and -1 (r_in: f = d0) of L, rhs become the data."""
-    L[0, :] = 0.0
-    L[0, 0] = 1.0
-    L[-1, :] = 0.0
-    L[-1, -1] = 1.0
-    rhs = np.array(rhs, dtype=float)
-    rhs[0], rhs[-1] = 0.0, d0
-    return L, rhs
-
-
-def _graded_amplification(L0, W):
-    r"""A = max(1, 1/min_n |1 - 1/t_n|) over the generalised eigenvalues t_n of
-    L0 v = -t diag(W) v on the interior nodes (module docstring); inf on a
-    resonance."""
-    if not np.any(W > 0):
-        return 1.0  # Gamma <= 0 only adds a positive term: no resonance
-    from scipy.linalg import eigvals
-
-    A0 = L0[1:-1, 1:-1]
-    B = -np.diag(W[1:-1])
-    with np.errstate(all="ignore"):
-        t = eigvals(A0, B)
-    t = t[np.isfinite(t) & (np.abs(t) > 0)]
-    if not len(t):
-        return 1.0
-    dist = float(np.min(np.abs(1.0 - 1.0 / t)))
-    return math.inf if dist == 0 else max(1.0, 1.0 / dist)
-
-
 def _solve_graded(t0, r_in, r_out, d0, material, load, tol, variable, n, require,
                   body_force):
     """Graded-material branch of :func:`solve_radial` (same adaptivity)."""
@@ -509,12 +241,12 @@ def _solve_graded(t0, r_in, r_out, d0, material, load, tol, variable, n, require
 
     def collocate(deg):
         t1 = time.perf_counter()
-        s, r, D, L0, W, rhs, T = _graded_operator(deg, a, b, variable, material, load,
+        s, r, D, L0, W, rhs, T = graded_operator(deg, a, b, variable, material, load,
                                                   body_force)
         # per degree: a coarse resolution places a resonance only to its own
         # accuracy, which would hide one that the finer solve then hits
-        amp.append(_graded_amplification(L0, W))
-        L, rhs = _dirichlet(L0 + np.diag(W), rhs, d0)
+        amp.append(graded_amplification(L0, W))
+        L, rhs = dirichlet(L0 + np.diag(W), rhs, d0)
         t2 = time.perf_counter()
         f = np.linalg.solve(L, rhs)
         fs = D @ f
@@ -547,18 +279,6 @@ def _solve_graded(t0, r_in, r_out, d0, material, load, tol, variable, n, require
                        values=vals, material=material, body_force=body_force)
 
 
-def _resonance_amplification(r_in, r_out, kappa2):
-    r""":math:`A = \max(1, 1/\min_n |1 - \kappa^2/\kappa_n^2|)`: how much a resonance
-    amplifies rounding errors of the solve."""
-    if kappa2 <= 0:
-        return 1.0
-    k = math.sqrt(kappa2)
-    roots = _resonances(r_in, r_out, below=1.5 * k)
-    if len(roots) == 0:
-        return 1.0
-    return max(1.0, 1.0 / float(np.min(np.abs(1.0 - kappa2 / roots**2))))
-
-
 def _adapt(degrees, a, b, collocate, n, tol, require, amplification):
     """Solve at growing degrees until the estimate meets tol (module docstring).
 
@@ -576,7 +296,7 @@ def _adapt(degrees, a, b, collocate, n, tol, require, amplification):
             ps, pv, pdeg = prev
             x = (2 * s - (a + b)) / (b - a)
             xn = np.cos(np.pi * np.arange(pdeg + 1) / pdeg)
-            coarse = _barycentric(xn, _bary_weights(pdeg), pv[0], x)
+            coarse = barycentric(xn, bary_weights(pdeg), pv[0], x)
             scale = max(np.max(np.abs(vals[0])), np.finfo(float).tiny)
             est = float(np.max(np.abs(coarse - vals[0])) / scale)
             est = max(est, 4.0 * _EPS * deg * amplification())

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from screening.cli.main import main
-from screening.continuum.theory import RadialSolution, resonances
+from screening.continuum.resonances import resonances
+from screening.continuum.theory import RadialSolution
 
 PROFILE = ["profile", "--r-in", "5", "--r-out", "172", "--d0", "1.25"]
 

@@ -15,7 +15,8 @@ import pytest
 from screening.errors import ParameterError, ResonanceError
 from screening.continuum.material import Material, tabulated
 from screening.continuum.radial import solve_radial
-from screening.continuum.theory import RadialSolution, resonances
+from screening.continuum.resonances import resonances
+from screening.continuum.theory import RadialSolution
 
 R_IN, R_OUT, D0 = 5.0, 172.0, 1.25
 K1 = resonances(R_IN, R_OUT, 1)[0]
@@ -253,7 +254,8 @@ def test_fem2d_graded_against_power_law(load):
 
 
 def test_scene_graded_fem2d_agrees_with_radial():
-    from screening.scene.core import Scene, solve
+    from screening.scene.scene import Scene
+    from screening.scene.solve import solve
 
     mat = Material(lam=lambda r: (r / 5.0) ** -0.5, mu=lambda r: 0.5 * (r / 5.0) ** -0.5,
                    gamma=lambda r: 4e-4 * (r / 5.0) ** -0.5)

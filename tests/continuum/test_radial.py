@@ -7,7 +7,8 @@ import pytest
 
 from screening.errors import ParameterError, ResonanceError
 from screening.continuum.radial import solve_radial
-from screening.continuum.theory import RadialSolution, resonances
+from screening.continuum.resonances import resonances
+from screening.continuum.theory import RadialSolution
 
 R_IN, R_OUT, D0 = 5.0, 172.0, 1.25
 K1 = resonances(R_IN, R_OUT, 1)[0]

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from screening.errors import ParameterError, ResonanceError
-from screening.continuum.theory import (RadialSolution, radial_displacement, resonance_determinant, resonances)
+from screening.continuum.resonances import resonance_determinant, resonances
+from screening.continuum.theory import RadialSolution, radial_displacement
 
 from tests import reference
 

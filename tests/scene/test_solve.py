@@ -10,8 +10,10 @@ import pytest
 from screening.fem import solver as fem
 from screening.cli.main import main
 from screening.errors import ParameterError, ResonanceError
-from screening.scene.core import Scene, solve
-from screening.continuum.theory import RadialSolution, resonances
+from screening.scene.scene import Scene
+from screening.scene.solve import solve
+from screening.continuum.resonances import resonances
+from screening.continuum.theory import RadialSolution
 
 REF = dict(r_in=5.0, r_out=172.0, d0=1.25)
 
@@ -109,7 +111,7 @@ def test_hole_converges_to_fine_reference():
 
 
 def _l2_rel(c, fine):
-    from screening.scene.core import _l2_difference
+    from screening.scene.estimate import l2_difference as _l2_difference
 
     return _l2_difference(fine.field, c.field)
 

@@ -14,7 +14,7 @@ def add_arguments(parser):
 
 
 def run(args) -> dict:
-    from screening.continuum.theory import resonances
+    from screening.continuum.resonances import resonances
 
     return {"kappa": resonances(args.r_in, args.r_out, args.count)}
 

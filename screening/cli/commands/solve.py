@@ -57,7 +57,7 @@ def add_arguments(parser):
 
 
 def scene_from_args(args):
-    from screening.scene.core import Scene
+    from screening.scene.scene import Scene
 
     if args.elastic:
         kappa2 = 0.0
@@ -86,7 +86,7 @@ def default_radii(scene, n=16):
 
 def run(args) -> dict:
     from screening.provenance import versions, write_json
-    from screening.scene.core import solve
+    from screening.scene.solve import solve
 
     scene = scene_from_args(args)
     if args.order is not None and args.order not in (1, 2, 3, 4):

@@ -74,7 +74,7 @@ def test_vectorised_replicate_fit_matches_the_single_fit(d0):
 
 
 def test_unit_shape_is_nan_on_a_resonance():
-    from screening.continuum.theory import resonances
+    from screening.continuum.resonances import resonances
 
     k1 = resonances(5.0, 172.0, 1)[0]
     assert np.isnan(unit_shape(k1**2, 5.0, 172.0, np.array([50.0]))).all()

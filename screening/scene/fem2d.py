@@ -1,0 +1,39 @@
+r"""The fem2d model of a scene: plan the first mesh (:mod:`screening.scene.planning`),
+run the refinement loop with the family's error check (:mod:`screening.scene.estimate`)
+and wrap the last solution as a :class:`Result`."""
+
+from __future__ import annotations
+
+import time
+
+from screening.scene import estimate
+from screening.scene.planning import plan_polar, plan_triangles, refine
+from screening.scene.scene import Result
+
+__all__ = ["solve_fem2d"]
+
+
+def solve_fem2d(scene, tol, order, h, solver):
+    """Q_p on the polar quadrilaterals for axisymmetric scenes with neither ``order``
+    nor ``h`` given, P``order`` triangles otherwise."""
+    t_start = time.perf_counter()
+    if scene.axisymmetric and order is None and h is None:
+        plan, plans = plan_polar(scene, tol)
+        done = refine(plan, tol, lambda p, sol: estimate.estimate_polar(scene, sol), solver)
+        planned = {"planned": {str(p): {"n_theta": v.n_theta, "step": v.step,
+                                        "cells": v.cells, "predicted_s": v.predicted_s}
+                               for p, v in plans.items()}}
+    else:
+        plan = plan_triangles(scene, tol, order, h)
+        done = refine(plan, tol, lambda p, sol: estimate.estimate_triangles(
+            scene, sol, p.order, p.h, p.scale, solver), solver)
+        planned = {}
+    sol = done.solution
+    times = {"mesh": done.mesh_s, "assemble": sol.timings["assemble"],
+             "solve": sol.timings["solve"], "estimate": done.estimate_s,
+             "total": time.perf_counter() - t_start}
+    info = {"order": done.plan.order, "element": done.plan.element, "solver": sol.solver,
+            "attempts": done.attempts, **done.params, **planned}
+    return Result(model="fem2d", dofs=sol.ndofs, time_s=times,
+                  error_estimate=done.error_estimate, error_kind=done.error_kind, tol=tol,
+                  field=sol, scene=scene, info=info)
