@@ -1,0 +1,123 @@
+"""The a priori plans of the two fem2d families and the one refinement loop."""
+
+import math
+from dataclasses import dataclass, field, replace
+
+import pytest
+
+from screening.errors import ParameterError
+from screening.scene import planning
+from screening.scene.calibration import polar_model
+from screening.scene.planning import (MAX_DOFS, PolarMesh, TriangleMesh, plan_polar,
+                                      plan_triangles, refine)
+from screening.scene.scene import Scene
+
+SC = Scene(5.0, 50.0, 1.0, kappa2=0.01, tol=1e-6)
+
+
+@dataclass(frozen=True)
+class FakePlan:
+    """A plan whose k-th mesh has the k-th error of ``errors``."""
+
+    scene: object
+    errors: tuple
+    k: int = 0
+    need: float = 10.0
+    strict: bool = False
+    tries: int = 4
+    family = "X"
+    order = 2
+    inner_size = 1.0
+    refined_with: list = field(default_factory=list, compare=False)
+
+    def dofs(self):
+        return self.need
+
+    def build(self):
+        return ("mesh", self.k), {"k": self.k}
+
+    def attempt(self, ndofs, est):
+        return {"k": self.k, "dofs": ndofs, "error_estimate": est}
+
+    def refined(self, tol, est):
+        self.refined_with.append((tol, est))
+        return replace(self, k=self.k + 1)
+
+
+class FakeSolution:
+    ndofs = 7
+
+
+@pytest.fixture
+def fake_fem(monkeypatch):
+    from screening.fem import solver
+
+    monkeypatch.setattr(solver, "solve", lambda m, order, material, load, solver: FakeSolution())
+
+
+def _check(plan, sol):
+    return plan.errors[plan.k], "fake"
+
+
+def test_refine_stops_at_the_first_mesh_that_passes(fake_fem):
+    done = refine(FakePlan(SC, (1e-3, 1e-5, 1e-7, 1e-9)), 1e-6, _check)
+    assert done.plan.k == 2 and done.error_estimate == 1e-7 and done.params == {"k": 2}
+    assert [a["k"] for a in done.attempts] == [0, 1, 2] and done.error_kind == "fake"
+
+
+def test_a_lenient_family_returns_its_last_miss(fake_fem):
+    plan = FakePlan(SC, (1e-3, 1e-4, 1e-5, 2e-6))
+    done = refine(plan, 1e-6, _check)
+    assert done.plan.k == 3 and done.error_estimate == 2e-6 and len(done.attempts) == 4
+    assert len(plan.refined_with) == 3  # no refinement after the last mesh
+    one = refine(FakePlan(SC, (1e-3,), tries=1), 1e-6, _check)
+    assert one.error_estimate == 1e-3 and len(one.attempts) == 1
+
+
+def test_a_strict_family_refuses_a_miss_and_a_stall(fake_fem):
+    with pytest.raises(ParameterError, match=r"fem2d X2: 4 meshes reached 2e-06 at best"):
+        refine(FakePlan(SC, (1e-3, 1e-4, 1e-5, 2e-6), strict=True), 1e-6, _check)
+    with pytest.raises(ParameterError, match=r"2 meshes reached 1e-05 at best"):
+        refine(FakePlan(SC, (1e-5, 2e-5, 1e-9), strict=True), 1e-6, _check)
+
+
+def test_an_unaffordable_mesh_is_refused_before_it_is_built(fake_fem):
+    with pytest.raises(ParameterError, match="no mesh was tried"):
+        refine(FakePlan(SC, (1.0,), need=2 * MAX_DOFS), 1e-6, _check)
+
+
+def test_polar_plan_is_the_cheapest_order_and_refines_both_sizes():
+    first, plans = plan_polar(SC, SC.tol)
+    assert list(plans) == list(polar_model().orders)
+    assert first.predicted_s == min(p.predicted_s for p in plans.values())
+    assert isinstance(first, PolarMesh) and first.strict and first.family == "Q"
+    assert first.inner_size == 2 * math.pi * SC.r_in / first.n_theta
+    k = math.sqrt(SC.kappa2)
+    assert first.h_max == first.step / k
+    finer = first.refined(SC.tol, 100 * SC.tol)  # factor clamped to 0.5
+    assert finer.step == first.step * 0.5
+    assert finer.n_theta == max(first.n_theta + 1, math.ceil(first.n_theta / 0.5))
+    assert finer.cells > first.cells and finer.predicted_s > first.predicted_s
+
+
+def test_triangle_plan_sizes_and_refinement():
+    p = plan_triangles(SC, 1e-4, None, None)
+    assert isinstance(p, TriangleMesh) and p.order == 3 and p.tries == 4 and not p.fixed
+    assert p.h == min(5.0 * (1e-4 / planning._C_SCREENED) ** 0.25, 2 * math.pi * 5.0 / 12,
+                      45.0 / 2)
+    given = plan_triangles(SC, 1e-4, 2, 1.5)
+    assert given.fixed and given.tries == 1 and given.h == 1.5 and given.order == 2
+    assert given.scale == 1.5 / min(5.0 * (1e-4 / planning._C_SCREENED) ** (1 / 3),
+                                    2 * math.pi * 5.0 / 12, 45.0 / 2)
+    coarse = p.refined(1e-4, 1e4)  # factor clamped to 0.25
+    assert coarse.h == p.h * 0.25 and coarse.scale == p.scale * 0.25
+    assert p.refined(1e-4, 1.6e-3).h == p.h * (0.9 * (1e-4 / 1.6e-3) ** 0.25)
+    assert p.attempt(10, 1e-3) == {"h": p.h, "dofs": 10, "error_estimate": 1e-3}
+
+
+def test_size_cap_and_kappa_scale():
+    assert planning.kappa_scale(Scene(5.0, 50.0, 1.0)) is None
+    assert planning.kappa_scale(SC) == 0.1
+    assert planning.size_cap(SC, 1.0, 2.0) == 0.15 * 1.0 * 2.0 / 0.1
+    rot = Scene(5.0, 50.0, 1.0, kappa2=0.01, kappa_t2=0.04, load="rotation")
+    assert planning.kappa_scale(rot) == 0.2
