@@ -35,8 +35,11 @@ from bench_fem_family import RESULTS, family, scene_of  # noqa: E402
 from screening.fem import solver as fem
 from screening.fem import mesh# noqa: E402
 from screening.provenance import machine, write_json# noqa: E402
+from screening.scene.calibration import DATA_FILE  # noqa: E402
+import screening  # noqa: E402
 
-LIBRARY_DATA = Path(__file__).resolve().parents[1] / "screening" / "data" / "polar_model.json"
+# the data file of the package being calibrated (this checkout's, wherever this script is)
+LIBRARY_DATA = Path(screening.__file__).resolve().parent / "data" / DATA_FILE
 ORDERS = (4, 5, 6, 8, 10)
 FINE = {"n_theta": 16, "step": 0.25}
 LEVELS = {"n_theta": (4, 6, 8), "step": (1.6, 1.1, 0.7)}
@@ -131,6 +134,18 @@ def fit(rows, floor=1e-11):
     return out
 
 
+def _command():
+    """How this script was started: ``python -m <module>`` or ``python <path>``
+    (relative to the checkout)."""
+    if __spec__ is not None:
+        return f"python -m {__spec__.name}"
+    here = Path(__file__).resolve()
+    try:
+        return f"python {here.relative_to(LIBRARY_DATA.parents[2])}"
+    except ValueError:
+        return f"python {here.name}"
+
+
 def _rounded(value, key):
     return float(f"{value:.{DIGITS[key]}g}")
 
@@ -144,7 +159,7 @@ def library_constants(data, flags):
         "about": "a priori error and cost model of fem2d Q_p on the polar quadrilaterals "
                  "(screening.scene.planning): e ~ A_theta (2 pi/n_theta)^(p+1) + C_r s^q, "
                  "predicted seconds a cells^alpha (p+1)^beta",
-        "regenerate": f"python benchmarks/calibrate_polar.py {flags}",
+        "regenerate": f"{_command()} {flags}",
         "source": "benchmarks/results/fem_calibration.json (the fit of its rows: a "
                   "calibration family of seed 7, not the benchmark's seed 15)",
         "calibration_machine": data.get("machine"),

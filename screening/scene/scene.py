@@ -20,6 +20,7 @@ from screening.continuum.theory import RadialSolution
 
 __all__ = ["Scene", "Result"]
 
+
 def _is_graded(material):
     return isinstance(material, Material) and material.graded
 
@@ -114,6 +115,7 @@ class Scene:
 
     @property
     def concentric(self) -> bool:
+        """The hole is centred (``offset == 0``)."""
         return self.offset == 0.0
 
     @property
@@ -134,9 +136,11 @@ class Scene:
 
     @property
     def centre(self):
+        """Hole centre (x, y) [length]."""
         return (self.offset, 0.0)
 
     def load_function(self):
+        """The load as ``x (2, n) -> d (2, n)`` [length] for the fem2d solver."""
         from screening.fem import solver as fem
 
         if self.load == "radial":
@@ -192,6 +196,7 @@ class Result:
 
     @property
     def tol_met(self) -> bool:
+        """The error estimate is within the tol asked."""
         return bool(self.error_estimate <= self.tol)
 
     def profile(self, r):

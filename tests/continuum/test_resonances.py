@@ -1,4 +1,5 @@
-"""Resonances of the annulus: roots, determinant terms, amplification."""
+"""Resonances of the annulus against a high-precision root finder; roots, determinant terms,
+amplification."""
 
 import math
 
@@ -8,6 +9,8 @@ import pytest
 from screening.continuum.resonances import (RESONANCE_ULPS, resonance_amplification,
                                             resonance_determinant, resonance_roots,
                                             resonance_terms, resonances)
+
+from tests import reference
 
 R_IN, R_OUT = 5.0, 172.0
 
@@ -38,3 +41,31 @@ def test_amplification():
     near = resonance_amplification(R_IN, R_OUT, (1.01 * k1) ** 2)
     assert near == pytest.approx(1.0 / abs(1.0 - 1.01**2), rel=1e-12)
     assert math.isfinite(near) and near > 40
+
+
+@pytest.mark.parametrize("r_in,r_out", [(5.0, 172.0), (0.0172, 172.0), (154.8, 172.0),
+                                        (5.0, 5000.0), (1.0, 2.0)])
+def test_resonances_match_high_precision_root_finder(r_in, r_out):
+    ks = resonances(r_in, r_out, 30)
+    assert np.all(np.diff(ks) > 0)
+    for n in (1, 2, 3, 10, 30):
+        exact = reference.resonance(ks[n - 1], r_in, r_out)
+        assert abs(ks[n - 1] / float(exact) - 1) <= 1e-12
+    # Sturm oscillation theorem: the n-th eigenfunction has n - 1 interior zeros,
+    # so no resonance was skipped.
+    r = np.linspace(r_in, r_out, 20001)[1:-1]
+    for n in (1, 2, 5, 30):
+        k = ks[n - 1]
+        phi = resonance_determinant_profile(k, r_in, r_out, r)
+        assert np.count_nonzero(np.diff(np.signbit(phi))) == n - 1
+
+
+def resonance_determinant_profile(k, r_in, r_out, r):
+    from scipy import special
+    return special.y1(k * r) * special.j1(k * r_out) - special.j1(k * r) * special.y1(k * r_out)
+
+
+def test_paper_scene_first_resonance():
+    k1 = resonances(5.0, 172.0, 1)[0]
+    assert abs(k1 - 0.02233) < 1e-5
+    assert abs(k1 * 172 - 3.84) < 0.01
