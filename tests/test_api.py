@@ -14,11 +14,12 @@ import screening
 # the public names, in __all__'s order, under the module the package docstring names
 # as their home
 BY_HOME = [
-    ("scene.core", ["Scene", "Result", "solve"]),
+    ("scene.scene", ["Scene", "Result"]),
+    ("scene.solve", ["solve"]),
     ("continuum.material", ["Material", "tabulated"]),
     ("continuum.radial", ["solve_radial"]),
-    ("continuum.theory", ["RadialSolution", "radial_displacement", "resonances",
-                          "resonance_determinant"]),
+    ("continuum.theory", ["RadialSolution", "radial_displacement"]),
+    ("continuum.resonances", ["resonances", "resonance_determinant"]),
     ("analysis.kappa", ["estimate_kappa", "KappaOptions", "KappaResult", "inject_screened"]),
     ("analysis.kappa.readers", ["read", "read_lammps_dump", "read_dump_pair", "read_inflation",
                                 "ParticleData"]),

@@ -33,8 +33,9 @@ import numpy as np
 
 from benchmarks import record
 from screening.fem import solver as fem
-from screening.scene.core import Scene, solve
-from screening.continuum.theory import resonances
+from screening.scene.scene import Scene
+from screening.scene.solve import solve
+from screening.continuum.resonances import resonances
 
 R_OUT, D0 = 172.0, 1.0
 TOLS = (1e-4, 1e-6, 1e-8)

@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from benchmarks import record
-from screening.continuum import theory
+from screening.continuum import resonances, theory
 from tests.reference import profile as ref_profile
 
 __all__ = ["reference", "timing", "accuracy", "main"]
@@ -58,7 +58,7 @@ def accuracy():
                 ref = reference(r, r_in, r_out, 1.25, k2)
                 worst = max(worst, float(np.max(np.abs(d - ref)) / np.max(np.abs(ref))))
         rows.append({"case": label, "kappa_r_out": list(krs), "max_rel_error": worst})
-    k1 = theory.resonances(5.0, r_out, 1)[0]
+    k1 = resonances.resonances(5.0, r_out, 1)[0]
     for delta in (1e-3, 1e-6, 1e-9, 1e-12):
         k = k1 * (1 + delta)
         r = np.linspace(5.0, r_out, 15)

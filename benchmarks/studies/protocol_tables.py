@@ -82,7 +82,7 @@ def paper_delta_chi2(rec) -> float:
 def size_series(recs) -> list[str]:
     """κ² against the container size at P = 0.4 (25 % amplitude, kn_wall = kn): the seed
     mean per (N, protocol), its 95 % bound, and how far the paper's κ lies from it."""
-    from screening.continuum.theory import resonances
+    from screening.continuum.resonances import resonances
 
     sel = [r for r in recs if r["pressure_target"] == 0.4 and r["by"] == 0.25 and r["kn_wall_factor"] == 1
            and not r["key"].endswith("_bench")]
@@ -153,7 +153,7 @@ def damped_lines(recs, last_damped) -> list[str]:
     25 %, kn_wall = kn): the unfinished damped runs' last snapshot and its FIRE rest
     (``inflight.json``; ``last_damped(n, seed)``: the last in-flight entry of that damped
     run, {} if none) beside the step-fire run, then the seed means per N."""
-    from screening.continuum.theory import resonances
+    from screening.continuum.resonances import resonances
 
     fire = {(r["n"], r["seed"]): r for r in recs if r["protocol"] == "step-fire" and r["by"] == 0.25
             and r["kn_wall_factor"] == 1 and r["pressure_target"] == 0.4 and not r["key"].endswith("_bench")}
