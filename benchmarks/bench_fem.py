@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from screening.fem import solver as fem
+from screening.fem.linsolve import SOLVERS, direct_solvers
+from screening.fem.loads import axisymmetric_field, radial_load
 from screening.fem import mesh
 from screening.provenance import machine, versions, write_json, write_text
 from screening.continuum.radial import solve_radial
@@ -57,14 +59,14 @@ def _structured_run(kappa2, order, n_theta, solver="auto"):
         t0 = time.perf_counter()
         m = mesh.annulus(R_IN, R_OUT, h, geometry=order, aspect=aspect, h_max=h_max)
         t1 = time.perf_counter()
-        s = fem.solve(m, order, sc.material, fem.radial_load(D0), solver=solver)
+        s = fem.solve(m, order, sc.material, radial_load(D0), solver=solver)
         t2 = time.perf_counter()
         row = {"mesh": t1 - t0, "assemble": s.timings["assemble"],
                "solve": s.timings["solve"], "total": t2 - t0}
         if best is None or row["total"] < best["total"]:
             best = row
     th = RadialSolution(R_IN, R_OUT, D0, kappa2)
-    e = s.errors(*fem.axisymmetric_field(th))
+    e = s.errors(*axisymmetric_field(th))
     return {"order": order, "n_theta": n_theta, "h": h, "h_max": h_max, "aspect": aspect,
             "elements": int(m.t.shape[1]), "dofs": s.ndofs, "solver": s.solver,
             "time_s": best, "l2_rel": e["l2_rel"], "h1_rel": e["h1_rel"]}
@@ -105,7 +107,7 @@ def target():
             if best is None or work < best[0]:
                 best = (work, res)
         work, res = best
-        true = res.field.errors(fem.axisymmetric_field(sc.closed_form())[0])["l2_rel"]
+        true = res.field.errors(axisymmetric_field(sc.closed_form())[0])["l2_rel"]
         fam = "Q" if res.info.get("generator") == "polar-quads" else "P"
         rows.append({"case": label, "dofs": res.dofs, "order": res.info["order"],
                      "element": f"{fam}{res.info['order']}",
@@ -127,7 +129,7 @@ def quad_sweep():
     for label, k2 in KAPPAS.items():
         sc = Scene(R_IN, R_OUT, D0, kappa2=k2, tol=1e-6)
         k = np.sqrt(k2)
-        exact = fem.axisymmetric_field(sc.closed_form())
+        exact = axisymmetric_field(sc.closed_form())
         for p in (4, 6, 8):
             for s in (1.2, 0.8, 0.5):
                 h_max = s / k if k > 0 else None
@@ -136,7 +138,7 @@ def quad_sweep():
                     t0 = time.perf_counter()
                     m = mesh.polar_quads(R_IN, R_OUT, 8, s, h_max)
                     t1 = time.perf_counter()
-                    so = fem.solve(m, p, sc.material, fem.radial_load(D0))
+                    so = fem.solve(m, p, sc.material, radial_load(D0))
                     tot = time.perf_counter() - t0
                     if best is None or tot < best[0]:
                         best = (tot, t1 - t0, so)
@@ -154,8 +156,8 @@ def quad_sweep():
 def solvers():
     rows = []
     for n in (48, 96, 160):
-        for name in fem.SOLVERS[1:]:
-            if name == "pardiso" and not fem._have_pardiso():
+        for name in SOLVERS[1:]:
+            if name == "pardiso" and not direct_solvers().has_pardiso:
                 continue
             if name == "superlu-colamd" and n > 96:
                 continue  # minutes; the trend is clear below
@@ -169,8 +171,8 @@ def solvers():
 def gmsh_meshes(tmp):
     """P3 on gmsh graded meshes (only boundary edges curved): cold and cached."""
     rows = []
-    old = mesh.CACHE_DIR
-    mesh.CACHE_DIR = Path(tmp)
+    old = os.environ.get("SCREENING_MESH_CACHE")
+    os.environ["SCREENING_MESH_CACHE"] = str(tmp)
     try:
         for label, k2 in KAPPAS.items():
             sc = Scene(R_IN, R_OUT, D0, kappa2=k2, tol=1e-6)
@@ -182,8 +184,8 @@ def gmsh_meshes(tmp):
                 t = time.perf_counter()
                 m = mesh.annulus(R_IN, R_OUT, h, geometry=3, generator="gmsh", h_max=h_max)
                 cached = time.perf_counter() - t
-                s = fem.solve(m, 3, sc.material, fem.radial_load(D0))
-                e = s.errors(fem.axisymmetric_field(sc.closed_form())[0])["l2_rel"]
+                s = fem.solve(m, 3, sc.material, radial_load(D0))
+                e = s.errors(axisymmetric_field(sc.closed_form())[0])["l2_rel"]
                 rows.append({"case": label, "h": h, "h_max": h_max,
                              "elements": int(m.t.shape[1]), "dofs": s.ndofs,
                              "mesh_cold_s": cold, "mesh_cached_s": cached,
@@ -191,7 +193,10 @@ def gmsh_meshes(tmp):
                              "solve_s": s.timings["solve"], "l2_rel": e})
                 print("gmsh", label, h, s.ndofs, f"{e:.2e}", flush=True)
     finally:
-        mesh.CACHE_DIR = old
+        if old is None:
+            del os.environ["SCREENING_MESH_CACHE"]
+        else:
+            os.environ["SCREENING_MESH_CACHE"] = old
     return rows
 
 
@@ -233,7 +238,7 @@ def hard_cases(tmp):
                                         "max_rel_error": rad_err}}
         try:
             res = solve(sc, model="fem2d", tol=tol)
-            true = res.field.errors(fem.axisymmetric_field(th, sc.load)[0])["l2_rel"]
+            true = res.field.errors(axisymmetric_field(th, sc.load)[0])["l2_rel"]
             row["fem2d"] = {"tol": tol, "dofs": res.dofs, "time_s": res.time_s,
                             "error_estimate": res.error_estimate, "l2_rel_true": true,
                             "attempts": len(res.info["attempts"])}
@@ -243,8 +248,8 @@ def hard_cases(tmp):
         print("hard", name, row, flush=True)
     # off-centre hole: no closed form; convergence to a fine reference
     sc = Scene(R_IN, R_OUT, D0, 0.023**2, offset=40.0, tol=1e-4)
-    old = mesh.CACHE_DIR
-    mesh.CACHE_DIR = Path(tmp)
+    old = os.environ.get("SCREENING_MESH_CACHE")
+    os.environ["SCREENING_MESH_CACHE"] = str(tmp)
     try:
         fine = solve(sc, h=0.5)
         hole = {"case": "off-centre hole, offset = 40, kappa = 0.023",
@@ -262,7 +267,10 @@ def hard_cases(tmp):
                                  "l2_rel_vs_reference": _l2_difference(fine.field,
                                                                        auto.field)}
     finally:
-        mesh.CACHE_DIR = old
+        if old is None:
+            del os.environ["SCREENING_MESH_CACHE"]
+        else:
+            os.environ["SCREENING_MESH_CACHE"] = old
     rows.append(hole)
     return rows
 

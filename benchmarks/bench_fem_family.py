@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from screening.fem import solver as fem
+from screening.fem import loads as fem
 from screening.provenance import machine, versions, write_json, write_text
 from screening.scene.core import Scene, solve
 from screening.continuum.theory import resonances

@@ -30,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from bench_fem_family import RESULTS, family, scene_of  # noqa: E402
 
 from screening.fem import solver as fem
+from screening.fem.loads import axisymmetric_field
 from screening.fem import mesh# noqa: E402
 from screening.provenance import machine, write_json# noqa: E402
 
@@ -45,7 +46,7 @@ def run(s, p, n_theta, step):
     t = time.perf_counter()
     m = mesh.polar_quads(sc.r_in, sc.r_out, n_theta, step, h_max)
     sol = fem.solve(m, p, sc.material, sc.load_function())
-    exact = fem.axisymmetric_field(sc.closed_form(), sc.load)[0]
+    exact = axisymmetric_field(sc.closed_form(), sc.load)[0]
     check = sol.l2_error(exact)
     dt = time.perf_counter() - t
     e = sol.errors(exact, intorder=2 * p + 10)["l2_rel"]

@@ -11,7 +11,7 @@ Run: ``python examples/fem_annulus.py``.
 
 import numpy as np
 
-from screening.fem import solver as fem
+from screening.fem import loads as fem
 from screening.scene.core import Scene, solve
 
 

@@ -386,13 +386,15 @@ def onto_mesh(x, d, mesh, order=2, method="kernel", width=3.0, smoothing="gcv"):
     from skfem import asm
     from skfem.models.poisson import laplace, mass
 
-    from screening.fem import solver as fem
+    from screening.continuum.material import Material
+    from screening.fem.elements import basis
     from screening.fem.locator import PointLocator
+    from screening.fem.solution import Solution
 
     x, d = _points("x", x), _points("d", d)
     if method not in ("kernel", "projection"):
         raise ParameterError("method", f"must be kernel or projection, got {method!r}")
-    b = fem.basis(mesh, order)
+    b = basis(mesh, order)
     probe = PointLocator(mesh, b).probe(x.T)[0]
     P, outside = probe.m, np.isnan(probe.nanrows)
     if np.any(outside):
@@ -414,7 +416,7 @@ def onto_mesh(x, d, mesh, order=2, method="kernel", width=3.0, smoothing="gcv"):
         u = u.T
         info = {"method": "projection", "alpha": alpha}
     info["dofs"] = int(2 * b.N)
-    return fem.Solution(mesh, b, u, fem.Material()), info
+    return Solution(mesh, b, u, Material()), info
 
 
 def cg_mesh(r_in, r_out, h=4.0):

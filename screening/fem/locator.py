@@ -14,7 +14,7 @@ for points between a chord and the true circle, and ``MeshTri2.element_finder`` 
 not implemented; hence this module.
 
 :class:`PointLocator` needs only a mesh and a scalar basis: it serves
-:class:`screening.fem.solver.Solution` (evaluation, fluxes) and
+:class:`screening.fem.solution.Solution` (evaluation, fluxes) and
 :func:`screening.analysis.coarse.onto_mesh` (particles onto a finite-element space).
 """
 
@@ -24,6 +24,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from screening.errors import ParameterError
+from screening.fem.mesh.quads import PolarQuadMesh
+from screening.fem.mesh.structured import PolarTriangles
 
 __all__ = ["PointLocator"]
 
@@ -33,7 +35,7 @@ class PointLocator:
 
     Parameters
     ----------
-    mesh : skfem.MeshTri1 or MeshTri2/3/4
+    mesh : skfem.MeshTri1 or MeshTri2/3/4, or a polar mesh of :mod:`screening.fem.mesh`
     basis : skfem.CellBasis
         Scalar basis on ``mesh`` (any order).
     """
@@ -99,7 +101,7 @@ class PointLocator:
 
     def _curved_cells(self):
         """Boolean per cell: is its isoparametric map not affine?"""
-        if getattr(self, "_curved", None) is None:
+        if self._curved is None:
             m = self.mesh
             if not hasattr(m, "doflocs") or m.doflocs.shape[1] == m.nvertices:
                 self._curved = np.zeros(m.t.shape[1], dtype=bool)
@@ -163,12 +165,10 @@ class PointLocator:
         isoparametric map.
         """
         x = np.asarray(x, dtype=float)
-        lay = getattr(self.mesh, "_polar_quad", None)
-        if lay is not None:
-            return self._locate_polar_quad(x, lay)
-        lay = getattr(self.mesh, "_polar", None)
-        if lay is not None:
-            return self._locate_polar(x, lay)
+        if isinstance(self.mesh, PolarQuadMesh):
+            return self._locate_polar_quad(x, self.mesh.polar_layout)
+        if isinstance(self.mesh, PolarTriangles):
+            return self._locate_polar(x, self.mesh.polar_layout)
         return self._locate_general(x)
 
     def _locate_polar_quad(self, x, lay):

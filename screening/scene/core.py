@@ -193,7 +193,7 @@ class Scene:
         return (self.offset, 0.0)
 
     def load_function(self):
-        from screening.fem import solver as fem
+        from screening.fem import loads as fem
 
         if self.load == "radial":
             return fem.radial_load(self.d0, self.centre)
@@ -492,7 +492,7 @@ def _polar_layout_for(scene, order, n_t, s):
 
     k = _polar_scale(scene)
     h_max = None if k is None else s / k
-    _, n_g, _, _, n_u, _ = meshes._quad_layout(scene.r_in, scene.r_out, n_t, s, h_max)
+    _, n_g, _, _, n_u, _ = meshes.quad_layout(scene.r_in, scene.r_out, n_t, s, h_max)
     cells = n_t * (n_g + n_u)
     a, alpha, beta = _POLAR_COST
     return n_t, s, h_max, cells, a * cells**alpha * (order + 1) ** beta

@@ -237,12 +237,13 @@ def _radial_vector(f, load):
 @pytest.mark.parametrize("load", ["radial", "rotation"])
 def test_fem2d_graded_against_power_law(load):
     from screening.fem import solver as fem
+    from screening.fem.loads import radial_load, rotation_load
     from screening.fem import mesh
 
     alpha, nu, g0 = -0.5, 1 / 3, -0.3
     mat = _power_material(1.0, alpha, nu, g0, load)
     exact = _radial_vector(_power_law(1.0, 3.0, 0.2, alpha, nu, g0, load), load)
-    drive = fem.radial_load(0.2) if load == "radial" else fem.rotation_load(0.2)
+    drive = radial_load(0.2) if load == "radial" else rotation_load(0.2)
     errs, hs = [], [2 * math.pi / 16, 2 * math.pi / 32]
     for h in hs:
         s = fem.solve(mesh.annulus(1.0, 3.0, h, geometry=3), 3, mat, drive)

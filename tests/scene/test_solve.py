@@ -7,7 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from screening.fem import solver as fem
+from screening.continuum.material import Material
+from screening.fem import loads as fem
 from screening.cli.main import main
 from screening.errors import ParameterError, ResonanceError
 from screening.scene.core import Scene, solve
@@ -35,7 +36,7 @@ def test_auto_picks_closed_form_for_homogeneous_axisymmetric():
 
 
 def test_auto_picks_radial_for_graded_axisymmetric():
-    mat = fem.Material(lam=lambda r: (r / 5.0) ** -0.5, mu=lambda r: (r / 5.0) ** -0.5)
+    mat = Material(lam=lambda r: (r / 5.0) ** -0.5, mu=lambda r: (r / 5.0) ** -0.5)
     sc = Scene(**REF, material=mat)
     assert sc.graded and sc.kappa2 is None
     res = solve(sc)
@@ -216,7 +217,7 @@ def test_cli_stdout_is_pure_json_from_a_subprocess(tmp_path):
 
 
 def test_explicit_material():
-    mat = fem.Material(lam=1.0, mu=1.0, gamma=0.009)
+    mat = Material(lam=1.0, mu=1.0, gamma=0.009)
     sc = Scene(**REF, material=mat)
     assert sc.kappa2 == pytest.approx(0.003) and sc.kappa_t2 == pytest.approx(0.009)
     th = RadialSolution(5.0, 172.0, 1.25, 0.003)

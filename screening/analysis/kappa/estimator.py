@@ -742,7 +742,9 @@ def fe_cross_check(x, d, r_in, r_out, kappa2, amplitude_screened, amplitude_elas
     """
     from skfem import BilinearForm, asm
 
+    from screening.continuum.material import Material
     from screening.fem import solver as fem
+    from screening.fem.loads import radial_load
 
     mesh = coarse.cg_mesh(r_in, r_out, h)
     keep = coarse.inside_annulus(x, r_in, r_out)
@@ -758,7 +760,7 @@ def fe_cross_check(x, d, r_in, r_out, kappa2, amplitude_screened, amplitude_elas
     for name, k2, amp in (("screened", kappa2, amplitude_screened),
                           ("elastic", 0.0, amplitude_elastic)):
         try:
-            sol = fem.solve(mesh, order, fem.Material.from_kappa(k2), fem.radial_load(amp))
+            sol = fem.solve(mesh, order, Material.from_kappa(k2), radial_load(amp))
             out[name] = math.sqrt(norm2(sol.u - cg.u) / ref)
         except ParameterError:  # e.g. exactly on a resonance
             out[name] = None
