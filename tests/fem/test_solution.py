@@ -1,9 +1,12 @@
 """The Solution record: point evaluation, angular averages, fluxes, error norms."""
 
+import dataclasses
 import math
 
 import numpy as np
+import pytest
 
+from screening.fem.solution import Solution
 from tests.fem.cases import D0, R_IN, R_OUT, solve_annulus, solve_quads
 
 
@@ -59,3 +62,42 @@ def test_quad_solution_evaluation_and_check():
     # the values-only check equals the basis-built L2 error
     a, b = s.l2_error(ex), s.errors(ex, intorder=2 * 8 + 10)["l2_rel"]
     assert abs(a - b) < 1e-3 * b
+
+
+def test_solution_record():
+    s, _, _ = solve_annulus(2 * math.pi / 12, 2, kappa2=1.0)
+    assert s.order == 2 and s.solver == "superlu" and set(s.timings) == {"assemble", "solve"}
+    b = s.basis
+    inner = b.get_dofs("inner").all()
+    outer = b.get_dofs("outer").all()
+    assert s.ndofs == 2 * (b.N - len(np.union1d(inner, outer)))  # the free ones
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.u = None
+    # built by hand (as coarse.onto_mesh does): all dofs, and the caller's dict copied
+    timings = {"solve": 1.0}
+    t = Solution(s.mesh, b, s.u, s.material, timings=timings)
+    timings["solve"] = 2.0
+    assert t.timings == {"solve": 1.0} and t.ndofs == 2 * b.N and t.solver == ""
+    # the lazily built parts are built once
+    assert t.locator is t.locator
+    assert t.recovered_divergence() is t.recovered_divergence()
+    x = np.array([[1.5, -2.0], [0.3, 1.1]])
+    assert np.array_equal(t(x), s(x))
+    q, _, _ = solve_quads(5, 4, 0.5)
+    assert q.order == 5
+
+
+def test_divergence_and_gradient_of_a_linear_field():
+    # a field in the space is reproduced exactly: d = (a x + b y, c x + e y)
+    s, _, _ = solve_annulus(2 * math.pi / 12, 2)
+    a, b_, c, e = 0.3, -0.2, 0.7, 0.1
+    xd = s.basis.doflocs
+    u = np.vstack([a * xd[0] + b_ * xd[1], c * xd[0] + e * xd[1]])
+    f = Solution(s.mesh, s.basis, u, s.material)
+    rng = np.random.default_rng(2)
+    r, t = rng.uniform(1.1, 2.9, 50), rng.uniform(0, 2 * np.pi, 50)
+    x = np.vstack([r * np.cos(t), r * np.sin(t)])
+    assert np.allclose(f(x), [a * x[0] + b_ * x[1], c * x[0] + e * x[1]], atol=1e-12)
+    assert np.allclose(f.gradient(x), np.array([[a, b_], [c, e]])[:, :, None], atol=1e-12)
+    assert np.allclose(f.divergence(x), a + e, atol=1e-12)
+    assert f.errors(lambda y: np.array([a * y[0] + b_ * y[1], c * y[0] + e * y[1]]))["l2"] < 1e-12
