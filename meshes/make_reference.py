@@ -19,7 +19,7 @@ files, other gmsh versions may give other node counts).
 
 from pathlib import Path
 
-from screening.fem import mesh
+from screening.fem.mesh.gmsh_mesh import generate
 
 OUT = Path(__file__).parent / "reference"
 
@@ -35,8 +35,7 @@ def main():
             ("annulus_unit_h0.25.msh", dict(kind="annulus", r_in=1.0, r_out=3.0,
                                            h=0.25, grading=0.0, offset=0.0,
                                            h_max=None))):
-        mesh._gmsh_generate(**params).write(OUT / name, file_format="gmsh22",
-                                            binary=False)
+        generate(**params).write(OUT / name, file_format="gmsh22", binary=False)
 
 
 if __name__ == "__main__":

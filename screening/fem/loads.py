@@ -16,27 +16,26 @@ __all__ = ["radial_load", "rotation_load", "axisymmetric_field"]
 
 
 def radial_load(d0, centre=(0.0, 0.0)):
-    r"""Inner datum :math:`d = d_0\hat r` about ``centre`` (a callable x ↦ d(x))."""
-    d0 = require_finite("d0", d0)
-    cx, cy = centre
-
-    def load(x):
-        dx, dy = x[0] - cx, x[1] - cy
-        r = np.hypot(dx, dy)
-        return d0 * np.vstack([dx / r, dy / r])
-
-    return load
+    r"""Inner datum :math:`d = d_0\hat r` [length] about ``centre`` (a callable
+    x ↦ d(x))."""
+    return _unit_vector_load(require_finite("d0", d0), centre, rotated=False)
 
 
 def rotation_load(d0, centre=(0.0, 0.0)):
-    r"""Inner datum :math:`d = d_0\hat\theta` about ``centre``."""
-    d0 = require_finite("d0", d0)
+    r"""Inner datum :math:`d = d_0\hat\theta` [length] about ``centre``."""
+    return _unit_vector_load(require_finite("d0", d0), centre, rotated=True)
+
+
+def _unit_vector_load(d0, centre, rotated):
+    """x ↦ d0 r̂(x) about ``centre``, or d0 θ̂(x) when ``rotated``."""
     cx, cy = centre
 
     def load(x):
         dx, dy = x[0] - cx, x[1] - cy
         r = np.hypot(dx, dy)
-        return d0 * np.vstack([-dy / r, dx / r])
+        if rotated:
+            return d0 * np.vstack([-dy / r, dx / r])
+        return d0 * np.vstack([dx / r, dy / r])
 
     return load
 
