@@ -27,8 +27,8 @@ def local_matrices(b, material):
     K5 = np.empty((nel, nb, 2, nb, 2))
     if material.homogeneous:
         lam, mu, gam = material.lam, material.mu, material.gamma
-        # three scalar products per element, then the 2x2 block pattern (module
-        # notes): 3 small products instead of one (2nb x 3nq) @ (3nq x 2nb)
+        # three scalar products per element, then the 2x2 block pattern (notes of
+        # assemble): 3 small products instead of one (2nb x 3nq) @ (3nq x 2nb)
         sxx = np.matmul(gx.transpose(0, 2, 1), gx)  # (nel, nb, nb)
         sxy = np.matmul(gx.transpose(0, 2, 1), gy)
         syy = np.matmul(gy.transpose(0, 2, 1), gy)
@@ -145,7 +145,6 @@ def assemble(b, material):
     cols = np.broadcast_to(gd[:, None, :], (nel, m, m)).ravel()
     n = 2 * b.N
     return sp.csr_matrix((K.ravel(), (rows, cols)), shape=(n, n))
-
 
 
 def condense(b, K, gd):

@@ -110,7 +110,6 @@ def basis(mesh, order, intorder=None):
     return Basis(mesh, e, intorder=2 * int(order) if intorder is None else intorder)
 
 
-
 def element_order(elem):
     """Polynomial order of a scalar element of this module (``p`` of Q_p)."""
     if isinstance(elem, ElementQuadGLL):

@@ -20,6 +20,8 @@ not implemented; hence this module.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -42,26 +44,26 @@ class PointLocator:
 
     def __init__(self, mesh, basis):
         self.mesh, self.basis = mesh, basis
-        self._finder = None
-        self._curved = None
 
+    @functools.cached_property
     def _trifinder(self):
-        if self._finder is None:
-            import matplotlib.tri as mtri
-            from scipy.spatial import cKDTree
+        """(trapezoid-map finder of the corner triangulation, KD-tree of the cell
+        centroids, edge neighbours (3, nel; -1 on the boundary), KD-tree of the
+        boundary facets' midpoints, their cells), built on first use."""
+        import matplotlib.tri as mtri
+        from scipy.spatial import cKDTree
 
-            m = self.mesh
-            tri = mtri.Triangulation(m.p[0], m.p[1], m.t.T)
-            centroids = m.p[:, m.t].mean(axis=1)
-            # edge neighbours of each cell (-1 on the boundary)
-            f2t = m.f2t[:, m.t2f]  # (2, 3, nel): the two cells of each facet
-            me = np.arange(m.t.shape[1])
-            nbr = np.where(f2t[0] == me, f2t[1], f2t[0])
-            bf = m.boundary_facets()
-            mid = 0.5 * (m.p[:, m.facets[0, bf]] + m.p[:, m.facets[1, bf]])
-            self._finder = (tri.get_trifinder(), cKDTree(centroids.T), nbr,
-                            cKDTree(mid.T), m.f2t[0, bf])
-        return self._finder
+        m = self.mesh
+        tri = mtri.Triangulation(m.p[0], m.p[1], m.t.T)
+        centroids = m.p[:, m.t].mean(axis=1)
+        # edge neighbours of each cell (-1 on the boundary)
+        f2t = m.f2t[:, m.t2f]  # (2, 3, nel): the two cells of each facet
+        me = np.arange(m.t.shape[1])
+        nbr = np.where(f2t[0] == me, f2t[1], f2t[0])
+        bf = m.boundary_facets()
+        mid = 0.5 * (m.p[:, m.facets[0, bf]] + m.p[:, m.facets[1, bf]])
+        return (tri.get_trifinder(), cKDTree(centroids.T), nbr, cKDTree(mid.T),
+                m.f2t[0, bf])
 
     def _newton(self, x, cells, iters=12, X0=None):
         """Reference coordinates of points x (2, n) in cells, from ``X0`` or the
@@ -77,7 +79,7 @@ class PointLocator:
             return X, ok
         # cells whose nodes sit at their affine positions (the interior of gmsh
         # meshes) need no Newton step
-        curved = self._curved_cells()[cells]
+        curved = self._curved_cells[cells]
         if not curved.any():
             return X, ok
         ok[curved] = False
@@ -99,25 +101,23 @@ class PointLocator:
             active = active[~done]
         return X, ok
 
+    @functools.cached_property
     def _curved_cells(self):
         """Boolean per cell: is its isoparametric map not affine?"""
-        if self._curved is None:
-            m = self.mesh
-            if not hasattr(m, "doflocs") or m.doflocs.shape[1] == m.nvertices:
-                self._curved = np.zeros(m.t.shape[1], dtype=bool)
-            else:
-                elem = m.elem()
-                X = np.asarray(elem.doflocs, dtype=float).T  # (2, nb)
-                p0 = m.p[:, m.t[0]]
-                A1 = m.p[:, m.t[1]] - p0
-                A2 = m.p[:, m.t[2]] - p0
-                affine = p0[:, None, :] + A1[:, None, :] * X[0][:, None] \
-                    + A2[:, None, :] * X[1][:, None]  # (2, nb, nel)
-                actual = m.doflocs[:, m.dofs.element_dofs]  # (2, nb, nel)
-                size = np.hypot(*A1)
-                dev = np.abs(actual - affine).max(axis=(0, 1))
-                self._curved = dev > 1e-12 * size
-        return self._curved
+        m = self.mesh
+        if not hasattr(m, "doflocs") or m.doflocs.shape[1] == m.nvertices:
+            return np.zeros(m.t.shape[1], dtype=bool)
+        elem = m.elem()
+        X = np.asarray(elem.doflocs, dtype=float).T  # (2, nb)
+        p0 = m.p[:, m.t[0]]
+        A1 = m.p[:, m.t[1]] - p0
+        A2 = m.p[:, m.t[2]] - p0
+        affine = p0[:, None, :] + A1[:, None, :] * X[0][:, None] \
+            + A2[:, None, :] * X[1][:, None]  # (2, nb, nel)
+        actual = m.doflocs[:, m.dofs.element_dofs]  # (2, nb, nel)
+        size = np.hypot(*A1)
+        dev = np.abs(actual - affine).max(axis=(0, 1))
+        return dev > 1e-12 * size
 
     def _locate_polar(self, x, lay):
         """Structured polar grid: the cell from (ln r, theta) arithmetic, the
@@ -187,7 +187,7 @@ class PointLocator:
         return cells, X
 
     def _locate_general(self, x):
-        finder, tree, nbr, btree, bcell = self._trifinder()
+        finder, tree, nbr, btree, bcell = self._trifinder
         first = np.asarray(finder(x[0], x[1]), dtype=np.int64)
         cells = np.full(x.shape[1], -1, dtype=np.int64)
         X = np.zeros((2, x.shape[1], 1))

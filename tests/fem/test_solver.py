@@ -110,7 +110,6 @@ def test_bad_inputs():
         solve(bare, 1, Material(), radial_load(1.0))
 
 
-
 @pytest.mark.parametrize("load", ["radial", "rotation"])
 @pytest.mark.parametrize("kappa2", [0.0, 2.0, -3.0])
 def test_quad_convergence_in_p_and_h(load, kappa2):
