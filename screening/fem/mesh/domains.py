@@ -4,7 +4,8 @@ r"""The scene domains: the annulus and the disk with an off-centre hole.
 work to a generator: the structured log-polar grid
 (:mod:`screening.fem.mesh.structured`) or gmsh (:mod:`screening.fem.mesh.gmsh_mesh`,
 through the cache), whose straight mesh is then curved onto the circles
-(:func:`screening.fem.mesh.curve`).  :func:`mesh_size` is the size field both use.
+(:func:`screening.fem.mesh.curve`).  :func:`mesh_size` evaluates the size field
+that gmsh is given.
 """
 
 from __future__ import annotations
