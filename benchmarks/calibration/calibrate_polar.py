@@ -32,6 +32,7 @@ from benchmarks.perf.bench_fem_family import family, scene_of
 from benchmarks.record import RESULTS
 from screening.fem import mesh
 from screening.fem import solver as fem
+from screening.fem.loads import axisymmetric_field
 from screening.provenance import write_json
 from screening.scene.calibration import DATA_FILE
 import screening
@@ -55,7 +56,7 @@ def run(s, p, n_theta, step):
     t = time.perf_counter()
     m = mesh.polar_quads(sc.r_in, sc.r_out, n_theta, step, h_max)
     sol = fem.solve(m, p, sc.material, sc.load_function())
-    exact = fem.axisymmetric_field(sc.closed_form(), sc.load)[0]
+    exact = axisymmetric_field(sc.closed_form(), sc.load)[0]
     check = sol.l2_error(exact)
     dt = time.perf_counter() - t
     e = sol.errors(exact, intorder=2 * p + 10)["l2_rel"]

@@ -2,7 +2,7 @@
 
 Reference scene r_in = 5, r_out = 172, d0 = 1.25, kappa = 0.023 (next to the first
 resonance 0.02233) and kappa = 0.  Sweeps Q4/Q6/Q8 on the polar quadrilaterals that
-``screening.scene.core.solve`` uses for concentric scenes and P1/P2/P3 x mesh sizes on
+``screening.scene.solve.solve`` uses for concentric scenes and P1/P2/P3 x mesh sizes on
 the polar-mapped structured triangles (``order``/``h`` given), compares
 the linear solvers and the gmsh (boundary-curved) meshes, times the model chosen by
 ``solve(tol=1e-6, model="fem2d")`` and the radial model, and runs the hard cases.
@@ -13,14 +13,16 @@ recorded (another job may share the 2 cores: compare ratios within one run only)
 Run: ``python -m benchmarks.perf.bench_fem`` (about 3 minutes).
 """
 
+import os
 import time
-from pathlib import Path
 
 import numpy as np
 
 from benchmarks import record
 from benchmarks.perf.fem_report import markdown
 from screening.fem import solver as fem
+from screening.fem.linsolve import SOLVERS, direct_solvers
+from screening.fem.loads import axisymmetric_field, radial_load
 from screening.fem import mesh
 from screening.continuum.radial import solve_radial
 from screening.scene.estimate import l2_difference as _l2_difference
@@ -63,14 +65,14 @@ def _structured_run(kappa2, order, n_theta, solver="auto"):
         t0 = time.perf_counter()
         m = mesh.annulus(R_IN, R_OUT, h, geometry=order, aspect=aspect, h_max=h_max)
         t1 = time.perf_counter()
-        s = fem.solve(m, order, sc.material, fem.radial_load(D0), solver=solver)
+        s = fem.solve(m, order, sc.material, radial_load(D0), solver=solver)
         t2 = time.perf_counter()
         row = {"mesh": t1 - t0, "assemble": s.timings["assemble"],
                "solve": s.timings["solve"], "total": t2 - t0}
         if best is None or row["total"] < best["total"]:
             best = row
     th = RadialSolution(R_IN, R_OUT, D0, kappa2)
-    e = s.errors(*fem.axisymmetric_field(th))
+    e = s.errors(*axisymmetric_field(th))
     return {"order": order, "n_theta": n_theta, "h": h, "h_max": h_max, "aspect": aspect,
             "elements": int(m.t.shape[1]), "dofs": s.ndofs, "solver": s.solver,
             "time_s": best, "l2_rel": e["l2_rel"], "h1_rel": e["h1_rel"]}
@@ -111,7 +113,7 @@ def target():
             if best is None or work < best[0]:
                 best = (work, res)
         work, res = best
-        true = res.field.errors(fem.axisymmetric_field(sc.closed_form())[0])["l2_rel"]
+        true = res.field.errors(axisymmetric_field(sc.closed_form())[0])["l2_rel"]
         fam = "Q" if res.info.get("generator") == "polar-quads" else "P"
         rows.append({"case": label, "dofs": res.dofs, "order": res.info["order"],
                      "element": f"{fam}{res.info['order']}",
@@ -133,7 +135,7 @@ def quad_sweep():
     for label, k2 in KAPPAS.items():
         sc = Scene(R_IN, R_OUT, D0, kappa2=k2, tol=1e-6)
         k = np.sqrt(k2)
-        exact = fem.axisymmetric_field(sc.closed_form())
+        exact = axisymmetric_field(sc.closed_form())
         for p in (4, 6, 8):
             for s in (1.2, 0.8, 0.5):
                 h_max = s / k if k > 0 else None
@@ -142,7 +144,7 @@ def quad_sweep():
                     t0 = time.perf_counter()
                     m = mesh.polar_quads(R_IN, R_OUT, 8, s, h_max)
                     t1 = time.perf_counter()
-                    so = fem.solve(m, p, sc.material, fem.radial_load(D0))
+                    so = fem.solve(m, p, sc.material, radial_load(D0))
                     tot = time.perf_counter() - t0
                     if best is None or tot < best[0]:
                         best = (tot, t1 - t0, so)
@@ -160,8 +162,8 @@ def quad_sweep():
 def solvers():
     rows = []
     for n in (48, 96, 160):
-        for name in fem.SOLVERS[1:]:
-            if name == "pardiso" and not fem._have_pardiso():
+        for name in SOLVERS[1:]:
+            if name == "pardiso" and not direct_solvers().has_pardiso:
                 continue
             if name == "superlu-colamd" and n > 96:
                 continue  # minutes; the trend is clear below
@@ -175,8 +177,8 @@ def solvers():
 def gmsh_meshes(tmp):
     """P3 on gmsh graded meshes (only boundary edges curved): cold and cached."""
     rows = []
-    old = mesh.CACHE_DIR
-    mesh.CACHE_DIR = Path(tmp)
+    old = os.environ.get("SCREENING_MESH_CACHE")
+    os.environ["SCREENING_MESH_CACHE"] = str(tmp)
     try:
         for label, k2 in KAPPAS.items():
             sc = Scene(R_IN, R_OUT, D0, kappa2=k2, tol=1e-6)
@@ -188,8 +190,8 @@ def gmsh_meshes(tmp):
                 t = time.perf_counter()
                 m = mesh.annulus(R_IN, R_OUT, h, geometry=3, generator="gmsh", h_max=h_max)
                 cached = time.perf_counter() - t
-                s = fem.solve(m, 3, sc.material, fem.radial_load(D0))
-                e = s.errors(fem.axisymmetric_field(sc.closed_form())[0])["l2_rel"]
+                s = fem.solve(m, 3, sc.material, radial_load(D0))
+                e = s.errors(axisymmetric_field(sc.closed_form())[0])["l2_rel"]
                 rows.append({"case": label, "h": h, "h_max": h_max,
                              "elements": int(m.t.shape[1]), "dofs": s.ndofs,
                              "mesh_cold_s": cold, "mesh_cached_s": cached,
@@ -197,7 +199,10 @@ def gmsh_meshes(tmp):
                              "solve_s": s.timings["solve"], "l2_rel": e})
                 print("gmsh", label, h, s.ndofs, f"{e:.2e}", flush=True)
     finally:
-        mesh.CACHE_DIR = old
+        if old is None:
+            del os.environ["SCREENING_MESH_CACHE"]
+        else:
+            os.environ["SCREENING_MESH_CACHE"] = old
     return rows
 
 
@@ -239,7 +244,7 @@ def hard_cases(tmp):
                                         "max_rel_error": rad_err}}
         try:
             res = solve(sc, model="fem2d", tol=tol)
-            true = res.field.errors(fem.axisymmetric_field(th, sc.load)[0])["l2_rel"]
+            true = res.field.errors(axisymmetric_field(th, sc.load)[0])["l2_rel"]
             row["fem2d"] = {"tol": tol, "dofs": res.dofs, "time_s": res.time_s,
                             "error_estimate": res.error_estimate, "l2_rel_true": true,
                             "attempts": len(res.info["attempts"])}
@@ -249,8 +254,8 @@ def hard_cases(tmp):
         print("hard", name, row, flush=True)
     # off-centre hole: no closed form; convergence to a fine reference
     sc = Scene(R_IN, R_OUT, D0, 0.023**2, offset=40.0, tol=1e-4)
-    old = mesh.CACHE_DIR
-    mesh.CACHE_DIR = Path(tmp)
+    old = os.environ.get("SCREENING_MESH_CACHE")
+    os.environ["SCREENING_MESH_CACHE"] = str(tmp)
     try:
         fine = solve(sc, h=0.5)
         hole = {"case": "off-centre hole, offset = 40, kappa = 0.023",
@@ -268,7 +273,10 @@ def hard_cases(tmp):
                                  "l2_rel_vs_reference": _l2_difference(fine.field,
                                                                        auto.field)}
     finally:
-        mesh.CACHE_DIR = old
+        if old is None:
+            del os.environ["SCREENING_MESH_CACHE"]
+        else:
+            os.environ["SCREENING_MESH_CACHE"] = old
     rows.append(hole)
     return rows
 

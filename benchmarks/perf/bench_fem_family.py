@@ -32,7 +32,7 @@ import time
 import numpy as np
 
 from benchmarks import record
-from screening.fem import solver as fem
+from screening.fem import loads as fem
 from screening.scene.scene import Scene
 from screening.scene.solve import solve
 from screening.continuum.resonances import resonances

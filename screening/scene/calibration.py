@@ -1,6 +1,6 @@
 r"""The calibrated a priori model of fem2d :math:`Q_p` on the polar quadrilaterals.
 
-The constants are fitted by ``benchmarks/calibrate_polar.py`` on a calibration family
+The constants are fitted by ``python -m benchmarks.calibration.calibrate_polar`` on a calibration family
 (seed 7, not the benchmark's seed 15) and read from ``screening/data/polar_model.json``,
 which records the command that regenerates it and where its numbers come from.  Per
 order :math:`p` the error model is

@@ -219,7 +219,7 @@ def polar_layout(scene, order, n_t, s):
 
     k = kappa_scale(scene)
     h_max = None if k is None else s / k
-    _, n_g, _, _, n_u, _ = meshes._quad_layout(scene.r_in, scene.r_out, n_t, s, h_max)
+    _, n_g, _, _, n_u, _ = meshes.quad_layout(scene.r_in, scene.r_out, n_t, s, h_max)
     cells = n_t * (n_g + n_u)
     return PolarMesh(scene, order, n_t, s, h_max, cells,
                      polar_model().cost.seconds(cells, order))

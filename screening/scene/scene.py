@@ -141,7 +141,7 @@ class Scene:
 
     def load_function(self):
         """The load as ``x (2, n) -> d (2, n)`` [length] for the fem2d solver."""
-        from screening.fem import solver as fem
+        from screening.fem import loads as fem
 
         if self.load == "radial":
             return fem.radial_load(self.d0, self.centre)

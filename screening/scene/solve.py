@@ -22,7 +22,7 @@ off-centre hole), the load on the inner circle, the material and the accuracy as
     order and sizes of least predicted time from the error model
     :math:`e \approx A_\theta(p) (2\pi/n_\theta)^{p+1} + C_r(p)\,s^{q_p}` (radial
     cells of size :math:`s\min(r, 1/\kappa)`) fitted on a calibration family
-    (``benchmarks/calibrate_polar.py``, :mod:`screening.scene.calibration`), checked
+    (``python -m benchmarks.calibration.calibrate_polar``, :mod:`screening.scene.calibration`), checked
     against the closed form or the radial model (the true error).  Other scenes (or
     ``order``/``h`` given): P1-P4 triangles, P3 by default on a graded gmsh mesh from
     :math:`e \approx C (h/r_{in})^{4}`, checked by Richardson extrapolation against a
