@@ -44,10 +44,10 @@ def run_case(data, kappa, amplitude):
                        mask=data.mask, options=OPTIONS)
     return {"kappa_injected": kappa, "model": k.model, "kappa": k.kappa,
             "p_value": k.p_value, "goodness_p": k.goodness_p, "best_model": k.best_model,
-            "kappa2_fit": k.fit["kappa2"], "kappa2_fit_err": k.fit["kappa2_err"],
-            "kappa2_dipole": k.dipole["kappa2"],
-            "kappa2_dipole_err": k.dipole["kappa2_err"],
-            "amplitude_elastic": k.fit["amplitude"]["elastic"],
+            "kappa2_fit": k.fit.kappa2, "kappa2_fit_err": k.fit.kappa2_err,
+            "kappa2_dipole": k.dipole.kappa2,
+            "kappa2_dipole_err": k.dipole.kappa2_err,
+            "amplitude_elastic": k.fit.amplitude["elastic"],
             "time_s": time.perf_counter() - t}
 
 

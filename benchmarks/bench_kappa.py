@@ -34,8 +34,8 @@ def run_case(kappa2, noise):
         x, xa = inflation(kappa2, seed=1000 + seed, noise=noise)
         res = estimate_kappa(x, xa - x, r_in=SCENE["r_in"], r_out=SCENE["r_out"],
                              options=KappaOptions(**{**opts.__dict__, "seed": seed}))
-        rows.append((res.model, res.fit["kappa2"], res.fit["kappa2_err"],
-                     res.dipole["kappa2"], res.dipole["kappa2_err"]))
+        rows.append((res.model, res.fit.kappa2, res.fit.kappa2_err,
+                     res.dipole.kappa2, res.dipole.kappa2_err))
     elapsed = time.perf_counter() - t
     models = [r[0] for r in rows]
     fit_k2 = np.array([r[1] for r in rows])

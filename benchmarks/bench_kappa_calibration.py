@@ -72,8 +72,8 @@ def band(n, p, level=0.99):
 
 def false_positives(scene, seeds):
     rows = [scene.run(0.0, 10_000 + s) for s in range(seeds)]
-    p_fit = np.array([r.fit["p_value"] for r in rows])
-    p_dip = np.array([r.dipole["p_value"] for r in rows])
+    p_fit = np.array([r.fit.p_value for r in rows])
+    p_dip = np.array([r.dipole.p_value for r in rows])
     out = {"n": scene.n, "seeds": seeds,
            "not_elastic": int(sum(r.model != "elastic" for r in rows)),
            "verdicts": {m: int(sum(r.model == m for r in rows))
@@ -95,8 +95,8 @@ def power(scene):
         rows = [scene.run(k2, 20_000 + s) for s in range(POWER_SEEDS)]
         out.append({"kappa_r_out": kr, "kappa": kr / scene.r_out, "seeds": POWER_SEEDS,
                     "screened": int(sum(r.model == "screened" for r in rows)),
-                    "fit_p_below_0.01": int(sum(r.fit["p_value"] < 0.01 for r in rows)),
-                    "dipole_screened": int(sum(r.dipole["model"] == "screened" for r in rows))})
+                    "fit_p_below_0.01": int(sum(r.fit.p_value < 0.01 for r in rows)),
+                    "dipole_screened": int(sum(r.dipole.model == "screened" for r in rows))})
     return out
 
 
@@ -104,9 +104,9 @@ def coverage(scene, kr, seeds):
     k2 = (kr / scene.r_out) ** 2
     rows = [scene.run(k2, 30_000 + s) for s in range(seeds)]
     out = {"kappa_r_out": kr, "kappa2": k2, "seeds": seeds}
-    for name, get in (("combined", lambda r: (r.combined["kappa2"], r.combined["kappa2_err"])),
-                      ("fit", lambda r: (r.fit["kappa2"], r.fit["kappa2_err"])),
-                      ("dipole", lambda r: (r.dipole["kappa2"], r.dipole["kappa2_err"]))):
+    for name, get in (("combined", lambda r: (r.combined.kappa2, r.combined.kappa2_err)),
+                      ("fit", lambda r: (r.fit.kappa2, r.fit.kappa2_err)),
+                      ("dipole", lambda r: (r.dipole.kappa2, r.dipole.kappa2_err))):
         v = np.array([get(r) for r in rows])
         z = (v[:, 0] - k2) / v[:, 1]
         out[name] = {"inside": int(np.sum(np.abs(z) <= 1)), "above": int(np.sum(z > 1)),

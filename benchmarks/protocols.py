@@ -289,7 +289,7 @@ def paper_delta_chi2(rec) -> float:
     in units of the Eq. 1 misfit (so understated bin errors do not inflate it).  A direct
     comparison that stays valid past the first resonance, where a Gaussian error on κ²
     does not."""
-    from screening.analysis.kappa.graded import chi2_fixed_shapes
+    from screening.analysis.kappa.graded_block import chi2_fixed_shapes
     from screening.continuum.theory import radial_displacement
 
     pr = rec["profile"]

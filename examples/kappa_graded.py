@@ -32,14 +32,14 @@ OPTIONS = KappaOptions(fe_check=False, exclude_layers=(0.0,), node_offsets=())
 
 
 def show(name, res):
-    g = res.graded
+    g = res.graded.fits
     pw, tz = g["graded_power"], g["two_zone"]
-    chi = res.fit["chi2_dof"]
+    chi = res.fit.chi2_dof
     print(f"{name}: verdict {res.model}; chi2/dof Eq. 1 {chi['elastic']:.3g}, "
-          f"kappa^2 < 0 {chi['localised']:.3g}, graded power {pw['chi2_dof']:.3g} "
-          f"(alpha = {pw['alpha']:.3g} ± {pw['alpha_err']:.2g}, p vs Eq. 1 {pw['p_value']:.2g}), "
-          f"two-zone {tz['chi2_dof']:.3g} (r_p = {tz['r_p']:.3g} ± {tz['r_p_err']:.2g}, "
-          f"ratio {tz['ratio']:.2g}, p vs Eq. 1 {tz['p_value']:.2g})")
+          f"kappa^2 < 0 {chi['localised']:.3g}, graded power {pw.chi2_dof:.3g} "
+          f"(alpha = {pw.alpha:.3g} ± {pw.alpha_err:.2g}, p vs Eq. 1 {pw.p_value:.2g}), "
+          f"two-zone {tz.chi2_dof:.3g} (r_p = {tz.r_p:.3g} ± {tz.r_p_err:.2g}, "
+          f"ratio {tz.ratio:.2g}, p vs Eq. 1 {tz.p_value:.2g})")
 
 
 def with_core(data, amplitude, r_p=R_P, ratio=RATIO):
@@ -67,10 +67,10 @@ def main(measured=True):
               options=OPTIONS, pressure=high.pressure)
     base = estimate_kappa(high.positions, high.displacements, **kw)
     show("P = 50 as measured", base)
-    res = estimate_kappa(high.positions, with_core(high, base.fit["amplitude"]["elastic"]),
+    res = estimate_kappa(high.positions, with_core(high, base.fit.amplitude["elastic"]),
                          **kw)
     show(f"P = 50 with a core r_p = {R_P:g}, ratio {RATIO:g} injected", res)
-    return res.graded["two_zone"]
+    return res.graded.fits["two_zone"]
 
 
 if __name__ == "__main__":

@@ -17,9 +17,9 @@ def main(kappas=(0.015, 0.023)):
     scene = dict(r_in=data.r_in, r_out=data.r_out, centre=data.centre, mask=data.mask,
                  options=KappaOptions(fe_check=False))
     base = estimate_kappa(data.positions, data.displacements, **scene)
-    amplitude = base.fit["amplitude"]["elastic"]
-    print(f"{data.source}: as measured {base.model}, kappa2 fit {base.fit['kappa2']:.2e} ± "
-          f"{base.fit['kappa2_err']:.1e}")
+    amplitude = base.fit.amplitude["elastic"]
+    print(f"{data.source}: as measured {base.model}, kappa2 fit {base.fit.kappa2:.2e} ± "
+          f"{base.fit.kappa2_err:.1e}")
     recovered = {}
     x_before = data.positions
     for kappa in kappas:
@@ -28,8 +28,8 @@ def main(kappas=(0.015, 0.023)):
         res = estimate_kappa(x_before, x_after - x_before, **scene)
         recovered[kappa] = res
         print(f"injected kappa = {kappa:g} (kappa2 {kappa**2:.2e}): {res.model}, "
-              f"kappa2 fit {res.fit['kappa2']:.2e} ± {res.fit['kappa2_err']:.1e}, "
-              f"dipole {res.dipole['kappa2']:.2e} ± {res.dipole['kappa2_err']:.1e}")
+              f"kappa2 fit {res.fit.kappa2:.2e} ± {res.fit.kappa2_err:.1e}, "
+              f"dipole {res.dipole.kappa2:.2e} ± {res.dipole.kappa2_err:.1e}")
     return recovered
 
 

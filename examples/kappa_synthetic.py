@@ -32,11 +32,11 @@ def main(kappa=0.023):
     fit, dip = res.fit, res.dipole
     print(f"verdict: {res.model} (p = {res.p_value:.3g}, chi2 p of the model "
           f"{res.goodness_p:.2g})")
-    print(f"centre fitted at ({res.scene['centre'][0]:.3f}, {res.scene['centre'][1]:.3f})")
-    print(f"fit:      kappa = {fit['kappa']:.5f} ± {fit['kappa_err']:.1e}")
-    print(f"dipole:   kappa = {dip['kappa']:.5f} ± {dip['kappa_err']:.1e}")
+    print(f"centre fitted at ({res.scene.centre[0]:.3f}, {res.scene.centre[1]:.3f})")
+    print(f"fit:      kappa = {fit.kappa:.5f} ± {fit.kappa_err:.1e}")
+    print(f"dipole:   kappa = {dip.kappa:.5f} ± {dip.kappa_err:.1e}")
     print(f"combined: kappa = {res.kappa:.5f} ± {res.kappa_err:.1e}")
-    print("chi2/dof:", {m: round(v, 2) for m, v in fit["chi2_dof"].items()})
+    print("chi2/dof:", {m: round(v, 2) for m, v in fit.chi2_dof.items()})
     return res
 
 

@@ -203,7 +203,7 @@ def table_row(n, pressure, sample, seed, pack_summary, k):
 
 def _map(x_before, d, r_in, r_out, n=160, width=3.0):
     """|d| of the kernel-coarse-grained field on an n×n grid (NaN outside the annulus)."""
-    from screening.analysis.coarse import kernel_average
+    from screening.analysis.cg_field import kernel_average
 
     s = np.linspace(-r_out, r_out, n)
     X, Y = np.meshgrid(s, s)

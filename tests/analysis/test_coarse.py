@@ -1,11 +1,10 @@
-"""Coarse-graining: affine exactness, mean conservation, convergence, profiles."""
+"""Angular profiles (screening.analysis.coarse): statistics, the rigid rotation, bad input."""
 
 import numpy as np
 import pytest
 
 from screening.analysis import coarse
 from screening.errors import ParameterError
-from screening.fem.mesh import annulus
 
 
 def random_annulus(n, r_in=5.0, r_out=40.0, seed=0):
@@ -24,44 +23,6 @@ def smooth(x):
     r = np.hypot(x[:, 0], x[:, 1])
     g = np.sin(r / 6.0)
     return np.column_stack([g * x[:, 0] / r, g * x[:, 1] / r])
-
-
-@pytest.fixture(scope="module")
-def mesh():
-    return annulus(5.0, 40.0, h=1.5, geometry=2, h_max=3.0)
-
-
-@pytest.mark.parametrize("method", ["kernel", "projection"])
-def test_affine_displacement_reproduced_exactly(mesh, method):
-    x = random_annulus(12000)
-    field, _ = coarse.onto_mesh(x, affine(x), mesh, order=2, method=method, width=2.0)
-    probe = random_annulus(500, 8.0, 36.0, seed=1)  # the interior
-    np.testing.assert_allclose(field(probe.T).T, affine(probe), atol=1e-9)
-
-
-@pytest.mark.parametrize("method", ["kernel", "projection"])
-def test_mean_displacement_conserved(mesh, method):
-    rng = np.random.default_rng(3)
-    x = random_annulus(12000, seed=3)
-    d = smooth(x) + 0.3 * rng.standard_normal(x.shape)
-    field, _ = coarse.onto_mesh(x, d, mesh, order=2, method=method, width=2.0)
-    np.testing.assert_allclose(field(x.T).T.mean(axis=0), d.mean(axis=0), atol=1e-10)
-
-
-@pytest.mark.parametrize("method", ["kernel", "projection"])
-def test_converges_to_smooth_field_as_density_grows(mesh, method):
-    errors = []
-    probe = random_annulus(2000, 7.0, 38.0, seed=7)
-    for n in (3000, 12000, 48000):
-        x = random_annulus(n, seed=n)
-        rng = np.random.default_rng(n)
-        d = smooth(x) + 0.2 * rng.standard_normal(x.shape)
-        # Kernel width shrinking with density (bias ~ w², variance ~ 1/(n w²)).
-        w = 3.0 * (3000 / n) ** (1 / 6)
-        field, _ = coarse.onto_mesh(x, d, mesh, order=2, method=method, width=w)
-        errors.append(np.sqrt(np.mean(np.sum((field(probe.T).T - smooth(probe)) ** 2, 1))))
-    assert errors[2] < errors[1] < errors[0]
-    assert errors[2] < 0.6 * errors[0]
 
 
 def test_angular_profile_stats():
@@ -93,14 +54,8 @@ def test_remove_rigid_rotation_is_exact():
     np.testing.assert_allclose(d, xa - x, atol=1e-12)
 
 
-def test_bad_inputs(mesh):
+def test_bad_inputs():
     x = random_annulus(100)
-    with pytest.raises(ParameterError, match="method"):
-        coarse.onto_mesh(x, x, mesh, method="voronoi")
-    with pytest.raises(ParameterError, match="width"):
-        coarse.kernel_average(x, x, x, 0.0)
-    with pytest.raises(ParameterError, match="width"):
-        coarse.kernel_average(x, x, x, 1e-3)  # too few neighbours for an affine fit
     with pytest.raises(ParameterError, match="x"):
         coarse.polar(np.zeros((3, 3)), np.zeros((3, 3)))
     with pytest.raises(ParameterError, match="bins"):
@@ -109,3 +64,12 @@ def test_bad_inputs(mesh):
         coarse.bin_edges(40.0, 5.0, bins=4)
     with pytest.raises(ParameterError, match="r_out"):
         coarse.bin_edges(5.0, np.inf, bins=4)  # infinite edges, not a silent nan profile
+
+
+def test_points_checks_shape_rows_and_finiteness():
+    x = np.zeros((4, 2), int)
+    assert coarse.points("x", x, 4).dtype == float
+    with pytest.raises(ParameterError, match="N = 5 rows"):
+        coarse.points("d", x, 5)
+    with pytest.raises(ParameterError, match="finite"):
+        coarse.points("d", np.full((2, 2), np.nan))

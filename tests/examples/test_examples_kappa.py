@@ -6,7 +6,7 @@ from tests.examples.test_examples_theory import load
 def test_kappa_synthetic_example_recovers_kappa(capsys):
     res = load("kappa_synthetic").main()
     assert res.kappa == pytest.approx(0.023, rel=0.02)
-    assert res.scene["centre"] == pytest.approx([172.0, 172.0], abs=0.05)  # box corner at 0
+    assert res.scene.centre == pytest.approx([172.0, 172.0], abs=0.05)  # box corner at 0
     assert "verdict: screened" in capsys.readouterr().out
 
 

@@ -36,14 +36,14 @@ def compute(folder):
     scene = dict(r_in=d.r_in, r_out=d.r_out, centre=d.centre, d0=d.d0, options=opts)
     k = estimate_kappa(d.positions, d.displacements, **scene)
     x_after = inject_screened(d.positions, d.positions + d.displacements, d.r_in, d.r_out,
-                              k.fit["amplitude"]["elastic"], INJECTED_KAPPA2)
+                              k.fit.amplitude["elastic"], INJECTED_KAPPA2)
     inj = estimate_kappa(d.positions, x_after - d.positions, **scene)
     return {"settings": SETTINGS, "phi": ps["phi"], "z": ps["z"], "pressure": ps["pressure"],
             "r_in": d.r_in, "r_out": d.r_out, "d0": d.d0, "model": k.model,
-            "kappa2_fit": k.fit["kappa2"], "kappa2_dipole": k.dipole["kappa2"],
-            "chi2_dof": k.fit["chi2_dof"], "profile": k.to_dict()["profile"],
+            "kappa2_fit": k.fit.kappa2, "kappa2_dipole": k.dipole.kappa2,
+            "chi2_dof": k.fit.chi2_dof, "profile": k.to_dict()["profile"],
             "injected": {"kappa2": INJECTED_KAPPA2, "model": inj.model,
-                         "kappa2_fit": inj.fit["kappa2"], "kappa2_fit_err": inj.fit["kappa2_err"]}}
+                         "kappa2_fit": inj.fit.kappa2, "kappa2_fit_err": inj.fit.kappa2_err}}
 
 
 @pytest.fixture(scope="module")

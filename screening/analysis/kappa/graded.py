@@ -36,10 +36,11 @@ Models (``d0`` fixed or a free amplitude, as the other models):
 ``"graded_pressure"``
     :math:`\lambda, \mu \propto P(r)^{1/3}` (Hertz contacts: moduli grow like
     :math:`P^{1/3}`), with P(r) the radial profile of the local pressure measured from
-    the contact forces of the inflated packing (:func:`pressure_profile`).  No free
-    shape parameter; solved by the radial model (:func:`screening.continuum.radial.solve_radial`)
-    with P^(1/3) tabulated (:func:`screening.continuum.material.tabulated`).  Only where the data
-    give P(r) (radii and the container).
+    the contact forces of the inflated packing
+    (:func:`~screening.analysis.kappa.pressure.pressure_profile`).  No free shape
+    parameter; solved by the radial model (:func:`screening.continuum.radial.solve_radial`)
+    with P^(1/3) tabulated (:func:`screening.continuum.material.tabulated`).  Only where
+    the data give P(r) (radii and the container).
 ``"two_zone"``
     a core :math:`r_{in} < r < r_p` with moduli ``ratio`` times those beyond it, both
     zones homogeneous: :math:`f = A_i r + B_i/r` in each, d and the radial traction
@@ -67,9 +68,10 @@ from scipy import optimize
 
 from screening.errors import ParameterError, require_finite
 from screening.analysis.kappa.models import Bins, _chi2_rows
+from screening.analysis.kappa.pressure import pressure_table
 
 __all__ = ["GRADED_MODELS", "GradedFit", "GradedFitter", "nu_of", "power_law_shape",
-           "two_zone_coefficients", "two_zone_shape", "pressure_shape", "pressure_profile"]
+           "two_zone_coefficients", "two_zone_shape", "pressure_shape"]
 
 GRADED_MODELS = ("graded_power", "graded_pressure", "two_zone")
 ALPHA_MAX, ALPHA_STEP = 8.0, 0.02
@@ -159,6 +161,7 @@ def _two_zone_bins(edges, rp, A1, B1, A2, B2):
     return (integral(A1, B1, lo1, hi1) + integral(A2, B2, lo2, hi2)) / (0.5 * (b**2 - a**2))
 
 
+
 def pressure_shape(r_table, pressure, r_in, r_out, r, lam_over_mu=1.0, tol=1e-7):
     r"""Unit-amplitude profile of the medium with :math:`\lambda,\mu \propto P(r)^{1/3}`.
 
@@ -189,7 +192,7 @@ def pressure_shape(r_table, pressure, r_in, r_out, r, lam_over_mu=1.0, tol=1e-7)
 
     q = require_finite("lam_over_mu", lam_over_mu)
     nu_of(q)
-    rt, p = _pressure_table(r_table, pressure)
+    rt, p = pressure_table(r_table, pressure)
     if rt[0] > r_in:
         rt, p = np.r_[r_in, rt], np.r_[p[0], p]
     if rt[-1] < r_out:
@@ -203,91 +206,6 @@ def pressure_shape(r_table, pressure, r_in, r_out, r, lam_over_mu=1.0, tol=1e-7)
     f = solve_radial(r_in, r_out, 1.0, material=Material(lam=lambda x: q * g(x), mu=g),
                      tol=tol)
     return f.displacement(np.asarray(r, float))
-
-
-def _pressure_table(r_table, pressure):
-    rt = np.asarray(r_table, float)
-    p = np.asarray(pressure, float)
-    if rt.ndim != 1 or rt.shape != p.shape or len(rt) < 4:
-        raise ParameterError("pressure", f"must be radii and values, 1D of equal length >= 4, "
-                                         f"got shapes {rt.shape} and {p.shape}")
-    if not (np.all(np.isfinite(rt)) and np.all(np.isfinite(p))):
-        raise ParameterError("pressure", "radii and values must be finite")
-    if not np.all(np.diff(rt) > 0):
-        raise ParameterError("pressure", "radii must be strictly increasing")
-    if not np.all(p > 0):
-        raise ParameterError("pressure", f"must be > 0 at every radius (moduli ~ P^(1/3)); "
-                                         f"P = {p[~(p > 0)][0]!r} at r = {rt[~(p > 0)][0]!r}")
-    return rt, p
-
-
-def pressure_profile(x, radius, r_wall, r_c, kn, kn_wall, *, width=None, centre=(0.0, 0.0)):
-    r"""Radial profile of the local pressure of a packing, from its Hertz contact forces.
-
-    Each contact's virial :math:`f\,l` (force magnitude times branch length,
-    :func:`screening.particles.contacts.contacts`) is shared equally by the two disks of a pair and
-    given wholly to the disk of a boundary contact; the disks' sums are binned by the
-    radius of the disk centre and divided by twice the bin's area:
-
-    .. math:: P(r_j) = \frac{1}{2 A_j} \sum_{i \in j} \sum_{c \ni i} w_{ic} f_c l_c
-              = -\tfrac12 \mathrm{tr}\,\bar\sigma_j,
-
-    the mean of :math:`-\mathrm{tr}\,\sigma/2` (2D) over the annulus of bin j.  The sum
-    over all bins is the container pressure of :func:`screening.particles.contacts.summary` times
-    its area.
-
-    Parameters
-    ----------
-    x : (N, 2) array
-        Disk centres [length], the central disk at ``centre``.
-    radius : (N,) array
-        Disk radii [length].
-    r_wall, r_c : float
-        Wall and central-disk radii [length].
-    kn, kn_wall : float
-        Hertz stiffnesses [force/length^(3/2)].
-    width : float, optional
-        Bin width [length]; default two mean disk diameters, or an eighth of the
-        annulus where that is narrower (a small packing still gets a profile).
-    centre : (2,) sequence
-        Centre of the container [length].
-
-    Returns
-    -------
-    dict
-        ``r`` (mean radius of the disks of each bin) [length], ``pressure``
-        [force/length], ``count``, ``edges`` [length].
-    """
-    from screening.particles.contacts import contacts
-
-    x = np.asarray(x, float)[:, :2] - np.asarray(centre, float)
-    radius = np.asarray(radius, float)
-    if radius.shape != (len(x),):
-        raise ParameterError("radius", f"must have one value per disk ({len(x)}), got shape "
-                                       f"{radius.shape}")
-    if width is None:
-        width = min(4.0 * float(np.mean(radius)), (r_wall - r_c) / 8.0)
-    width = float(width)
-    if not width > 0:
-        raise ParameterError("width", f"must be > 0, got {width!r}")
-    c = contacts(x, radius, r_wall, r_c, kn, kn_wall)
-    rho = np.hypot(x[:, 0], x[:, 1])
-    s = np.zeros(len(x))
-    if len(c.pairs):
-        np.add.at(s, c.pairs[:, 0], 0.5 * c.f_pair * c.l_pair)
-        np.add.at(s, c.pairs[:, 1], 0.5 * c.f_pair * c.l_pair)
-    np.add.at(s, c.wall, c.f_wall * (r_wall - rho[c.wall]))
-    np.add.at(s, c.centre, c.f_centre * (rho[c.centre] - r_c))
-    nb = max(1, int(round((r_wall - r_c) / width)))
-    edges = np.linspace(r_c, r_wall, nb + 1)
-    j = np.clip(np.searchsorted(edges, rho, side="right") - 1, 0, nb - 1)
-    count = np.bincount(j, minlength=nb)
-    vir = np.bincount(j, weights=s, minlength=nb)
-    rbar = np.bincount(j, weights=rho, minlength=nb) / np.maximum(count, 1)
-    area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
-    keep = count > 0
-    return {"r": rbar[keep], "pressure": vir[keep] / (2 * area[keep]),
-            "count": count[keep], "edges": edges, "virial": float(c.virial)}
 
 
 @dataclass(frozen=True)
@@ -350,7 +268,8 @@ class GradedFitter:
         λ/μ of the graded media (module docstring).
     pressure : (r, P) pair of arrays, optional
         Radial pressure profile [length], [force/length] for ``"graded_pressure"``
-        (e.g. from :func:`pressure_profile`); without it that model is not fitted.
+        (e.g. :func:`~screening.analysis.kappa.pressure.pressure_profile`); without it
+        that model is not fitted.
     """
 
     def __init__(self, edges, r_in, r_out, lam_over_mu=1.0, pressure=None):
@@ -372,7 +291,7 @@ class GradedFitter:
         self.pressure = None
         self.M_p = None
         if pressure is not None:
-            rt, p = _pressure_table(*pressure)
+            rt, p = pressure_table(*pressure)
             self.pressure = (rt, p)
             self.M_p = self.bins.average(pressure_shape(rt, p, self.r_in, self.r_out, nodes,
                                                         self.lam_over_mu))[None, :]
@@ -484,81 +403,3 @@ class GradedFitter:
                                                np.array([f.params["ratio"]]), b.edges)[0]
         return f.amplitude * b.of(lambda r: pressure_shape(*self.pressure, self.r_in,
                                                            self.r_out, r, self.lam_over_mu))
-
-
-def chi2_fixed_shapes(M, Y, E, d0=None):
-    """χ² of profiles Y ± E (B, bins) against each fixed unit shape (rows of M, (G, bins)),
-    amplitude ``d0`` or free: (B, G)."""
-    Y, W = np.asarray(Y, float), 1.0 / np.asarray(E, float) ** 2
-    a, b = (W * Y) @ M.T, W @ (M * M).T
-    yWy = np.sum(W * Y * Y, axis=1)[:, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        c = yWy - a**2 / b if d0 is None else yWy - 2 * d0 * a + d0**2 * b
-    return np.where(np.isfinite(c), c, np.inf)
-
-
-RULE = ("per model m: T = chi2_elastic - chi2_m against Eq. 1, p from the same sector "
-        "bootstrap in the null world as the verdict (replicate deviations added to the "
-        "Eq. 1 fit, m refitted on the grid), p = (1 + #{T* >= T}) / (1 + B); "
-        "preferred over Eq. 1 if p < alpha; errors: spread of the replicates' "
-        "parameters times sqrt(S/(S-1))")
-
-
-def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha):
-    r"""Fits of the graded and two-zone models and their test against Eq. 1.
-
-    Parameters
-    ----------
-    gfitter : GradedFitter
-    y, err : (bins,) arrays
-        The data profile [length].
-    eq1 : (bins,) array
-        Bin means of the unit-amplitude Eq. 1 on the same bins.
-    Y, E : (B, bins) arrays
-        Sector-bootstrap replicate profiles and their errors [length].
-    d0 : float or None
-        Imposed amplitude, or None (free).
-    sectors : int
-    alpha : float
-        Significance level.
-
-    Returns
-    -------
-    dict
-        model -> fit parameters with bootstrap errors, ``chi2``, ``dof``, ``chi2_dof``,
-        ``amplitude``, ``p_value`` (against Eq. 1), ``preferred`` (p < alpha),
-        ``at_search_edge``; plus ``lam_over_mu``, ``nu`` and ``rule``.
-    """
-    from screening.blas import one_blas_thread
-    from screening.analysis.kappa.bootstrap import signed_err
-    from screening.analysis.kappa.selection import bootstrap_p, null_world
-
-    y, err = np.asarray(y, float), np.asarray(err, float)
-    # (B, bins) x (bins, grid) products: a multithreaded BLAS sharing the cores with
-    # another job was measured 10x slower on them than one thread
-    with one_blas_thread():
-        fits = gfitter.fit(y, err, d0)
-        c_e, a_e = _chi2_rows(eq1[None, :], y, 1.0 / err**2, d0)
-        mu0 = float(a_e[0]) * eq1
-        boot = gfitter.fit_many(Y, E, d0)
-        Z = null_world(Y, y[None, :], mu0[None, :], sectors)
-        null_e = chi2_fixed_shapes(eq1[None, :], Z, E, d0)[:, 0]
-        null = gfitter.fit_many(Z, E, d0)
-    scale = math.sqrt(sectors / (sectors - 1))
-    out = {"lam_over_mu": gfitter.lam_over_mu, "nu": nu_of(gfitter.lam_over_mu),
-           "rule": RULE, "alpha": alpha}
-    for m, f in fits.items():
-        t = float(c_e[0]) - f.chi2
-        p = bootstrap_p(t, (null_e - null[m][0])[np.isfinite(null[m][0])])
-        row = {**f.params, "amplitude": f.amplitude, "chi2": f.chi2, "dof": f.dof,
-               "chi2_dof": f.chi2_dof, "n_params": f.n_params, "statistic": t,
-               "p_value": p, "preferred": bool(np.isfinite(p) and p < alpha),
-               "at_search_edge": f.at_search_edge}
-        for name, reps in boot[m][1].items():
-            v = np.log(reps) if name == "ratio" else reps
-            e = scale * signed_err(v)
-            # the ratio lives on a log scale: its error is a factor
-            row["ratio_err_factor" if name == "ratio" else f"{name}_err"] = \
-                math.exp(e) if name == "ratio" else e
-        out[m] = row
-    return out

@@ -62,7 +62,7 @@ class ParticleData:
         How the scene and the mask were obtained.
     pressure : dict or None
         Radial profile of the local pressure after the perturbation, from the contact
-        forces (:func:`~screening.analysis.kappa.graded.pressure_profile`: ``r`` [length],
+        forces (:func:`~screening.analysis.kappa.pressure.pressure_profile`: ``r`` [length],
         ``pressure`` [force/length]), where the file has the radii, the container and
         the contact stiffnesses; for the ``graded_pressure`` model.
     """
@@ -265,6 +265,41 @@ def _rattler_mask(x_before, x_after, radius, r_c, r_c_after, r_wall):
     return ~rat
 
 
+def _scene_radii(z, keys, radius, p, notes):
+    """(r_in, r_out, d0) [length] of an ``.npz`` ``z``: given, or from an inflation run's
+    r_c, wall and mean disk radius; the rule goes into ``notes``."""
+    if {"r_in", "r_out", "d0"} <= keys:
+        notes["radii_rule"] = "given"
+        return tuple(float(z[k]) for k in ("r_in", "r_out", "d0"))
+    if {"r_c", "r_out", "d0", "radius"} <= keys:
+        a = float(np.mean(radius))
+        notes["radii_rule"] = "r_in = r_c + mean disk radius, r_out = r_wall - mean disk radius"
+        return float(z["r_c"]) + a, float(z["r_out"]) - a, float(z["d0"])
+    raise ParameterError("PATH", f"{p}: needs scalars r_in, r_out, d0 (or r_c, "
+                                 f"r_out, d0 and radius of an inflation run)")
+
+
+def _inflation_pressure(z, keys, x_after, radius, notes):
+    """P(r) of the inflated packing (positions ``x_after`` [length]) where the ``.npz``
+    ``z`` has the radii, container and stiffnesses, else None; what it is goes into
+    ``notes``."""
+    if radius is None or not {"r_c_after", "r_out", "kn", "kn_wall"} <= keys:
+        return None
+    from screening.analysis.kappa.pressure import pressure_profile, pressure_table
+
+    # after the inflation: the moduli the displacement field responded with
+    pressure = pressure_profile(x_after, radius, float(z["r_out"]), float(z["r_c_after"]),
+                                float(z["kn"]), float(z["kn_wall"]))
+    notes["pressure"] = ("contact virial of the inflated packing per disk, binned "
+                         "in r (two mean diameters, at most an eighth of the annulus)")
+    try:
+        pressure_table(pressure["r"], pressure["pressure"])
+    except ParameterError as exc:  # e.g. a bin without contacts: no P^(1/3) model
+        notes["pressure"] = f"not usable: {exc}"
+        return None
+    return pressure
+
+
 def read_inflation(path, *, exclude_rattlers=True) -> ParticleData:
     r"""Positions, displacements, scene radii and rattler mask of a package ``.npz``.
 
@@ -304,16 +339,7 @@ def read_inflation(path, *, exclude_rattlers=True) -> ParticleData:
             np.asarray(z["d"], float)
         radius = np.asarray(z["radius"], float) if "radius" in keys else None
         notes = {}
-        if {"r_in", "r_out", "d0"} <= keys:
-            r_in, r_out, d0 = (float(z[k]) for k in ("r_in", "r_out", "d0"))
-            notes["radii_rule"] = "given"
-        elif {"r_c", "r_out", "d0", "radius"} <= keys:
-            a = float(np.mean(radius))
-            r_in, r_out, d0 = float(z["r_c"]) + a, float(z["r_out"]) - a, float(z["d0"])
-            notes["radii_rule"] = "r_in = r_c + mean disk radius, r_out = r_wall - mean disk radius"
-        else:
-            raise ParameterError("PATH", f"{p}: needs scalars r_in, r_out, d0 (or r_c, "
-                                         f"r_out, d0 and radius of an inflation run)")
+        r_in, r_out, d0 = _scene_radii(z, keys, radius, p, notes)
         mask = None
         if exclude_rattlers and radius is not None and {"r_c", "r_c_after", "r_out"} <= keys:
             mask = _rattler_mask(xb, xb + d, radius, float(z["r_c"]), float(z["r_c_after"]),
@@ -322,20 +348,7 @@ def read_inflation(path, *, exclude_rattlers=True) -> ParticleData:
         else:
             notes["rattlers"] = None  # no contact data: not excluded
         ids = np.asarray(z["ids"]) if "ids" in keys else None
-        pressure = None
-        if radius is not None and {"r_c_after", "r_out", "kn", "kn_wall"} <= keys:
-            from screening.analysis.kappa.graded import _pressure_table, pressure_profile
-
-            # after the inflation: the moduli the displacement field responded with
-            pressure = pressure_profile(xb + d, radius, float(z["r_out"]), float(z["r_c_after"]),
-                                        float(z["kn"]), float(z["kn_wall"]))
-            notes["pressure"] = ("contact virial of the inflated packing per disk, binned "
-                                 "in r (two mean diameters, at most an eighth of the annulus)")
-            try:
-                _pressure_table(pressure["r"], pressure["pressure"])
-            except ParameterError as exc:  # e.g. a bin without contacts: no P^(1/3) model
-                notes["pressure"] = f"not usable: {exc}"
-                pressure = None
+        pressure = _inflation_pressure(z, keys, xb + d, radius, notes)
     return ParticleData(xb, d, ids, radius, (0.0, 0.0), r_in, r_out, d0, mask, str(p), notes,
                         pressure)
 

@@ -21,7 +21,7 @@ def add_arguments(parser):
 
 
 def run(args) -> dict:
-    from screening.analysis import coarse
+    from screening.analysis import cg_field, coarse
     from screening.analysis.kappa import read_inflation
 
     out = Path(args.out)
@@ -32,10 +32,10 @@ def run(args) -> dict:
     data = read_inflation(args.path)
     x = data.positions
     d, phi = coarse.remove_rigid_rotation(x, x + data.displacements)
-    mesh = coarse.cg_mesh(data.r_in, data.r_out, args.h)
+    mesh = cg_field.cg_mesh(data.r_in, data.r_out, args.h)
     keep = coarse.inside_annulus(x, data.r_in, data.r_out)
-    field, info = coarse.onto_mesh(x[keep], d[keep], mesh, order=2,
-                                   method=args.method, width=args.width)
+    field, info = cg_field.onto_mesh(x[keep], d[keep], mesh, order=2,
+                                     method=args.method, width=args.width)
     field.export(out)
     result = {"out": str(out), "rotation_removed": phi, **info,
               "r_in": data.r_in, "r_out": data.r_out}

@@ -70,7 +70,7 @@ def test_one_sigma_interval_has_two_sided_coverage():
     z = []
     for s in range(80):
         r = scene.run(k2, 900 + s)
-        z.append((r.combined["kappa2"] - k2) / r.combined["kappa2_err"])
+        z.append((r.combined.kappa2 - k2) / r.combined.kappa2_err)
     z = np.array(z)
     inside, above, below = np.sum(np.abs(z) <= 1), np.sum(z > 1), np.sum(z < -1)
     lo, hi = stats.binom.interval(0.999, 80, 0.6827)

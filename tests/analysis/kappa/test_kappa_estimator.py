@@ -28,11 +28,11 @@ def test_screened_kappa_recovered_by_fit_and_dipole(kappa, d0_mode):
                           d0_mode=d0_mode)
     res = run(x, xa, opts, d0=SCENE["d0"])
     assert res.model == "screened" and res.p_value < 0.01
-    assert abs(res.fit["kappa"] / kappa - 1) < 0.05
-    assert abs(res.dipole["kappa"] / kappa - 1) < 0.10
+    assert abs(res.fit.kappa / kappa - 1) < 0.05
+    assert abs(res.dipole.kappa / kappa - 1) < 0.10
     assert abs(res.kappa / kappa - 1) < 0.05
-    assert res.fit["chi2_dof"]["screened"] < 1.5
-    assert res.fit["chi2_dof"]["elastic"] > 3
+    assert res.fit.chi2_dof["screened"] < 1.5
+    assert res.fit.chi2_dof["elastic"] > 3
 
 
 def test_localised_data_is_not_forced_into_eq2():
@@ -40,8 +40,8 @@ def test_localised_data_is_not_forced_into_eq2():
     res = run(x, xa)
     assert res.model == "localised"
     assert res.kappa is None and res.kappa2 < 0
-    assert abs(math.sqrt(-res.fit["kappa2"]) / 0.02 - 1) < 0.05
-    chi = res.fit["chi2_dof"]
+    assert abs(math.sqrt(-res.fit.kappa2) / 0.02 - 1) < 0.05
+    chi = res.fit.chi2_dof
     assert chi["localised"] < min(chi["elastic"], chi["elastic_compliant"], chi["screened"])
 
 
@@ -70,9 +70,9 @@ def test_exact_data_gives_exact_kappa_both_ways():
     opts = K.KappaOptions(bootstrap=200, exclude_layers=(), node_offsets=(), d0_mode="fixed",
                           fe_check=False)
     res = run(x, xa, opts, d0=SCENE["d0"], centre=(0, 0))
-    assert res.fit["kappa"] == pytest.approx(0.023, rel=1e-6)
+    assert res.fit.kappa == pytest.approx(0.023, rel=1e-6)
     # The dipole ratio uses bin means of a curved profile: second-order binning error.
-    assert res.dipole["kappa"] == pytest.approx(0.023, rel=2e-3)
+    assert res.dipole.kappa == pytest.approx(0.023, rel=2e-3)
 
 
 def test_fitter_handles_resonance_poles_with_fixed_amplitude():
@@ -80,7 +80,7 @@ def test_fitter_handles_resonance_poles_with_fixed_amplitude():
     x, xa = inflation(0.0226**2, seed=2)
     opts = K.KappaOptions(bootstrap=200, exclude_layers=(), node_offsets=(), d0_mode="fixed",
                           fe_check=False)
-    assert run(x, xa, opts, d0=SCENE["d0"]).fit["kappa"] == pytest.approx(0.0226, rel=0.01)
+    assert run(x, xa, opts, d0=SCENE["d0"]).fit.kappa == pytest.approx(0.0226, rel=0.01)
 
 
 # --- units and translation -------------------------------------------------------------
@@ -104,32 +104,32 @@ def test_result_is_invariant_under_unit_change_and_translation(screened_run, sca
     assert got.model == ref.model == "screened"
     assert got.kappa * scale == pytest.approx(ref.kappa, rel=1e-6)
     assert got.kappa2_err / scale**-2 == pytest.approx(ref.kappa2_err, rel=1e-5)
-    assert got.dipole["kappa2"] / scale**-2 == pytest.approx(ref.dipole["kappa2"], rel=1e-6)
-    assert got.p_value == ref.p_value and got.fit["bins"] == ref.fit["bins"]
-    assert np.allclose(got.scene["centre"], np.array(ref.scene["centre"]) * scale + shift,
+    assert got.dipole.kappa2 / scale**-2 == pytest.approx(ref.dipole.kappa2, rel=1e-6)
+    assert got.p_value == ref.p_value and got.fit.bins == ref.fit.bins
+    assert np.allclose(got.scene.centre, np.array(ref.scene.centre) * scale + shift,
                        rtol=0, atol=1e-9 * max(1.0, scale * 172))
-    assert got.scene["spacing"] / scale == pytest.approx(ref.scene["spacing"], rel=1e-12)
-    assert [s["model"] for s in got.range_scan] == [s["model"] for s in ref.range_scan]
-    assert [s["r_out"] / scale for s in got.node_scan] == pytest.approx(
-        [s["r_out"] for s in ref.node_scan], rel=1e-12)
+    assert got.scene.spacing / scale == pytest.approx(ref.scene.spacing, rel=1e-12)
+    assert [s.model for s in got.range_scan] == [s.model for s in ref.range_scan]
+    assert [s.r_out / scale for s in got.node_scan] == pytest.approx(
+        [s.r_out for s in ref.node_scan], rel=1e-12)
 
 
 def test_default_lengths_follow_the_mean_spacing(screened_run):
     x, d, opts, ref = screened_run
-    s = ref.scene["spacing"]
+    s = ref.scene.spacing
     assert s == pytest.approx(K.mean_spacing(x), rel=1e-12)
-    assert ref.fit["range"] == pytest.approx([5.0 + 2 * s, 172.0 - s])
-    assert [e["r_min"] for e in ref.range_scan] == pytest.approx([5.0 + 2 * s, 5.0 + 7 * s])
-    assert [e["r_out"] for e in ref.node_scan] == pytest.approx([172.0 - s, 172.0 + s])
-    assert ref.dipole["bin_width"] == pytest.approx(0.9 * s, rel=0.02)
+    assert ref.fit.range == pytest.approx([5.0 + 2 * s, 172.0 - s])
+    assert [e.r_min for e in ref.range_scan] == pytest.approx([5.0 + 2 * s, 5.0 + 7 * s])
+    assert [e.r_out for e in ref.node_scan] == pytest.approx([172.0 - s, 172.0 + s])
+    assert ref.dipole.bin_width == pytest.approx(0.9 * s, rel=0.02)
 
 
 def test_node_scan_moves_kappa_with_the_node(screened_run):
     """Eq. 2 shapes depend on κ r_out: a node further out needs a smaller κ."""
     _, _, _, ref = screened_run
     inner, outer = ref.node_scan
-    assert inner["model"] == outer["model"] == "screened"
-    assert inner["kappa2"] > ref.fit["kappa2"] > outer["kappa2"]
+    assert inner.model == outer.model == "screened"
+    assert inner.kappa2 > ref.fit.kappa2 > outer.kappa2
 
 
 def test_centre_fit_recovers_a_shifted_container():
@@ -151,10 +151,10 @@ def test_rigid_rotation_is_fitted_on_the_annulus_only():
     x2 = np.vstack([x, out])
     xa2 = np.vstack([xa, out @ np.array([[c, s], [-s, c]])])
     res = K.estimate_kappa(x2, xa2 - x2, **RADII, centre=(0, 0), options=FAST)
-    rot = res.selection["rotation_removed"]
-    assert rot["angle"] == pytest.approx(3e-3, abs=2e-5)
-    assert abs(rot["mean_d_theta"]) < 0.01
-    assert res.selection["in_annulus"] == len(x)
+    rot = res.selection.rotation_removed
+    assert rot.angle == pytest.approx(3e-3, abs=2e-5)
+    assert abs(rot.mean_d_theta) < 0.01
+    assert res.selection.in_annulus == len(x)
 
 
 def test_mask_hides_the_masked_particles_exactly():
@@ -165,7 +165,7 @@ def test_mask_hides_the_masked_particles_exactly():
     a = K.estimate_kappa(x, xa - x, **RADII, mask=mask, options=FAST)
     b = K.estimate_kappa(x, bad - x, **RADII, mask=mask, options=FAST)
     assert a.kappa2 == b.kappa2 and a.model == b.model == "screened"
-    assert a.selection["masked_out"] == np.count_nonzero(~mask)
+    assert a.selection.masked_out == np.count_nonzero(~mask)
 
 
 # --- goodness of fit -----------------------------------------------------------------------
@@ -193,18 +193,18 @@ def test_a_misfit_in_a_few_directions_is_located():
     """The bulge in two sectors only: the mean profile is within the sector-to-sector
     scatter (no 'no_fit'), but the heterogeneity test and the sector table say where."""
     res = run(*bulged(21, [3, 11]), centre=(0, 0))
-    het = res.sectors["heterogeneity"]
-    assert het["chi2_dof"] > 1.5
-    resid = [row["residual_relative"] for row in res.sectors["rows"]]
+    het = res.sectors.heterogeneity
+    assert het.chi2_dof > 1.5
+    resid = [row.residual_relative for row in res.sectors.rows]
     assert set(np.argsort(resid)[-2:]) == {3, 11} and min(resid[3], resid[11]) > 3
-    assert res.sectors["rows"][3]["theta_deg"] == pytest.approx([-112.5, -90.0])
+    assert res.sectors.rows[3].theta_deg == pytest.approx([-112.5, -90.0])
 
 
 def test_elastic_verdict_passes_the_goodness_of_fit():
     res = run(*inflation(0.0, n=40000, seed=31))
     assert res.model == "elastic" and res.goodness_p > K.NO_FIT_P
-    assert all(np.isfinite(r["kappa2"]) for r in res.sectors["rows"])
-    assert res.sectors["heterogeneity"]["chi2_dof"] < 1.2  # white noise: homogeneous
+    assert all(np.isfinite(r.kappa2) for r in res.sectors.rows)
+    assert res.sectors.heterogeneity.chi2_dof < 1.2  # white noise: homogeneous
 
 
 # --- sector-correlated noise ---------------------------------------------------------------
@@ -232,16 +232,16 @@ def test_correlated_noise_does_not_fake_screening():
     opts = K.KappaOptions(bootstrap=200, fe_check=False, exclude_layers=(0.0, 5.0),
                           node_offsets=())
     res = run(x, xa, opts, centre=(0, 0))
-    fits = K.ProfileFitter(res.profile["edges"], 5.0, 172.0).fit(
-        np.array(res.profile["d_r"]), np.array(res.profile["d_r_err"]))
+    fits = K.ProfileFitter(res.profile.edges, 5.0, 172.0).fit(
+        np.array(res.profile.d_r), np.array(res.profile.d_r_err))
     from scipy import stats
     naive = stats.chi2.sf(fits["elastic"].chi2 - fits["screened"].chi2, 1)
     assert naive < 1e-3  # an independent-bins likelihood ratio says screened
-    assert res.best_model in ("elastic", "elastic_compliant"), res.fit["p_values"]
-    assert [s["model"] for s in res.range_scan] == [res.best_model] * 2
+    assert res.best_model in ("elastic", "elastic_compliant"), res.fit.p_values
+    assert [s.model for s in res.range_scan] == [res.best_model] * 2
     # goodness of fit: the plain chi2 (independent bins) rejects the right model, the
     # null-world one does not
-    assert res.fit["goodness_p"][res.best_model] < 1e-6
+    assert res.fit.goodness_p[res.best_model] < 1e-6
     assert res.model == res.best_model and res.goodness_p > 0.01
 
 
@@ -255,9 +255,9 @@ def test_fe_cross_check_prefers_the_true_model():
     opts = K.KappaOptions(bootstrap=200, exclude_layers=(), node_offsets=(), fe_h_layers=7.4,
                           cg_width_layers=5.5)
     fe = run(*inflation(0.023**2, n=40000, seed=6), opts).fe_check
-    assert fe["screened"] < 0.2 < 0.8 < fe["elastic"]
+    assert fe.screened < 0.2 < 0.8 < fe.elastic
     fe = run(*inflation(0.0, n=40000, seed=6), opts).fe_check
-    assert fe["elastic"] == pytest.approx(fe["screened"], rel=0.2)
+    assert fe.elastic == pytest.approx(fe.screened, rel=0.2)
 
 
 @pytest.mark.parametrize("kappa2", [0.023**2, -(0.01**2)])
@@ -337,6 +337,6 @@ def test_result_to_dict_is_json():
 @pytest.mark.parametrize("kappa2", [0.04**2, -(0.02**2)])
 def test_sector_kappa2_is_signed_and_near_the_truth(kappa2):
     res = run(*inflation(kappa2, seed=17))
-    k2 = np.array([row["kappa2"] for row in res.sectors["rows"]])
+    k2 = np.array([row.kappa2 for row in res.sectors.rows])
     assert np.all(np.sign(k2) == np.sign(kappa2)), k2
     assert np.median(k2) == pytest.approx(kappa2, rel=0.15)

@@ -14,8 +14,10 @@ from screening.particles.contacts import contacts, container_area, summary
 from screening.errors import ParameterError
 from screening.analysis.kappa import KappaOptions, estimate_kappa
 from screening.analysis.kappa.bootstrap import Replicates, profiles_many, sector_draws
-from screening.analysis.kappa.estimator import _floor
-from screening.analysis.kappa.graded import (GradedFitter, graded_block, power_law_shape, pressure_profile, pressure_shape, two_zone_shape)
+from screening.analysis.kappa.fitting import floor_errors
+from screening.analysis.kappa.graded import GradedFitter, power_law_shape, pressure_shape, two_zone_shape
+from screening.analysis.kappa.graded_block import graded_block
+from screening.analysis.kappa.pressure import pressure_profile
 from screening.analysis.kappa.models import ProfileFitter, unit_shape
 from screening.analysis.kappa.synthetic import binned_sums, default_binning, scene_for
 from screening.continuum.material import Material
@@ -149,8 +151,8 @@ class Synthetic:
         draws = sector_draws(sectors, bootstrap, seed)
         draws = draws[Replicates(draws, {"f": (e, s)}, {"f": 2}).valid]
         Y, E = profiles_many(draws, *s)
-        return graded_block(self.fitter, prof.d_r, _floor(prof.d_r, prof.d_r_err), self.eq1,
-                            Y, _floor(Y, E), None, sectors, alpha)
+        return graded_block(self.fitter, prof.d_r, floor_errors(prof.d_r, prof.d_r_err), self.eq1,
+                            Y, floor_errors(Y, E), None, sectors, alpha)
 
 
 @pytest.fixture(scope="module")
@@ -166,9 +168,9 @@ def test_power_law_exponent_is_recovered_within_its_error(syn, alpha):
     z, pref = [], []
     for seed in range(5):
         g = syn.run(lambda r: 1.25 * power_law_shape(alpha, syn.r_in, syn.r_out, r), seed)
-        row = g["graded_power"]
-        z.append((row["alpha"] - alpha) / row["alpha_err"])
-        pref.append(row["preferred"])
+        row = g.fits["graded_power"]
+        z.append((row.alpha - alpha) / row.alpha_err)
+        pref.append(row.preferred)
     assert np.all(np.abs(z) < 3) and np.mean(np.square(z)) < 2.5, z
     assert all(pref)
 
@@ -177,10 +179,10 @@ def test_power_law_exponent_is_recovered_within_its_error(syn, alpha):
 def test_two_zone_core_is_recovered_within_its_error(syn, r_p, ratio):
     for seed in range(4):
         g = syn.run(lambda r: 1.25 * two_zone_shape(r_p, ratio, syn.r_in, syn.r_out, r), seed)
-        row = g["two_zone"]
-        assert abs(row["r_p"] - r_p) < 3 * row["r_p_err"], (seed, row)
-        assert abs(math.log(row["ratio"] / ratio)) < 3 * math.log(row["ratio_err_factor"])
-        assert row["preferred"] and row["chi2_dof"] < 2.0
+        row = g.fits["two_zone"]
+        assert abs(row.r_p - r_p) < 3 * row.r_p_err, (seed, row)
+        assert abs(math.log(row.ratio / ratio)) < 3 * math.log(row.ratio_err_factor)
+        assert row.preferred and row.chi2_dof < 2.0
 
 
 def test_pressure_graded_medium_is_recognised_and_fits():
@@ -193,9 +195,9 @@ def test_pressure_graded_medium_is_recognised_and_fits():
     g = lambda x: (x / s.r_in) ** (-2.0 / 3.0)  # noqa: E731
     f = solve_radial(s.r_in, s.r_out, 1.25, material=Material(lam=g, mu=g), tol=1e-10)
     out = s.run(f.displacement, 7)
-    assert out["graded_pressure"]["preferred"] and out["graded_pressure"]["chi2_dof"] < 1.6
-    assert out["graded_power"]["alpha"] == pytest.approx(2 / 3, abs=3 * out["graded_power"]
-                                                         ["alpha_err"])
+    assert out.fits["graded_pressure"].preferred and out.fits["graded_pressure"].chi2_dof < 1.6
+    power = out.fits["graded_power"]
+    assert power.alpha == pytest.approx(2 / 3, abs=3 * power.alpha_err)
 
 
 def test_false_positive_rate_on_eq1_data_is_alpha_within_its_binomial_band(syn):
@@ -204,7 +206,7 @@ def test_false_positive_rate_on_eq1_data_is_alpha_within_its_binomial_band(syn):
     rows = [syn.run(None, 900 + s, alpha=0.1, bootstrap=40) for s in range(50)]
     lo, hi = stats.binom.interval(0.999, 50, 0.1)
     for m in ("graded_power", "two_zone"):
-        k = sum(r[m]["preferred"] for r in rows)
+        k = sum(r.fits[m].preferred for r in rows)
         assert lo <= k <= hi, (m, k, (lo, hi))
 
 
@@ -224,14 +226,14 @@ def test_estimate_kappa_reports_the_graded_models_from_particles():
     rt = np.linspace(r_in, r_out, 30)
     res = estimate_kappa(x, d, r_in=r_in, r_out=r_out, centre=(0, 0), options=o,
                          pressure={"r": rt, "pressure": np.full(30, 0.5)})
-    tz = res.graded["two_zone"]
-    assert tz["r_p"] == pytest.approx(12.0, abs=3 * tz["r_p_err"]) and tz["preferred"]
-    assert set(res.graded) >= {"graded_power", "graded_pressure", "two_zone"}
-    assert res.graded["graded_pressure"]["chi2"] == pytest.approx(res.fit["chi2"]["elastic"],
+    tz = res.graded.fits["two_zone"]
+    assert tz.r_p == pytest.approx(12.0, abs=3 * tz.r_p_err) and tz.preferred
+    assert set(res.graded.fits) >= {"graded_power", "graded_pressure", "two_zone"}
+    assert res.graded.fits["graded_pressure"].chi2 == pytest.approx(res.fit.chi2["elastic"],
                                                                   rel=1e-6)  # flat P: Eq. 1
     json.loads(to_json(res.to_dict()))
     bare = estimate_kappa(x, d, r_in=r_in, r_out=r_out, centre=(0, 0), options=o)
-    assert "graded_pressure" not in bare.graded and "graded_power" in bare.graded
+    assert "graded_pressure" not in bare.graded.fits and "graded_power" in bare.graded.fits
 
 
 def test_bad_input_names_the_parameter():
@@ -328,7 +330,7 @@ def test_the_graded_models_do_not_change_the_verdict(syn):
                            options=KappaOptions(fe_check=False, graded=g)) for g in (True, False))
     assert (a.model, a.p_value, a.kappa2, a.kappa2_err) == (b.model, b.p_value, b.kappa2,
                                                             b.kappa2_err)
-    assert a.fit["chi2"] == b.fit["chi2"] and a.graded and not b.graded
+    assert a.fit.chi2 == b.fit.chi2 and a.graded is not None and b.graded is None
 
 
 def test_small_or_sparse_packings_degrade_to_the_models_without_pressure(tmp_path,
@@ -337,7 +339,7 @@ def test_small_or_sparse_packings_degrade_to_the_models_without_pressure(tmp_pat
     without contacts gives no P(r) (a note says why) instead of failing the analysis;
     a radial solve that fails on a measured table leaves a note and the other models."""
     from screening.analysis.kappa import analyse_binned, read_inflation
-    from screening.analysis.kappa import estimator
+    from screening.analysis.kappa import binned
 
     x, rad = lattice(0.98, 0.5, n=6)
     p = pressure_profile(x, np.full(len(x), rad), 6.0, 0.0, 1.0, 1.0)
@@ -359,12 +361,12 @@ def test_small_or_sparse_packings_degrade_to_the_models_without_pressure(tmp_pat
             raise ParameterError("tol", "not reached")
         return GradedFitter(*a, **k)
 
-    monkeypatch.setattr(estimator, "GradedFitter", failing)
+    monkeypatch.setattr(binned, "GradedFitter", failing)
     e, s, fs = binned_sums(0.0, 45000, *scene_for(45000), *default_binning(*scene_for(45000)),
                            seed=3)
     res = analyse_binned(e, s, default_binning(*scene_for(45000))[0], fs,
                          r_in=scene_for(45000)[0], r_out=scene_for(45000)[1],
                          options=KappaOptions(fe_check=False),
                          pressure=(R, np.ones(len(R))))
-    assert "graded_pressure" not in res.graded and "tol" in res.graded["note"]
-    assert "two_zone" in res.graded
+    assert "graded_pressure" not in res.graded.fits and "tol" in res.graded.note
+    assert "two_zone" in res.graded.fits

@@ -91,8 +91,8 @@ def test_false_positive_rate_is_alpha_within_its_binomial_band(n45000):
     the 99.9 % binomial band of Binomial(150, 0.05), i.e. [0, 17]."""
     rows = [n45000.run(0.0, 500 + s, alpha=0.05, bootstrap=100) for s in range(150)]
     lo, hi = stats.binom.interval(0.999, 150, 0.05)
-    fit = sum(r.fit["p_value"] < 0.05 for r in rows)
-    dip = sum(r.dipole["p_value"] < 0.05 for r in rows)
+    fit = sum(r.fit.p_value < 0.05 for r in rows)
+    dip = sum(r.dipole.p_value < 0.05 for r in rows)
     assert lo <= fit <= hi and lo <= dip <= hi, (fit, dip)
     assert sum(r.model == "no_fit" for r in rows) <= 2
 
