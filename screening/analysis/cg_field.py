@@ -18,10 +18,28 @@ import numpy as np
 from scipy import sparse
 from scipy.spatial import cKDTree
 
+from dataclasses import dataclass, fields
+
 from screening.analysis.coarse import points
 from screening.errors import ParameterError, require_positive
 
-__all__ = ["kernel_average", "projection", "onto_mesh", "cg_mesh"]
+__all__ = ["kernel_average", "projection", "MeshFieldInfo", "onto_mesh", "cg_mesh"]
+
+
+@dataclass(frozen=True)
+class MeshFieldInfo:
+    """How :func:`onto_mesh` made a field: the method, its kernel width [length] or
+    projection weight α (the other None), and the vector dofs of the space."""
+
+    method: str
+    width: float | None = None
+    alpha: float | None = None
+    dofs: int = 0
+
+    def to_dict(self) -> dict:
+        """``method``, ``width`` or ``alpha``, ``dofs`` (the keys of ``screening cg --json``)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if getattr(self, f.name) is not None}
 
 
 def _local_linear_weights(targets, points, width, radius=3.5):
@@ -211,8 +229,7 @@ def onto_mesh(x, d, mesh, order=2, method="kernel", width=3.0, smoothing="gcv"):
     -------
     solution : screening.fem.solver.Solution
         The coarse-grained field (evaluate, average on circles, export to .vtu).
-    info : dict
-        ``method``, ``width`` or ``alpha``, ``dofs``.
+    info : MeshFieldInfo
     """
     from skfem import asm
     from skfem.models.poisson import laplace, mass
@@ -233,7 +250,7 @@ def onto_mesh(x, d, mesh, order=2, method="kernel", width=3.0, smoothing="gcv"):
         u = kernel_average(x, d, b.doflocs.T, width, conserve=False)
         # Conserve the mean for the interpolated field itself (constants are in the space).
         u = (u + _conserve_mean(P @ u, d)).T
-        info = {"method": "kernel", "width": float(width)}
+        info = MeshFieldInfo("kernel", width=float(width), dofs=int(2 * b.N))
     else:
         K = asm(laplace, b)
         M = asm(mass, b)
@@ -243,8 +260,7 @@ def onto_mesh(x, d, mesh, order=2, method="kernel", width=3.0, smoothing="gcv"):
         lumped = M.diagonal() * (M.sum() / M.diagonal().sum())
         u, alpha = projection(x, d, P, K, lumped, interior, smoothing)
         u = u.T
-        info = {"method": "projection", "alpha": alpha}
-    info["dofs"] = int(2 * b.N)
+        info = MeshFieldInfo("projection", alpha=alpha, dofs=int(2 * b.N))
     return fem.Solution(mesh, b, u, fem.Material()), info
 
 

@@ -63,7 +63,8 @@ def test_projection_with_a_given_weight_and_a_bad_one(mesh):
     x = random_annulus(12000)
     field, info = cg_field.onto_mesh(x, affine(x), mesh, order=2, method="projection",
                                      smoothing=1e-3)
-    assert info["method"] == "projection" and info["alpha"] > 0
+    assert info.method == "projection" and info.alpha > 0 and info.width is None
+    assert list(info.to_dict()) == ["method", "alpha", "dofs"] and info.dofs == 2 * field.basis.N
     probe = random_annulus(500, 8.0, 36.0, seed=1)  # the interior
     np.testing.assert_allclose(field(probe.T).T, affine(probe), atol=1e-9)
     with pytest.raises(ParameterError, match="smoothing"):

@@ -47,7 +47,8 @@ import numpy as np
 
 from screening.analysis import coarse
 from screening.analysis.coarse import points
-from screening.analysis.kappa.annulus import Annulus, centre_of, mask_of, mean_spacing, select_annulus
+from screening.analysis.kappa.annulus import (Annulus, centre_of, mask_of, mean_spacing,
+                                              select_annulus)
 from screening.analysis.kappa.binned import binned_analysis
 from screening.analysis.kappa.blocks import Selection
 from screening.analysis.kappa.fecheck import fe_cross_check
@@ -141,6 +142,16 @@ def _selection(n, keep, binning) -> Selection:
                      in_range=binning.in_range, rotation_removed=a.rotation)
 
 
+def _fe_check(o, main, a, r_in, r_out, s):
+    """The FE cross-check of the verdict's κ² (the better κ family's for an elastic one)."""
+    res = main.result
+    km = res.fit.kappa_model
+    k2 = res.kappa2 if res.model in KAPPA_MODELS else main.fits[km].kappa2
+    return fe_cross_check(a.x, a.d, r_in, r_out, k2, main.fits[km].amplitude,
+                          main.fits["elastic"].amplitude, width=o.cg_width_layers * s,
+                          h=o.fe_h_layers * s)
+
+
 def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=None, mask=None,
                    options: KappaOptions | None = None, progress=None,
                    pressure=None) -> KappaResult:
@@ -158,7 +169,8 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     r_out : float
         Radius of the node d = 0 [length] (an inflation run: wall − mean disk radius).
     centre : (2,) sequence, optional
-        Centre of the scene [length]; default :func:`fit_centre` of the positions.
+        Centre of the scene [length]; default
+        :func:`~screening.analysis.kappa.annulus.fit_centre` of the positions.
     d0 : float, optional
         Imposed d(r_in) [length]; needed only with ``d0_mode="fixed"``.
     mask : (N,) bool array, optional
@@ -169,8 +181,8 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     pressure : (r, P) pair of arrays or dict, optional
         Radial profile of the local pressure of the perturbed packing, radii from the
         centre [length] and P > 0 [force/length], e.g.
-        :func:`~screening.analysis.kappa.graded.pressure_profile` (``ParticleData.pressure`` of
-        an inflation run): enables the ``graded_pressure`` model (moduli ∝ P^(1/3)).
+        :func:`~screening.analysis.kappa.pressure.pressure_profile` (``ParticleData.pressure``
+        of an inflation run): enables the ``graded_pressure`` model (moduli ∝ P^(1/3)).
         Without it only the power-law graded model and the two-zone model are fitted.
 
     Returns
@@ -192,17 +204,11 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     binning = _binning(o, r_in, r_out, r_min, r_max, s, a)
     main = binned_analysis(binning.edges, binning.sums, binning.fine, binning.fine_sums,
                            r_in, r_out, d0, o, None, progress, pressure)
-    res = main.result
     scan_main = (main.profile, main.fitter, main.draws)
-    fe = None
-    if o.fe_check:
-        km = res.fit.kappa_model
-        k2 = res.kappa2 if res.model in KAPPA_MODELS else main.fits[km].kappa2
-        fe = fe_cross_check(a.x, a.d, r_in, r_out, k2, main.fits[km].amplitude,
-                            main.fits["elastic"].amplitude, width=o.cg_width_layers * s,
-                            h=o.fe_h_layers * s)
+    scans = dict(range_scan=tuple(range_scan(a.polar, binning, scan_main, d0_fit, o, s)),
+                 node_scan=tuple(node_scan(binning, scan_main, d0_fit, o, s)))
+    res = main.result
     scene = replace(res.scene, centre=[float(c[0]), float(c[1])], centre_rule=centre_rule,
                     spacing=s, d0=d0)
-    return replace(res, range_scan=tuple(range_scan(a.polar, binning, scan_main, d0_fit, o, s)),
-                   node_scan=tuple(node_scan(binning, scan_main, d0_fit, o, s)), scene=scene,
-                   selection=_selection(len(x), keep, binning), fe_check=fe)
+    return replace(res, **scans, scene=scene, selection=_selection(len(x), keep, binning),
+                   fe_check=_fe_check(o, main, a, r_in, r_out, s) if o.fe_check else None)

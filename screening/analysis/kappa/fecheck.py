@@ -60,5 +60,5 @@ def fe_cross_check(x, d, r_in, r_out, kappa2, amplitude_screened, amplitude_elas
             residual[name] = math.sqrt(norm2(sol.u - cg.u) / ref)
         except ParameterError:  # e.g. exactly on a resonance
             residual[name] = None
-    return FECheck(kappa2=float(kappa2), dofs=info["dofs"], width=float(width), h=float(h),
+    return FECheck(kappa2=float(kappa2), dofs=info.dofs, width=float(width), h=float(h),
                    **residual)

@@ -37,7 +37,7 @@ def run(args) -> dict:
     field, info = cg_field.onto_mesh(x[keep], d[keep], mesh, order=2,
                                      method=args.method, width=args.width)
     field.export(out)
-    result = {"out": str(out), "rotation_removed": phi, **info,
+    result = {"out": str(out), "rotation_removed": phi, **info.to_dict(),
               "r_in": data.r_in, "r_out": data.r_out}
     if args.map:
         from screening.pipelines.figures import displacement_map

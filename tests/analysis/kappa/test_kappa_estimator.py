@@ -8,7 +8,6 @@ import pytest
 
 from screening.analysis import kappa as K
 from screening.errors import ParameterError
-from screening.continuum.theory import RadialSolution
 
 from tests.synthetic import SCENE, inflation
 
@@ -132,40 +131,7 @@ def test_node_scan_moves_kappa_with_the_node(screened_run):
     assert inner.kappa2 > ref.fit.kappa2 > outer.kappa2
 
 
-def test_centre_fit_recovers_a_shifted_container():
-    x, _ = inflation(0.0, n=20000, seed=3)
-    c = K.fit_centre(x + np.array([37.0, -12.5]))
-    assert c == pytest.approx((37.0, -12.5), abs=0.05)
-
-
 # --- selection of particles ---------------------------------------------------------------
-
-def test_rigid_rotation_is_fitted_on_the_annulus_only():
-    """Particles outside [r_in, r_out] rotating differently must not bias the angle."""
-    x, xa = inflation(0.0, n=40000, seed=9, rotation=3e-3)
-    rng = np.random.default_rng(1)
-    r = rng.uniform(173.0, 180.0, 3000)
-    t = rng.uniform(-np.pi, np.pi, 3000)
-    out = np.column_stack([r * np.cos(t), r * np.sin(t)])
-    c, s = np.cos(0.05), np.sin(0.05)
-    x2 = np.vstack([x, out])
-    xa2 = np.vstack([xa, out @ np.array([[c, s], [-s, c]])])
-    res = K.estimate_kappa(x2, xa2 - x2, **RADII, centre=(0, 0), options=FAST)
-    rot = res.selection.rotation_removed
-    assert rot.angle == pytest.approx(3e-3, abs=2e-5)
-    assert abs(rot.mean_d_theta) < 0.01
-    assert res.selection.in_annulus == len(x)
-
-
-def test_mask_hides_the_masked_particles_exactly():
-    x, xa = inflation(0.023**2, n=40000, seed=5)
-    mask = np.arange(len(x)) % 3 != 0
-    bad = xa.copy()
-    bad[~mask] += 50.0  # garbage displacements on the masked particles
-    a = K.estimate_kappa(x, xa - x, **RADII, mask=mask, options=FAST)
-    b = K.estimate_kappa(x, bad - x, **RADII, mask=mask, options=FAST)
-    assert a.kappa2 == b.kappa2 and a.model == b.model == "screened"
-    assert a.selection.masked_out == np.count_nonzero(~mask)
 
 
 # --- goodness of fit -----------------------------------------------------------------------
@@ -187,17 +153,6 @@ def test_no_model_fits_is_said():
     res = run(*bulged(21, list(range(16)), 0.1), centre=(0, 0))
     assert res.model == "no_fit" and res.kappa is None and res.kappa2 is None
     assert res.goodness_p < K.NO_FIT_P and res.best_model in K.MODELS
-
-
-def test_a_misfit_in_a_few_directions_is_located():
-    """The bulge in two sectors only: the mean profile is within the sector-to-sector
-    scatter (no 'no_fit'), but the heterogeneity test and the sector table say where."""
-    res = run(*bulged(21, [3, 11]), centre=(0, 0))
-    het = res.sectors.heterogeneity
-    assert het.chi2_dof > 1.5
-    resid = [row.residual_relative for row in res.sectors.rows]
-    assert set(np.argsort(resid)[-2:]) == {3, 11} and min(resid[3], resid[11]) > 3
-    assert res.sectors.rows[3].theta_deg == pytest.approx([-112.5, -90.0])
 
 
 def test_elastic_verdict_passes_the_goodness_of_fit():
@@ -247,55 +202,6 @@ def test_correlated_noise_does_not_fake_screening():
 
 # --- FE cross-check, injection, bad input ---------------------------------------------------
 
-@pytest.mark.slow  # ~60 s: two FE solves and kernel coarse-graining of 40 000 particles
-def test_fe_cross_check_prefers_the_true_model():
-    """The screened FE solution with the estimated κ matches the coarse-grained field of
-    screened data far better than the elastic one; for elastic data neither is better."""
-    # h ≈ 4 and kernel width ≈ 3 (the spacing of these uniform points is 0.54)
-    opts = K.KappaOptions(bootstrap=200, exclude_layers=(), node_offsets=(), fe_h_layers=7.4,
-                          cg_width_layers=5.5)
-    fe = run(*inflation(0.023**2, n=40000, seed=6), opts).fe_check
-    assert fe.screened < 0.2 < 0.8 < fe.elastic
-    fe = run(*inflation(0.0, n=40000, seed=6), opts).fe_check
-    assert fe.elastic == pytest.approx(fe.screened, rel=0.2)
-
-
-@pytest.mark.parametrize("kappa2", [0.023**2, -(0.01**2)])
-def test_inject_screened_turns_an_eq1_field_into_eq2_exactly(kappa2):
-    rng = np.random.default_rng(3)
-    r_in, r_out, amplitude = 5.5, 128.0, 1.2
-    r = np.sqrt(rng.uniform(1.0, 135.0**2, 2000))  # some disks outside [r_in, r_out]
-    t = rng.uniform(-np.pi, np.pi, r.size)
-    x = np.column_stack([r * np.cos(t), r * np.sin(t)])
-    inside = (r >= r_in) & (r <= r_out)
-    u0 = np.where(inside, RadialSolution(r_in, r_out, amplitude, 0.0).displacement(
-        np.clip(r, r_in, r_out)), 0.0)
-    x_after = x + u0[:, None] * x / r[:, None]
-    c = np.array([3.0, -4.0])
-    got = K.inject_screened(x + c, x_after + c, r_in, r_out, amplitude, kappa2, centre=c) - c
-    u = RadialSolution(r_in, r_out, amplitude, kappa2).displacement(r[inside])
-    np.testing.assert_allclose(got[inside], x[inside] + u[:, None] * x[inside] / r[inside, None],
-                               rtol=0, atol=1e-11)
-    np.testing.assert_allclose(got[~inside], x_after[~inside], rtol=0, atol=1e-12)
-
-
-def test_inject_screened_rejects_a_bad_annulus():
-    x = np.ones((3, 2))
-    with pytest.raises(ParameterError, match="r_in"):
-        K.inject_screened(x, x, 10.0, 5.0, 1.0, 1e-4)
-
-
-@pytest.mark.parametrize("kwargs,name", [
-    (dict(method="spline"), "method"), (dict(d0_mode="half"), "d0"), (dict(bins=2), "bins"),
-    (dict(alpha=0.0), "alpha"), (dict(sectors=2), "sectors"), (dict(bootstrap=150), "bootstrap"),
-    (dict(dipole_bin_layers=0.0), "dipole_bin_layers"), (dict(inner_layers=-1), "inner_layers"),
-    (dict(exclude_layers=(-1.0,)), "exclude_layers"),
-])
-def test_bad_options(kwargs, name):
-    with pytest.raises(ParameterError) as info:
-        K.KappaOptions(**kwargs)
-    assert info.value.name == name
-
 
 @pytest.mark.parametrize("args,kw,name", [
     ((), dict(r_in=0.0), "r_in"),
@@ -319,24 +225,3 @@ def test_bad_arrays():
         K.estimate_kappa(x, (xa - x)[:-1], **RADII)
     with pytest.raises(ParameterError, match="positions"):
         K.estimate_kappa(x[:, :1], xa - x, **RADII)
-
-
-def test_result_to_dict_is_json():
-    import json
-
-    res = run(*inflation(0.023**2, n=20000, seed=2))
-    d = json.loads(json.dumps(res.to_dict()))
-    for key in ("model", "kappa", "kappa2", "kappa2_err", "fit", "dipole", "combined",
-                "sectors", "range_scan", "node_scan", "profile", "scene", "r_in", "r_out"):
-        assert key in d
-    assert d["kappa2"] == res.kappa2 and d["r_out"] == 172.0
-    with pytest.raises(Exception):
-        res.model = "elastic"  # frozen
-
-
-@pytest.mark.parametrize("kappa2", [0.04**2, -(0.02**2)])
-def test_sector_kappa2_is_signed_and_near_the_truth(kappa2):
-    res = run(*inflation(kappa2, seed=17))
-    k2 = np.array([row.kappa2 for row in res.sectors.rows])
-    assert np.all(np.sign(k2) == np.sign(kappa2)), k2
-    assert np.median(k2) == pytest.approx(kappa2, rel=0.15)

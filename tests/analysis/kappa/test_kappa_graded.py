@@ -10,7 +10,6 @@ import pytest
 from scipy import stats
 
 from screening.analysis import coarse
-from screening.particles.contacts import contacts, container_area, summary
 from screening.errors import ParameterError
 from screening.analysis.kappa import KappaOptions, estimate_kappa
 from screening.analysis.kappa.bootstrap import Replicates, profiles_many, sector_draws
@@ -23,6 +22,7 @@ from screening.analysis.kappa.synthetic import binned_sums, default_binning, sce
 from screening.continuum.material import Material
 from screening.provenance import to_json
 from screening.continuum.radial import solve_radial
+from tests.analysis.kappa.test_kappa_pressure import lattice
 
 R_IN, R_OUT = 5.55, 128.0
 R = np.geomspace(R_IN, R_OUT, 300)
@@ -83,53 +83,6 @@ def test_pressure_model_with_a_power_law_pressure_is_the_power_law_model():
     rt = np.linspace(R_IN, R_OUT, 400)
     np.testing.assert_allclose(pressure_shape(rt, (rt / R_IN) ** -2.1, R_IN, R_OUT, R),
                                power_law_shape(0.7, R_IN, R_OUT, R), atol=1e-6)
-
-
-def lattice(a=0.98, radius=0.5, n=25):
-    """Triangular lattice of equal disks (spacing a < 2 radius) inside |x| < n a."""
-    i, j = np.meshgrid(np.arange(-n - 2, n + 3), np.arange(-n - 2, n + 3))
-    x = np.column_stack([(i + 0.5 * j).ravel() * a, (j * math.sqrt(3) / 2).ravel() * a])
-    return x[np.hypot(x[:, 0], x[:, 1]) < n * a], radius
-
-
-def test_pressure_profile_of_a_compressed_lattice_is_its_virial_per_area():
-    """Each interior disk of the lattice has six contacts of force f = k sqrt(R/2) δ^1.5
-    and branch a: its share of the virial is 3 f a, so a bin of k interior disks has
-    P = 3 f a k / (2 A).  Over all bins the profile sums to the container virial."""
-    a, rad = 0.98, 0.5
-    x, _ = lattice(a, rad)
-    radius = np.full(len(x), rad)
-    kn, r_wall, r_c = 1.0e3, 40.0, 0.0  # no wall contact, no central disk
-    p = pressure_profile(x, radius, r_wall, r_c, kn, kn, width=4.0)
-    f = kn * math.sqrt(rad / 2) * (2 * rad - a) ** 1.5
-    edges = p["edges"]
-    area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
-    inner = (edges[1:] < 25 * a - 2)[: len(p["r"])]  # bins away from the lattice's edge
-    expect = 3 * f * a * p["count"] / (2 * area[: len(p["r"])])
-    np.testing.assert_allclose(p["pressure"][inner], expect[inner], rtol=1e-12)
-    assert np.count_nonzero(inner) >= 4
-    # the profile's total is the container pressure of the independent summary
-    xs = x * 1.0
-    s = summary(xs, radius, r_wall, r_c, kn, kn)
-    assert np.sum(p["pressure"] * 2 * area[: len(p["r"])]) == pytest.approx(
-        s["pressure"] * 2 * container_area(r_wall, r_c), rel=1e-12)
-
-
-def test_pressure_profile_counts_boundary_contacts():
-    """Disks pressed on the central disk and on the wall: the binned virial still sums to
-    the contacts' total virial (boundary branch vectors included)."""
-    rng = np.random.default_rng(3)
-    phi = rng.uniform(0, 2 * np.pi, 60)
-    rho = np.r_[np.full(30, 2.0 + 0.45), np.full(30, 10.0 - 0.45)]
-    x = np.column_stack([rho * np.cos(phi), rho * np.sin(phi)])
-    radius = np.full(60, 0.5)
-    p = pressure_profile(x, radius, 10.0, 2.0, 50.0, 250.0, width=1.0)
-    area = np.pi * np.diff(p["edges"] ** 2)
-    counts = np.bincount(np.clip(np.searchsorted(p["edges"], rho, "right") - 1, 0,
-                                 len(area) - 1), minlength=len(area))
-    total = np.sum(p["pressure"] * 2 * area[counts > 0])
-    assert total == pytest.approx(contacts(x, radius, 10.0, 2.0, 50.0, 250.0).virial, rel=1e-12)
-    assert total > 0
 
 
 class Synthetic:

@@ -8,7 +8,9 @@ import pytest
 from scipy import stats
 
 from screening.analysis.kappa import KappaOptions, ModelFit, ProfileFitter, analyse_binned
-from screening.analysis.kappa.selection import (bootstrap_p, decide, decide_dipole, goodness, goodness_bootstrap, min_replicates, null_world, statistics)
+from screening.analysis.kappa.selection import (bootstrap_p, decide, decide_dipole, goodness,
+                                                goodness_bootstrap, min_replicates, null_world,
+                                                statistics)
 from screening.analysis.kappa.synthetic import binned_sums, default_binning, scene_for
 
 
