@@ -14,8 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from screening.analysis.kappa.blocks import Block, optional, plain
+from screening.analysis.kappa.bootstrap import signed_err
 from screening.analysis.kappa.graded import nu_of
 from screening.analysis.kappa.models import _chi2_rows
+from screening.analysis.kappa.selection import bootstrap_p, null_world
+from screening.blas import one_blas_thread
 
 __all__ = ["RULE", "GradedTest", "GradedBlock", "graded_block", "chi2_fixed_shapes"]
 
@@ -141,10 +144,6 @@ def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha):
     GradedBlock
         Without ``pressure_profile`` and ``range`` (the caller knows them).
     """
-    from screening.blas import one_blas_thread
-    from screening.analysis.kappa.bootstrap import signed_err
-    from screening.analysis.kappa.selection import bootstrap_p, null_world
-
     y, err = np.asarray(y, float), np.asarray(err, float)
     # (B, bins) x (bins, grid) products: a multithreaded BLAS sharing the cores with
     # another job was measured 10x slower on them than one thread
