@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from screening.analysis.kappa.pressure import pressure_profile, pressure_table
 from screening.errors import ParameterError
 
 __all__ = ["ParticleData", "read", "read_lammps_dump", "read_dump_pair", "read_inflation",
@@ -285,8 +286,6 @@ def _inflation_pressure(z, keys, x_after, radius, notes):
     ``notes``."""
     if radius is None or not {"r_c_after", "r_out", "kn", "kn_wall"} <= keys:
         return None
-    from screening.analysis.kappa.pressure import pressure_profile, pressure_table
-
     # after the inflation: the moduli the displacement field responded with
     pressure = pressure_profile(x_after, radius, float(z["r_out"]), float(z["r_c_after"]),
                                 float(z["kn"]), float(z["kn_wall"]))
