@@ -86,7 +86,7 @@ def test_elastic_arrays_give_the_elastic_verdict():
     x, d = _own_arrays(0.0, seed=1, centre=(-50.0, -50.0))
     res = estimate_kappa(x, d, r_in=5.0, r_out=172.0, options=KappaOptions(fe_check=False))
     assert res.model == "elastic" and res.kappa == 0.0
-    assert abs(res.fit["kappa2"]) < 3 * res.fit["kappa2_err"]
+    assert abs(res.fit.kappa2) < 3 * res.fit.kappa2_err
 
 
 def test_bad_annulus_names_the_parameter():

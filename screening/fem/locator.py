@@ -15,7 +15,7 @@ not implemented; hence this module.
 
 :class:`PointLocator` needs only a mesh and a scalar basis: it serves
 :class:`screening.fem.solution.Solution` (evaluation, fluxes) and
-:func:`screening.analysis.coarse.onto_mesh` (particles onto a finite-element space).
+:func:`screening.analysis.cg_field.onto_mesh` (particles onto a finite-element space).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 r"""The finite-element displacement field: evaluation, fluxes and error norms.
 
 :class:`Solution` is the record :func:`screening.fem.solver.solve` returns (and
-:func:`screening.analysis.coarse.onto_mesh` builds): the mesh, the scalar basis and
+:func:`screening.analysis.cg_field.onto_mesh` builds): the mesh, the scalar basis and
 the dof values of both components.  Points are located by
 :class:`screening.fem.locator.PointLocator`; export is in :mod:`screening.fem.export`.
 """

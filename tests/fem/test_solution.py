@@ -73,7 +73,7 @@ def test_solution_record():
     assert s.ndofs == 2 * (b.N - len(np.union1d(inner, outer)))  # the free ones
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.u = None
-    # built by hand (as coarse.onto_mesh does): all dofs, and the caller's dict copied
+    # built by hand (as cg_field.onto_mesh does): all dofs, and the caller's dict copied
     timings = {"solve": 1.0}
     t = Solution(s.mesh, b, s.u, s.material, timings=timings)
     timings["solve"] = 2.0

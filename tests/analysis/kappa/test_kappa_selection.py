@@ -8,7 +8,9 @@ import pytest
 from scipy import stats
 
 from screening.analysis.kappa import KappaOptions, ModelFit, ProfileFitter, analyse_binned
-from screening.analysis.kappa.selection import (bootstrap_p, decide, decide_dipole, goodness, goodness_bootstrap, min_replicates, null_world, statistics)
+from screening.analysis.kappa.selection import (bootstrap_p, decide, decide_dipole, goodness,
+                                                goodness_bootstrap, min_replicates, null_world,
+                                                statistics)
 from screening.analysis.kappa.synthetic import binned_sums, default_binning, scene_for
 
 
@@ -91,8 +93,8 @@ def test_false_positive_rate_is_alpha_within_its_binomial_band(n45000):
     the 99.9 % binomial band of Binomial(150, 0.05), i.e. [0, 17]."""
     rows = [n45000.run(0.0, 500 + s, alpha=0.05, bootstrap=100) for s in range(150)]
     lo, hi = stats.binom.interval(0.999, 150, 0.05)
-    fit = sum(r.fit["p_value"] < 0.05 for r in rows)
-    dip = sum(r.dipole["p_value"] < 0.05 for r in rows)
+    fit = sum(r.fit.p_value < 0.05 for r in rows)
+    dip = sum(r.dipole.p_value < 0.05 for r in rows)
     assert lo <= fit <= hi and lo <= dip <= hi, (fit, dip)
     assert sum(r.model == "no_fit" for r in rows) <= 2
 
