@@ -218,7 +218,7 @@ class Solution:
         mapping), on a tensor/simplex Gauss rule with ``points`` per direction
         (default ``order + 3``, exact for polynomials of degree ``2 order + 5``) --
         no second basis is built, so it costs one small matrix product per
-        component.  The error check of :func:`screening.scene.core.solve` (fem2d on the
+        component.  The error check of :func:`screening.scene.solve.solve` (fem2d on the
         polar quadrilaterals)."""
         from skfem.quadrature import get_quadrature
 

@@ -35,7 +35,7 @@ class TaskSpec:
     by : float
         Relative inflation of the central disk.
     protocol : str
-        One of :data:`screening.particles.inflation.PROTOCOLS`.
+        One of :data:`screening.particles.inflation.protocols.PROTOCOLS`.
     kn_wall : float or None
         Hertz stiffness of the wall (None: ``kn``).
     bootstrap : int
@@ -78,13 +78,13 @@ class SweepSpec:
     by : float
         Relative inflation of the central disk.
     protocol : str
-        Inflation protocol, one of :data:`screening.particles.inflation.PROTOCOLS`.
+        Inflation protocol, one of :data:`screening.particles.inflation.protocols.PROTOCOLS`.
     kn_wall : float or None
         Hertz stiffness of the wall, packing and inflation (``None``: ``kn``).
     warm : bool
         Prepare the pressures of each sample along one decompression history: the
         packing at each pressure starts from the sample's packing at the next higher
-        pressure (:class:`screening.particles.packing.PackParams` ``start``) instead of a fresh
+        pressure (:class:`screening.particles.packing.params.PackParams` ``start``) instead of a fresh
         random configuration.  Samples stay independent (seed + s); the tasks of one
         sample then run in order, highest pressure first.
     bootstrap : int
