@@ -33,7 +33,9 @@ def add_arguments(parser):
     parser.add_argument("--samples", type=int, default=1, help="samples per pressure")
     parser.add_argument("--seed", type=int, default=0, help="seed of sample 0 (sample s: seed+s)")
     parser.add_argument("--out", required=True, help="sweep folder (resumed when rerun)")
-    parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="tasks in flight at once (default: 1 local or a new Dask cluster; "
+                             "every worker of an MPI pool or a running Dask scheduler)")
     parser.add_argument("--omp-threads", type=int, default=1,
                         help="LAMMPS OpenMP threads per worker (default 1: on shared cores "
                              "OpenMP threads spin-wait and run many times slower; use "

@@ -12,12 +12,31 @@ from __future__ import annotations
 import ctypes
 import functools
 import os
+import sys
 from importlib import metadata
 from pathlib import Path
 
 from screening.errors import ParameterError
 
-__all__ = ["is_root", "lammps_module", "mpich_file", "mpiexec", "new_lammps"]
+__all__ = ["is_root", "in_pool_worker", "lammps_module", "mpich_file", "mpiexec", "new_lammps"]
+
+
+def in_pool_worker() -> bool:
+    """Whether this process is a worker of an :mod:`mpi4py.futures` pool.
+
+    Such a worker runs whole tasks on its own: its LAMMPS runs on ``MPI.COMM_SELF``
+    (on ``MPI_COMM_WORLD`` a one-rank LAMMPS in a many-rank world waits for the other
+    ranks forever) and it is the root of its own run.  A pool worker has imported
+    :mod:`mpi4py.futures`; it is a rank other than 0 of a shared pool (``mpiexec -n K
+    python -m mpi4py.futures``) or a spawned process (it has a parent communicator).
+    """
+    if "mpi4py.futures" not in sys.modules:
+        return False
+    from mpi4py import MPI
+
+    if not MPI.Is_initialized() or MPI.Is_finalized():
+        return False
+    return MPI.COMM_WORLD.Get_rank() != 0 or MPI.Comm.Get_parent() != MPI.COMM_NULL
 
 
 def is_root() -> bool:
@@ -26,10 +45,12 @@ def is_root() -> bool:
     Under ``mpiexec`` every rank runs the same code on identical gathered data.  The
     launcher of the mpich wheel (the MPI library LAMMPS is linked against, see
     :func:`mpiexec`) gives each process its rank in ``PMI_RANK`` — the rank LAMMPS's
-    ``MPI_COMM_WORLD`` reports; a serial run has none.  Read on every call (not
-    cached): the environment is the process's.
+    ``MPI_COMM_WORLD`` reports; a serial run has none.  A worker of an
+    :mod:`mpi4py.futures` pool is the root of its own one-rank run
+    (:func:`in_pool_worker`).  Read on every call (not cached): the environment is
+    the process's.
     """
-    return os.environ.get("PMI_RANK", "0") == "0"
+    return os.environ.get("PMI_RANK", "0") == "0" or in_pool_worker()
 
 
 def mpich_file(name: str, parent: str | None = None) -> Path | None:
@@ -90,4 +111,8 @@ def new_lammps(log: str | os.PathLike | None = None, screen: bool = False, omp_t
         args += ["-screen", "none"]
     if omp_threads > 1:
         args += ["-pk", "omp", str(int(omp_threads)), "-sf", "omp"]
+    if in_pool_worker():
+        from mpi4py import MPI
+
+        return lm.lammps(cmdargs=args, comm=MPI.COMM_SELF)
     return lm.lammps(cmdargs=args)

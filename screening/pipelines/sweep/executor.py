@@ -27,8 +27,12 @@ class Executor:
     kind : {"local", "dask", "mpi"}
         ``local`` with ``workers == 1`` runs the jobs one after the other in this
         process (no pool at all).
-    workers : int
-        Local worker processes (``local``; the size of a new Dask cluster).
+    workers : int, optional
+        Jobs in flight at once: the local worker processes (``local``, default 1), the
+        size of a new Dask cluster (default 1), the workers of an MPI pool that get
+        jobs (default: all of them — under ``mpiexec -n K python -m mpi4py.futures``
+        the pool has K − 1 workers, each given one job at a time); with a running Dask
+        scheduler, at most ``workers`` jobs are submitted at once (default: all).
     scheduler : str, optional
         Address of a running Dask scheduler.
 
@@ -38,14 +42,15 @@ class Executor:
         ``executor``: an unknown kind, or dask / mpi4py not installed.
     """
 
-    def __init__(self, kind: str, workers: int = 1, scheduler: str | None = None):
+    def __init__(self, kind: str, workers: int | None = None, scheduler: str | None = None):
         self.kind = kind
+        self.workers = workers
         self._pool = self._start(kind, workers, scheduler)
 
     @staticmethod
     def _start(kind, workers, scheduler):
         if kind == "local":
-            if workers == 1:
+            if workers in (None, 1):
                 return None
             from concurrent.futures import ProcessPoolExecutor
 
@@ -55,32 +60,43 @@ class Executor:
                 from dask.distributed import Client
             except ImportError:
                 raise ParameterError("executor", "dask needs 'pip install dask[distributed]'") from None
-            return Client(scheduler) if scheduler else Client(n_workers=workers, threads_per_worker=1)
+            if scheduler:
+                return Client(scheduler)
+            return Client(n_workers=workers or 1, threads_per_worker=1)
         if kind == "mpi":
             try:
                 from mpi4py.futures import MPIPoolExecutor
             except ImportError:
                 raise ParameterError("executor", "mpi needs 'pip install mpi4py'") from None
-            return MPIPoolExecutor()
+            # spawned pools start ``workers`` processes; a shared pool (started by
+            # ``python -m mpi4py.futures``) has its size already: ``results`` then
+            # keeps at most ``workers`` jobs in flight
+            return MPIPoolExecutor(max_workers=workers)
         raise ParameterError("executor", f"must be local, dask or mpi, got {kind!r}")
 
     def results(self, fn: Callable, jobs: Iterable[tuple[Hashable, tuple]]) -> Iterator[tuple]:
         """``(key, fn(*args))`` for each ``(key, args)`` of ``jobs``, in the order the
-        jobs finish (in submission order without a pool)."""
+        jobs finish (in submission order without a pool); at most ``workers`` jobs
+        are in flight when ``workers`` is given."""
         if self._pool is None:
             for key, args in jobs:
                 yield key, fn(*args)
             return
         if self.kind == "dask":
-            from dask.distributed import as_completed
+            from dask.distributed import wait
 
-            futures = {self._pool.submit(fn, *args, pure=False): key for key, args in jobs}
+            submit = lambda args: self._pool.submit(fn, *args, pure=False)  # noqa: E731
         else:
-            from concurrent.futures import as_completed
+            from concurrent.futures import wait
 
-            futures = {self._pool.submit(fn, *args): key for key, args in jobs}
-        for f in as_completed(futures):
-            yield futures[f], f.result()
+            submit = lambda args: self._pool.submit(fn, *args)  # noqa: E731
+        queue, running = list(jobs)[::-1], {}
+        while queue or running:
+            while queue and (self.workers is None or len(running) < self.workers):
+                key, args = queue.pop()
+                running[submit(args)] = key
+            for f in wait(list(running), return_when="FIRST_COMPLETED").done:
+                yield running.pop(f), f.result()
 
     def close(self) -> None:
         """Shut the executor down (waiting for its workers); idempotent."""

@@ -106,12 +106,14 @@ class OpenSweep:
 
 
 def _positive_int(name, value):
+    if value is None:
+        return None
     if int(value) != value or value < 1:
         raise ParameterError(name, f"must be an integer >= 1, got {value!r}")
     return int(value)
 
 
-def open_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
+def open_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=None,
                progress=None, max_tasks=None, omp_threads=1) -> OpenSweep:
     """Check the run's parameters and the folder ``out`` (created, ``sweep.json``
     written), say how many tasks are left and start the executor — every error about
@@ -132,7 +134,7 @@ def open_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None
     return OpenSweep(spec, root, todo, omp, Executor(executor, workers, scheduler), report)
 
 
-def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
+def run_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=None,
               progress=None, max_tasks=None, omp_threads=1) -> dict:
     """Run (or resume) a sweep into folder ``out``; returns the collected table.
 
@@ -141,8 +143,10 @@ def run_sweep(spec: SweepSpec, out, workers=1, executor="local", scheduler=None,
     spec : SweepSpec
     out : path
         Sweep folder.
-    workers : int
-        Local worker processes (``executor="local"``).
+    workers : int, optional
+        Tasks in flight at once (:class:`screening.pipelines.sweep.executor.Executor`):
+        local worker processes (default 1), the size of a new Dask cluster (default 1),
+        the MPI pool's workers used (default all).
     omp_threads : int
         OpenMP threads of LAMMPS in each worker.  Default 1: when the cores are shared
         (other workers, other jobs) OpenMP threads spin-wait at every barrier — measured
