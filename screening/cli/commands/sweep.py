@@ -16,7 +16,7 @@ HELP = "pressure sweep: pack + inflate + kappa per (P, sample) in parallel, resu
 # (set by --no-fe) keeps the name the folder-mismatch message has always printed
 FLAGS = {name: "--" + name.replace("_", "-") for name in (
     "n", "pressures", "samples", "seed", "method", "force_tol", "by", "bootstrap", "fe_check",
-    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor")}
+    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor", "scheduler")}
 FLAGS.update({"lo": "--pressure-range LO", "hi": "--pressure-range HI", "lo/hi": "--pressure-range"})
 
 

@@ -11,12 +11,38 @@ shut down is spelled here only.
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Iterable, Iterator
+from importlib import import_module
 
 from screening.errors import ParameterError
 
-__all__ = ["KINDS", "Executor"]
+__all__ = ["KINDS", "EXTRAS", "check_executor", "Executor"]
 
 KINDS = ("local", "dask", "mpi")
+# the module each kind imports, and the optional extra of the package that installs it
+EXTRAS = {"dask": ("dask.distributed", "screening[dask]"), "mpi": ("mpi4py.futures", "screening[mpi]")}
+
+
+def check_executor(kind: str, scheduler: str | None = None) -> None:
+    """Refuse an unknown ``kind``, a ``scheduler`` without Dask, or a kind whose module
+    is not installed — before a sweep writes anything or starts a cluster.
+
+    Raises
+    ------
+    ParameterError
+        ``executor`` (naming the extra to install) or ``scheduler``.
+    """
+    if kind not in KINDS:
+        raise ParameterError("executor", f"must be local, dask or mpi, got {kind!r}")
+    if scheduler is not None and kind != "dask":
+        raise ParameterError("scheduler", f"is a Dask scheduler address: only with executor dask, "
+                                          f"got executor {kind!r}")
+    if kind in EXTRAS:
+        module, extra = EXTRAS[kind]
+        try:
+            import_module(module)
+        except ImportError as exc:
+            raise ParameterError("executor", f"{kind} needs {module} ('pip install \"{extra}\"'): "
+                                             f"{exc}") from None
 
 
 class Executor:
@@ -49,6 +75,7 @@ class Executor:
 
     @staticmethod
     def _start(kind, workers, scheduler):
+        check_executor(kind, scheduler)
         if kind == "local":
             if workers in (None, 1):
                 return None
@@ -56,23 +83,32 @@ class Executor:
 
             return ProcessPoolExecutor(max_workers=workers)
         if kind == "dask":
-            try:
-                from dask.distributed import Client
-            except ImportError:
-                raise ParameterError("executor", "dask needs 'pip install dask[distributed]'") from None
+            from dask.distributed import Client
+
             if scheduler:
                 return Client(scheduler)
             return Client(n_workers=workers or 1, threads_per_worker=1)
         if kind == "mpi":
-            try:
-                from mpi4py.futures import MPIPoolExecutor
-            except ImportError:
-                raise ParameterError("executor", "mpi needs 'pip install mpi4py'") from None
+            from mpi4py.futures import MPIPoolExecutor
+
             # spawned pools start ``workers`` processes; a shared pool (started by
             # ``python -m mpi4py.futures``) has its size already: ``results`` then
             # keeps at most ``workers`` jobs in flight
             return MPIPoolExecutor(max_workers=workers)
-        raise ParameterError("executor", f"must be local, dask or mpi, got {kind!r}")
+        raise AssertionError(kind)  # check_executor refused it
+
+    def slots(self) -> int:
+        """How many jobs run at once: ``workers`` capped by the workers the executor
+        has (a running Dask cluster's, an MPI pool's); for the estimates of time left."""
+        if self._pool is None:
+            return 1
+        if self.kind == "dask":
+            have = len(self._pool.scheduler_info().get("workers", {})) or 1
+        elif self.kind == "mpi":
+            have = self._pool.num_workers or 1
+        else:
+            have = self.workers
+        return have if self.workers is None else min(have, self.workers)
 
     def results(self, fn: Callable, jobs: Iterable[tuple[Hashable, tuple]]) -> Iterator[tuple]:
         """``(key, fn(*args))`` for each ``(key, args)`` of ``jobs``, in the order the

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from screening import runfolder
 from screening.errors import ParameterError
-from screening.pipelines.sweep.executor import Executor
+from screening.pipelines.sweep.executor import Executor, check_executor
 from screening.pipelines.sweep.results import analyse, collect, table_row
 from screening.pipelines.sweep.spec import SYSTEM_DEFAULTS, SweepSpec
 from screening.pipelines.sweep.task import run_chain, run_task, task_dir
@@ -43,18 +43,29 @@ def _check_folder(root: Path, spec: SweepSpec):
 
 
 class _Report:
-    """``progress`` after each finished task: done/total, elapsed and an estimate."""
+    """``progress`` after each finished task: done/total, elapsed and an estimate of the
+    time left — the tasks still to run, ``slots`` at a time, each taking the mean wall
+    time of the tasks finished so far."""
 
-    def __init__(self, say, done0: int, total: int, to_run: int):
+    def __init__(self, say, done0: int, total: int, to_run: int, slots: int = 1):
         self.say, self.done0, self.total, self.to_run = say, done0, total, to_run
-        self.finished, self.t0 = 0, time.perf_counter()
+        self.slots = max(1, slots)
+        self.finished, self.task_time, self.t0 = 0, 0.0, time.perf_counter()
 
-    def __call__(self, p, s, row):
+    def estimate(self, wall_time_s) -> float:
+        """Seconds left once a task of ``wall_time_s`` has finished (counted here)."""
         self.finished += 1
         el = time.perf_counter() - self.t0
-        eta = el / self.finished * (self.to_run - self.finished)
+        self.task_time += wall_time_s if wall_time_s is not None else el * self.slots / self.finished
+        left = self.to_run - self.finished
+        return self.task_time / self.finished * left / max(1, min(self.slots, left))
+
+    def __call__(self, p, s, row):
+        eta = self.estimate(row.get("wall_time_s"))
+        el = time.perf_counter() - self.t0
         self.say(f"[sweep] {self.done0 + self.finished}/{self.total} tasks done (P={p:g}, sample {s}: "
-                 f"{row['model']}, kappa={row['kappa']}) elapsed {el:.0f} s, estimate {eta:.0f} s left")
+                 f"{row['model']}, kappa={row['kappa']}) elapsed {el:.0f} s, estimate {eta:.0f} s left"
+                 f" ({self.slots} at a time)")
 
 
 @dataclass(frozen=True)
@@ -121,6 +132,7 @@ def open_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=N
     :func:`run_sweep`."""
     _positive_int("workers", workers)
     omp = _positive_int("omp_threads", omp_threads)
+    check_executor(executor, scheduler)  # before anything is written
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     _check_folder(root, spec)
@@ -128,10 +140,12 @@ def open_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=N
     pending = [t for t in tasks if not (task_dir(root, *t) / "result.json").exists()]
     todo = pending if max_tasks is None else pending[:max_tasks]
     say = progress or (lambda msg: None)
-    report = _Report(say, len(tasks) - len(pending), len(tasks), len(todo))
+    pool = Executor(executor, workers, scheduler)
+    report = _Report(say, len(tasks) - len(pending), len(tasks), len(todo), pool.slots())
     say(f"[sweep] {report.done0}/{report.total} tasks already done, {len(todo)} to run "
-        f"(each task logs its progress to {root / 'tasks'}/P*_s*/progress.log)")
-    return OpenSweep(spec, root, todo, omp, Executor(executor, workers, scheduler), report)
+        f"(each task logs its progress to {root / 'tasks'}/P*_s*/progress.log)"
+        + (f", {report.slots} at a time" if report.slots > 1 else ""))
+    return OpenSweep(spec, root, todo, omp, pool, report)
 
 
 def run_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=None,
