@@ -16,7 +16,7 @@ HELP = "pressure sweep: pack + inflate + kappa per (P, sample) in parallel, resu
 # (set by --no-fe) keeps the name the folder-mismatch message has always printed
 FLAGS = {name: "--" + name.replace("_", "-") for name in (
     "n", "pressures", "samples", "seed", "method", "force_tol", "by", "bootstrap", "fe_check",
-    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor", "scheduler")}
+    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor", "scheduler", "allow_mixed_engines")}
 FLAGS.update({"lo": "--pressure-range LO", "hi": "--pressure-range HI", "lo/hi": "--pressure-range"})
 
 
@@ -54,6 +54,9 @@ def add_arguments(parser):
                              "packing starts from the sample's packing at the next higher pressure)")
     parser.add_argument("--bootstrap", type=int, default=200, help="kappa bootstrap replicates")
     parser.add_argument("--no-fe", action="store_true", help="skip the FE cross-check")
+    parser.add_argument("--allow-mixed-engines", action="store_true",
+                        help="accept tasks that ran on another LAMMPS engine than the sweep's (a "
+                             "worker without a C++ compiler runs gran/hertz/history: other packings)")
     parser.add_argument("--reanalyse", action="store_true",
                         help="only recompute kappa of the done tasks (after an estimator change)")
 
@@ -84,8 +87,10 @@ def run(args) -> dict:
     with as_flags(FLAGS):
         sweep = open_sweep(spec_from_args(args), args.out, workers=args.workers,
                            executor=args.executor, scheduler=args.scheduler,
-                           omp_threads=args.omp_threads, progress=say)
-    table = sweep.run()
+                           omp_threads=args.omp_threads, progress=say,
+                           allow_mixed_engines=args.allow_mixed_engines)
+    with as_flags({"allow_mixed_engines": FLAGS["allow_mixed_engines"]}):  # a task's engine
+        table = sweep.run()
     return {"dir": args.out, "tasks": len(table["rows"]), "rows": table["rows"]}
 
 

@@ -38,6 +38,9 @@ Modules:
 ``task``
     :func:`run_task` (one (pressure, sample)), :func:`run_chain` (a warm sample),
     :func:`task_dir`.
+``engines``
+    :func:`task_engine` (the engine a task ran on) and :func:`check_engine` (one
+    engine per sweep unless mixing is allowed).
 ``results``
     :func:`analyse` (κ and the |d| map of a task), :func:`table_row`, :data:`COLUMNS`,
     :func:`collect` (the folder's table).
@@ -54,7 +57,8 @@ from importlib import import_module
 _EXPORTS = {
     "SweepSpec": "spec", "TaskSpec": "spec", "pressure_range": "spec", "SYSTEM_DEFAULTS": "spec",
     "Executor": "executor",
-    "task_dir": "task", "run_task": "task", "run_chain": "task",
+    "task_name": "task", "task_dir": "task", "run_task": "task", "run_chain": "task",
+    "task_engine": "engines", "check_engine": "engines",
     "COLUMNS": "results", "table_row": "results", "analyse": "results", "collect": "results",
     "OpenSweep": "run", "open_sweep": "run", "run_sweep": "run", "reanalyse": "run",
 }

@@ -10,10 +10,11 @@ from pathlib import Path
 
 from screening import runfolder
 from screening.errors import ParameterError
+from screening.pipelines.sweep.engines import check_engine
 from screening.pipelines.sweep.executor import Executor, check_executor
 from screening.pipelines.sweep.results import analyse, collect, table_row
 from screening.pipelines.sweep.spec import SYSTEM_DEFAULTS, SweepSpec
-from screening.pipelines.sweep.task import run_chain, run_task, task_dir
+from screening.pipelines.sweep.task import run_chain, run_task, task_dir, task_name
 from screening.provenance import versions, write_json
 
 __all__ = ["OpenSweep", "open_sweep", "run_sweep", "reanalyse"]
@@ -38,8 +39,9 @@ def _check_folder(root: Path, spec: SweepSpec):
         samples = max(int(old.get("samples", 1)), spec.samples)
     else:
         pressures, samples = list(spec.pressures), spec.samples
+    kept = {k: old[k] for k in ("engine", "mixed_engines") if meta.exists() and k in old}
     write_json(meta, {"system": system, "pressures": pressures, "samples": samples,
-                      "versions": versions()})
+                      "versions": versions(), **kept})
 
 
 class _Report:
@@ -84,6 +86,9 @@ class OpenSweep:
     executor : Executor
     report : callable
         ``report(pressure, sample, row)`` after each finished task.
+    allow_mixed_engines : bool
+        Accept tasks that ran on another engine than the sweep's
+        (:mod:`screening.pipelines.sweep.engines`).
     """
 
     spec: SweepSpec
@@ -92,6 +97,11 @@ class OpenSweep:
     omp_threads: int
     executor: Executor
     report: _Report
+    allow_mixed_engines: bool = False
+
+    def _accept(self, p, s, row):
+        check_engine(self.root, task_name(p, s), row, self.allow_mixed_engines)
+        self.report(p, s, row)
 
     def _jobs(self):
         root, omp = str(self.root), self.omp_threads
@@ -110,9 +120,9 @@ class OpenSweep:
             for key, result in self.executor.results(fn, jobs):
                 if self.spec.warm:
                     for p, row in result:
-                        self.report(p, key, row)
+                        self._accept(p, key, row)
                 else:
-                    self.report(*key, result)
+                    self._accept(*key, result)
         return collect(self.root)
 
 
@@ -125,7 +135,7 @@ def _positive_int(name, value):
 
 
 def open_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=None,
-               progress=None, max_tasks=None, omp_threads=1) -> OpenSweep:
+               progress=None, max_tasks=None, omp_threads=1, allow_mixed_engines=False) -> OpenSweep:
     """Check the run's parameters and the folder ``out`` (created, ``sweep.json``
     written), say how many tasks are left and start the executor — every error about
     the caller's parameters is raised here, before any task runs.  Parameters as
@@ -145,11 +155,11 @@ def open_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=N
     say(f"[sweep] {report.done0}/{report.total} tasks already done, {len(todo)} to run "
         f"(each task logs its progress to {root / 'tasks'}/P*_s*/progress.log)"
         + (f", {report.slots} at a time" if report.slots > 1 else ""))
-    return OpenSweep(spec, root, todo, omp, pool, report)
+    return OpenSweep(spec, root, todo, omp, pool, report, bool(allow_mixed_engines))
 
 
 def run_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=None,
-              progress=None, max_tasks=None, omp_threads=1) -> dict:
+              progress=None, max_tasks=None, omp_threads=1, allow_mixed_engines=False) -> dict:
     """Run (or resume) a sweep into folder ``out``; returns the collected table.
 
     Parameters
@@ -174,16 +184,20 @@ def run_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=No
         ``progress(message)`` after each task: done/total, elapsed, estimate.
     max_tasks : int, optional
         Stop after this many newly computed tasks (used to test resuming).
+    allow_mixed_engines : bool
+        Accept a task that ran on another engine (pair style, boundary, method) than
+        the sweep's first (``sweep.json`` ``engine``); refused by default.
 
     Raises
     ------
     ParameterError
-        Naming ``workers``, ``omp_threads``, ``executor``, ``out`` or the setting of
+        Naming ``workers``, ``omp_threads``, ``executor``, ``out``,
+        ``allow_mixed_engines`` (a task on another engine) or the setting of
         ``spec`` on which the folder's sweep differs; or the error of a task's packing,
         inflation or estimate.
     """
     return open_sweep(spec, out, workers, executor, scheduler, progress, max_tasks,
-                      omp_threads).run()
+                      omp_threads, allow_mixed_engines).run()
 
 
 def reanalyse(out, progress=None) -> dict:

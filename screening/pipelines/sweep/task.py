@@ -8,16 +8,22 @@ import json
 import time
 from pathlib import Path
 
+from screening.pipelines.sweep.engines import task_engine
 from screening.pipelines.sweep.results import analyse, table_row
 from screening.pipelines.sweep.spec import SweepSpec, TaskSpec
 from screening.provenance import machine, versions, write_json
 
-__all__ = ["task_dir", "run_task", "run_chain"]
+__all__ = ["task_name", "task_dir", "run_task", "run_chain"]
+
+
+def task_name(pressure, sample) -> str:
+    """The name of task (``pressure``, ``sample``): its folder's, ``P<pressure>_s<sample>``."""
+    return f"P{pressure:.6g}_s{sample}"
 
 
 def task_dir(root, pressure, sample) -> Path:
     """The folder of task (``pressure``, ``sample``) in sweep folder ``root``."""
-    return Path(root) / "tasks" / f"P{pressure:.6g}_s{sample}"
+    return Path(root) / "tasks" / task_name(pressure, sample)
 
 
 def _file_log(path):
@@ -66,12 +72,13 @@ def run_task(task: TaskSpec, root: str, omp_threads: int = 1, log=None, start=No
     t0 = time.perf_counter()
     log = log or _file_log(folder / "progress.log")
     ps = pack(_pack_params(task, omp_threads, start), folder, progress=log)
-    inflate(folder, InflateParams(by=task.by, protocol=task.protocol), progress=log)
+    infl = inflate(folder, InflateParams(by=task.by, protocol=task.protocol), progress=log)
     k = analyse(read_inflation(folder), folder, task.bootstrap, task.fe_check, task.seed,
                 {"pressure_target": task.pressure, "sample": task.sample, "seed": task.seed})
     row = table_row(task.n, task.pressure, task.sample, task.seed, ps, k)
     row["wall_time_s"] = time.perf_counter() - t0
     row["protocol"] = task.protocol
+    row["engine"] = task_engine(ps, infl)
     # Wall times are only comparable on the same machine; a sweep resumed across
     # sessions may finish its tasks on different ones.
     row["machine"] = machine()
