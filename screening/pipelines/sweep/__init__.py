@@ -41,6 +41,8 @@ Modules:
 ``engines``
     :func:`task_engine` (the engine a task ran on) and :func:`check_engine` (one
     engine per sweep unless mixing is allowed).
+``lock``
+    :class:`TaskLock`: one copy of a task at a time, with a stale-lock rule.
 ``results``
     :func:`analyse` (κ and the |d| map of a task), :func:`table_row`, :data:`COLUMNS`,
     :func:`collect` (the folder's table).
@@ -58,7 +60,7 @@ _EXPORTS = {
     "SweepSpec": "spec", "TaskSpec": "spec", "pressure_range": "spec", "SYSTEM_DEFAULTS": "spec",
     "Executor": "executor",
     "task_name": "task", "task_dir": "task", "run_task": "task", "run_chain": "task",
-    "task_engine": "engines", "check_engine": "engines",
+    "task_engine": "engines", "check_engine": "engines", "TaskLock": "lock",
     "COLUMNS": "results", "table_row": "results", "analyse": "results", "collect": "results",
     "OpenSweep": "run", "open_sweep": "run", "run_sweep": "run", "reanalyse": "run",
 }

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from screening.pipelines.sweep.engines import task_engine
+from screening.pipelines.sweep.lock import LOCK_LOG, TaskLock
 from screening.pipelines.sweep.results import analyse, table_row
 from screening.pipelines.sweep.spec import SweepSpec, TaskSpec
 from screening.provenance import machine, versions, write_json
@@ -59,18 +60,32 @@ def run_task(task: TaskSpec, root: str, omp_threads: int = 1, log=None, start=No
     ``tasks/P<pressure>_s<sample>/progress.log``.  ``start``: the folder of the
     packing to start from (a warm sweep, :func:`run_chain`).
     """
-    from screening.analysis.kappa import read_inflation
-    from screening.particles.inflation.driver import inflate
-    from screening.particles.inflation.params import InflateParams
-    from screening.particles.packing.driver import pack
-
     folder = task_dir(root, task.pressure, task.sample)
     done = folder / "result.json"
     if done.exists():
         return json.loads(done.read_text())
     folder.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
     log = log or _file_log(folder / "progress.log")
+    # one copy at a time: another process may hold this task (a sweep rerun while the
+    # orphaned tasks of a killed client still run); wait for it, or take over its lock
+    # when it is gone (screening.pipelines.sweep.lock); said in a dot-file, as the
+    # owner's packing may not have started in the folder yet
+    with TaskLock(folder, say=_file_log(folder / LOCK_LOG)):
+        if done.exists():
+            return json.loads(done.read_text())
+        row = _compute(task, folder, omp_threads, log, start)
+        write_json(done, row)
+    return row
+
+
+def _compute(task: TaskSpec, folder: Path, omp_threads: int, log, start) -> dict:
+    """The packing, inflation and κ estimate of ``task`` in ``folder``; its row."""
+    from screening.analysis.kappa import read_inflation
+    from screening.particles.inflation.driver import inflate
+    from screening.particles.inflation.params import InflateParams
+    from screening.particles.packing.driver import pack
+
+    t0 = time.perf_counter()
     ps = pack(_pack_params(task, omp_threads, start), folder, progress=log)
     infl = inflate(folder, InflateParams(by=task.by, protocol=task.protocol), progress=log)
     k = analyse(read_inflation(folder), folder, task.bootstrap, task.fe_check, task.seed,
@@ -83,7 +98,6 @@ def run_task(task: TaskSpec, root: str, omp_threads: int = 1, log=None, start=No
     # sessions may finish its tasks on different ones.
     row["machine"] = machine()
     row["versions"] = versions()
-    write_json(done, row)
     return row
 
 
@@ -95,8 +109,10 @@ def _task_packing(task: TaskSpec, root: str, omp_threads: int, start) -> Path:
 
     folder = task_dir(root, task.pressure, task.sample)
     if not (folder / PACKING_FILE).exists():
-        pack(_pack_params(task, omp_threads, start), folder, force=True,
-             progress=_file_log(folder / "progress.log"))
+        with TaskLock(folder, say=_file_log(folder / LOCK_LOG)):
+            if not (folder / PACKING_FILE).exists():
+                pack(_pack_params(task, omp_threads, start), folder, force=True,
+                     progress=_file_log(folder / "progress.log"))
     return folder
 
 
