@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["versions", "to_json", "write_json", "write_text", "write_npz", "machine"]
+__all__ = ["versions", "to_json", "write_json", "write_text", "write_bytes", "write_npz", "machine"]
 
 
 def _dist_version(name: str) -> str | None:
@@ -90,6 +90,11 @@ def write_json(path: str | Path, obj: Any) -> Path:
 def write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` to ``path`` atomically."""
     return _atomic(Path(path), lambda fh: fh.write(text.encode()))
+
+
+def write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically."""
+    return _atomic(Path(path), lambda fh: fh.write(data))
 
 
 def write_npz(path: str | Path, **arrays) -> Path:

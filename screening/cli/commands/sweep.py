@@ -16,7 +16,7 @@ HELP = "pressure sweep: pack + inflate + kappa per (P, sample) in parallel, resu
 # (set by --no-fe) keeps the name the folder-mismatch message has always printed
 FLAGS = {name: "--" + name.replace("_", "-") for name in (
     "n", "pressures", "samples", "seed", "method", "force_tol", "by", "bootstrap", "fe_check",
-    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor", "scheduler", "allow_mixed_engines")}
+    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor", "scheduler", "allow_mixed_engines", "worker_dir")}
 FLAGS.update({"lo": "--pressure-range LO", "hi": "--pressure-range HI", "lo/hi": "--pressure-range"})
 
 
@@ -42,6 +42,9 @@ def add_arguments(parser):
                              "--workers or mpiexec to use more cores)")
     parser.add_argument("--executor", choices=KINDS, default="local")
     parser.add_argument("--scheduler", help="Dask scheduler address (with --executor dask)")
+    parser.add_argument("--worker-dir", default=None,
+                        help="workers without the client's filesystem compute in DIR/<sweep id> on "
+                             "their own disk; the small result files travel back to --out")
     parser.add_argument("--method", default=None, help="relaxation method (see 'pack')")
     parser.add_argument("--force-tol", type=finite_float, default=1e-6)
     parser.add_argument("--by", type=finite_float, default=0.25, help="relative inflation")
@@ -88,8 +91,9 @@ def run(args) -> dict:
         sweep = open_sweep(spec_from_args(args), args.out, workers=args.workers,
                            executor=args.executor, scheduler=args.scheduler,
                            omp_threads=args.omp_threads, progress=say,
-                           allow_mixed_engines=args.allow_mixed_engines)
-    with as_flags({"allow_mixed_engines": FLAGS["allow_mixed_engines"]}):  # a task's engine
+                           allow_mixed_engines=args.allow_mixed_engines, worker_dir=args.worker_dir)
+    # a task's engine, a worker that does not see --out
+    with as_flags({k: FLAGS[k] for k in ("allow_mixed_engines", "worker_dir")}):
         table = sweep.run()
     return {"dir": args.out, "tasks": len(table["rows"]), "rows": table["rows"]}
 

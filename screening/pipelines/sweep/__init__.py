@@ -41,6 +41,10 @@ Modules:
 ``engines``
     :func:`task_engine` (the engine a task ran on) and :func:`check_engine` (one
     engine per sweep unless mixing is allowed).
+``remote``
+    :class:`Place` (where workers compute: the client's folder or their own) and
+    :class:`TaskResult` (a task's row and small files, as they travel back;
+    :func:`deliver` writes them into the client's folder).
 ``lock``
     :class:`TaskLock`: one copy of a task at a time, with a stale-lock rule.
 ``results``
@@ -61,6 +65,7 @@ _EXPORTS = {
     "Executor": "executor",
     "task_name": "task", "task_dir": "task", "run_task": "task", "run_chain": "task",
     "task_engine": "engines", "check_engine": "engines", "TaskLock": "lock",
+    "Place": "remote", "TaskResult": "remote", "deliver": "remote",
     "COLUMNS": "results", "table_row": "results", "analyse": "results", "collect": "results",
     "OpenSweep": "run", "open_sweep": "run", "run_sweep": "run", "reanalyse": "run",
 }

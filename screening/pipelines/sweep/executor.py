@@ -71,6 +71,7 @@ class Executor:
     def __init__(self, kind: str, workers: int | None = None, scheduler: str | None = None):
         self.kind = kind
         self.workers = workers
+        self._external = scheduler is not None
         self._pool = self._start(kind, workers, scheduler)
 
     @staticmethod
@@ -83,11 +84,14 @@ class Executor:
 
             return ProcessPoolExecutor(max_workers=workers)
         if kind == "dask":
-            from dask.distributed import Client
+            from dask.distributed import Client, LocalCluster
 
             if scheduler:
                 return Client(scheduler)
-            return Client(n_workers=workers or 1, threads_per_worker=1)
+            # worker processes (LAMMPS is not thread-safe), listening on loopback only
+            cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address="127.0.0.1:0")
+            return Client(cluster)
         if kind == "mpi":
             from mpi4py.futures import MPIPoolExecutor
 
@@ -139,7 +143,13 @@ class Executor:
         pool, self._pool = self._pool, None
         if pool is None:
             return
-        pool.close() if self.kind == "dask" else pool.shutdown()
+        if self.kind != "dask":
+            pool.shutdown()
+            return
+        cluster = pool.cluster if pool.cluster is not None and not self._external else None
+        pool.close()
+        if cluster is not None:
+            cluster.close()
 
     def __enter__(self):
         return self

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,9 +13,10 @@ from screening import runfolder
 from screening.errors import ParameterError
 from screening.pipelines.sweep.engines import check_engine
 from screening.pipelines.sweep.executor import Executor, check_executor
+from screening.pipelines.sweep.remote import Place, deliver, run_chain_remote, run_remote
 from screening.pipelines.sweep.results import analyse, collect, table_row
 from screening.pipelines.sweep.spec import SYSTEM_DEFAULTS, SweepSpec
-from screening.pipelines.sweep.task import run_chain, run_task, task_dir, task_name
+from screening.pipelines.sweep.task import task_dir
 from screening.provenance import versions, write_json
 
 __all__ = ["OpenSweep", "open_sweep", "run_sweep", "reanalyse"]
@@ -22,7 +24,8 @@ __all__ = ["OpenSweep", "open_sweep", "run_sweep", "reanalyse"]
 
 def _check_folder(root: Path, spec: SweepSpec):
     """Refuse a folder of another sweep (naming the first differing setting, or ``out``);
-    write ``sweep.json`` with the union of the folder's and the asked pressures/samples."""
+    write ``sweep.json`` with the union of the folder's and the asked pressures/samples;
+    returns the sweep's ``id`` (made once: workers check they see this very sweep)."""
     meta = root / "sweep.json"
     system = spec.system()
     if meta.exists():
@@ -39,9 +42,11 @@ def _check_folder(root: Path, spec: SweepSpec):
         samples = max(int(old.get("samples", 1)), spec.samples)
     else:
         pressures, samples = list(spec.pressures), spec.samples
-    kept = {k: old[k] for k in ("engine", "mixed_engines") if meta.exists() and k in old}
+    kept = {k: old[k] for k in ("id", "engine", "mixed_engines") if meta.exists() and k in old}
+    kept.setdefault("id", uuid.uuid4().hex)
     write_json(meta, {"system": system, "pressures": pressures, "samples": samples,
                       "versions": versions(), **kept})
+    return kept["id"]
 
 
 class _Report:
@@ -86,6 +91,8 @@ class OpenSweep:
     executor : Executor
     report : callable
         ``report(pressure, sample, row)`` after each finished task.
+    place : Place
+        Where the workers compute (:mod:`screening.pipelines.sweep.remote`).
     allow_mixed_engines : bool
         Accept tasks that ran on another engine than the sweep's
         (:mod:`screening.pipelines.sweep.engines`).
@@ -97,19 +104,22 @@ class OpenSweep:
     omp_threads: int
     executor: Executor
     report: _Report
+    place: Place
     allow_mixed_engines: bool = False
 
-    def _accept(self, p, s, row):
-        check_engine(self.root, task_name(p, s), row, self.allow_mixed_engines)
-        self.report(p, s, row)
+    def _accept(self, p, s, result):
+        """A task's result: its files into this folder, its engine checked, reported."""
+        deliver(self.root, result)
+        check_engine(self.root, result.name, result.row, self.allow_mixed_engines)
+        self.report(p, s, result.row)
 
     def _jobs(self):
-        root, omp = str(self.root), self.omp_threads
+        place, omp = self.place, self.omp_threads
         if not self.spec.warm:
-            return run_task, [((p, s), (self.spec.task(p, s), root, omp)) for p, s in self.todo]
+            return run_remote, [((p, s), (self.spec.task(p, s), place, omp)) for p, s in self.todo]
         # one job per sample: its pressures in order, each packing from the previous
         samples = sorted({s for _, s in self.todo})
-        return run_chain, [(s, (self.spec, s, root, omp,
+        return run_chain_remote, [(s, (self.spec, s, place, omp,
                                 sorted({p for p, s2 in self.todo if s2 == s}, reverse=True)))
                            for s in samples]
 
@@ -119,8 +129,8 @@ class OpenSweep:
         with self.executor:
             for key, result in self.executor.results(fn, jobs):
                 if self.spec.warm:
-                    for p, row in result:
-                        self._accept(p, key, row)
+                    for r in result:
+                        self._accept(r.row["pressure_target"], key, r)
                 else:
                     self._accept(*key, result)
         return collect(self.root)
@@ -135,7 +145,8 @@ def _positive_int(name, value):
 
 
 def open_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=None,
-               progress=None, max_tasks=None, omp_threads=1, allow_mixed_engines=False) -> OpenSweep:
+               progress=None, max_tasks=None, omp_threads=1, allow_mixed_engines=False,
+               worker_dir=None) -> OpenSweep:
     """Check the run's parameters and the folder ``out`` (created, ``sweep.json``
     written), say how many tasks are left and start the executor — every error about
     the caller's parameters is raised here, before any task runs.  Parameters as
@@ -143,9 +154,9 @@ def open_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=N
     _positive_int("workers", workers)
     omp = _positive_int("omp_threads", omp_threads)
     check_executor(executor, scheduler)  # before anything is written
-    root = Path(out)
+    root = Path(out).absolute()  # workers elsewhere: never relative to their own cwd
     root.mkdir(parents=True, exist_ok=True)
-    _check_folder(root, spec)
+    place = Place(str(root), _check_folder(root, spec), None if worker_dir is None else str(worker_dir))
     tasks = spec.tasks()
     pending = [t for t in tasks if not (task_dir(root, *t) / "result.json").exists()]
     todo = pending if max_tasks is None else pending[:max_tasks]
@@ -155,11 +166,12 @@ def open_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=N
     say(f"[sweep] {report.done0}/{report.total} tasks already done, {len(todo)} to run "
         f"(each task logs its progress to {root / 'tasks'}/P*_s*/progress.log)"
         + (f", {report.slots} at a time" if report.slots > 1 else ""))
-    return OpenSweep(spec, root, todo, omp, pool, report, bool(allow_mixed_engines))
+    return OpenSweep(spec, root, todo, omp, pool, report, place, bool(allow_mixed_engines))
 
 
 def run_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=None,
-              progress=None, max_tasks=None, omp_threads=1, allow_mixed_engines=False) -> dict:
+              progress=None, max_tasks=None, omp_threads=1, allow_mixed_engines=False,
+              worker_dir=None) -> dict:
     """Run (or resume) a sweep into folder ``out``; returns the collected table.
 
     Parameters
@@ -187,6 +199,12 @@ def run_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=No
     allow_mixed_engines : bool
         Accept a task that ran on another engine (pair style, boundary, method) than
         the sweep's first (``sweep.json`` ``engine``); refused by default.
+    worker_dir : path, optional
+        The workers do not share the client's filesystem: each computes in
+        ``worker_dir/<sweep id>/`` on its own disk (relative: to its working
+        directory), and the small result files travel back to ``out``.  Default: the
+        workers compute in ``out`` (absolute path), a worker that does not see it
+        fails with an error naming ``worker_dir``.
 
     Raises
     ------
@@ -197,7 +215,7 @@ def run_sweep(spec: SweepSpec, out, workers=None, executor="local", scheduler=No
         inflation or estimate.
     """
     return open_sweep(spec, out, workers, executor, scheduler, progress, max_tasks,
-                      omp_threads, allow_mixed_engines).run()
+                      omp_threads, allow_mixed_engines, worker_dir).run()
 
 
 def reanalyse(out, progress=None) -> dict:
