@@ -10,7 +10,9 @@ A command module defines
 ``run(args) -> dict``
     the work, returning a JSON-able dict;
 ``format_text(result) -> str``
-    the readable output used without ``--json``.
+    the readable output used without ``--json``;
+``STOPS_ON_CTRL_C`` (optional, True)
+    its runs stop at their next checkpoint on Ctrl-C (exit status 130).
 
 With ``--json`` a command prints exactly one JSON object on stdout and nothing else.
 Errors exit non-zero with one line on stderr naming the parameter (by its flag,
@@ -28,6 +30,7 @@ import sys
 from screening.cli import commands
 from screening.cli.flags import error_text
 from screening.errors import ParameterError
+from screening.particles.stop import Stopped
 from screening.provenance import to_json
 
 __all__ = ["main", "build_parser", "finite_float"]
@@ -86,6 +89,19 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     return parser
 
 
+def _run(module, args) -> dict:
+    """``module.run(args)``; a command that declares ``STOPS_ON_CTRL_C`` (its runs have
+    safe points, :mod:`screening.particles.stop`) runs with Ctrl-C asking for a stop."""
+    if not getattr(module, "STOPS_ON_CTRL_C", False):
+        return module.run(args)
+    from screening.particles.lammps.runtime import is_root
+    from screening.particles.stop import stop_on_sigint
+
+    say = (lambda m: (sys.stderr.write(m + "\n"), sys.stderr.flush())) if is_root() else None  # noqa: E731
+    with stop_on_sigint(say):
+        return module.run(args)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -93,10 +109,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     module = args._module
     try:
-        result = module.run(args)
+        result = _run(module, args)
     except ParameterError as exc:
         sys.stderr.write(f"screening {args.command}: error: {error_text(exc)}\n")
         return 2
+    except Stopped as exc:  # Ctrl-C honoured at a checkpoint
+        sys.stderr.write(f"screening {args.command}: interrupted: {exc}\n")
+        return 130
     if args.json:
         sys.stdout.write(to_json(result) + "\n")
     else:

@@ -10,6 +10,9 @@ from screening.particles.lammps.input import DAMPED_DT
 
 __all__ = ["HELP", "add_arguments", "format_text", "run"]
 
+# Ctrl-C stops the run at its next checkpoint (exit 130); a rerun resumes
+STOPS_ON_CTRL_C = True
+
 HELP = "inflate the central disk of a packing made by 'screening pack'"
 
 

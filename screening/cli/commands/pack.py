@@ -9,6 +9,9 @@ from screening.particles.lammps.input import DEFAULT_METHOD, METHODS
 
 __all__ = ["HELP", "add_arguments", "format_text", "run"]
 
+# Ctrl-C stops the run at its next checkpoint (exit 130); a rerun resumes
+STOPS_ON_CTRL_C = True
+
 HELP = "make a disk packing at a target pressure with LAMMPS (resumable)"
 
 

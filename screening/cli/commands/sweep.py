@@ -10,6 +10,9 @@ from screening.errors import ParameterError
 
 __all__ = ["HELP", "FLAGS", "add_arguments", "spec_from_args", "run", "format_text"]
 
+# Ctrl-C stops the run at its next checkpoint (exit 130); a rerun resumes
+STOPS_ON_CTRL_C = True
+
 HELP = "pressure sweep: pack + inflate + kappa per (P, sample) in parallel, resumable"
 
 # the flag of each parameter of SweepSpec, pressure_range and open_sweep; ``fe_check``

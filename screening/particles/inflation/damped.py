@@ -15,6 +15,7 @@ from screening.particles.inflation.fire import relax_fire
 from screening.particles.inflation.run import InflationRun
 from screening.particles.lammps import input as li
 from screening.particles.lammps.runtime import is_root
+from screening.particles.stop import stop_point
 from screening.particles.relax import DampedRelaxed, relax_damped
 from screening.particles.tally import RunTally
 
@@ -44,6 +45,7 @@ def _dynamics(run: InflationRun, rx: Relaxer, p_ref: float, extra: dict, max_ste
         x, _ = rx.gather()
         root and run.checkpoint.save(x=x, v=rx.gather_v(), order=rx.local_order(), step=rx.step,
                                      phase="damped", damped_steps=extra["damped_steps"])
+        stop_point("block of damped dynamics")  # Ctrl-C: stop here, the block saved
         if max_steps is not None and rx.iterations >= max_steps:
             return None
 

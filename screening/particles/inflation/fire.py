@@ -14,6 +14,7 @@ from screening.particles.engine import Relaxer
 from screening.particles.inflation.run import InflationRun, Source
 from screening.particles.lammps.input import D_MEAN
 from screening.particles.lammps.runtime import is_root
+from screening.particles.stop import stop_point
 from screening.particles.relax import Relaxed, relax
 from screening.particles.tally import RunTally
 
@@ -115,6 +116,8 @@ def inflate_fire(run: InflationRun, x0, p_est: float, z, max_stages: int | None)
             run.tally.set_since(base, rx.force_evaluations, rx.iterations)
             if root and k < ip.stages:
                 run.checkpoint.save(x=x1, stage=k, p_est=p_est)
+            if k < ip.stages:
+                stop_point("inflation stage")  # Ctrl-C: stop here, the stage saved
             if max_stages is not None and k - k0 >= max_stages and k < ip.stages:
                 return None, None, {"stages_done": k}
         engine = dict(rx.engine)

@@ -34,6 +34,7 @@ from screening.particles import contacts as _contacts
 from screening.particles.engine import Disks, Relaxer
 from screening.particles.lammps import input as li
 from screening.particles.lammps.runtime import is_root
+from screening.particles.stop import stop_point
 from screening.particles.packing.files import (DATA_FILE, PACKING_FILE, RUN_FILE, STATE_FILE, SUMMARY_FILE,
                                                load_packing)
 from screening.particles.packing.initial import initial_configuration
@@ -170,6 +171,7 @@ def _search(rx: Relaxer, p: PackParams, st: _Search, out: Path, ident: dict, r0,
         root and _save(out, ident, p, st, rx, time.perf_counter() - t0)
         if done:
             return
+        stop_point("packing stage")  # Ctrl-C: stop here, the stage saved
     raise ParameterError("pressure", f"pressure {p.pressure} not reached within {p.pressure_tol:.1%} in "
                          f"{max_stages} stages (last {st.history[-1][1]:.4g})")
 

@@ -14,6 +14,7 @@ from collections.abc import Callable, Hashable, Iterable, Iterator
 from importlib import import_module
 
 from screening.errors import ParameterError
+from screening.particles.stop import install, stop_point
 
 __all__ = ["KINDS", "EXTRAS", "check_executor", "Executor"]
 
@@ -82,7 +83,8 @@ class Executor:
                 return None
             from concurrent.futures import ProcessPoolExecutor
 
-            return ProcessPoolExecutor(max_workers=workers)
+            # the workers share the terminal's Ctrl-C: each stops at its next checkpoint
+            return ProcessPoolExecutor(max_workers=workers, initializer=install)
         if kind == "dask":
             from dask.distributed import Client, LocalCluster
 
@@ -121,6 +123,7 @@ class Executor:
         if self._pool is None:
             for key, args in jobs:
                 yield key, fn(*args)
+                stop_point("finished task")
             return
         if self.kind == "dask":
             from dask.distributed import wait
@@ -135,8 +138,14 @@ class Executor:
             while queue and (self.workers is None or len(running) < self.workers):
                 key, args = queue.pop()
                 running[submit(args)] = key
-            for f in wait(list(running), return_when="FIRST_COMPLETED").done:
+            # woken twice a second: a Ctrl-C only asks for a stop (screening.particles.stop)
+            try:
+                done = wait(list(running), timeout=0.5, return_when="FIRST_COMPLETED").done
+            except TimeoutError:  # Dask's wait raises where concurrent.futures returns
+                done = ()
+            for f in done:
                 yield running.pop(f), f.result()
+            stop_point("finished task")
 
     def close(self) -> None:
         """Shut the executor down (waiting for its workers); idempotent."""
@@ -144,7 +153,7 @@ class Executor:
         if pool is None:
             return
         if self.kind != "dask":
-            pool.shutdown()
+            pool.shutdown(cancel_futures=True)  # jobs not started are dropped
             return
         cluster = pool.cluster if pool.cluster is not None and not self._external else None
         pool.close()
