@@ -19,7 +19,8 @@ HELP = "pressure sweep: pack + inflate + kappa per (P, sample) in parallel, resu
 # (set by --no-fe) keeps the name the folder-mismatch message has always printed
 FLAGS = {name: "--" + name.replace("_", "-") for name in (
     "n", "pressures", "samples", "seed", "method", "force_tol", "by", "bootstrap", "fe_check",
-    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor", "scheduler", "allow_mixed_engines", "worker_dir")}
+    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor", "scheduler",
+    "allow_mixed_engines", "worker_dir")}
 FLAGS.update({"lo": "--pressure-range LO", "hi": "--pressure-range HI", "lo/hi": "--pressure-range"})
 
 

@@ -15,8 +15,8 @@ from screening.particles.inflation.fire import relax_fire
 from screening.particles.inflation.run import InflationRun
 from screening.particles.lammps import input as li
 from screening.particles.lammps.runtime import is_root
-from screening.particles.stop import stop_point
 from screening.particles.relax import DampedRelaxed, relax_damped
+from screening.particles.stop import stop_point
 from screening.particles.tally import RunTally
 
 __all__ = ["DAMPED_BLOCK", "inflate_damped"]

@@ -14,8 +14,8 @@ from screening.particles.engine import Relaxer
 from screening.particles.inflation.run import InflationRun, Source
 from screening.particles.lammps.input import D_MEAN
 from screening.particles.lammps.runtime import is_root
-from screening.particles.stop import stop_point
 from screening.particles.relax import Relaxed, relax
+from screening.particles.stop import stop_point
 from screening.particles.tally import RunTally
 
 __all__ = ["inflate_fire", "relax_cascade", "relax_fire"]

@@ -34,7 +34,6 @@ from screening.particles import contacts as _contacts
 from screening.particles.engine import Disks, Relaxer
 from screening.particles.lammps import input as li
 from screening.particles.lammps.runtime import is_root
-from screening.particles.stop import stop_point
 from screening.particles.packing.files import (DATA_FILE, PACKING_FILE, RUN_FILE, STATE_FILE, SUMMARY_FILE,
                                                load_packing)
 from screening.particles.packing.initial import initial_configuration
@@ -42,6 +41,7 @@ from screening.particles.packing.params import (COMPRESS_FIRST, FIRST_FACTOR, R_
                                                 SEARCH_TOL, PackParams)
 from screening.particles.packing.search import first_phi, next_scale, phi_of_scale
 from screening.particles.relax import relax, stderr_progress
+from screening.particles.stop import stop_point
 from screening.particles.tally import RunTally
 from screening.provenance import to_json, versions, write_json, write_npz, write_text
 

@@ -13,7 +13,12 @@ from screening import runfolder
 from screening.errors import ParameterError
 from screening.pipelines.sweep.engines import check_engine
 from screening.pipelines.sweep.executor import Executor, check_executor
-from screening.pipelines.sweep.remote import Place, deliver, run_chain_remote, run_remote
+from screening.pipelines.sweep.remote import (
+    Place,
+    deliver,
+    run_chain_remote,
+    run_remote,
+)
 from screening.pipelines.sweep.results import analyse, collect, table_row
 from screening.pipelines.sweep.spec import SYSTEM_DEFAULTS, SweepSpec
 from screening.pipelines.sweep.task import task_dir
