@@ -13,12 +13,7 @@ from screening import runfolder
 from screening.errors import ParameterError
 from screening.pipelines.sweep.engines import check_engine
 from screening.pipelines.sweep.executor import Executor, check_executor
-from screening.pipelines.sweep.remote import (
-    Place,
-    deliver,
-    run_chain_remote,
-    run_remote,
-)
+from screening.pipelines.sweep.remote import Place, deliver, run_chain_remote, run_remote
 from screening.pipelines.sweep.results import analyse, collect, table_row
 from screening.pipelines.sweep.spec import SYSTEM_DEFAULTS, SweepSpec
 from screening.pipelines.sweep.task import task_dir
@@ -125,8 +120,8 @@ class OpenSweep:
         # one job per sample: its pressures in order, each packing from the previous
         samples = sorted({s for _, s in self.todo})
         return run_chain_remote, [(s, (self.spec, s, place, omp,
-                                sorted({p for p, s2 in self.todo if s2 == s}, reverse=True)))
-                           for s in samples]
+                                       sorted({p for p, s2 in self.todo if s2 == s}, reverse=True)))
+                                  for s in samples]
 
     def run(self) -> dict:
         """Run the pending tasks, shut the executor down; returns the collected table."""
