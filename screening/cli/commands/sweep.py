@@ -10,13 +10,17 @@ from screening.errors import ParameterError
 
 __all__ = ["HELP", "FLAGS", "add_arguments", "spec_from_args", "run", "format_text"]
 
+# Ctrl-C stops the run at its next checkpoint (exit 130); a rerun resumes
+STOPS_ON_CTRL_C = True
+
 HELP = "pressure sweep: pack + inflate + kappa per (P, sample) in parallel, resumable"
 
 # the flag of each parameter of SweepSpec, pressure_range and open_sweep; ``fe_check``
 # (set by --no-fe) keeps the name the folder-mismatch message has always printed
 FLAGS = {name: "--" + name.replace("_", "-") for name in (
     "n", "pressures", "samples", "seed", "method", "force_tol", "by", "bootstrap", "fe_check",
-    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor")}
+    "protocol", "kn_wall", "warm", "count", "workers", "omp_threads", "executor", "scheduler",
+    "allow_mixed_engines", "worker_dir")}
 FLAGS.update({"lo": "--pressure-range LO", "hi": "--pressure-range HI", "lo/hi": "--pressure-range"})
 
 
@@ -33,13 +37,18 @@ def add_arguments(parser):
     parser.add_argument("--samples", type=int, default=1, help="samples per pressure")
     parser.add_argument("--seed", type=int, default=0, help="seed of sample 0 (sample s: seed+s)")
     parser.add_argument("--out", required=True, help="sweep folder (resumed when rerun)")
-    parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="tasks in flight at once (default: 1 local or a new Dask cluster; "
+                             "every worker of an MPI pool or a running Dask scheduler)")
     parser.add_argument("--omp-threads", type=int, default=1,
                         help="LAMMPS OpenMP threads per worker (default 1: on shared cores "
                              "OpenMP threads spin-wait and run many times slower; use "
                              "--workers or mpiexec to use more cores)")
     parser.add_argument("--executor", choices=KINDS, default="local")
     parser.add_argument("--scheduler", help="Dask scheduler address (with --executor dask)")
+    parser.add_argument("--worker-dir", default=None,
+                        help="workers without the client's filesystem compute in DIR/<sweep id> on "
+                             "their own disk; the small result files travel back to --out")
     parser.add_argument("--method", default=None, help="relaxation method (see 'pack')")
     parser.add_argument("--force-tol", type=finite_float, default=1e-6)
     parser.add_argument("--by", type=finite_float, default=0.25, help="relative inflation")
@@ -52,6 +61,9 @@ def add_arguments(parser):
                              "packing starts from the sample's packing at the next higher pressure)")
     parser.add_argument("--bootstrap", type=int, default=200, help="kappa bootstrap replicates")
     parser.add_argument("--no-fe", action="store_true", help="skip the FE cross-check")
+    parser.add_argument("--allow-mixed-engines", action="store_true",
+                        help="accept tasks that ran on another LAMMPS engine than the sweep's (a "
+                             "worker without a C++ compiler runs gran/hertz/history: other packings)")
     parser.add_argument("--reanalyse", action="store_true",
                         help="only recompute kappa of the done tasks (after an estimator change)")
 
@@ -82,8 +94,11 @@ def run(args) -> dict:
     with as_flags(FLAGS):
         sweep = open_sweep(spec_from_args(args), args.out, workers=args.workers,
                            executor=args.executor, scheduler=args.scheduler,
-                           omp_threads=args.omp_threads, progress=say)
-    table = sweep.run()
+                           omp_threads=args.omp_threads, progress=say,
+                           allow_mixed_engines=args.allow_mixed_engines, worker_dir=args.worker_dir)
+    # a task's engine, a worker that does not see --out
+    with as_flags({k: FLAGS[k] for k in ("allow_mixed_engines", "worker_dir")}):
+        table = sweep.run()
     return {"dir": args.out, "tasks": len(table["rows"]), "rows": table["rows"]}
 
 

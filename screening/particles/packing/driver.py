@@ -41,6 +41,7 @@ from screening.particles.packing.params import (COMPRESS_FIRST, FIRST_FACTOR, R_
                                                 SEARCH_TOL, PackParams)
 from screening.particles.packing.search import first_phi, next_scale, phi_of_scale
 from screening.particles.relax import relax, stderr_progress
+from screening.particles.stop import stop_point
 from screening.particles.tally import RunTally
 from screening.provenance import to_json, versions, write_json, write_npz, write_text
 
@@ -170,6 +171,7 @@ def _search(rx: Relaxer, p: PackParams, st: _Search, out: Path, ident: dict, r0,
         root and _save(out, ident, p, st, rx, time.perf_counter() - t0)
         if done:
             return
+        stop_point("packing stage")  # Ctrl-C: stop here, the stage saved
     raise ParameterError("pressure", f"pressure {p.pressure} not reached within {p.pressure_tol:.1%} in "
                          f"{max_stages} stages (last {st.history[-1][1]:.4g})")
 
