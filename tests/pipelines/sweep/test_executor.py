@@ -1,6 +1,5 @@
 """The one executor adapter: in process, local processes; errors name ``executor``."""
 
-import importlib.util
 import os
 
 import pytest
@@ -27,10 +26,13 @@ def test_local_pool_runs_elsewhere_and_keeps_the_keys():
     ex.close()  # idempotent
 
 
-@pytest.mark.parametrize("kind,module", [("dask", "dask"), ("mpi", "mpi4py"), ("slurm", None)])
-def test_unavailable_or_unknown_kind_names_executor(kind, module):
-    if module and importlib.util.find_spec(module) is not None:
-        pytest.skip(f"{module} is installed")
+@pytest.mark.parametrize("kind,module", [("dask", "dask.distributed"), ("mpi", "mpi4py.futures"),
+                                         ("slurm", None)])
+def test_unavailable_or_unknown_kind_names_executor(kind, module, monkeypatch):
+    import sys
+
+    if module:  # as on a machine without the extra, installed or not here
+        monkeypatch.setitem(sys.modules, module, None)
     with pytest.raises(ParameterError) as exc:
         Executor(kind, 1)
     assert exc.value.name == "executor"
