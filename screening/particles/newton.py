@@ -1,0 +1,287 @@
+"""A Newton finish: from a near-balanced state to a tight force tolerance at fixed radii.
+
+A gradient method (FIRE) needs ~½√κ_c·ln(2/ε) force evaluations for its last decades
+of force (κ_c: the stiffest contact curvature over the softest system-size mode),
+thousands at N ≥ 2000.  Once the contact network has stopped changing
+(max|F| ~ 1e-3–1e-4), Newton's method on the Hertz energy
+(:mod:`screening.particles.hessian`) converges quadratically instead, each step one
+sparse direct factorisation (:func:`scipy.sparse.linalg.splu`).
+
+What makes the Hessian singular, and how each is handled:
+
+* **rotation** about the centre (both boundary circles are centred at the origin): a
+  zero mode in balance.  Pinned exactly by one constraint row, ``tᵀΔx = 0`` with
+  ``t_i = (−y_i, x_i)`` on the non-rattlers, bordering the system (``[[H, t], [tᵀ, 0]]``);
+* **rattlers** (fewer than three contacts after iterative removal, boundary contacts
+  counted): carry no load in balance, and Newton's method converges only linearly on
+  a contact closing to zero overlap (``f ∝ δ^{3/2}``: the overlap shrinks by 3 per
+  step).  Loaded ones are moved off their contacts along their net force, by the
+  smallest step that leaves them touching nothing (:func:`free_rattlers`); their dofs
+  carry a shift ``10⁻⁶ k_typ`` (``k_typ`` the median contact curvature) so that a
+  rattler touching nothing leaves the system regular;
+* anything else singular or a step that does not descend: a Levenberg–Marquardt shift
+  ``μ`` on every dof, raised until the step descends.
+
+Each step is accepted by a backtracking line search on the energy, with the contact
+list recomputed at every trial point, so contacts may open or close; where the energy
+decrease is below its rounding (``~10⁻¹¹ U``) the line search judges by the force norm.
+Convergence is judged by the independent numpy calculator
+(:func:`screening.particles.contacts.summary`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from screening.errors import ParameterError, require_positive
+from screening.particles import contacts as _contacts
+from screening.particles.container import Container
+from screening.particles.hessian import ContactGeometry, contact_geometry, hessian, rotation_field
+from scipy.spatial import cKDTree
+
+__all__ = ["NewtonFinish", "free_rattlers", "newton_finish", "rattler_mask"]
+
+RATTLER_SHIFT = 1e-6   # of k_typ, on rattler dofs
+ARMIJO = 1e-4          # sufficient decrease of the energy, of the predicted slope
+ROUNDING = 1e-11       # relative size of energy changes below which the force norm judges
+MAX_BACKTRACK = 30
+
+
+@dataclass(frozen=True, eq=False)
+class NewtonFinish:
+    """The end of :func:`newton_finish`.
+
+    Attributes
+    ----------
+    x : (N, 2) float array
+        Final positions (length units).
+    converged : bool
+        max |net contact force| < ``force_tol`` (independent numpy balance).
+    iterations : int
+        Newton steps taken (each one factorisation or more).
+    factorisations : int
+        Sparse LU factorisations (more than ``iterations`` where a shift was raised).
+    geometry_evaluations : int
+        Contact-list, energy and force evaluations (line-search trials included).
+    fmax : float
+        Final max |net contact force| (force units), from :func:`contacts.summary`.
+    pressure : float
+        Final virial pressure (force/length).
+    energy : float
+        Final Hertz energy (energy units).
+    n_rattlers : int
+        Rattlers of the final state.
+    released : int
+        Loaded rattlers moved off their contacts along the way.
+    wall_s : float
+        Wall time of the finish (s).
+    eval_cost_s : float
+        Cost of one force evaluation that ``evaluations_equivalent`` counts in (s).
+    eval_cost_of : str
+        What ``eval_cost_s`` is: ``"given"`` (the caller's, e.g. LAMMPS's measured cost)
+        or ``"numpy"`` (one :func:`contact_geometry` call, timed here).
+    evaluations_equivalent : float
+        ``wall_s / eval_cost_s``: the finish priced in force evaluations.
+    fmax_history : tuple of float
+        max |F| before every step and at the end (force units).
+    """
+
+    x: np.ndarray
+    converged: bool
+    iterations: int
+    factorisations: int
+    geometry_evaluations: int
+    fmax: float
+    pressure: float
+    energy: float
+    n_rattlers: int
+    released: int
+    wall_s: float
+    eval_cost_s: float
+    eval_cost_of: str
+    evaluations_equivalent: float
+    fmax_history: tuple
+
+
+def rattler_mask(geometry: ContactGeometry, min_contacts: int = 3) -> np.ndarray:
+    """Disks left with fewer than ``min_contacts`` contacts after iteratively removing
+    rattlers (boundary contacts count; the rule of :func:`contacts.rattlers`)."""
+    n = len(geometry.degree)
+    is_r = np.zeros(n, dtype=bool)
+    bound = np.bincount(geometry.disk, minlength=n)
+    while True:
+        p = geometry.pairs
+        keep = ~(is_r[p[:, 0]] | is_r[p[:, 1]])
+        z = np.bincount(p[keep].ravel(), minlength=n) + bound
+        new = (z < min_contacts) & ~is_r
+        if not new.any():
+            return is_r
+        is_r |= new
+
+
+def _overlap(p, i, nb, x, radius, container):
+    """Largest overlap of disk ``i`` placed at ``p`` with neighbours ``nb`` and the boundary."""
+    o = float(np.max(radius[nb] + radius[i] - np.hypot(*(x[nb] - p).T))) if len(nb) else -np.inf
+    rho = float(np.hypot(*p))
+    return max(o, rho + radius[i] - container.r_out, radius[i] + container.r_c - rho)
+
+
+def free_rattlers(x, radius, container: Container, geometry: ContactGeometry, force_tol: float):
+    """Move every loaded rattler off its contacts: ``(x, number moved)``.
+
+    Along its net force, by the smallest step after which it overlaps nothing: steps
+    doubling from its current largest overlap find a free one (up to one radius), a
+    bisection then shortens it to within 10⁻³ of the smallest.  A rattler with no free
+    spot along its force within a radius stays where it is (Newton's step moves it).
+    """
+    rat = rattler_mask(geometry)
+    fn = np.hypot(*geometry.gradient.T)
+    todo = np.flatnonzero(rat & (fn > 0.1 * force_tol))
+    if not len(todo):
+        return x, 0
+    x = x.copy()
+    tree = cKDTree(x)
+    moved = 0
+    for i in todo:
+        u = -geometry.gradient[i] / fn[i]
+        nb = np.asarray([j for j in tree.query_ball_point(x[i], 2 * radius.max() + 3 * radius[i]) if j != i],
+                        dtype=int)
+        lo, hi = 0.0, max(_overlap(x[i], i, nb, x, radius, container), 1e-15)
+        while _overlap(x[i] + hi * u, i, nb, x, radius, container) > 0 and hi < radius[i]:
+            lo, hi = hi, 2 * hi
+        if _overlap(x[i] + hi * u, i, nb, x, radius, container) > 0:
+            continue
+        while hi - lo > 1e-3 * hi:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if _overlap(x[i] + mid * u, i, nb, x, radius, container) > 0 else (lo, mid)
+        x[i] = x[i] + hi * u
+        moved += 1
+    return x, moved
+
+
+def _fmax(g: ContactGeometry) -> float:
+    return float(np.sqrt(np.max(np.sum(g.gradient ** 2, axis=1)))) if len(g.gradient) else 0.0
+
+
+def _step(h, force, shift, t):
+    """Solve ``(H + diag(shift)) Δ + t λ = F``, ``tᵀΔ = 0`` (one LU); ``None`` if singular."""
+    a = (h + sp.diags(shift)).tocsc()
+    k = sp.bmat([[a, sp.csc_matrix(t[:, None])], [sp.csc_matrix(t[None, :]), None]], format="csc")
+    try:
+        lu = splu(k, permc_spec="MMD_AT_PLUS_A")
+    except RuntimeError:  # "Factor is exactly singular"
+        return None
+    sol = lu.solve(np.concatenate([force, [0.0]]))
+    return sol[:-1] if np.all(np.isfinite(sol)) else None
+
+
+def _line_search(x, dx, g, radius, container):
+    """Backtrack from the full step; ``(x, geometry, trials)`` of the accepted point, or
+    ``(None, None, trials)`` when no step length decreases the energy (or the force)."""
+    slope = float(-np.dot(g.gradient.reshape(-1), dx))  # F · Δ > 0: a descent direction
+    fnorm = float(np.linalg.norm(g.gradient))
+    alpha = 1.0
+    for trial in range(1, MAX_BACKTRACK + 1):
+        xt = x + alpha * dx.reshape(-1, 2)
+        gt = contact_geometry(xt, radius, container)
+        if gt.energy - g.energy <= -ARMIJO * alpha * slope:
+            return xt, gt, trial
+        # an energy change this small is rounding: the force norm decides
+        if alpha * slope < ROUNDING * abs(g.energy) and np.linalg.norm(gt.gradient) < fnorm:
+            return xt, gt, trial
+        alpha *= 0.5
+    return None, None, MAX_BACKTRACK
+
+
+def _check(x, radius, force_tol, max_iter, eval_cost_s):
+    x = np.asarray(x, dtype=float)
+    radius = np.asarray(radius, dtype=float)
+    if x.ndim != 2 or x.shape[1] < 2 or len(x) < 1:
+        raise ParameterError("x", f"must be an (N, 2) array of disk centres, got shape {x.shape}")
+    if radius.shape != (len(x),) or not np.all(radius > 0):
+        raise ParameterError("radius", f"must be {len(x)} positive radii, got shape {radius.shape}")
+    require_positive("force_tol", force_tol)
+    if not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise ParameterError("max_iter", f"must be an integer >= 1, got {max_iter!r}")
+    if eval_cost_s is not None:
+        require_positive("eval_cost_s", eval_cost_s)
+    return x[:, :2].copy(), radius
+
+
+def _newton_step(x, g, radius, container):
+    """One regularised Newton step with its line search: ``(x, g, factorisations, trials)``;
+    ``x`` is ``None`` when even the largest shift gives no descent."""
+    h = hessian(g)
+    k_typ = float(np.median(g.d2_pair)) if len(g.d2_pair) else 1.0
+    rat = np.repeat(rattler_mask(g), 2)
+    # the rotation of the backbone: rattler dofs are held by their own shift, and a
+    # multiplier's rounding must not move them
+    t = np.where(rat, 0.0, rotation_field(x).reshape(-1))
+    force = -g.gradient.reshape(-1)
+    facts = trials = 0
+    for mu in (0.0, 1e-9, 1e-6, 1e-3, 1e-1, 1.0):
+        shift = np.where(rat, RATTLER_SHIFT * k_typ, 0.0) + mu * k_typ
+        dx = _step(h, force, shift, t)
+        facts += 1
+        if dx is None or np.dot(force, dx) <= 0:
+            continue
+        xn, gn, n_trials = _line_search(x, dx, g, radius, container)
+        trials += n_trials
+        if xn is not None:
+            return xn, gn, facts, trials
+    return None, g, facts, trials
+
+
+def newton_finish(x, radius, container: Container, force_tol: float = 1e-6, max_iter: int = 50,
+                  eval_cost_s: float | None = None) -> NewtonFinish:
+    """Balance disks ``x`` at fixed ``radius`` to max |net contact force| < ``force_tol``.
+
+    Parameters
+    ----------
+    x : (N, 2) array
+        A near-balanced state (length units), e.g. FIRE stopped at max|F| ~ 1e-3.
+    radius : (N,) array
+        Disk radii (length units); fixed.
+    container : Container
+    force_tol : float
+        Force tolerance (force units), judged by :func:`contacts.summary`.
+    max_iter : int
+        Newton steps at most (``converged`` False beyond).
+    eval_cost_s : float, optional
+        Cost of one force evaluation (s) to price the finish in; default: one numpy
+        :func:`contact_geometry` call of ``x``, timed here (``eval_cost_of`` says which).
+
+    Returns
+    -------
+    NewtonFinish
+    """
+    x, radius = _check(x, radius, force_tol, max_iter, eval_cost_s)
+    t0 = time.perf_counter()
+    g = contact_geometry(x, radius, container)
+    cost, cost_of = (eval_cost_s, "given") if eval_cost_s else (time.perf_counter() - t0, "numpy")
+    evals, facts, released, history, steps = 1, 0, 0, [], 0
+    while True:
+        x, moved = free_rattlers(x, radius, container, g, force_tol)
+        if moved:
+            released += moved
+            g, evals = contact_geometry(x, radius, container), evals + 1
+        history.append(_fmax(g))
+        if history[-1] < force_tol or steps == max_iter:
+            break
+        xn, g, n_facts, n_trials = _newton_step(x, g, radius, container)
+        facts, evals, steps = facts + n_facts, evals + n_trials, steps + 1
+        if xn is None:
+            break
+        x = xn
+    s = _contacts.summary(x, radius, container)
+    wall = time.perf_counter() - t0
+    return NewtonFinish(x=x, converged=s.fmax < force_tol, iterations=steps, factorisations=facts,
+                        geometry_evaluations=evals, fmax=s.fmax, pressure=s.pressure, energy=s.energy,
+                        n_rattlers=s.n_rattlers, released=released, wall_s=wall, eval_cost_s=cost,
+                        eval_cost_of=cost_of, evaluations_equivalent=wall / cost,
+                        fmax_history=tuple(history))
