@@ -19,12 +19,15 @@ What makes the Hessian singular, and how each is handled:
   smallest step that leaves them touching nothing (:func:`free_rattlers`); their dofs
   carry a shift ``10⁻⁶ k_typ`` (``k_typ`` the median contact curvature) so that a
   rattler touching nothing leaves the system regular;
-* anything else singular or a step that does not descend: a Levenberg–Marquardt shift
-  ``μ`` on every dof, raised until the step descends.
+* a negative curvature (a state not yet near a minimum of its contact network: at low
+  pressure, soft modes of curvature ~10⁻⁵ k_typ make the Newton step of a 10⁻³ state
+  far longer than the overlaps), anything else singular, or a step the quadratic model
+  predicts poorly: a Levenberg–Marquardt shift ``μ k_typ`` on every dof, adapted from
+  the gain ratio (:func:`_newton_step`), back to 0 once the model holds.
 
-Each step is accepted by a backtracking line search on the energy, with the contact
-list recomputed at every trial point, so contacts may open or close; where the energy
-decrease is below its rounding (``~10⁻¹¹ U``) the line search judges by the force norm.
+Each step is accepted by a short backtracking line search on the energy, with the
+contact list recomputed at every trial point, so contacts may open or close; where the
+energy decrease is below its rounding (``~10⁻¹¹ U``) it judges by the force norm.
 Convergence is judged by the independent numpy calculator
 (:func:`screening.particles.contacts.summary`).
 """
@@ -49,7 +52,8 @@ __all__ = ["NewtonFinish", "free_rattlers", "newton_finish", "rattler_mask"]
 RATTLER_SHIFT = 1e-6   # of k_typ, on rattler dofs
 ARMIJO = 1e-4          # sufficient decrease of the energy, of the predicted slope
 ROUNDING = 1e-11       # relative size of energy changes below which the force norm judges
-MAX_BACKTRACK = 30
+MAX_BACKTRACK = 4       # halvings tried before the shift is raised instead
+MU_MIN = 1e-10          # of k_typ: the smallest non-zero Levenberg–Marquardt shift
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,6 +84,9 @@ class NewtonFinish:
         Loaded rattlers moved off their contacts along the way.
     wall_s : float
         Wall time of the finish (s).
+    solve_s : float
+        Of it, in assembling, factorising and solving the linear systems (s); the rest
+        is contact lists, energies and forces (numpy).
     eval_cost_s : float
         Cost of one force evaluation that ``evaluations_equivalent`` counts in (s).
     eval_cost_of : str
@@ -102,6 +109,7 @@ class NewtonFinish:
     n_rattlers: int
     released: int
     wall_s: float
+    solve_s: float
     eval_cost_s: float
     eval_cost_of: str
     evaluations_equivalent: float
@@ -173,29 +181,39 @@ def _step(h, force, shift, t):
     a = (h + sp.diags(shift)).tocsc()
     k = sp.bmat([[a, sp.csc_matrix(t[:, None])], [sp.csc_matrix(t[None, :]), None]], format="csc")
     try:
-        lu = splu(k, permc_spec="MMD_AT_PLUS_A")
+        # symmetric mode (diagonal pivots, minimum degree on Aᵀ + A): 2-5x faster than
+        # partial pivoting here; the dense border row is ordered last, a zero pivot
+        # raises and the caller raises the shift
+        lu = splu(k, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     except RuntimeError:  # "Factor is exactly singular"
         return None
     sol = lu.solve(np.concatenate([force, [0.0]]))
     return sol[:-1] if np.all(np.isfinite(sol)) else None
 
 
-def _line_search(x, dx, g, radius, container):
-    """Backtrack from the full step; ``(x, geometry, trials)`` of the accepted point, or
-    ``(None, None, trials)`` when no step length decreases the energy (or the force)."""
-    slope = float(-np.dot(g.gradient.reshape(-1), dx))  # F · Δ > 0: a descent direction
+def _trial(x, dx, g, h, radius, container):
+    """The point ``x + α dx`` (α = 1, ½, ¼, ⅛) first to decrease the energy enough, its
+    geometry, the model's gain ratio at α = 1 (actual over predicted energy decrease),
+    and the trials made; ``(None, None, ratio, trials)`` when none does."""
+    d = dx.reshape(-1)
+    slope = float(-np.dot(g.gradient.reshape(-1), d))  # F · Δ > 0: a descent direction
+    pred = slope - 0.5 * float(d @ (h @ d))  # the quadratic model's decrease at α = 1
     fnorm = float(np.linalg.norm(g.gradient))
-    alpha = 1.0
+    ratio = 0.0
     for trial in range(1, MAX_BACKTRACK + 1):
-        xt = x + alpha * dx.reshape(-1, 2)
+        alpha = 0.5 ** (trial - 1)
+        xt = x + alpha * dx
         gt = contact_geometry(xt, radius, container)
-        if gt.energy - g.energy <= -ARMIJO * alpha * slope:
-            return xt, gt, trial
+        gain = g.energy - gt.energy
+        if trial == 1:
+            ratio = gain / pred if pred > 0 else 0.0
         # an energy change this small is rounding: the force norm decides
-        if alpha * slope < ROUNDING * abs(g.energy) and np.linalg.norm(gt.gradient) < fnorm:
-            return xt, gt, trial
-        alpha *= 0.5
-    return None, None, MAX_BACKTRACK
+        if alpha * slope < ROUNDING * abs(g.energy):
+            if np.linalg.norm(gt.gradient) < fnorm:
+                return xt, gt, 1.0, trial
+        elif gain >= ARMIJO * alpha * slope:
+            return xt, gt, ratio, trial
+    return None, None, ratio, MAX_BACKTRACK
 
 
 def _check(x, radius, force_tol, max_iter, eval_cost_s):
@@ -213,9 +231,16 @@ def _check(x, radius, force_tol, max_iter, eval_cost_s):
     return x[:, :2].copy(), radius
 
 
-def _newton_step(x, g, radius, container):
-    """One regularised Newton step with its line search: ``(x, g, factorisations, trials)``;
-    ``x`` is ``None`` when even the largest shift gives no descent."""
+def _newton_step(x, g, radius, container, mu):
+    """One Levenberg–Marquardt step: ``(x, g, μ, factorisations, trials, solve seconds)``.
+
+    ``μ`` (of ``k_typ``) shifts every dof; it is raised ×10 (and the step solved again)
+    while the step does not descend or no backtracked length decreases the energy, and
+    after a step the quadratic model predicted poorly (gain ratio < ¼); lowered ×10
+    after a good one (> ¾), to 0 below 10⁻¹⁰: pure Newton once the model holds.
+    ``x`` is ``None`` when even ``μ = 1`` fails.
+    """
+    t0 = time.perf_counter()
     h = hessian(g)
     k_typ = float(np.median(g.d2_pair)) if len(g.d2_pair) else 1.0
     rat = np.repeat(rattler_mask(g), 2)
@@ -224,17 +249,20 @@ def _newton_step(x, g, radius, container):
     t = np.where(rat, 0.0, rotation_field(x).reshape(-1))
     force = -g.gradient.reshape(-1)
     facts = trials = 0
-    for mu in (0.0, 1e-9, 1e-6, 1e-3, 1e-1, 1.0):
-        shift = np.where(rat, RATTLER_SHIFT * k_typ, 0.0) + mu * k_typ
-        dx = _step(h, force, shift, t)
+    solve_s = time.perf_counter() - t0  # the assembly
+    while mu <= 1.0:
+        t1 = time.perf_counter()
+        dx = _step(h, force, np.where(rat, RATTLER_SHIFT * k_typ, 0.0) + mu * k_typ, t)
         facts += 1
-        if dx is None or np.dot(force, dx) <= 0:
-            continue
-        xn, gn, n_trials = _line_search(x, dx, g, radius, container)
-        trials += n_trials
-        if xn is not None:
-            return xn, gn, facts, trials
-    return None, g, facts, trials
+        solve_s += time.perf_counter() - t1
+        if dx is not None and np.dot(force, dx) > 0:
+            xn, gn, ratio, n_trials = _trial(x, dx.reshape(-1, 2), g, h, radius, container)
+            trials += n_trials
+            if xn is not None:
+                mu = mu / 10 if ratio > 0.75 else (max(10 * mu, MU_MIN) if ratio < 0.25 else mu)
+                return xn, gn, (0.0 if mu < MU_MIN else mu), facts, trials, solve_s
+        mu = max(10 * mu, MU_MIN)
+    return None, g, mu, facts, trials, solve_s
 
 
 def newton_finish(x, radius, container: Container, force_tol: float = 1e-6, max_iter: int = 50,
@@ -264,7 +292,7 @@ def newton_finish(x, radius, container: Container, force_tol: float = 1e-6, max_
     t0 = time.perf_counter()
     g = contact_geometry(x, radius, container)
     cost, cost_of = (eval_cost_s, "given") if eval_cost_s else (time.perf_counter() - t0, "numpy")
-    evals, facts, released, history, steps = 1, 0, 0, [], 0
+    evals, facts, released, history, steps, solve_s, mu = 1, 0, 0, [], 0, 0.0, 0.0
     while True:
         x, moved = free_rattlers(x, radius, container, g, force_tol)
         if moved:
@@ -273,8 +301,8 @@ def newton_finish(x, radius, container: Container, force_tol: float = 1e-6, max_
         history.append(_fmax(g))
         if history[-1] < force_tol or steps == max_iter:
             break
-        xn, g, n_facts, n_trials = _newton_step(x, g, radius, container)
-        facts, evals, steps = facts + n_facts, evals + n_trials, steps + 1
+        xn, g, mu, n_facts, n_trials, n_solve = _newton_step(x, g, radius, container, mu)
+        facts, evals, steps, solve_s = facts + n_facts, evals + n_trials, steps + 1, solve_s + n_solve
         if xn is None:
             break
         x = xn
@@ -282,6 +310,6 @@ def newton_finish(x, radius, container: Container, force_tol: float = 1e-6, max_
     wall = time.perf_counter() - t0
     return NewtonFinish(x=x, converged=s.fmax < force_tol, iterations=steps, factorisations=facts,
                         geometry_evaluations=evals, fmax=s.fmax, pressure=s.pressure, energy=s.energy,
-                        n_rattlers=s.n_rattlers, released=released, wall_s=wall, eval_cost_s=cost,
-                        eval_cost_of=cost_of, evaluations_equivalent=wall / cost,
+                        n_rattlers=s.n_rattlers, released=released, wall_s=wall, solve_s=solve_s,
+                        eval_cost_s=cost, eval_cost_of=cost_of, evaluations_equivalent=wall / cost,
                         fmax_history=tuple(history))
