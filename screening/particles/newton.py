@@ -139,12 +139,18 @@ def _overlap(p, i, nb, x, radius, container):
     return max(o, rho + radius[i] - container.r_out, radius[i] + container.r_c - rho)
 
 
+def _typical_overlap(g: ContactGeometry) -> float:
+    """Median overlap of the disk pairs (length units), from ``φ'/φ'' = −(2/3) δ``."""
+    return float(np.median(-1.5 * g.d1_pair / g.d2_pair)) if len(g.d1_pair) else 0.0
+
+
 def free_rattlers(x, radius, container: Container, geometry: ContactGeometry, force_tol: float):
     """Move every loaded rattler off its contacts: ``(x, number moved)``.
 
     Along its net force, by the smallest step after which it overlaps nothing: steps
     doubling from its current largest overlap find a free one (up to one radius), a
-    bisection then shortens it to within 10⁻³ of the smallest.  A rattler with no free
+    bisection then shortens it to within 10⁻³ of the smallest, and it goes one typical
+    overlap further where that leaves it half an overlap clear of everything.  A rattler with no free
     spot along its force within a radius stays where it is (Newton's step moves it).
     """
     rat = rattler_mask(geometry)
@@ -154,6 +160,7 @@ def free_rattlers(x, radius, container: Container, geometry: ContactGeometry, fo
         return x, 0
     x = x.copy()
     tree = cKDTree(x)
+    margin = _typical_overlap(geometry)
     moved = 0
     for i in todo:
         u = -geometry.gradient[i] / fn[i]
@@ -167,6 +174,10 @@ def free_rattlers(x, radius, container: Container, geometry: ContactGeometry, fo
         while hi - lo > 1e-3 * hi:
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if _overlap(x[i] + mid * u, i, nb, x, radius, container) > 0 else (lo, mid)
+        # a margin of one typical overlap: the backbone still settles by about that
+        # much, and a rattler left just touching would be hit again
+        if _overlap(x[i] + (hi + margin) * u, i, nb, x, radius, container) <= -0.5 * margin:
+            hi += margin
         x[i] = x[i] + hi * u
         moved += 1
     return x, moved
