@@ -12,6 +12,9 @@
     One LAMMPS instance holding a configuration; its ``fix external`` callbacks.
 ``relax``
     Relaxing it to a force tolerance, judged in numpy.
+``hessian``, ``newton``
+    The sparse Hessian of the Hertz energy, and a Newton (Levenberg–Marquardt) finish
+    from a near-balanced state at fixed radii (not yet used by ``pack``/``inflate``).
 ``tally``
     The cost of a run (force evaluations, iterations, wall time).
 ``packing``

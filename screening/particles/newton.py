@@ -2,10 +2,12 @@
 
 A gradient method (FIRE) needs ~½√κ_c·ln(2/ε) force evaluations for its last decades
 of force (κ_c: the stiffest contact curvature over the softest system-size mode),
-thousands at N ≥ 2000.  Once the contact network has stopped changing
-(max|F| ~ 1e-3–1e-4), Newton's method on the Hertz energy
-(:mod:`screening.particles.hessian`) converges quadratically instead, each step one
-sparse direct factorisation (:func:`scipy.sparse.linalg.splu`).
+thousands at N ≥ 2000.  Once the contact network has stopped changing, Newton's
+method on the Hertz energy (:mod:`screening.particles.hessian`) converges
+quadratically instead, each step one sparse direct factorisation
+(:func:`scipy.sparse.linalg.splu`).  When that is depends on the pressure: after an
+inflation (P ~ 70 around the grown disk) from max|F| ~ 1e-3 in 2 steps; in a packing
+at P = 0.4 only from ~1e-5 (docs/particles.md, "Newton finish", has the measurements).
 
 What makes the Hessian singular, and how each is handled:
 
@@ -15,8 +17,8 @@ What makes the Hessian singular, and how each is handled:
 * **rattlers** (fewer than three contacts after iterative removal, boundary contacts
   counted): carry no load in balance, and Newton's method converges only linearly on
   a contact closing to zero overlap (``f ∝ δ^{3/2}``: the overlap shrinks by 3 per
-  step).  Loaded ones are moved off their contacts along their net force, by the
-  smallest step that leaves them touching nothing (:func:`free_rattlers`); their dofs
+  step).  Loaded ones are moved off their contacts along their net force, to the
+  first spot where they touch nothing (:func:`free_rattlers`); their dofs
   carry a shift ``10⁻⁶ k_typ`` (``k_typ`` the median contact curvature) so that a
   rattler touching nothing leaves the system regular;
 * a negative curvature (a state not yet near a minimum of its contact network: at low
@@ -40,12 +42,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
+from scipy.spatial import cKDTree
 
 from screening.errors import ParameterError, require_positive
 from screening.particles import contacts as _contacts
 from screening.particles.container import Container
 from screening.particles.hessian import ContactGeometry, contact_geometry, hessian, rotation_field
-from scipy.spatial import cKDTree
 
 __all__ = ["NewtonFinish", "free_rattlers", "newton_finish", "rattler_mask"]
 
@@ -150,8 +152,9 @@ def free_rattlers(x, radius, container: Container, geometry: ContactGeometry, fo
     Along its net force, by the smallest step after which it overlaps nothing: steps
     doubling from its current largest overlap find a free one (up to one radius), a
     bisection then shortens it to within 10⁻³ of the smallest, and it goes one typical
-    overlap further where that leaves it half an overlap clear of everything.  A rattler with no free
-    spot along its force within a radius stays where it is (Newton's step moves it).
+    overlap further where that leaves it half an overlap clear of everything.  A
+    rattler with no free spot along its force within a radius stays where it is
+    (Newton's step moves it).
     """
     rat = rattler_mask(geometry)
     fn = np.hypot(*geometry.gradient.T)
