@@ -32,6 +32,8 @@ from screening.particles.packing.files import load_packing
 from screening.particles.packing.params import PackParams
 from screening.particles.relax import relax
 
+__all__ = ["main", "markdown", "measure"]
+
 PRESSURE = 0.4
 LOOSE, TIGHT = 1e-3, 1e-6
 
