@@ -172,14 +172,18 @@ class PointLocator:
         return self._locate_general(x)
 
     def _locate_polar_quad(self, x, lay):
-        """Polar quadrilaterals (:func:`screening.fem.mesh.polar_quads`): the cell from
+        """Polar quadrilaterals (:func:`screening.fem.mesh.polar_quads`, and their Möbius
+        images :func:`screening.fem.mesh.eccentric_quads`): the cell from
         (ln r, theta) arithmetic, the reference point from the closed-form inverse
         of the exact polar map (no Newton, no search)."""
-        r, th, rr, inside, phi = _polar_coordinates(x, lay)
+        # eccentric meshes: the layout is that of the Möbius image annulus
+        mob = getattr(self.mesh, "mobius", None)
+        r, th, rr, inside, phi = _polar_coordinates(x if mob is None else mob.to_image(x), lay)
         i = np.clip(np.floor(phi), 0, lay.n_r - 1).astype(np.int64)
         j = np.mod(np.floor(th * lay.n_theta / (2 * np.pi)), lay.n_theta).astype(np.int64)
         cells = i * lay.n_theta + j
-        X = self.basis.mapping.invF(np.vstack([rr * np.cos(th), rr * np.sin(th)])[:, :, None],
+        xc = np.vstack([rr * np.cos(th), rr * np.sin(th)])
+        X = self.basis.mapping.invF((xc if mob is None else mob.from_image(xc))[:, :, None],
                                     tind=cells)
         X = np.clip(X, 0.0, 1.0)  # rounding at cell edges
         cells = np.where(inside, cells, -1)

@@ -42,10 +42,13 @@ tags and P3 conformity survive; boundary facets are matched by their corner vert
 after renumbering.
 
 Polar quadrilaterals (:func:`polar_quads`): the log-polar grid as quadrilaterals
-with their exact polar map (a :class:`PolarQuadMesh`), for Q_p of any order.
+with their exact polar map (a :class:`PolarQuadMesh`), for Q_p of any order;
+:func:`eccentric_quads` carries them onto a disk with an off-centre hole by a Möbius
+map (an :class:`EccentricQuadMesh`, exact geometry too).
 
 Modules: ``domains`` (annulus, disk with hole, size field), ``structured`` (the
-log-polar triangle annulus), ``quads`` (polar quadrilaterals and their map),
+log-polar triangle annulus), ``quads`` (polar quadrilaterals and their map), ``eccentric``
+(their Möbius image),
 ``layout`` (grid layouts and dof counts), ``triangles`` (isoparametric classes,
 boundaries, curving), ``gmsh_mesh`` (gmsh generation), ``cache`` (the mesh cache),
 ``files`` (loading files).  This package's namespace re-exports their public names.
@@ -54,6 +57,8 @@ boundaries, curving), ``gmsh_mesh`` (gmsh generation), ``cache`` (the mesh cache
 
 from screening.fem.mesh.cache import cache_dir
 from screening.fem.mesh.domains import annulus, disk_with_hole, mesh_size
+from screening.fem.mesh.eccentric import (EccentricQuadMesh, MappingMobius, MobiusMap,
+                                          eccentric_dofs, eccentric_quads)
 from screening.fem.mesh.files import load
 from screening.fem.mesh.layout import PolarLayout, polar_quad_dofs, quad_layout, structured_dofs
 from screening.fem.mesh.quads import MappingPolar, PolarQuadMesh, polar_quads
@@ -81,4 +86,9 @@ __all__ = [
     "PolarMeshTri3",
     "PolarMeshTri4",
     "cache_dir",
+    "EccentricQuadMesh",
+    "MappingMobius",
+    "MobiusMap",
+    "eccentric_dofs",
+    "eccentric_quads",
 ]
