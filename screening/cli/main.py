@@ -13,7 +13,8 @@ A command module defines
     the readable output used without ``--json``.
 
 With ``--json`` a command prints exactly one JSON object on stdout and nothing else.
-Errors exit non-zero with one line on stderr naming the parameter (by its flag,
+A result whose ``tol_met`` is False is still printed, then one line on stderr says
+why, exit status 3.  Errors exit non-zero with one line on stderr naming the parameter (by its flag,
 :mod:`screening.cli.flags`) and what is allowed.
 """
 
@@ -101,6 +102,12 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.write(to_json(result) + "\n")
     else:
         sys.stdout.write(module.format_text(result).rstrip("\n") + "\n")
+    if isinstance(result, dict) and result.get("tol_met") is False:
+        # the best field was written above; say why it misses tol, in one line
+        why = result.get("refusal") or (f"error estimate {result['error_estimate']:.3g} > "
+                                         f"tol {result['tol']:.3g}")
+        sys.stderr.write(f"screening {args.command}: tol not met: {why}\n")
+        return 3
     return 0
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import time
 
 from screening.scene import estimate
+from screening.scene.eccentric import EccentricCheck, plan_eccentric, prefer_eccentric
 from screening.scene.planning import plan_polar, plan_triangles, refine
 from screening.scene.scene import Result
 
@@ -14,18 +15,24 @@ __all__ = ["solve_fem2d"]
 
 
 def solve_fem2d(scene, tol, order, h, solver):
-    """Q_p on the polar quadrilaterals for axisymmetric scenes with neither ``order``
-    nor ``h`` given, P``order`` triangles otherwise."""
+    """Q_p on the polar quadrilaterals for axisymmetric scenes and on their Möbius
+    image for off-centre ones where that is predicted cheaper
+    (:func:`~screening.scene.eccentric.prefer_eccentric`), with neither ``order``
+    nor ``h`` given; P``order`` triangles otherwise."""
     t_start = time.perf_counter()
     if scene.axisymmetric and order is None and h is None:
         plan, plans = plan_polar(scene, tol)
-        done = refine(plan, tol, lambda p, sol: estimate.estimate_polar(scene, sol), solver)
+        done = refine(plan, tol, lambda p, sol, _: estimate.estimate_polar(scene, sol), solver)
         planned = {"planned": {str(p): {"n_theta": v.n_theta, "step": v.step,
                                         "cells": v.cells, "predicted_s": v.predicted_s}
                                for p, v in plans.items()}}
+    elif not scene.concentric and order is None and h is None \
+            and prefer_eccentric(scene, tol):
+        done = refine(plan_eccentric(scene, tol), tol, EccentricCheck(), solver)
+        planned = {}
     else:
         plan = plan_triangles(scene, tol, order, h)
-        done = refine(plan, tol, lambda p, sol: estimate.estimate_triangles(
+        done = refine(plan, tol, lambda p, sol, _: estimate.estimate_triangles(
             scene, sol, p.order, p.h, p.scale, solver), solver)
         planned = {}
     sol = done.solution
@@ -34,6 +41,11 @@ def solve_fem2d(scene, tol, order, h, solver):
              "total": time.perf_counter() - t_start}
     info = {"order": done.plan.order, "element": done.plan.element, "solver": sol.solver,
             "attempts": done.attempts, **done.params, **planned}
+    for key in ("observed_order", "max_error_estimate"):
+        if key in done.extra:
+            info[key] = done.extra[key]
+    if done.refusal is not None:
+        info["refusal"] = done.refusal
     return Result(model="fem2d", dofs=sol.ndofs, time_s=times,
                   error_estimate=done.error_estimate, error_kind=done.error_kind, tol=tol,
                   field=sol, scene=scene, info=info)

@@ -10,21 +10,27 @@ how to refine after a miss:
     :math:`A_\theta(p) (2\pi/n_\theta)^{p+1} + C_r(p) s^q` is ``tol / 1.5``
     (:func:`plan_polar`; constants :func:`screening.scene.calibration.polar_model`).
     A miss shrinks both sizes by :math:`\mathrm{clamp}(0.9 (tol/e)^{1/q}, 0.5, 0.9)`;
-    a miss after four meshes, or a refinement that does not help, is refused.
+    a miss after four meshes, or a refinement that does not help, stops the loop.
 :class:`TriangleMesh`
     :math:`P_1`-:math:`P_4` triangles (other scenes, or ``order``/``h`` given), inner
     size from :math:`e \approx C (h/r_{in})^{p+1}` (:func:`plan_triangles`); a miss
     shrinks h by :math:`\mathrm{clamp}(0.9 (tol/e)^{1/(p+1)}, 0.25, 0.9)`, and the
     fourth mesh is returned whatever its estimate (a given ``h``: the only one).
 
-:func:`refine` runs either: a mesh over :data:`MAX_DOFS` is refused before it is built.
+:class:`screening.scene.eccentric.EccentricMesh`
+    :math:`Q_p` on the Möbius image of the polar quadrilaterals (off-centre scenes),
+    checked by Richardson with the order observed on its own attempts.
+
+:func:`refine` runs any of them: a mesh over :data:`MAX_DOFS` is not built; a loop
+that stops short of tol returns its best attempt with a ``refusal`` (the reachable
+tol in words), so ``Result.tol_met`` is False.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -110,7 +116,7 @@ class TriangleMesh:
     fixed: bool = False
 
     family = "P"
-    strict = False  # the last mesh is returned even if it misses tol
+    strict = False  # an estimate that does not improve is not a stop: go on refining
 
     @property
     def tries(self):
@@ -173,7 +179,7 @@ class PolarMesh:
     predicted_s: float
 
     family = "Q"
-    strict = True  # a miss is refused rather than returned
+    strict = True  # a miss for good returns the best attempt with a refusal
     tries = _TRIES
 
     @property
@@ -262,9 +268,12 @@ def plan_triangles(scene, tol, order, h):
 
 @dataclass(frozen=True)
 class Refined:
-    """What :func:`refine` ends with: the last plan, its mesh, parameters and
-    solution, the error estimate and how it was made, every attempt, and the
-    seconds of the last mesh build and error check."""
+    """What :func:`refine` ends with: the plan, mesh, parameters and solution of the
+    attempt returned (the last one, or the best one after a refusal), its error
+    estimate and how it was made, every attempt, the seconds of that mesh build and
+    error check, the check's ``extra`` record of it, and ``refusal``: None when tol was met or the family returns its
+    last miss, else why the loop stopped short of tol (the best field is returned
+    with it)."""
 
     plan: object
     mesh: object
@@ -275,53 +284,87 @@ class Refined:
     attempts: list
     mesh_s: float
     estimate_s: float
+    refusal: str | None = None
+    extra: dict = field(default_factory=dict)
 
 
 def refine(plan, tol, check: Callable, solver="auto") -> Refined:
     """Solve on ``plan``'s mesh, check, refine on a miss (module docstring).
 
-    ``check(plan, solution) -> (estimate, kind)`` is the error check.  Raises
-    :class:`~screening.errors.ParameterError` naming ``tol`` when the next mesh would
-    exceed :data:`MAX_DOFS` or (strict families) tol is missed for good.
+    ``check(plan, solution, history) -> (estimate, kind)`` or ``(estimate, kind,
+    extra)`` is the error check; ``history`` holds the (plan, solution) of the
+    earlier attempts, ``estimate`` may be None (not measurable yet: refine and go
+    on), ``extra`` (a dict) is added to the attempt's record.  A loop out of
+    attempts, a strict family whose refinement no longer helps, and any family
+    whose next mesh would exceed :data:`MAX_DOFS` return their best attempt with a
+    ``refusal``; :class:`~screening.errors.ParameterError` naming
+    ``tol`` only when not even the first mesh is affordable.
     """
     from screening.fem import solver as fem
 
     sc = plan.scene
     load = sc.load_function()
-    attempts = []
+    attempts, done = [], []
     for attempt in range(plan.tries):
         need = plan.dofs()
         if need > MAX_DOFS:
-            _refuse(tol, plan, need, attempts)
+            return _best(done, attempts, _refusal_size(tol, plan, need, attempts))
         t0 = time.perf_counter()
         m, params = plan.build()
         t_mesh = time.perf_counter() - t0
         sol = fem.solve(m, plan.order, sc.material, load, solver=solver)
         t0 = time.perf_counter()
-        est, kind = check(plan, sol)
+        est, kind, *extra = check(plan, sol, [(d.plan, d.solution) for d in done])
         t_est = time.perf_counter() - t0
-        attempts.append(plan.attempt(sol.ndofs, est))
-        last = attempt == plan.tries - 1
-        if est <= tol or (last and not plan.strict):
-            break
-        if plan.strict and (last or (len(attempts) > 1
-                                     and est >= attempts[-2]["error_estimate"])):
+        extra = extra[0] if extra else {}
+        attempts.append({**plan.attempt(sol.ndofs, est), **extra})
+        done.append(Refined(plan, m, params, sol, est, kind, attempts, t_mesh, t_est,
+                            extra=extra))
+        if est is not None and est <= tol:
+            return done[-1]
+        scores = [a["error_estimate"] for a in attempts if a["error_estimate"] is not None]
+        stalled = est is not None and len(scores) > 1 and est >= scores[-2]
+        if attempt == plan.tries - 1 or (plan.strict and stalled):
             # out of attempts, or refining no longer helps (the rounding floor of
-            # the factorisation): refuse rather than return a miss
-            raise ParameterError("tol", f"{tol:g} is out of reach for fem2d "
-                                        f"{plan.family}{plan.order}: {len(attempts)} meshes "
-                                        f"reached "
-                                        f"{min(a['error_estimate'] for a in attempts):.3g}"
-                                        f" at best (last {sol.ndofs} dofs); ask for a "
-                                        "larger tol")
+            # the factorisation): the best field, with what it reached
+            best = _g(min(scores) if scores else None)
+            return _best(done, attempts, f"{tol:g} is out of reach for fem2d "
+                                         f"{plan.family}{plan.order}: {len(attempts)} meshes "
+                                         f"reached {best} at best (last {sol.ndofs} dofs); "
+                                         f"the best field is returned: ask for tol >= {best}")
         plan = plan.refined(tol, est)
-    return Refined(plan, m, params, sol, est, kind, attempts, t_mesh, t_est)
+    return done[-1]  # pragma: no cover - every path above returns
 
 
-def _refuse(tol, plan, need, attempts):
-    reached = (f"the last mesh reached {attempts[-1]['error_estimate']:.3g} with "
-               f"{attempts[-1]['dofs']} dofs" if attempts else "no mesh was tried")
-    raise ParameterError("tol", f"{tol:g} is out of reach for fem2d {plan.family}{plan.order}: "
-                                f"the next mesh (h = {plan.inner_size:.3g}) would need "
-                                f"~{need:.2g} dofs (limit {MAX_DOFS:.0e}); {reached}; ask "
-                                "for a larger tol or a higher order")
+def _g(x):
+    """``x`` rounded *up* to 3 significant digits (a tol the loop reached), or "no
+    estimate"."""
+    if x is None:
+        return "no estimate"
+    unit = 10.0 ** (math.floor(math.log10(x)) - 2)
+    return f"{math.ceil(x / unit * (1 - 1e-12)) * unit:.3g}"
+
+
+def _best(done, attempts, why):
+    """The attempt of least error estimate, with ``why`` as its refusal (raised as
+    a :class:`ParameterError` naming ``tol`` when no attempt has an estimate)."""
+    scored = [d for d in done if d.error_estimate is not None]
+    if not scored:
+        raise ParameterError("tol", why)
+    best = min(scored, key=lambda d: d.error_estimate)
+    return replace(best, attempts=attempts, refusal=why)
+
+
+def _refusal_size(tol, plan, need, attempts):
+    """Why the next mesh is not built, and the tol already reached (the one to ask
+    for: a larger mesh is not affordable)."""
+    scored = [a for a in attempts if a["error_estimate"] is not None]
+    if scored:
+        a = min(scored, key=lambda a: a["error_estimate"])
+        reached = (f"the best mesh reached {_g(a['error_estimate'])} with {a['dofs']} dofs "
+                   f"and is returned: ask for tol >= {_g(a['error_estimate'])}")
+    else:
+        reached = "no mesh was tried; ask for a larger tol"
+    return (f"{tol:g} is out of reach for fem2d {plan.family}{plan.order}: the next mesh "
+            f"(h = {plan.inner_size:.3g}) would need ~{need:.2g} dofs (limit "
+            f"{MAX_DOFS:.0e}); {reached}")

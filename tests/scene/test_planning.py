@@ -55,7 +55,8 @@ def fake_fem(monkeypatch):
     monkeypatch.setattr(solver, "solve", lambda m, order, material, load, solver: FakeSolution())
 
 
-def _check(plan, sol):
+def _check(plan, sol, history):
+    assert [h[0].k for h in history] == list(range(plan.k))  # the earlier attempts
     return plan.errors[plan.k], "fake"
 
 
@@ -65,25 +66,60 @@ def test_refine_stops_at_the_first_mesh_that_passes(fake_fem):
     assert [a["k"] for a in done.attempts] == [0, 1, 2] and done.error_kind == "fake"
 
 
-def test_a_lenient_family_returns_its_last_miss(fake_fem):
+def test_a_lenient_family_returns_its_last_miss_with_a_refusal(fake_fem):
     plan = FakePlan(SC, (1e-3, 1e-4, 1e-5, 2e-6))
     done = refine(plan, 1e-6, _check)
     assert done.plan.k == 3 and done.error_estimate == 2e-6 and len(done.attempts) == 4
+    assert "ask for tol >= 2e-06" in done.refusal
     assert len(plan.refined_with) == 3  # no refinement after the last mesh
     one = refine(FakePlan(SC, (1e-3,), tries=1), 1e-6, _check)
-    assert one.error_estimate == 1e-3 and len(one.attempts) == 1
+    assert one.error_estimate == 1e-3 and len(one.attempts) == 1 and one.refusal
+    assert refine(FakePlan(SC, (1e-7,)), 1e-6, _check).refusal is None
 
 
-def test_a_strict_family_refuses_a_miss_and_a_stall(fake_fem):
-    with pytest.raises(ParameterError, match=r"fem2d X2: 4 meshes reached 2e-06 at best"):
-        refine(FakePlan(SC, (1e-3, 1e-4, 1e-5, 2e-6), strict=True), 1e-6, _check)
-    with pytest.raises(ParameterError, match=r"2 meshes reached 1e-05 at best"):
-        refine(FakePlan(SC, (1e-5, 2e-5, 1e-9), strict=True), 1e-6, _check)
+def test_a_strict_family_returns_its_best_miss_and_stops_at_a_stall(fake_fem):
+    done = refine(FakePlan(SC, (1e-3, 1e-4, 1e-5, 2e-6), strict=True), 1e-6, _check)
+    assert done.plan.k == 3 and done.error_estimate == 2e-6
+    assert "fem2d X2: 4 meshes reached 2e-06 at best" in done.refusal
+    # a stall: the best attempt (the first), not the last, is returned
+    done = refine(FakePlan(SC, (1e-5, 2e-5, 1e-9), strict=True), 1e-6, _check)
+    assert done.plan.k == 0 and done.error_estimate == 1e-5 and len(done.attempts) == 2
+    assert "2 meshes reached 1e-05 at best" in done.refusal
+    assert "ask for tol >= 1e-05" in done.refusal
+
+
+def test_no_estimate_yet_refines_and_goes_on(fake_fem):
+    done = refine(FakePlan(SC, (None, None, 1e-7), strict=True), 1e-6, _check)
+    assert done.plan.k == 2 and done.error_estimate == 1e-7 and done.refusal is None
+    assert [a["error_estimate"] for a in done.attempts] == [None, None, 1e-7]
 
 
 def test_an_unaffordable_mesh_is_refused_before_it_is_built(fake_fem):
-    with pytest.raises(ParameterError, match="no mesh was tried"):
+    with pytest.raises(ParameterError, match="no mesh was tried; ask for a larger tol"):
         refine(FakePlan(SC, (1.0,), need=2 * MAX_DOFS), 1e-6, _check)
+
+
+@dataclass(frozen=True)
+class GrowingPlan(FakePlan):
+    """A FakePlan whose dofs pass MAX_DOFS at the third mesh."""
+
+    def dofs(self):
+        return (10, 1000, 2 * MAX_DOFS)[self.k]
+
+    def attempt(self, ndofs, est):
+        return {"k": self.k, "dofs": (10, 1000)[self.k], "error_estimate": est}
+
+
+def test_an_unaffordable_refinement_returns_the_best_field(fake_fem):
+    done = refine(GrowingPlan(SC, (1e-3, 1e-4, 1e-5), strict=True), 1e-6, _check)
+    assert done.plan.k == 1 and done.error_estimate == 1e-4
+    assert "would need ~2e+06 dofs" in done.refusal and "is returned" in done.refusal
+    assert "ask for tol >= 0.0001" in done.refusal and "higher order" not in done.refusal
+
+
+def test_the_tol_advised_is_rounded_up():
+    assert planning._g(1.2341e-6) == "1.24e-06" and planning._g(2e-6) == "2e-06"
+    assert float(planning._g(9.9951e-5)) >= 9.9951e-5 and planning._g(None) == "no estimate"
 
 
 def test_polar_plan_is_the_cheapest_order_and_refines_both_sizes():

@@ -117,9 +117,18 @@ def _l2_rel(c, fine):
     return _l2_difference(fine.field, c.field)
 
 
-def test_unreachable_tol_and_bad_inputs():
-    with pytest.raises(ParameterError, match="tol"):
-        solve(Scene(**REF, kappa2=0.023**2), model="fem2d", tol=1e-12)
+def test_unreachable_tol_returns_the_best_field_and_advice_that_holds():
+    res = solve(Scene(**REF, kappa2=0.023**2), model="fem2d", tol=1e-12)
+    assert not res.tol_met and res.model == "fem2d"
+    why = res.info["refusal"]
+    assert "1e-12 is out of reach" in why and "higher order" not in why
+    advised = float(why.rsplit("ask for tol >= ", 1)[1].split()[0])
+    assert advised >= res.error_estimate
+    again = solve(Scene(**REF, kappa2=0.023**2), model="fem2d", tol=advised)
+    assert again.tol_met and "refusal" not in again.info
+
+
+def test_bad_inputs():
     with pytest.raises(ParameterError, match="tol"):
         Scene(**REF, tol=0.0)
     with pytest.raises(ParameterError, match="order"):
@@ -289,3 +298,14 @@ def test_hole_path_tends_to_the_concentric_closed_form():
     true = res.field.errors(fem.axisymmetric_field(th, centre=(1e-7, 0.0))[0])["l2_rel"]
     assert true < 3e-5
     assert 0.2 * true < res.error_estimate < 5 * true
+
+
+def test_cli_tol_not_met_prints_the_field_and_exits_3_with_one_line(capsys):
+    # a fixed coarse P1 mesh cannot reach 1e-8: the field is printed, the miss said
+    rc, out, err = _cli(capsys, "solve", "--r-in", "1", "--r-out", "3", "--d0", "0.1",
+                        "--elastic", "--offset", "0.5", "--order", "1", "--h", "0.5",
+                        "--tol", "1e-8", "--json")
+    res = json.loads(out)
+    assert rc == 3 and res["tol_met"] is False and res["error_estimate"] > 1e-8
+    assert err.count("\n") == 1 and err.startswith("screening solve: tol not met: ")
+    assert "ask for tol >= " in err and "higher order" not in err

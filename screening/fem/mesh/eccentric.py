@@ -91,6 +91,12 @@ class MappingMobius:
 
     def __init__(self, polar, mobius):
         self.polar, self.mobius = polar, mobius
+        self._inv = None  # (X, invDF) of the last whole-mesh call
+
+    def _cached_inv(self, X):
+        c = self._inv
+        return c[1] if c is not None and c[0].shape == X.shape and np.array_equal(c[0], X) \
+            else None
 
     def F(self, X, tind=None):
         return self.mobius.from_image(self.polar.F(X, tind))
@@ -110,12 +116,19 @@ class MappingMobius:
         return (a * a + b * b) * self.polar.detDF(X, tind)
 
     def invDF(self, X, tind=None):
+        # CellBasis asks for invDF once per basis function: keep the last one
+        hit = self._cached_inv(X) if tind is None else None
+        if hit is not None:
+            return hit
         a, b = self._conformal(X, tind)
         n = a * a + b * b
         Q = self.polar.invDF(X, tind)
         # inverse of the conformal part: [[a, b], [-b, a]] / |f'|^2, applied on the right
-        return np.array([[(Q[0, 0] * a - Q[0, 1] * b) / n, (Q[0, 0] * b + Q[0, 1] * a) / n],
-                         [(Q[1, 0] * a - Q[1, 1] * b) / n, (Q[1, 0] * b + Q[1, 1] * a) / n]])
+        out = np.array([[(Q[0, 0] * a - Q[0, 1] * b) / n, (Q[0, 0] * b + Q[0, 1] * a) / n],
+                        [(Q[1, 0] * a - Q[1, 1] * b) / n, (Q[1, 0] * b + Q[1, 1] * a) / n]])
+        if tind is None:
+            self._inv = (np.array(X), out)
+        return out
 
     def invF(self, x, tind=None):
         """Reference coordinates of physical points ``x`` (2, ncells, n) in the cells."""
