@@ -96,18 +96,10 @@ def radial_field_function(f, load):
 
 
 def l2_difference(fine, coarse):
-    """|u_fine - u_coarse|_L2 / |u_fine|_L2 by quadrature on the fine mesh."""
-    from skfem import Basis
+    """|u_fine - u_coarse|_L2 / |u_fine|_L2 by the fine basis's quadrature (degree 2p;
+    :func:`screening.scene.observed.difference`): quadrature points in the slivers the
+    coarse mesh does not cover take the fine field there (they carry O(h^3) area and
+    a zero difference is the least wrong)."""
+    from screening.scene.observed import difference
 
-    b = Basis(fine.mesh, fine.basis.elem, intorder=2 * fine.order)
-    x = b.mapping.F(b.X)  # (2, nel, nq)
-    uf = np.array([np.asarray(b.interpolate(fine.u[0])),
-                   np.asarray(b.interpolate(fine.u[1]))])
-    pts = x.reshape(2, -1)
-    uc = coarse(pts).reshape(uf.shape)
-    # quadrature points in the slivers the coarse mesh does not cover: use the fine
-    # field there (they carry O(h^3) area and a zero difference is the least wrong)
-    uc = np.where(np.isfinite(uc), uc, uf)
-    d2 = np.sum((uf - uc) ** 2, axis=0)
-    n2 = np.sum(uf**2, axis=0)
-    return float(np.sqrt(np.sum(d2 * b.dx) / np.sum(n2 * b.dx)))
+    return difference(fine, coarse).l2

@@ -271,9 +271,9 @@ class Refined:
     """What :func:`refine` ends with: the plan, mesh, parameters and solution of the
     attempt returned (the last one, or the best one after a refusal), its error
     estimate and how it was made, every attempt, the seconds of that mesh build and
-    error check, the check's ``extra`` record of it, and ``refusal``: None when tol was met or the family returns its
-    last miss, else why the loop stopped short of tol (the best field is returned
-    with it)."""
+    error check, the check's ``extra`` record of it, and ``refusal``: None when tol
+    was met, else why the loop stopped short of tol (the best field is returned with
+    it)."""
 
     plan: object
     mesh: object

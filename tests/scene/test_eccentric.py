@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from screening.scene.eccentric import EccentricMesh, plan_eccentric, prefer_eccentric
-from screening.scene.observed import observed_order
+from screening.scene.observed import difference, observed_order
 from screening.scene.scene import Scene
 from screening.scene.solve import solve
 from tests.scene.eccentric_cases import random_scenes, solve_eccentric, true_errors
@@ -47,13 +47,12 @@ def test_off_centre_scene_reports_order_and_max_norm_and_agrees_with_p3():
     assert res.info["generator"] == "eccentric-quads" and res.tol_met
     assert "Richardson" in res.error_kind and res.info["observed_order"] > 3
     assert res.info["max_error_estimate"] > 0
-    # the P3 triangles at their own estimate: the two fields agree to it
+    # the P3 triangles at their own estimate: the two fields differ by about it (the
+    # Möbius field is ~100x more accurate; the P3 Richardson estimate assumes its rate)
     tri = solve(sc, order=3, tol=1e-5)
-    x = np.vstack([np.linspace(-95, 95, 39), np.full(39, 3.0)])
-    x = x[:, np.hypot(x[0] - 40.0, x[1]) > 10.5]
-    diff = np.abs(res.field(x) - tri.field(x)).max()
-    assert diff < 30 * max(tri.error_estimate, 1e-5) * 1.0  # d0 = 1: pointwise <= 30 x L2
-    assert diff > 0
+    d = difference(res.field, tri.field).l2
+    assert res.error_estimate < 0.1 * tri.error_estimate
+    assert 0.5 * tri.error_estimate < d < 1.5 * tri.error_estimate, (d, tri.error_estimate)
 
 
 def test_plan_sizes_and_refinement():
