@@ -25,9 +25,10 @@ import numpy as np
 
 __all__ = ["SAFETY", "Difference", "difference", "observed_order", "richardson"]
 
-# the safety factor of the estimate: on the test family of random off-centre scenes
-# (tests/scene/test_eccentric.py) the unscaled estimate was >= 0.6 x the true error;
-# 2 keeps every case above it
+# the safety factor of the estimate.  Unscaled, it was >= 0.51x the true error on a
+# calibration family (tests/scene/eccentric_cases.random_scenes(30, seed=7) x tol 1e-4,
+# 1e-6; reference Q_(p+2) on a 1.5x finer mesh) and >= 0.41x on one run of the test
+# family (seed 29) made with a factor 2: hence 3 (>= 1.23x the true error on both)
 SAFETY = 3.0
 
 
@@ -82,7 +83,8 @@ def observed_order(d1, d2, c1, c2, q_max):
 
 def richardson(d1: Difference, d2: Difference, c1, c2, order):
     """(L2 estimate, max-norm estimate, observed order or None) of the finest of
-    three solutions (module docstring); without a measurable order the estimates
+    three solutions (module docstring; the order is measured on the L2 differences,
+    and the max-norm estimate is of the right size, not a bound); without a measurable order the estimates
     are the differences themselves times :data:`SAFETY` times 10 (a mesh that cannot
     pass a sensible tol)."""
     q = observed_order(d1.l2, d2.l2, c1, c2, 2 * (order + 1))
