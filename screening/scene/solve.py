@@ -23,11 +23,15 @@ off-centre hole), the load on the inner circle, the material and the accuracy as
     :math:`e \approx A_\theta(p) (2\pi/n_\theta)^{p+1} + C_r(p)\,s^{q_p}` (radial
     cells of size :math:`s\min(r, 1/\kappa)`) fitted on a calibration family
     (``python -m benchmarks.calibration.calibrate_polar``, :mod:`screening.scene.calibration`), checked
-    against the closed form or the radial model (the true error).  Other scenes (or
-    ``order``/``h`` given): P1-P4 triangles, P3 by default on a graded gmsh mesh from
-    :math:`e \approx C (h/r_{in})^{4}`, checked by Richardson extrapolation against a
-    mesh 1.5x coarser.  A miss refines the mesh
-    and solves again (at most 4 solves in all).
+    against the closed form or the radial model (the true error).  Off-centre scenes:
+    Q_p on the Möbius image of the polar quadrilaterals (exact geometry), checked by
+    Richardson with the order observed on its own attempts
+    (:mod:`screening.scene.eccentric`), where its predicted size is at most twice the
+    triangles'.  Other scenes (or ``order``/``h`` given): P1-P4 triangles, P3 by
+    default on a graded gmsh mesh from :math:`e \approx C (h/r_{in})^{4}`, checked by
+    Richardson extrapolation against a mesh 1.5x coarser.  A miss refines the mesh
+    and solves again; a loop that stops short of tol returns its best field with
+    ``tol_met`` False and ``info["refusal"]`` (the tol to ask for).
 
 Errors are relative L2 norms of the displacement over the domain (fem2d) or relative
 max norms of the profile (radial).  The planning and the refinement loop are in
@@ -61,7 +65,8 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
         is given, the closed form (homogeneous material) or the radial model
         (graded material); else fem2d.
     order : {1, 2, 3, 4}, optional
-        fem2d element order (default 3).
+        fem2d on P``order`` triangles (default: the Q_p families where they apply,
+        else P3).
     h : float, optional
         fem2d element size at the inner circle [length]; fixes the mesh (no
         refinement loop; the estimate is still reported).
@@ -75,8 +80,8 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
     Raises
     ------
     ParameterError
-        Bad input, a radial model for a non-axisymmetric scene, or a tol that no
-        affordable mesh reaches (> 1e6 dofs), with the error reached.
+        Bad input, a radial model for a non-axisymmetric scene, or a fem2d tol whose
+        first mesh would already exceed 1e6 dofs.
     ResonanceError
         κ on a resonance of the concentric annulus.
     """
