@@ -27,7 +27,7 @@ from screening.scene.planning import refine
 from screening.scene.scene import Scene
 from screening.scene.solve import solve
 
-__all__ = ["SCENES", "TOLS", "run", "markdown", "main"]
+__all__ = ["SCENES", "TOLS", "run", "markdown", "rewrite", "main"]
 
 SCENES = {
     "r_in 5, r_out 100, offset 30, κ 0.03": dict(r_in=5.0, r_out=100.0, offset=30.0,
@@ -92,7 +92,22 @@ def markdown(data):
              "no" if r["refusal"] else "yes") for r in data["rows"]]
     lines += record.table(["scene", "tol", "method", "s", "dofs", "estimate", "true L2",
                            "tol met"], body)
+    lines += ["", "Notes: with one repeat, the first `p3` solve of a scene and tol pays the gmsh "
+              "meshing (the mesh cache is cold), and `auto` reuses that cache when it picks P3. "
+              "A reference that misses its own tol (`tol met` no) is only as good as its "
+              "estimate: the true errors beside it carry that much uncertainty. The issue's "
+              "NGSolve times (its table, another run) are 0.033/0.105, 0.043/0.067, "
+              "0.11/0.68 and 0.023/0.061 s at 1e-4/1e-6 on these four scenes."]
     return lines
+
+
+def rewrite(path=None):
+    """Regenerate the markdown from the recorded JSON (no new measurement)."""
+    import json
+
+    path = record.RESULTS / "fem_offcentre.json" if path is None else path
+    data = json.loads(open(path).read())
+    record.write_markdown(record.RESULTS / "fem_offcentre.md", markdown(data))
 
 
 def main(argv=None):
