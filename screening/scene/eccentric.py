@@ -98,9 +98,10 @@ def _mobius(scene):
 
 def final_angles(scene, tol, order):
     r"""Angles of the mesh of modelled error ``tol / 1.5``: from
-    :math:`e pprox A (2\pi/n_	heta)^{p+1}`, and for an oscillating field
-    (:math:`\kappa^2 > 0`) at least :math:`p/2` angles per radian of
-    :math:`\kappa |dz/dw|_{max}` (the wavelength where the image is most stretched)."""
+    :math:`e \approx A (2\pi/n_\theta)^{p+1}`, and for an oscillating field
+    (:math:`\kappa^2 > 0`) at least :math:`2\pi\kappa|dz/dw|_{max}/(p/2)`, i.e. at most
+    :math:`p/2` radians of the wave's phase across a cell where the image is most
+    stretched."""
     from screening.scene.planning import kappa_scale
 
     n = 2 * math.pi / (tol / (1.5 * _A)) ** (1.0 / (order + 1))
