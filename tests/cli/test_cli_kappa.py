@@ -148,3 +148,104 @@ def test_sector_map_is_drawn_from_the_sector_table(npz, tmp_path, capsys):
     assert sum(r["theta_deg"][1] - r["theta_deg"][0] for r in rows) == pytest.approx(360.0)
     with pytest.raises(ValueError, match="sectors"):
         sector_map({"rows": []}, tmp_path / "x.png")
+
+
+# --- bad input: one line on stderr, exit 2, before any fit (issue 26, point 4) ---------------
+
+SMALL = dict(n=2000, r_in=5.0, r_out=27.0)
+
+
+def _small_dump(tmp_path, d=None, z=None, dz=None, shift=(100.0, 100.0), seed=3, step=0):
+    x, xa = inflation(0.0, seed=seed, **SMALL)
+    d = xa - x if d is None else np.broadcast_to(d, x.shape)
+    path = write_dump(tmp_path / "run.dump", x + d + np.asarray(shift), d, step=step)
+    if z is not None or dz is not None:  # rewrite the z and third-component columns
+        lines = path.read_text().splitlines()
+        head, body = lines[:9], lines[9:]
+        zs = np.zeros(len(body)) if z is None else z
+        dzs = np.zeros(len(body)) if dz is None else dz
+        body = [" ".join(row.split()[:4] + [f"{a:.17g}"] + row.split()[5:7] + [f"{b:.17g}"]
+                         + row.split()[8:]) for row, a, b in zip(body, zs, dzs)]
+        path.write_text("\n".join(head + body) + "\n")
+    return path
+
+
+def _fails(argv, capsys, *needles):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and err.count("\n") == 1, (code, out, err)
+    for needle in needles:
+        assert needle in err, err
+    return err
+
+
+def _args(dump, *extra):
+    return ["kappa", str(dump), "--r-in", "5", "--r-out", "27", "--no-fe", "--no-graded",
+            "--json", *extra]
+
+
+@pytest.mark.parametrize("d,needle", [((0.0, 0.0), "all zero"),
+                                      ((0.3, -0.1), "rigid translation")])
+def test_a_field_without_displacements_is_refused(tmp_path, capsys, d, needle):
+    # the group's step-0 dump: compute displace/atom is zero everywhere (was: LinAlgError)
+    _fails(_args(_small_dump(tmp_path, d=np.array(d))), capsys, "displacements", needle)
+
+
+def test_a_3d_dump_is_refused_unless_projected(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    thick = _small_dump(tmp_path, z=rng.uniform(0, 4, SMALL["n"]))
+    _fails(_args(thick), capsys, "--plane", "3D dump", "z spans")
+    wobbly = _small_dump(tmp_path, dz=0.05 * rng.standard_normal(SMALL["n"]))
+    _fails(_args(wobbly), capsys, "--plane", "third displacement component")
+    assert main(_args(wobbly, "--plane", "xy")) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["reader_notes"]["plane"].startswith("3D dump projected onto x-y")
+
+
+def test_r_out_past_the_particles_is_named(tmp_path, capsys):
+    dump = _small_dump(tmp_path)
+    argv = _args(dump)
+    argv[argv.index("--r-out") + 1] = "35"
+    err = _fails(argv, capsys, "--r-out", "r_out = 35 exceeds the particles' extent", "max r 2",
+                 "fitted wall ≈ 2")
+    assert "bins" not in err
+
+
+def test_a_centre_at_the_box_corner_names_the_empty_sectors(tmp_path, capsys):
+    dump = _small_dump(tmp_path, shift=(30.0, 30.0))
+    # about (0, 0) the particles fill one quadrant only
+    err = _fails(_args(dump, "--centre", "0", "0"), capsys, "--centre/--r-out",
+                 "angular sectors are empty", "about the centre (0, 0)", "theta 90 to 360 deg")
+    assert "bins" not in err
+
+
+def test_a_given_centre_far_from_the_fitted_one_is_warned_about(tmp_path, capsys):
+    dump = _small_dump(tmp_path)
+    assert main(_args(dump, "--centre", "103", "100")) == 0
+    out, err = capsys.readouterr()
+    data = json.loads(out)
+    assert len(data["warnings"]) == 1 and err.count("warning:") == 1
+    assert "given centre (103, 100)" in err
+    fitted = err.split("fitted to the particles (")[1].split(")")[0]
+    assert [float(v) for v in fitted.split(",")] == pytest.approx([100.0, 100.0], abs=0.2)
+    # within a few spacings of the fitted centre: no warning
+    assert main(_args(dump, "--centre", "100.5", "100")) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("keep", [1, 3, 5, 7])
+def test_a_file_cut_inside_its_header_is_named(tmp_path, capsys, keep):
+    full = _small_dump(tmp_path).read_text().splitlines()
+    cut = tmp_path / "cut.dump"
+    cut.write_text("\n".join(full[:keep]) + "\n")
+    _fails(_args(cut), capsys, "FILE", "cut or malformed inside its header")
+
+
+def test_the_frame_and_timestep_are_printed_and_recorded(tmp_path, capsys):
+    dump = _small_dump(tmp_path, step=1234)
+    assert main(_args(dump)) == 0
+    notes = json.loads(capsys.readouterr().out)["reader_notes"]
+    assert (notes["frame"], notes["frames"], notes["timestep"]) == (0, 1, 1234)
+    assert notes["plane"].startswith("2D")
+    assert main(_args(dump)[:-1]) == 0
+    assert "frame 0 of 1 (0-based), timestep 1234; 2D" in capsys.readouterr().out

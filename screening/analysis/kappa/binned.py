@@ -34,7 +34,7 @@ from screening.analysis.kappa.result import KappaResult
 from screening.analysis.kappa.sectors import sector_table
 from screening.analysis.kappa.selection import NO_FIT_P, RULE, decide_dipole, goodness, null_world
 
-__all__ = ["analyse_binned", "BinnedAnalysis", "binned_analysis"]
+__all__ = ["analyse_binned", "BinnedAnalysis", "binned_analysis", "check_counts"]
 
 
 @dataclass(frozen=True)
@@ -107,7 +107,8 @@ def _graded_fitter(edges, r_in, r_out, lam_over_mu):
     return GradedFitter(np.frombuffer(edges), r_in, r_out, lam_over_mu)
 
 
-def _check_counts(prof, fine_prof, bins, r_min, r_max, fine):
+def check_counts(prof, fine_prof, bins, r_min, r_max, fine):
+    """Refuse fit bins with fewer than 3 particles or empty dipole bins."""
     if np.any(prof.count < 3):
         raise ParameterError("bins", f"too many for the data: some of the {bins} bins in "
                                      f"[{r_min:.3g}, {r_max:.3g}] hold fewer than 3 particles")
@@ -225,7 +226,7 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     S = int(o.sectors)
     prof = coarse.profile_from_sums(edges, *sums)
     fprof = coarse.profile_from_sums(fine, *fine_sums)
-    _check_counts(prof, fprof, len(edges) - 1, edges[0], edges[-1], fine)
+    check_counts(prof, fprof, len(edges) - 1, edges[0], edges[-1], fine)
     fitter = fitter or ProfileFitter(edges, r_in, r_out)
     draws = sector_draws(S, int(o.bootstrap), o.seed)
     valid = draws[Replicates(draws, {"fit": (edges, sums), "fine": (fine, fine_sums)},

@@ -49,10 +49,12 @@ from screening.analysis import coarse
 from screening.analysis.coarse import points
 from screening.analysis.kappa.annulus import (Annulus, centre_of, mask_of, mean_spacing,
                                               select_annulus)
-from screening.analysis.kappa.binned import binned_analysis
+from screening.analysis.kappa.binned import binned_analysis, check_counts
 from screening.analysis.kappa.blocks import Selection
 from screening.analysis.kappa.fecheck import fe_cross_check
 from screening.analysis.kappa.fitting import d0_of
+from screening.analysis.kappa.inputs import (OUTER_PART, centre_warning, check_coverage, check_extent,
+                                             check_field)
 from screening.analysis.kappa.models import KAPPA_MODELS
 from screening.analysis.kappa.options import KappaOptions
 from screening.analysis.kappa.pressure import pressure_arg, pressure_table
@@ -188,6 +190,14 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     Returns
     -------
     KappaResult
+        With ``warnings``: e.g. a given centre far from the fitted one.
+
+    Raises
+    ------
+    ParameterError
+        Before any fit, for displacements that are all zero or one rigid translation, an
+        ``r_out`` beyond the particles, or an outer range that leaves angular sectors
+        (nearly) empty about the centre (:mod:`~screening.analysis.kappa.inputs`).
     """
     o = options or KappaOptions()
     pressure = _checked_pressure(pressure)
@@ -200,8 +210,17 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     keep = mask_of(mask, len(x))
     c, centre_rule = centre_of(x, centre)
     r_min, r_max, s = _range(o, r_in, r_out, x)
+    check_field(d, keep, s)
+    check_extent(x, keep, c, r_out, s)
+    warnings = tuple(w for w in (centre_warning(x, keep, c, centre_rule, s),) if w)
     a = select_annulus(x, d, r_in, r_out, c, keep)
     binning = _binning(o, r_in, r_out, r_min, r_max, s, a)
+    if o.bins is not None:  # the user's bin count first: that error names what they set
+        check_counts(*(coarse.profile_from_sums(e, *v) for e, v in (
+            (binning.edges, binning.sums), (binning.fine, binning.fine_sums))), binning.bins,
+            r_min, r_max, binning.fine)
+    check_coverage(a.polar[0], a.polar[1], r_max - OUTER_PART * (r_max - r_min), r_max,
+                   int(o.sectors), c)
     main = binned_analysis(binning.edges, binning.sums, binning.fine, binning.fine_sums,
                            r_in, r_out, d0, o, None, progress, pressure)
     scan_main = (main.profile, main.fitter, main.draws)
@@ -211,4 +230,5 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     scene = replace(res.scene, centre=[float(c[0]), float(c[1])], centre_rule=centre_rule,
                     spacing=s, d0=d0)
     return replace(res, **scans, scene=scene, selection=_selection(len(x), keep, binning),
+                   warnings=warnings,
                    fe_check=_fe_check(o, main, a, r_in, r_out, s) if o.fe_check else None)

@@ -97,6 +97,20 @@ def _frames(lines, path):
     return starts
 
 
+def _header(lines, i, k, item, path, parse):
+    """``parse`` of the ``k`` lines after the header ``item`` at line ``i``; a file cut
+    inside its header (or a malformed header value) is a ParameterError, not a traceback."""
+    body = lines[i + 1:i + 1 + k]
+    try:
+        if len(body) < k:
+            raise ValueError
+        return parse(body)
+    except (ValueError, IndexError):
+        raise ParameterError("FILE", f"{path}: cut or malformed inside its header: "
+                                     f"'ITEM: {item}' at line {i + 1} is not followed by "
+                                     f"{k} line(s) of numbers") from None
+
+
 def _parse_frame(lines, start, path):
     i, n, box, cols, timestep = start, None, None, None, None
     while i < len(lines):
@@ -104,13 +118,14 @@ def _parse_frame(lines, start, path):
         if line.startswith("ITEM: TIMESTEP"):
             if timestep is not None:
                 break
-            timestep = int(lines[i + 1].split()[0])
+            timestep = _header(lines, i, 1, "TIMESTEP", path, lambda b: int(b[0].split()[0]))
             i += 2
         elif line.startswith("ITEM: NUMBER OF ATOMS"):
-            n = int(lines[i + 1])
+            n = _header(lines, i, 1, "NUMBER OF ATOMS", path, lambda b: int(b[0]))
             i += 2
         elif line.startswith("ITEM: BOX BOUNDS"):
-            box = np.array([[float(v) for v in lines[i + k].split()[:2]] for k in (1, 2, 3)])
+            box = _header(lines, i, 3, "BOX BOUNDS", path, lambda b: np.array(
+                [[float(v) for v in row.split()[:2]] for row in b]).reshape(3, 2))
             i += 4
         elif line.startswith("ITEM: ATOMS"):
             cols = line.split()[2:]
@@ -174,7 +189,36 @@ def _dump(path, frame):
     if not -len(starts) <= frame < len(starts):
         raise ParameterError("frame", f"must be in [{-len(starts)}, {len(starts) - 1}] for "
                                       f"{path} ({len(starts)} frames), got {frame}")
-    return _parse_frame(lines, starts[frame], path)
+    step, box, cols, data = _parse_frame(lines, starts[frame], path)
+    return step, box, cols, data, {"frame": frame % len(starts), "frames": len(starts),
+                                   "timestep": step}
+
+
+PLANE_TOL = 1e-6  # relative: a 2D LAMMPS run writes z and the third component as 0
+
+
+def _plane(cols, data, box, d_xy, d_z, plane, path):
+    """How the third dimension was handled (a note), after refusing a 3D dump unless
+    ``plane="xy"`` projects it: z extent beyond PLANE_TOL of the x-y extent, or a third
+    displacement component ``d_z`` beyond PLANE_TOL of the in-plane one."""
+    if plane not in (None, "xy"):
+        raise ParameterError("plane", f"must be xy (project onto x-y), got {plane!r}")
+    zc = next((c for c in ("z", "zu") if c in cols), None)
+    z = _column(cols, data, zc) if zc else (
+        box[2, 0] + (box[2, 1] - box[2, 0]) * _column(cols, data, "zs") if "zs" in cols else None)
+    xy = _positions(cols, data, box, path)
+    ext = float(np.max(np.ptp(xy, axis=0))) if len(xy) else 0.0
+    dz = 0.0 if z is None else float(np.ptp(z))
+    mz = 0.0 if d_z is None else float(np.max(np.abs(d_z), initial=0.0))
+    mxy = float(np.max(np.abs(d_xy), initial=0.0))
+    if dz <= PLANE_TOL * ext and mz <= PLANE_TOL * max(mxy, 1e-300):
+        return "2D (z extent and third displacement component zero)"
+    what = f"z spans {dz:.3g} (x-y extent {ext:.3g}), third displacement component up to " \
+           f"{mz:.3g} (in-plane up to {mxy:.3g})"
+    if plane is None:
+        raise ParameterError("plane", f"{path} is a 3D dump: {what}; the analysis is 2D: "
+                                      f"give --plane xy to project it onto x-y")
+    return f"3D dump projected onto x-y: {what}"
 
 
 def _radius(cols, data):
@@ -186,7 +230,7 @@ def _radius(cols, data):
 
 
 def read_lammps_dump(path, *, frame=-1, displacement=None, centre=None, r_in=None,
-                     r_out=None) -> ParticleData:
+                     r_out=None, plane=None) -> ParticleData:
     """One frame of a LAMMPS text dump with ``compute displace/atom`` columns.
 
     Parameters
@@ -200,24 +244,32 @@ def read_lammps_dump(path, *, frame=-1, displacement=None, centre=None, r_in=Non
         vector ``c_…[1] c_…[2]`` of the dump.
     centre, r_in, r_out : optional
         Scene data to attach [length].
+    plane : {None, "xy"}
+        A 3D dump (z extent, or a third displacement component, beyond
+        :data:`PLANE_TOL` of the in-plane ones) is refused unless ``"xy"`` projects it
+        onto x-y.
 
     Returns
     -------
     ParticleData
-        Reference positions ``x - dx`` and displacements ``dx`` (x, y components).
+        Reference positions ``x - dx`` and displacements ``dx`` (x, y components); the
+        notes name the frame, the timestep and how the third dimension was handled.
     """
-    step, box, cols, data = _dump(path, int(frame))
+    _, box, cols, data, where = _dump(path, int(frame))
     pre = _displacement_prefix(cols, displacement, path)
     x = _positions(cols, data, box, path)
     d = np.column_stack([_column(cols, data, f"{pre}[1]"), _column(cols, data, f"{pre}[2]")])
+    d_z = _column(cols, data, f"{pre}[3]") if f"{pre}[3]" in cols else None
+    plane_note = _plane(cols, data, box, d, d_z, plane, path)
     ids = _column(cols, data, "id").astype(np.int64) if "id" in cols else None
     return ParticleData(x - d, d, ids, _radius(cols, data), centre, r_in, r_out, None, None,
-                        str(path), {"timestep": step, "displacement_columns": pre,
-                                    "positions": "current minus displacement"})
+                        str(path), {**where, "displacement_columns": pre,
+                                    "positions": "current minus displacement",
+                                    "plane": plane_note})
 
 
 def read_dump_pair(before, after, *, frame_before=-1, frame_after=-1, centre=None, r_in=None,
-                   r_out=None) -> ParticleData:
+                   r_out=None, plane=None) -> ParticleData:
     """Displacements as the difference of two LAMMPS dumps, atoms matched by ``id``.
 
     Parameters
@@ -229,21 +281,25 @@ def read_dump_pair(before, after, *, frame_before=-1, frame_after=-1, centre=Non
         Frames to use (default the last of each).
     centre, r_in, r_out : optional
         Scene data to attach [length].
+    plane : {None, "xy"}
+        As in :func:`read_lammps_dump` (the z extent of each dump).
 
     Returns
     -------
     ParticleData
         Sorted by id.
     """
-    parts = []
+    parts, wheres = [], []
     for path, frame in ((before, frame_before), (after, frame_after)):
-        step, box, cols, data = _dump(path, int(frame))
+        step, box, cols, data, where = _dump(path, int(frame))
         if "id" not in cols:
             raise ParameterError("FILE", f"{path}: needs an id column to match atoms")
+        plane_note = _plane(cols, data, box, np.zeros((0, 2)), None, plane, path)
         ids = _column(cols, data, "id").astype(np.int64)
         order = np.argsort(ids)
         parts.append((ids[order], _positions(cols, data, box, path)[order],
                       _radius(cols, data), order, step))
+        wheres.append(where)
     (ia, xa, ra, oa, sa), (ib, xb, _, _, sb) = parts
     if len(ia) != len(ib) or np.any(ia != ib):
         only_a, only_b = np.setdiff1d(ia, ib), np.setdiff1d(ib, ia)
@@ -254,7 +310,8 @@ def read_dump_pair(before, after, *, frame_before=-1, frame_after=-1, centre=Non
         raise ParameterError("FILE", f"{before}: repeated atom ids")
     return ParticleData(xa, xb - xa, ia, None if ra is None else ra[oa], centre, r_in, r_out,
                         None, None, f"{before} -> {after}",
-                        {"timesteps": [sa, sb], "positions": "first dump"})
+                        {"timesteps": [sa, sb], "frames": [w["frame"] for w in wheres],
+                         "positions": "first dump", "plane": plane_note})
 
 
 def _rattler_mask(x_before, x_after, radius, r_c, r_c_after, r_wall):
@@ -363,20 +420,21 @@ def _is_npz(path):
         return f.read(2) == b"PK"
 
 
-def read(path, path2=None, *, exclude_rattlers=True, **scene) -> ParticleData:
+def read(path, path2=None, *, exclude_rattlers=True, plane=None, **scene) -> ParticleData:
     """A run from an inflation folder or ``.npz``, a dump, or a before/after dump pair.
 
     ``scene`` (``centre``, ``r_in``, ``r_out``) overrides what the file says;
-    ``exclude_rattlers`` as in :func:`read_inflation`.
+    ``exclude_rattlers`` as in :func:`read_inflation`, ``plane`` as in
+    :func:`read_lammps_dump`.
     """
     if path2 is not None:
-        data = read_dump_pair(path, path2)
+        data = read_dump_pair(path, path2, plane=plane)
     elif _is_npz(path):
         data = read_inflation(path, exclude_rattlers=exclude_rattlers)
     elif not Path(path).exists():
         raise ParameterError("PATH", f"{path}: no such file or folder")
     else:
-        data = read_lammps_dump(path)
+        data = read_lammps_dump(path, plane=plane)
     given = {k: v for k, v in scene.items() if v is not None}
     if not given:
         return data

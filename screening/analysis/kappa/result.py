@@ -19,6 +19,9 @@ from screening.provenance import _jsonable
 
 __all__ = ["KappaResult", "PROFILE_KEYS"]
 
+# fields whose keys follow the fixed layout (added with issue 26)
+ADDED = ("warnings",)
+
 # key order of the profile in the JSON (RadialProfile has edges first)
 PROFILE_KEYS = ("r", "d_r", "d_r_err", "d_theta", "d_theta_err", "count", "edges")
 
@@ -78,6 +81,9 @@ class KappaResult:
         The settings.
     rule : str
         The significance rule.
+    warnings : tuple of str
+        What the input checks flagged without refusing (e.g. a given centre far from the
+        fitted one, :func:`~screening.analysis.kappa.inputs.centre_warning`).
     """
 
     model: str
@@ -101,6 +107,7 @@ class KappaResult:
     graded: GradedBlock | None = None
     options: KappaOptions = field(default_factory=KappaOptions)
     rule: str = RULE
+    warnings: tuple = ()
 
     def to_dict(self) -> dict:
         """JSON-able dict (numpy arrays as lists, NaN as None), with ``r_in``, ``r_out``,
@@ -115,12 +122,14 @@ class KappaResult:
             "graded": self.graded,
             "options": {f.name: getattr(self.options, f.name) for f in fields(self.options)},
         }
-        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ADDED}
         out.update({k: ({} if v is None and k != "fe_check" else v) for k, v in blocks.items()})
         out = _jsonable(plain(out))
         out.update(r_in=_get(self.scene, "r_in"), r_out=_get(self.scene, "r_out"),
                    d0=_get(self.scene, "d0"), n_particles=_get(self.selection, "analysed"),
                    rotation_removed=_jsonable(plain(_get(self.selection, "rotation_removed"))))
+        # keys added after the layout was fixed go last, so the earlier ones keep their order
+        out.update(_jsonable(plain({k: getattr(self, k) for k in ADDED})))
         return out
 
 

@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import sys
 
+from screening.cli.flags import as_flags
 from screening.cli.main import finite_float
 
-__all__ = ["HELP", "add_arguments", "graded_lines", "run", "format_text"]
+# the library's parameter names of the user's flags
+FLAGS = {"plane": "--plane", "r_out": "--r-out", "r_in": "--r-in", "centre": "--centre",
+         "centre/r_out": "--centre/--r-out"}
+
+__all__ = ["HELP", "FLAGS", "add_arguments", "data_line", "graded_lines", "run", "format_text"]
 
 HELP = ("kappa of a run (inflation folder or .npz, a LAMMPS dump with compute displace/atom "
         "columns, or two dumps before/after): verdict, fit and dipole estimates with "
@@ -49,6 +54,9 @@ def add_arguments(parser):
                              "default 1); Eq. 1 does not depend on it, they do")
     parser.add_argument("--no-graded", action="store_true",
                         help="skip the graded-elastic and two-zone models")
+    parser.add_argument("--plane", choices=("xy",), default=None,
+                        help="project a 3D dump onto x-y (default: a dump with a z extent or "
+                             "a third displacement component is refused)")
     parser.add_argument("--keep-rattlers", action="store_true",
                         help="analyse rattlers too (default: disks with fewer than 3 contacts "
                              "are excluded where the .npz has the radii and the container)")
@@ -64,18 +72,22 @@ def run(args) -> dict:
                         r_max=args.r_max, bootstrap=args.bootstrap, seed=args.seed,
                         fe_check=not args.no_fe, graded=not args.no_graded,
                         lam_over_mu=args.lam_over_mu)
-    data = read(args.path, args.path2, centre=None if args.centre is None else tuple(args.centre),
-                r_in=args.r_in, r_out=args.r_out, exclude_rattlers=not args.keep_rattlers)
-    for flag, v in (("--r-in", data.r_in), ("--r-out", data.r_out)):
-        if v is None:
-            raise ParameterError(flag, f"{args.path} does not say it: give {flag} R")
-    bar = tqdm(total=opts.bootstrap, desc="bootstrap", file=sys.stderr, leave=False,
-               disable=not sys.stderr.isatty())
-    res = estimate_kappa(data.positions, data.displacements, r_in=data.r_in, r_out=data.r_out,
-                         centre=data.centre, d0=data.d0, mask=data.mask, options=opts,
-                         progress=lambda i, n: bar.update(i - bar.n),
-                         pressure=data.pressure).to_dict()
-    bar.close()
+    with as_flags(FLAGS):
+        data = read(args.path, args.path2, exclude_rattlers=not args.keep_rattlers,
+                    centre=None if args.centre is None else tuple(args.centre),
+                    r_in=args.r_in, r_out=args.r_out, plane=args.plane)
+        for flag, v in (("--r-in", data.r_in), ("--r-out", data.r_out)):
+            if v is None:
+                raise ParameterError(flag, f"{args.path} does not say it: give {flag} R")
+        bar = tqdm(total=opts.bootstrap, desc="bootstrap", file=sys.stderr, leave=False,
+                   disable=not sys.stderr.isatty())
+        res = estimate_kappa(data.positions, data.displacements, r_in=data.r_in,
+                             r_out=data.r_out, centre=data.centre, d0=data.d0, mask=data.mask,
+                             options=opts, progress=lambda i, n: bar.update(i - bar.n),
+                             pressure=data.pressure).to_dict()
+        bar.close()
+    for w in res["warnings"]:
+        sys.stderr.write(f"screening kappa: warning: {w}\n")
     res["source"] = data.source
     res["reader_notes"] = data.notes
     if args.sector_map:
@@ -97,6 +109,7 @@ def format_text(res: dict) -> str:
     lines = [
         f"verdict: {verdict}  (p = {res['p_value']:.3g}; kappa = {k(res['kappa'])} ± "
         f"{k(res['kappa_err'])}, kappa^2 = {k(res['kappa2'])} ± {res['kappa2_err']:.2g})",
+        data_line(res),
         f"scene: centre ({sc['centre'][0]:.4g}, {sc['centre'][1]:.4g}) ({sc['centre_rule']}), "
         f"r_in = {sc['r_in']:.4g}, r_out = {sc['r_out']:.4g}, spacing s = {sc['spacing']:.3g}",
         f"particles: {res['selection']['analysed']} analysed of {res['selection']['given']} "
@@ -132,6 +145,20 @@ def format_text(res: dict) -> str:
                      f"{k(row['residual_chi2_per_bin'], '.3g')}, "
                      f"{k(row['residual_relative'], '.2f')}")
     return "\n".join(lines)
+
+
+def data_line(res: dict) -> str:
+    """Which data were analysed: the source with its frame and timestep where a dump."""
+    n = res.get("reader_notes") or {}
+    if "timestep" in n:
+        where = f"frame {n['frame']} of {n['frames']} (0-based), timestep {n['timestep']}"
+    elif "timesteps" in n:
+        where = (f"frames {n['frames'][0]} and {n['frames'][1]}, timesteps "
+                 f"{n['timesteps'][0]} -> {n['timesteps'][1]}")
+    else:
+        where = "positions before and after from the file"
+    plane = f"; {n['plane']}" if "plane" in n else ""
+    return f"data: {res.get('source', '')}: {where}{plane}"
 
 
 def graded_lines(g: dict) -> list:

@@ -20,6 +20,8 @@ TOP = ["model", "kappa", "kappa2", "kappa2_err", "kappa_err", "p_value", "best_m
        "goodness_p", "fit", "dipole", "combined", "sectors", "range_scan", "node_scan",
        "profile", "scene", "selection", "fe_check", "graded", "options", "rule", "r_in",
        "r_out", "d0", "n_particles", "rotation_removed"]
+# keys added later (issue 26) follow, so that the fixed ones keep their order
+TOP += ["warnings"]
 
 
 @pytest.fixture(scope="module")
