@@ -115,7 +115,12 @@ def test_bad_npz(tmp_path, capsys):
 def test_text_output_names_the_verdict_and_the_sectors(npz, capsys):
     assert main(["kappa", str(npz), "--no-fe"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("verdict: screened") and out.count("\n  [") >= 16
+    first, second, third = out.splitlines()[:3]
+    # the measurement and its bound lead, then the verdict, then what the run resolves
+    assert first.startswith("kappa^2 = ") and "95 % upper bound" in first
+    assert second.startswith("verdict: screened (p = ") and "kappa = 0.02" in second
+    assert third.startswith("resolution: smallest kappa detected with 80% power at alpha = 0.01")
+    assert out.count("\n  [") >= 16
 
 
 def test_cg_writes_vtu_and_map(npz, tmp_path, capsys):
@@ -249,3 +254,17 @@ def test_the_frame_and_timestep_are_printed_and_recorded(tmp_path, capsys):
     assert notes["plane"].startswith("2D")
     assert main(_args(dump)[:-1]) == 0
     assert "frame 0 of 1 (0-based), timestep 1234; 2D" in capsys.readouterr().out
+
+
+def test_an_elastic_verdict_shows_no_forced_kappa_and_says_when_it_is_inconclusive(tmp_path, capsys):
+    dump = _small_dump(tmp_path)  # N = 2000, r_out = 27: the paper's kappa r_out is 0.6
+    assert main(_args(dump)[:-1]) == 0
+    first, second, third = capsys.readouterr().out.splitlines()[:3]
+    assert first.startswith("kappa^2 = ") and "kappa = 0 " not in first + second
+    assert second.startswith("verdict: elastic (p = ")
+    assert second.endswith("INCONCLUSIVE for kappa = 0.023, the run cannot tell it from 0")
+    assert main(_args(dump, "--kappa-of-interest", "1")) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["resolution"]["kappa_of_interest"] == 1.0
+    assert data["resolution"]["inconclusive"] is False
+    _fails(_args(dump, "--kappa-of-interest", "-1"), capsys, "--kappa-of-interest")

@@ -30,6 +30,7 @@ from screening.analysis.kappa.graded_block import graded_block
 from screening.analysis.kappa.models import KAPPA_MODELS, MODELS, Bins, ProfileFitter
 from screening.analysis.kappa.options import KappaOptions
 from screening.analysis.kappa.pressure import pressure_arg
+from screening.analysis.kappa.resolution import resolution
 from screening.analysis.kappa.result import KappaResult
 from screening.analysis.kappa.sectors import sector_table
 from screening.analysis.kappa.selection import NO_FIT_P, RULE, decide_dipole, goodness, null_world
@@ -240,6 +241,8 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     fit_k2 = fits[fam].kappa2
     comb = _combined(o, fit_k2, fit_err, dip, boot[fam], boot_dip, len(valid))
     v = _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2)
+    res_block = resolution(fits, fitter, prof, reps, d0_fit, S, o.alpha, comb.kappa2,
+                           comb.kappa2_err, v.model, o.kappa_of_interest) if o.resolution else None
     best = v.chosen if v.chosen in MODELS else "elastic"
     result = KappaResult(
         model=v.model, kappa=v.kappa, kappa2=v.kappa2, kappa2_err=comb.kappa2_err,
@@ -250,5 +253,5 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
         graded=graded, profile=prof,
         scene=SceneBlock(r_in=r_in, r_out=r_out, d0=d0,
                          range=[float(edges[0]), float(edges[-1])]),
-        options=o)
+        options=o, resolution=res_block)
     return BinnedAnalysis(result, fits, fitter, prof, valid)

@@ -55,6 +55,12 @@ class KappaOptions:
     lam_over_mu : float
         λ/μ of those models (> −1); a radial graded profile depends on it through
         ν = λ/(λ + 2μ), a homogeneous one (Eq. 1) does not.
+    resolution : bool
+        Find the smallest κ the run detects with 80 % power and the κ² bound
+        (:mod:`~screening.analysis.kappa.resolution`).
+    kappa_of_interest : float
+        κ [1/length] an ``elastic`` verdict is ``inconclusive`` about when it lies below
+        the detectable one; default the paper's 0.023 (the package's length unit).
     """
 
     method: str = "both"
@@ -80,9 +86,12 @@ class KappaOptions:
     fe_h_layers: float = 3.6
     graded: bool = True
     lam_over_mu: float = 1.0
+    resolution: bool = True
+    kappa_of_interest: float = 0.023
 
     def __post_init__(self):
         nu_of(self.lam_over_mu)
+        require_positive("kappa_of_interest", self.kappa_of_interest)
         if self.method not in ("both", "fit", "dipole"):
             raise ParameterError("method", f"must be fit, dipole or both, got {self.method!r}")
         if self.d0_mode not in ("fixed", "free"):

@@ -14,13 +14,14 @@ from screening.analysis.kappa.blocks import (Combined, DipoleBlock, FECheck, Fit
                                              SectorTable, Selection, plain)
 from screening.analysis.kappa.graded_block import GradedBlock
 from screening.analysis.kappa.options import KappaOptions
+from screening.analysis.kappa.resolution import Resolution
 from screening.analysis.kappa.selection import RULE
 from screening.provenance import _jsonable
 
 __all__ = ["KappaResult", "PROFILE_KEYS"]
 
 # fields whose keys follow the fixed layout (added with issue 26)
-ADDED = ("warnings",)
+ADDED = ("warnings", "resolution")
 
 # key order of the profile in the JSON (RadialProfile has edges first)
 PROFILE_KEYS = ("r", "d_r", "d_r_err", "d_theta", "d_theta_err", "count", "edges")
@@ -84,6 +85,10 @@ class KappaResult:
     warnings : tuple of str
         What the input checks flagged without refusing (e.g. a given centre far from the
         fitted one, :func:`~screening.analysis.kappa.inputs.centre_warning`).
+    resolution : Resolution or None
+        The smallest κ the run detects with 80 % power, the 95 % upper bound on κ² and
+        the ``inconclusive`` flag (:mod:`~screening.analysis.kappa.resolution`); None
+        with ``resolution=False``.
     """
 
     model: str
@@ -108,6 +113,7 @@ class KappaResult:
     options: KappaOptions = field(default_factory=KappaOptions)
     rule: str = RULE
     warnings: tuple = ()
+    resolution: Resolution | None = None
 
     def to_dict(self) -> dict:
         """JSON-able dict (numpy arrays as lists, NaN as None), with ``r_in``, ``r_out``,

@@ -8,10 +8,10 @@ from screening.cli.flags import as_flags
 from screening.cli.main import finite_float
 
 # the library's parameter names of the user's flags
-FLAGS = {"plane": "--plane", "r_out": "--r-out", "r_in": "--r-in", "centre": "--centre",
+FLAGS = {"plane": "--plane", "kappa_of_interest": "--kappa-of-interest", "r_out": "--r-out", "r_in": "--r-in", "centre": "--centre",
          "centre/r_out": "--centre/--r-out"}
 
-__all__ = ["HELP", "FLAGS", "add_arguments", "data_line", "graded_lines", "run", "format_text"]
+__all__ = ["HELP", "FLAGS", "add_arguments", "data_line", "graded_lines", "headline", "run", "format_text"]
 
 HELP = ("kappa of a run (inflation folder or .npz, a LAMMPS dump with compute displace/atom "
         "columns, or two dumps before/after): verdict, fit and dipole estimates with "
@@ -54,6 +54,10 @@ def add_arguments(parser):
                              "default 1); Eq. 1 does not depend on it, they do")
     parser.add_argument("--no-graded", action="store_true",
                         help="skip the graded-elastic and two-zone models")
+    parser.add_argument("--kappa-of-interest", type=finite_float, default=0.023,
+                        help="kappa an elastic verdict is called inconclusive about when the "
+                             "run cannot detect it (default 0.023, the paper's, in the data's "
+                             "length unit)")
     parser.add_argument("--plane", choices=("xy",), default=None,
                         help="project a 3D dump onto x-y (default: a dump with a z extent or "
                              "a third displacement component is refused)")
@@ -68,11 +72,12 @@ def run(args) -> dict:
     from screening.errors import ParameterError
     from screening.analysis.kappa import KappaOptions, estimate_kappa, read
 
-    opts = KappaOptions(method=args.method, d0_mode=args.d0, bins=args.bins, r_min=args.r_min,
-                        r_max=args.r_max, bootstrap=args.bootstrap, seed=args.seed,
-                        fe_check=not args.no_fe, graded=not args.no_graded,
-                        lam_over_mu=args.lam_over_mu)
     with as_flags(FLAGS):
+        opts = KappaOptions(method=args.method, d0_mode=args.d0, bins=args.bins,
+                            r_min=args.r_min, r_max=args.r_max, bootstrap=args.bootstrap,
+                            seed=args.seed, fe_check=not args.no_fe, graded=not args.no_graded,
+                            lam_over_mu=args.lam_over_mu,
+                            kappa_of_interest=args.kappa_of_interest)
         data = read(args.path, args.path2, exclude_rattlers=not args.keep_rattlers,
                     centre=None if args.centre is None else tuple(args.centre),
                     r_in=args.r_in, r_out=args.r_out, plane=args.plane)
@@ -102,13 +107,7 @@ def format_text(res: dict) -> str:
         return "-" if v is None else format(v, fmt)  # None: NaN in the JSON
 
     fit, dip, sc = res["fit"], res["dipole"], res["scene"]
-    verdict = res["model"]
-    if verdict == "no_fit":
-        verdict = (f"no_fit: no model fits (best {res['best_model']}, goodness p = "
-                   f"{res['goodness_p']:.2g} < 1e-3); see the sectors below")
-    lines = [
-        f"verdict: {verdict}  (p = {res['p_value']:.3g}; kappa = {k(res['kappa'])} ± "
-        f"{k(res['kappa_err'])}, kappa^2 = {k(res['kappa2'])} ± {res['kappa2_err']:.2g})",
+    lines = headline(res) + [
         data_line(res),
         f"scene: centre ({sc['centre'][0]:.4g}, {sc['centre'][1]:.4g}) ({sc['centre_rule']}), "
         f"r_in = {sc['r_in']:.4g}, r_out = {sc['r_out']:.4g}, spacing s = {sc['spacing']:.3g}",
@@ -145,6 +144,36 @@ def format_text(res: dict) -> str:
                      f"{k(row['residual_chi2_per_bin'], '.3g')}, "
                      f"{k(row['residual_relative'], '.2f')}")
     return "\n".join(lines)
+
+
+def headline(res: dict) -> list:
+    """The measured kappa^2 with its error and 95 % bound, then the verdict with what the
+    run resolves (no kappa the verdict forces: an elastic verdict shows none)."""
+    def k(v, fmt=".3g"):
+        return "-" if v is None else format(v, fmt)
+
+    r, comb = res.get("resolution") or {}, res["combined"]
+    first = f"kappa^2 = {comb['kappa2']:.3g} ± {comb['kappa2_err']:.2g} (measured: fit and dipole"\
+            f" combined)"
+    if r:
+        first += (f"; 95 % upper bound {k(r['kappa2_upper_95'])}"
+                  f" (kappa < {k(r['kappa_upper_95'])})")
+    verdict = res["model"]
+    if verdict == "no_fit":
+        verdict = (f"no_fit: no model fits (best {res['best_model']}, goodness p = "
+                   f"{res['goodness_p']:.2g} < 1e-3); see the sectors below")
+    second = f"verdict: {verdict} (p = {res['p_value']:.3g})"
+    if res["model"] == "screened":
+        second += f", kappa = {k(res['kappa'], '.4g')} ± {k(res['kappa_err'], '.2g')}"
+    if not r:
+        return [first, second]
+    det = ("not reached for kappa r_out in [0.05, 50]" if r["kappa_detectable"] is None else
+           f"{r['kappa_detectable']:.3g} (kappa r_out = {r['kappa_r_out_detectable']:.3g})")
+    if r["inconclusive"]:
+        second += (f": INCONCLUSIVE for kappa = {r['kappa_of_interest']:.3g}, the run cannot "
+                   f"tell it from 0")
+    return [first, second, f"resolution: smallest kappa detected with {r['power']:.0%} power "
+                           f"at alpha = {r['alpha']:.2g}: {det}"]
 
 
 def data_line(res: dict) -> str:

@@ -21,7 +21,7 @@ TOP = ["model", "kappa", "kappa2", "kappa2_err", "kappa_err", "p_value", "best_m
        "profile", "scene", "selection", "fe_check", "graded", "options", "rule", "r_in",
        "r_out", "d0", "n_particles", "rotation_removed"]
 # keys added later (issue 26) follow, so that the fixed ones keep their order
-TOP += ["warnings"]
+TOP += ["warnings", "resolution"]
 
 
 @pytest.fixture(scope="module")
