@@ -268,3 +268,13 @@ def test_an_elastic_verdict_shows_no_forced_kappa_and_says_when_it_is_inconclusi
     assert data["resolution"]["kappa_of_interest"] == 1.0
     assert data["resolution"]["inconclusive"] is False
     _fails(_args(dump, "--kappa-of-interest", "-1"), capsys, "--kappa-of-interest")
+
+
+def test_the_fe_check_says_what_a_right_model_leaves(tmp_path, capsys):
+    dump = _small_dump(tmp_path)
+    assert main(["kappa", str(dump), "--r-in", "5", "--r-out", "27", "--no-graded"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    i = next(i for i, line in enumerate(lines) if line.startswith("FE vs coarse-grained field"))
+    assert "||d_FE - d_CG|| / ||d_CG||" in lines[i]
+    assert lines[i + 1].startswith("  the coarse-grained noise alone leaves 0.")
+    assert "a right model sits near it" in lines[i + 1]

@@ -214,7 +214,8 @@ class Selection(Block):
 class FECheck(Block):
     """Relative L2 residuals of the screened and elastic FE solutions against the
     coarse-grained field (None on a resonance), with κ² [1/length²], the mesh's dofs,
-    kernel width and mesh size [length]."""
+    kernel width and mesh size [length], and the residual the coarse-grained noise alone
+    leaves (``expected``, :func:`~screening.analysis.kappa.fecheck.noise_norm2`)."""
 
     kappa2: float
     dofs: int
@@ -222,3 +223,5 @@ class FECheck(Block):
     h: float
     screened: float | None
     elastic: float | None
+    expected: float | None = optional()
+    meaning: str | None = optional()

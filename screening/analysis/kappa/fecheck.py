@@ -9,12 +9,42 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from screening.analysis import coarse
 from screening.analysis.cg_field import cg_mesh, onto_mesh
 from screening.analysis.kappa.blocks import FECheck
 from screening.errors import ParameterError
 
-__all__ = ["fe_cross_check"]
+__all__ = ["fe_cross_check", "noise_norm2", "FE_MEANING"]
+
+FE_MEANING = (
+    "relative L2 = ||d_FE - d_CG|| / ||d_CG|| over the annulus, d_CG the particles' field "
+    "coarse-grained with a Gaussian kernel of width w; a right model leaves the coarse-"
+    "grained noise, expected = sqrt(sum over radial shells of area (var d_r + var d_theta) / "
+    "(4 pi w^2 rho)) / ||d_CG||; a residual well above expected means the model misses "
+    "structure wider than the kernel, compare screened with elastic")
+
+
+def noise_norm2(x, d, r_in, r_out, width):
+    r"""Expected :math:`\|n_{CG}\|^2_{L^2}` [length⁴] of the coarse-grained noise.
+
+    A Gaussian kernel of width w averages a local density ρ of particles over an
+    effective area :math:`4\pi w^2` (:math:`(\int K)^2/\int K^2`), so each component of
+    the per-particle scatter σ² about the local mean becomes :math:`\sigma^2/(4\pi w^2
+    \rho)`; summed over shells of width w of the annulus, with σ² the scatter of d_r and
+    d_θ about the shell means and ρ the shell's density (x about the centre [length])."""
+    rad, _, d_r, d_t = coarse.polar(x, d)
+    edges = np.linspace(r_in, r_out, max(2, int((r_out - r_in) // width)) + 1)
+    total = 0.0
+    for a, b in zip(edges[:-1], edges[1:]):
+        m = (rad >= a) & (rad < b)
+        if np.count_nonzero(m) < 3:
+            continue
+        area = math.pi * (b * b - a * a)
+        var = np.var(d_r[m], ddof=1) + np.var(d_t[m], ddof=1)
+        total += area * var / (4 * math.pi * width**2 * (np.count_nonzero(m) / area))
+    return float(total)
 
 
 def fe_cross_check(x, d, r_in, r_out, kappa2, amplitude_screened, amplitude_elastic,
@@ -33,11 +63,15 @@ def fe_cross_check(x, d, r_in, r_out, kappa2, amplitude_screened, amplitude_elas
     width, h : float
         Kernel width and mesh size [length].
 
+    **What is good.**  A right model leaves only the coarse-grained noise,
+    :math:`\|n_{CG}\|/\|d_{CG}\|` (:func:`noise_norm2`), reported as ``expected``; a
+    residual well above it means the model misses structure wider than the kernel.
+
     Returns
     -------
     FECheck
         ``screened``, ``elastic`` (residuals; None on a resonance), ``kappa2``,
-        ``dofs``, ``width``, ``h``.
+        ``dofs``, ``width``, ``h``, ``expected``, ``meaning``.
     """
     from skfem import BilinearForm, asm
 
@@ -63,4 +97,6 @@ def fe_cross_check(x, d, r_in, r_out, kappa2, amplitude_screened, amplitude_elas
         except ParameterError:  # e.g. exactly on a resonance
             residual[name] = None
     return FECheck(kappa2=float(kappa2), dofs=info.dofs, width=float(width), h=float(h),
-                   **residual)
+                   **residual, expected=math.sqrt(noise_norm2(x[keep], d[keep], r_in, r_out,
+                                                              width) / ref),
+                   meaning=FE_MEANING)

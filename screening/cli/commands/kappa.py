@@ -11,7 +11,7 @@ from screening.cli.main import finite_float
 FLAGS = {"plane": "--plane", "kappa_of_interest": "--kappa-of-interest", "r_out": "--r-out", "r_in": "--r-in", "centre": "--centre",
          "centre/r_out": "--centre/--r-out"}
 
-__all__ = ["HELP", "FLAGS", "add_arguments", "data_line", "graded_lines", "headline", "run", "format_text"]
+__all__ = ["HELP", "FLAGS", "add_arguments", "data_line", "fe_lines", "graded_lines", "headline", "run", "format_text"]
 
 HELP = ("kappa of a run (inflation folder or .npz, a LAMMPS dump with compute displace/atom "
         "columns, or two dumps before/after): verdict, fit and dipole estimates with "
@@ -125,8 +125,7 @@ def format_text(res: dict) -> str:
     lines += graded_lines(res.get("graded") or {})
     fe = res.get("fe_check")
     if fe:
-        lines.append(f"FE vs coarse-grained field: screened {k(fe['screened'])}, "
-                     f"elastic {k(fe['elastic'])} (relative L2)")
+        lines += fe_lines(fe)
     for s in res["range_scan"]:
         lines.append(f"  r_min = {s['r_min']:.4g}: {s['model']} (p = {s['p_value']:.2g})")
     for s in res["node_scan"]:
@@ -174,6 +173,20 @@ def headline(res: dict) -> list:
                    f"tell it from 0")
     return [first, second, f"resolution: smallest kappa detected with {r['power']:.0%} power "
                            f"at alpha = {r['alpha']:.2g}: {det}"]
+
+
+def fe_lines(fe: dict) -> list:
+    """The FE cross-check and what its numbers mean."""
+    def k(v):
+        return "-" if v is None else format(v, ".3g")
+
+    lines = [f"FE vs coarse-grained field (relative L2 ||d_FE - d_CG|| / ||d_CG||): screened "
+             f"{k(fe['screened'])}, elastic {k(fe['elastic'])}"]
+    if fe.get("expected") is not None:
+        lines.append(f"  the coarse-grained noise alone leaves {k(fe['expected'])} (kernel width "
+                     f"{fe['width']:.3g}): a right model sits near it, one well above it misses "
+                     f"structure wider than the kernel")
+    return lines
 
 
 def data_line(res: dict) -> str:
