@@ -131,6 +131,18 @@ def _binning(o, r_in, r_out, r_min, r_max, s, a) -> Binning:
                    coarse.sector_sums(r, theta, (d_r, d_t), fine, S), n_range, a)
 
 
+def _check_binning(o, binning, c):
+    """Before any fit: the user's bin count (that error names what they set), then the
+    angular coverage of the outer part of the range about the centre ``c``."""
+    r_min, r_max = binning.r_min, binning.r_max
+    if o.bins is not None:
+        check_counts(*(coarse.profile_from_sums(e, *v) for e, v in (
+            (binning.edges, binning.sums), (binning.fine, binning.fine_sums))), binning.bins,
+            r_min, r_max, binning.fine)
+    check_coverage(binning.annulus.polar[0], binning.annulus.polar[1],
+                   r_max - OUTER_PART * (r_max - r_min), r_max, int(o.sectors), c)
+
+
 def _checked_pressure(pressure):
     """The (r, P) table of ``pressure`` checked up front (None: None)."""
     pressure = pressure_arg(pressure)
@@ -190,14 +202,9 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     Returns
     -------
     KappaResult
-        With ``warnings``: e.g. a given centre far from the fitted one.
-
-    Raises
-    ------
-    ParameterError
-        Before any fit, for displacements that are all zero or one rigid translation, an
-        ``r_out`` beyond the particles, or an outer range that leaves angular sectors
-        (nearly) empty about the centre (:mod:`~screening.analysis.kappa.inputs`).
+        With ``warnings`` (a given centre far from the fitted one); a field without
+        displacements, ``r_out`` past the particles or empty outer sectors raise
+        ParameterError before any fit (:mod:`~screening.analysis.kappa.inputs`).
     """
     o = options or KappaOptions()
     pressure = _checked_pressure(pressure)
@@ -215,12 +222,7 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     warnings = tuple(w for w in (centre_warning(x, keep, c, centre_rule, s),) if w)
     a = select_annulus(x, d, r_in, r_out, c, keep)
     binning = _binning(o, r_in, r_out, r_min, r_max, s, a)
-    if o.bins is not None:  # the user's bin count first: that error names what they set
-        check_counts(*(coarse.profile_from_sums(e, *v) for e, v in (
-            (binning.edges, binning.sums), (binning.fine, binning.fine_sums))), binning.bins,
-            r_min, r_max, binning.fine)
-    check_coverage(a.polar[0], a.polar[1], r_max - OUTER_PART * (r_max - r_min), r_max,
-                   int(o.sectors), c)
+    _check_binning(o, binning, c)
     main = binned_analysis(binning.edges, binning.sums, binning.fine, binning.fine_sums,
                            r_in, r_out, d0, o, None, progress, pressure)
     scan_main = (main.profile, main.fitter, main.draws)

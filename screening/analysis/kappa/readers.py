@@ -23,13 +23,13 @@ and documented; the reader below follows it and is tested on files it writes its
 
 from __future__ import annotations
 
-import gzip
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from screening.analysis.kappa.dumpfile import (column, displacement_prefix, dump_frame,
+                                              dump_positions, dump_radius, plane_note)
 from screening.analysis.kappa.pressure import pressure_profile, pressure_table
 from screening.errors import ParameterError
 
@@ -82,153 +82,6 @@ class ParticleData:
     pressure: dict | None = None
 
 
-def _open(path):
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError("FILE", f"{path}: no such file")
-    return gzip.open(p, "rt") if p.suffix == ".gz" else open(p, "r")
-
-
-def _frames(lines, path):
-    """Start line of each ``ITEM: TIMESTEP`` frame."""
-    starts = [i for i, line in enumerate(lines) if line.startswith("ITEM: TIMESTEP")]
-    if not starts:
-        raise ParameterError("FILE", f"{path}: not a LAMMPS text dump (no 'ITEM: TIMESTEP')")
-    return starts
-
-
-def _header(lines, i, k, item, path, parse):
-    """``parse`` of the ``k`` lines after the header ``item`` at line ``i``; a file cut
-    inside its header (or a malformed header value) is a ParameterError, not a traceback."""
-    body = lines[i + 1:i + 1 + k]
-    try:
-        if len(body) < k:
-            raise ValueError
-        return parse(body)
-    except (ValueError, IndexError):
-        raise ParameterError("FILE", f"{path}: cut or malformed inside its header: "
-                                     f"'ITEM: {item}' at line {i + 1} is not followed by "
-                                     f"{k} line(s) of numbers") from None
-
-
-def _parse_frame(lines, start, path):
-    i, n, box, cols, timestep = start, None, None, None, None
-    while i < len(lines):
-        line = lines[i]
-        if line.startswith("ITEM: TIMESTEP"):
-            if timestep is not None:
-                break
-            timestep = _header(lines, i, 1, "TIMESTEP", path, lambda b: int(b[0].split()[0]))
-            i += 2
-        elif line.startswith("ITEM: NUMBER OF ATOMS"):
-            n = _header(lines, i, 1, "NUMBER OF ATOMS", path, lambda b: int(b[0]))
-            i += 2
-        elif line.startswith("ITEM: BOX BOUNDS"):
-            box = _header(lines, i, 3, "BOX BOUNDS", path, lambda b: np.array(
-                [[float(v) for v in row.split()[:2]] for row in b]).reshape(3, 2))
-            i += 4
-        elif line.startswith("ITEM: ATOMS"):
-            cols = line.split()[2:]
-            if n is None:
-                raise ParameterError("FILE", f"{path}: ATOMS before NUMBER OF ATOMS")
-            body = lines[i + 1:i + 1 + n]
-            if len(body) < n:
-                raise ParameterError("FILE", f"{path}: frame at step {timestep} is truncated "
-                                             f"({len(body)} of {n} atom lines)")
-            try:
-                data = np.array(" ".join(body).split(), dtype=float).reshape(n, len(cols))
-            except ValueError:
-                raise ParameterError("FILE", f"{path}: atom lines of step {timestep} do not "
-                                             f"have the {len(cols)} columns {cols}") from None
-            return timestep, box, cols, data
-        else:
-            i += 1
-    raise ParameterError("FILE", f"{path}: frame without an 'ITEM: ATOMS' section")
-
-
-def _column(cols, data, name):
-    return data[:, cols.index(name)]
-
-
-def _positions(cols, data, box, path):
-    for a, b in (("x", "y"), ("xu", "yu")):
-        if a in cols and b in cols:
-            return np.column_stack([_column(cols, data, a), _column(cols, data, b)])
-    if "xs" in cols and "ys" in cols:
-        lo, hi = box[:2, 0], box[:2, 1]
-        return lo + (hi - lo) * np.column_stack([_column(cols, data, "xs"),
-                                                 _column(cols, data, "ys")])
-    raise ParameterError("FILE", f"{path}: needs position columns x y (or xu yu, xs ys), "
-                                 f"has {cols}")
-
-
-_VEC = re.compile(r"^([cfv]_[A-Za-z0-9_]+)\[1\]$")
-
-
-def _displacement_prefix(cols, displacement, path):
-    if displacement is not None:
-        if f"{displacement}[1]" not in cols or f"{displacement}[2]" not in cols:
-            raise ParameterError("displacement", f"{path}: no columns {displacement}[1] and "
-                                                 f"{displacement}[2] in {cols}")
-        return displacement
-    cands = [m.group(1) for c in cols if (m := _VEC.match(c)) and f"{m.group(1)}[2]" in cols]
-    if len(cands) == 1:
-        return cands[0]
-    if not cands:
-        raise ParameterError("FILE", f"{path}: no displacement columns (compute displace/atom "
-                                     f"as c_ID[1] c_ID[2]) in {cols}; give a second dump "
-                                     f"to take the difference of two")
-    raise ParameterError("displacement", f"{path}: several vector columns {cands}; name the "
-                                         f"compute displace/atom one")
-
-
-def _dump(path, frame):
-    with _open(path) as f:
-        lines = f.read().splitlines()
-    starts = _frames(lines, path)
-    if not -len(starts) <= frame < len(starts):
-        raise ParameterError("frame", f"must be in [{-len(starts)}, {len(starts) - 1}] for "
-                                      f"{path} ({len(starts)} frames), got {frame}")
-    step, box, cols, data = _parse_frame(lines, starts[frame], path)
-    return step, box, cols, data, {"frame": frame % len(starts), "frames": len(starts),
-                                   "timestep": step}
-
-
-PLANE_TOL = 1e-6  # relative: a 2D LAMMPS run writes z and the third component as 0
-
-
-def _plane(cols, data, box, d_xy, d_z, plane, path):
-    """How the third dimension was handled (a note), after refusing a 3D dump unless
-    ``plane="xy"`` projects it: z extent beyond PLANE_TOL of the x-y extent, or a third
-    displacement component ``d_z`` beyond PLANE_TOL of the in-plane one."""
-    if plane not in (None, "xy"):
-        raise ParameterError("plane", f"must be xy (project onto x-y), got {plane!r}")
-    zc = next((c for c in ("z", "zu") if c in cols), None)
-    z = _column(cols, data, zc) if zc else (
-        box[2, 0] + (box[2, 1] - box[2, 0]) * _column(cols, data, "zs") if "zs" in cols else None)
-    xy = _positions(cols, data, box, path)
-    ext = float(np.max(np.ptp(xy, axis=0))) if len(xy) else 0.0
-    dz = 0.0 if z is None else float(np.ptp(z))
-    mz = 0.0 if d_z is None else float(np.max(np.abs(d_z), initial=0.0))
-    mxy = float(np.max(np.abs(d_xy), initial=0.0))
-    if dz <= PLANE_TOL * ext and mz <= PLANE_TOL * max(mxy, 1e-300):
-        return "2D (z extent and third displacement component zero)"
-    what = f"z spans {dz:.3g} (x-y extent {ext:.3g}), third displacement component up to " \
-           f"{mz:.3g} (in-plane up to {mxy:.3g})"
-    if plane is None:
-        raise ParameterError("plane", f"{path} is a 3D dump: {what}; the analysis is 2D: "
-                                      f"give --plane xy to project it onto x-y")
-    return f"3D dump projected onto x-y: {what}"
-
-
-def _radius(cols, data):
-    if "radius" in cols:
-        return _column(cols, data, "radius")
-    if "diameter" in cols:
-        return 0.5 * _column(cols, data, "diameter")
-    return None
-
-
 def read_lammps_dump(path, *, frame=-1, displacement=None, centre=None, r_in=None,
                      r_out=None, plane=None) -> ParticleData:
     """One frame of a LAMMPS text dump with ``compute displace/atom`` columns.
@@ -255,17 +108,17 @@ def read_lammps_dump(path, *, frame=-1, displacement=None, centre=None, r_in=Non
         Reference positions ``x - dx`` and displacements ``dx`` (x, y components); the
         notes name the frame, the timestep and how the third dimension was handled.
     """
-    _, box, cols, data, where = _dump(path, int(frame))
-    pre = _displacement_prefix(cols, displacement, path)
-    x = _positions(cols, data, box, path)
-    d = np.column_stack([_column(cols, data, f"{pre}[1]"), _column(cols, data, f"{pre}[2]")])
-    d_z = _column(cols, data, f"{pre}[3]") if f"{pre}[3]" in cols else None
-    plane_note = _plane(cols, data, box, d, d_z, plane, path)
-    ids = _column(cols, data, "id").astype(np.int64) if "id" in cols else None
-    return ParticleData(x - d, d, ids, _radius(cols, data), centre, r_in, r_out, None, None,
+    _, box, cols, data, where = dump_frame(path, int(frame))
+    pre = displacement_prefix(cols, displacement, path)
+    x = dump_positions(cols, data, box, path)
+    d = np.column_stack([column(cols, data, f"{pre}[1]"), column(cols, data, f"{pre}[2]")])
+    d_z = column(cols, data, f"{pre}[3]") if f"{pre}[3]" in cols else None
+    plane_text = plane_note(cols, data, box, d, d_z, plane, path)
+    ids = column(cols, data, "id").astype(np.int64) if "id" in cols else None
+    return ParticleData(x - d, d, ids, dump_radius(cols, data), centre, r_in, r_out, None, None,
                         str(path), {**where, "displacement_columns": pre,
                                     "positions": "current minus displacement",
-                                    "plane": plane_note})
+                                    "plane": plane_text})
 
 
 def read_dump_pair(before, after, *, frame_before=-1, frame_after=-1, centre=None, r_in=None,
@@ -291,14 +144,14 @@ def read_dump_pair(before, after, *, frame_before=-1, frame_after=-1, centre=Non
     """
     parts, wheres = [], []
     for path, frame in ((before, frame_before), (after, frame_after)):
-        step, box, cols, data, where = _dump(path, int(frame))
+        step, box, cols, data, where = dump_frame(path, int(frame))
         if "id" not in cols:
             raise ParameterError("FILE", f"{path}: needs an id column to match atoms")
-        plane_note = _plane(cols, data, box, np.zeros((0, 2)), None, plane, path)
-        ids = _column(cols, data, "id").astype(np.int64)
+        plane_text = plane_note(cols, data, box, np.zeros((0, 2)), None, plane, path)
+        ids = column(cols, data, "id").astype(np.int64)
         order = np.argsort(ids)
-        parts.append((ids[order], _positions(cols, data, box, path)[order],
-                      _radius(cols, data), order, step))
+        parts.append((ids[order], dump_positions(cols, data, box, path)[order],
+                      dump_radius(cols, data), order, step))
         wheres.append(where)
     (ia, xa, ra, oa, sa), (ib, xb, _, _, sb) = parts
     if len(ia) != len(ib) or np.any(ia != ib):
@@ -311,7 +164,7 @@ def read_dump_pair(before, after, *, frame_before=-1, frame_after=-1, centre=Non
     return ParticleData(xa, xb - xa, ia, None if ra is None else ra[oa], centre, r_in, r_out,
                         None, None, f"{before} -> {after}",
                         {"timesteps": [sa, sb], "frames": [w["frame"] for w in wheres],
-                         "positions": "first dump", "plane": plane_note})
+                         "positions": "first dump", "plane": plane_text})
 
 
 def _rattler_mask(x_before, x_after, radius, r_c, r_c_after, r_wall):

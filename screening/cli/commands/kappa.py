@@ -8,10 +8,11 @@ from screening.cli.flags import as_flags
 from screening.cli.main import finite_float
 
 # the library's parameter names of the user's flags
-FLAGS = {"plane": "--plane", "kappa_of_interest": "--kappa-of-interest", "r_out": "--r-out", "r_in": "--r-in", "centre": "--centre",
-         "centre/r_out": "--centre/--r-out"}
+FLAGS = {"plane": "--plane", "kappa_of_interest": "--kappa-of-interest", "r_out": "--r-out",
+         "r_in": "--r-in", "centre": "--centre", "centre/r_out": "--centre/--r-out"}
 
-__all__ = ["HELP", "FLAGS", "add_arguments", "data_line", "fe_lines", "graded_lines", "headline", "run", "format_text"]
+__all__ = ["HELP", "FLAGS", "add_arguments", "data_line", "fe_lines", "graded_lines", "headline",
+           "run", "format_text"]
 
 HELP = ("kappa of a run (inflation folder or .npz, a LAMMPS dump with compute displace/atom "
         "columns, or two dumps before/after): verdict, fit and dipole estimates with "
