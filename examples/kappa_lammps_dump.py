@@ -43,8 +43,13 @@ def main(kappa=0.023):
         data = read_lammps_dump(write_dump(Path(tmp) / "run.dump", positions, displacements))
     res = estimate_kappa(data.positions, data.displacements, r_in=5.0, r_out=172.0,
                          options=KappaOptions(fe_check=False))
-    print(f"read {len(data.positions)} atoms (columns {data.notes['displacement_columns']}); "
-          f"verdict {res.model}, kappa = {res.kappa:.5f} ± {res.kappa_err:.1e}")
+    print(f"read {len(data.positions)} atoms (columns {data.notes['displacement_columns']}, "
+          f"frame {data.notes['frame']} of {data.notes['frames']}, timestep "
+          f"{data.notes['timestep']}); verdict {res.model}, kappa = {res.kappa:.5f} ± "
+          f"{res.kappa_err:.1e}")
+    r = res.resolution  # what this run could have seen at all
+    print(f"kappa^2 95 % upper bound {r.kappa2_upper_95:.3g}; smallest kappa detected with 80 % "
+          f"power {r.kappa_detectable:.3g} (kappa r_out = {r.kappa_r_out_detectable:.3g})")
     return res
 
 

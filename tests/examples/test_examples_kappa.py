@@ -14,4 +14,7 @@ def test_kappa_lammps_dump_example_reads_the_dump_and_recovers_kappa(capsys, mon
     monkeypatch.syspath_prepend(str(EXAMPLES))  # as for `python examples/kappa_lammps_dump.py`
     res = load("kappa_lammps_dump").main()
     assert res.model == "screened" and res.kappa == pytest.approx(0.023, rel=0.03)
-    assert "read 40000 atoms (columns c_MyDisp)" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "read 40000 atoms (columns c_MyDisp, frame 0 of 1, timestep 1000)" in out
+    # the paper's kappa (kappa r_out = 4) is well inside what 40 000 particles resolve
+    assert res.resolution.kappa_detectable < 0.023 and not res.resolution.inconclusive
