@@ -30,11 +30,12 @@ from screening.analysis.kappa.graded_block import graded_block
 from screening.analysis.kappa.models import KAPPA_MODELS, MODELS, Bins, ProfileFitter
 from screening.analysis.kappa.options import KappaOptions
 from screening.analysis.kappa.pressure import pressure_arg
+from screening.analysis.kappa.resolution import resolution
 from screening.analysis.kappa.result import KappaResult
 from screening.analysis.kappa.sectors import sector_table
 from screening.analysis.kappa.selection import NO_FIT_P, RULE, decide_dipole, goodness, null_world
 
-__all__ = ["analyse_binned", "BinnedAnalysis", "binned_analysis"]
+__all__ = ["analyse_binned", "BinnedAnalysis", "binned_analysis", "check_counts"]
 
 
 @dataclass(frozen=True)
@@ -107,7 +108,8 @@ def _graded_fitter(edges, r_in, r_out, lam_over_mu):
     return GradedFitter(np.frombuffer(edges), r_in, r_out, lam_over_mu)
 
 
-def _check_counts(prof, fine_prof, bins, r_min, r_max, fine):
+def check_counts(prof, fine_prof, bins, r_min, r_max, fine):
+    """Refuse fit bins with fewer than 3 particles or empty dipole bins."""
     if np.any(prof.count < 3):
         raise ParameterError("bins", f"too many for the data: some of the {bins} bins in "
                                      f"[{r_min:.3g}, {r_max:.3g}] hold fewer than 3 particles")
@@ -225,7 +227,7 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     S = int(o.sectors)
     prof = coarse.profile_from_sums(edges, *sums)
     fprof = coarse.profile_from_sums(fine, *fine_sums)
-    _check_counts(prof, fprof, len(edges) - 1, edges[0], edges[-1], fine)
+    check_counts(prof, fprof, len(edges) - 1, edges[0], edges[-1], fine)
     fitter = fitter or ProfileFitter(edges, r_in, r_out)
     draws = sector_draws(S, int(o.bootstrap), o.seed)
     valid = draws[Replicates(draws, {"fit": (edges, sums), "fine": (fine, fine_sums)},
@@ -239,6 +241,8 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     fit_k2 = fits[fam].kappa2
     comb = _combined(o, fit_k2, fit_err, dip, boot[fam], boot_dip, len(valid))
     v = _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2)
+    res_block = resolution(fits, fitter, prof, reps, d0_fit, S, o.alpha, comb.kappa2,
+                           comb.kappa2_err, v.model, o.kappa_of_interest) if o.resolution else None
     best = v.chosen if v.chosen in MODELS else "elastic"
     result = KappaResult(
         model=v.model, kappa=v.kappa, kappa2=v.kappa2, kappa2_err=comb.kappa2_err,
@@ -249,5 +253,5 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
         graded=graded, profile=prof,
         scene=SceneBlock(r_in=r_in, r_out=r_out, d0=d0,
                          range=[float(edges[0]), float(edges[-1])]),
-        options=o)
+        options=o, resolution=res_block)
     return BinnedAnalysis(result, fits, fitter, prof, valid)

@@ -49,10 +49,12 @@ from screening.analysis import coarse
 from screening.analysis.coarse import points
 from screening.analysis.kappa.annulus import (Annulus, centre_of, mask_of, mean_spacing,
                                               select_annulus)
-from screening.analysis.kappa.binned import binned_analysis
+from screening.analysis.kappa.binned import binned_analysis, check_counts
 from screening.analysis.kappa.blocks import Selection
 from screening.analysis.kappa.fecheck import fe_cross_check
 from screening.analysis.kappa.fitting import d0_of
+from screening.analysis.kappa.inputs import (OUTER_PART, centre_warning, check_coverage, check_extent,
+                                             check_field)
 from screening.analysis.kappa.models import KAPPA_MODELS
 from screening.analysis.kappa.options import KappaOptions
 from screening.analysis.kappa.pressure import pressure_arg, pressure_table
@@ -129,6 +131,18 @@ def _binning(o, r_in, r_out, r_min, r_max, s, a) -> Binning:
                    coarse.sector_sums(r, theta, (d_r, d_t), fine, S), n_range, a)
 
 
+def _check_binning(o, binning, c):
+    """Before any fit: the user's bin count (that error names what they set), then the
+    angular coverage of the outer part of the range about the centre ``c``."""
+    r_min, r_max = binning.r_min, binning.r_max
+    if o.bins is not None:
+        check_counts(*(coarse.profile_from_sums(e, *v) for e, v in (
+            (binning.edges, binning.sums), (binning.fine, binning.fine_sums))), binning.bins,
+            r_min, r_max, binning.fine)
+    check_coverage(binning.annulus.polar[0], binning.annulus.polar[1],
+                   r_max - OUTER_PART * (r_max - r_min), r_max, int(o.sectors), c)
+
+
 def _checked_pressure(pressure):
     """The (r, P) table of ``pressure`` checked up front (None: None)."""
     pressure = pressure_arg(pressure)
@@ -188,6 +202,9 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     Returns
     -------
     KappaResult
+        With ``warnings`` (a given centre far from the fitted one); a field without
+        displacements, ``r_out`` past the particles or empty outer sectors raise
+        ParameterError before any fit (:mod:`~screening.analysis.kappa.inputs`).
     """
     o = options or KappaOptions()
     pressure = _checked_pressure(pressure)
@@ -200,8 +217,12 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     keep = mask_of(mask, len(x))
     c, centre_rule = centre_of(x, centre)
     r_min, r_max, s = _range(o, r_in, r_out, x)
+    check_field(d, keep, s)
+    check_extent(x, keep, c, r_out, s)
+    warnings = tuple(w for w in (centre_warning(x, keep, c, centre_rule, s),) if w)
     a = select_annulus(x, d, r_in, r_out, c, keep)
     binning = _binning(o, r_in, r_out, r_min, r_max, s, a)
+    _check_binning(o, binning, c)
     main = binned_analysis(binning.edges, binning.sums, binning.fine, binning.fine_sums,
                            r_in, r_out, d0, o, None, progress, pressure)
     scan_main = (main.profile, main.fitter, main.draws)
@@ -211,4 +232,5 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
     scene = replace(res.scene, centre=[float(c[0]), float(c[1])], centre_rule=centre_rule,
                     spacing=s, d0=d0)
     return replace(res, **scans, scene=scene, selection=_selection(len(x), keep, binning),
+                   warnings=warnings,
                    fe_check=_fe_check(o, main, a, r_in, r_out, s) if o.fe_check else None)

@@ -4,9 +4,15 @@ from __future__ import annotations
 
 import sys
 
+from screening.cli.flags import as_flags
 from screening.cli.main import finite_float
 
-__all__ = ["HELP", "add_arguments", "graded_lines", "run", "format_text"]
+# the library's parameter names of the user's flags
+FLAGS = {"plane": "--plane", "kappa_of_interest": "--kappa-of-interest", "r_out": "--r-out",
+         "r_in": "--r-in", "centre": "--centre", "centre/r_out": "--centre/--r-out"}
+
+__all__ = ["HELP", "FLAGS", "add_arguments", "data_line", "fe_lines", "graded_lines", "headline",
+           "run", "format_text"]
 
 HELP = ("kappa of a run (inflation folder or .npz, a LAMMPS dump with compute displace/atom "
         "columns, or two dumps before/after): verdict, fit and dipole estimates with "
@@ -49,6 +55,13 @@ def add_arguments(parser):
                              "default 1); Eq. 1 does not depend on it, they do")
     parser.add_argument("--no-graded", action="store_true",
                         help="skip the graded-elastic and two-zone models")
+    parser.add_argument("--kappa-of-interest", type=finite_float, default=0.023,
+                        help="kappa an elastic verdict is called inconclusive about when the "
+                             "run cannot detect it (default 0.023, the paper's, in the data's "
+                             "length unit)")
+    parser.add_argument("--plane", choices=("xy",), default=None,
+                        help="project a 3D dump onto x-y (default: a dump with a z extent or "
+                             "a third displacement component is refused)")
     parser.add_argument("--keep-rattlers", action="store_true",
                         help="analyse rattlers too (default: disks with fewer than 3 contacts "
                              "are excluded where the .npz has the radii and the container)")
@@ -60,22 +73,27 @@ def run(args) -> dict:
     from screening.errors import ParameterError
     from screening.analysis.kappa import KappaOptions, estimate_kappa, read
 
-    opts = KappaOptions(method=args.method, d0_mode=args.d0, bins=args.bins, r_min=args.r_min,
-                        r_max=args.r_max, bootstrap=args.bootstrap, seed=args.seed,
-                        fe_check=not args.no_fe, graded=not args.no_graded,
-                        lam_over_mu=args.lam_over_mu)
-    data = read(args.path, args.path2, centre=None if args.centre is None else tuple(args.centre),
-                r_in=args.r_in, r_out=args.r_out, exclude_rattlers=not args.keep_rattlers)
-    for flag, v in (("--r-in", data.r_in), ("--r-out", data.r_out)):
-        if v is None:
-            raise ParameterError(flag, f"{args.path} does not say it: give {flag} R")
-    bar = tqdm(total=opts.bootstrap, desc="bootstrap", file=sys.stderr, leave=False,
-               disable=not sys.stderr.isatty())
-    res = estimate_kappa(data.positions, data.displacements, r_in=data.r_in, r_out=data.r_out,
-                         centre=data.centre, d0=data.d0, mask=data.mask, options=opts,
-                         progress=lambda i, n: bar.update(i - bar.n),
-                         pressure=data.pressure).to_dict()
-    bar.close()
+    with as_flags(FLAGS):
+        opts = KappaOptions(method=args.method, d0_mode=args.d0, bins=args.bins,
+                            r_min=args.r_min, r_max=args.r_max, bootstrap=args.bootstrap,
+                            seed=args.seed, fe_check=not args.no_fe, graded=not args.no_graded,
+                            lam_over_mu=args.lam_over_mu,
+                            kappa_of_interest=args.kappa_of_interest)
+        data = read(args.path, args.path2, exclude_rattlers=not args.keep_rattlers,
+                    centre=None if args.centre is None else tuple(args.centre),
+                    r_in=args.r_in, r_out=args.r_out, plane=args.plane)
+        for flag, v in (("--r-in", data.r_in), ("--r-out", data.r_out)):
+            if v is None:
+                raise ParameterError(flag, f"{args.path} does not say it: give {flag} R")
+        bar = tqdm(total=opts.bootstrap, desc="bootstrap", file=sys.stderr, leave=False,
+                   disable=not sys.stderr.isatty())
+        res = estimate_kappa(data.positions, data.displacements, r_in=data.r_in,
+                             r_out=data.r_out, centre=data.centre, d0=data.d0, mask=data.mask,
+                             options=opts, progress=lambda i, n: bar.update(i - bar.n),
+                             pressure=data.pressure).to_dict()
+        bar.close()
+    for w in res["warnings"]:
+        sys.stderr.write(f"screening kappa: warning: {w}\n")
     res["source"] = data.source
     res["reader_notes"] = data.notes
     if args.sector_map:
@@ -90,13 +108,8 @@ def format_text(res: dict) -> str:
         return "-" if v is None else format(v, fmt)  # None: NaN in the JSON
 
     fit, dip, sc = res["fit"], res["dipole"], res["scene"]
-    verdict = res["model"]
-    if verdict == "no_fit":
-        verdict = (f"no_fit: no model fits (best {res['best_model']}, goodness p = "
-                   f"{res['goodness_p']:.2g} < 1e-3); see the sectors below")
-    lines = [
-        f"verdict: {verdict}  (p = {res['p_value']:.3g}; kappa = {k(res['kappa'])} ± "
-        f"{k(res['kappa_err'])}, kappa^2 = {k(res['kappa2'])} ± {res['kappa2_err']:.2g})",
+    lines = headline(res) + [
+        data_line(res),
         f"scene: centre ({sc['centre'][0]:.4g}, {sc['centre'][1]:.4g}) ({sc['centre_rule']}), "
         f"r_in = {sc['r_in']:.4g}, r_out = {sc['r_out']:.4g}, spacing s = {sc['spacing']:.3g}",
         f"particles: {res['selection']['analysed']} analysed of {res['selection']['given']} "
@@ -113,8 +126,7 @@ def format_text(res: dict) -> str:
     lines += graded_lines(res.get("graded") or {})
     fe = res.get("fe_check")
     if fe:
-        lines.append(f"FE vs coarse-grained field: screened {k(fe['screened'])}, "
-                     f"elastic {k(fe['elastic'])} (relative L2)")
+        lines += fe_lines(fe)
     for s in res["range_scan"]:
         lines.append(f"  r_min = {s['r_min']:.4g}: {s['model']} (p = {s['p_value']:.2g})")
     for s in res["node_scan"]:
@@ -132,6 +144,64 @@ def format_text(res: dict) -> str:
                      f"{k(row['residual_chi2_per_bin'], '.3g')}, "
                      f"{k(row['residual_relative'], '.2f')}")
     return "\n".join(lines)
+
+
+def headline(res: dict) -> list:
+    """The measured kappa^2 with its error and 95 % bound, then the verdict with what the
+    run resolves (no kappa the verdict forces: an elastic verdict shows none)."""
+    def k(v, fmt=".3g"):
+        return "-" if v is None else format(v, fmt)
+
+    r, comb = res.get("resolution") or {}, res["combined"]
+    first = f"kappa^2 = {comb['kappa2']:.3g} ± {comb['kappa2_err']:.2g} (measured: fit and dipole"\
+            f" combined)"
+    if r:
+        first += (f"; 95 % upper bound {k(r['kappa2_upper_95'])}"
+                  f" (kappa < {k(r['kappa_upper_95'])})")
+    verdict = res["model"]
+    if verdict == "no_fit":
+        verdict = (f"no_fit: no model fits (best {res['best_model']}, goodness p = "
+                   f"{res['goodness_p']:.2g} < 1e-3); see the sectors below")
+    second = f"verdict: {verdict} (p = {res['p_value']:.3g})"
+    if res["model"] == "screened":
+        second += f", kappa = {k(res['kappa'], '.4g')} ± {k(res['kappa_err'], '.2g')}"
+    if not r:
+        return [first, second]
+    det = ("not reached for kappa r_out in [0.05, 50]" if r["kappa_detectable"] is None else
+           f"{r['kappa_detectable']:.3g} (kappa r_out = {r['kappa_r_out_detectable']:.3g})")
+    if r["inconclusive"]:
+        second += (f": INCONCLUSIVE for kappa = {r['kappa_of_interest']:.3g}, the run cannot "
+                   f"tell it from 0")
+    return [first, second, f"resolution: smallest kappa detected with {r['power']:.0%} power "
+                           f"at alpha = {r['alpha']:.2g}: {det}"]
+
+
+def fe_lines(fe: dict) -> list:
+    """The FE cross-check and what its numbers mean."""
+    def k(v):
+        return "-" if v is None else format(v, ".3g")
+
+    lines = [f"FE vs coarse-grained field (relative L2 ||d_FE - d_CG|| / ||d_CG||): screened "
+             f"{k(fe['screened'])}, elastic {k(fe['elastic'])}"]
+    if fe.get("expected") is not None:
+        lines.append(f"  the coarse-grained noise alone leaves {k(fe['expected'])} (kernel width "
+                     f"{fe['width']:.3g}): a right model sits near it, one well above it misses "
+                     f"structure wider than the kernel")
+    return lines
+
+
+def data_line(res: dict) -> str:
+    """Which data were analysed: the source with its frame and timestep where a dump."""
+    n = res.get("reader_notes") or {}
+    if "timestep" in n:
+        where = f"frame {n['frame']} of {n['frames']} (0-based), timestep {n['timestep']}"
+    elif "timesteps" in n:
+        where = (f"frames {n['frames'][0]} and {n['frames'][1]}, timesteps "
+                 f"{n['timesteps'][0]} -> {n['timesteps'][1]}")
+    else:
+        where = "positions before and after from the file"
+    plane = f"; {n['plane']}" if "plane" in n else ""
+    return f"data: {res.get('source', '')}: {where}{plane}"
 
 
 def graded_lines(g: dict) -> list:
