@@ -179,8 +179,14 @@ class PointLocator:
         # eccentric meshes: the layout is that of the Möbius image annulus
         mob = getattr(self.mesh, "mobius", None)
         r, th, rr, inside, phi = _polar_coordinates(x if mob is None else mob.to_image(x), lay)
-        i = np.clip(np.floor(phi), 0, lay.n_r - 1).astype(np.int64)
-        j = np.mod(np.floor(th * lay.n_theta / (2 * np.pi)), lay.n_theta).astype(np.int64)
+        if lay.radii is None:
+            i = np.clip(np.floor(phi), 0, lay.n_r - 1).astype(np.int64)
+            j = np.mod(np.floor(th * lay.n_theta / (2 * np.pi)), lay.n_theta).astype(np.int64)
+        else:  # a grid on given nodes (graded): search the sorted node arrays
+            i = np.clip(np.searchsorted(lay.radii, rr, side="right") - 1, 0, lay.n_r - 1)
+            j = np.clip(np.searchsorted(lay.angles, th, side="right") - 1, 0, lay.n_theta - 1)
+            # angles before the first node belong to the last cell (it wraps past 2 pi)
+            j = np.where(th < lay.angles[0], lay.n_theta - 1, j)
         cells = i * lay.n_theta + j
         xc = np.vstack([rr * np.cos(th), rr * np.sin(th)])
         X = self.basis.mapping.invF((xc if mob is None else mob.from_image(xc))[:, :, None],
@@ -304,6 +310,8 @@ def _polar_coordinates(x, lay):
     th = np.mod(np.arctan2(x[1], x[0]), 2 * np.pi)
     inside = (r >= lay.r_in * (1 - 1e-12)) & (r <= lay.r_out * (1 + 1e-12))
     rr = np.clip(r, lay.r_in, lay.r_out)
+    if lay.radii is not None:  # given nodes: no layer arithmetic (the caller searches)
+        return r, th, rr, inside, None
     with np.errstate(divide="ignore", invalid="ignore"):
         phi = np.where(rr <= lay.r_c, np.log(rr / lay.r_in) / lay.step,
                        lay.n_g + (rr - lay.r_c) / (lay.du if lay.du else 1.0))

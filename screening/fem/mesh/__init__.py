@@ -44,11 +44,13 @@ after renumbering.
 Polar quadrilaterals (:func:`polar_quads`): the log-polar grid as quadrilaterals
 with their exact polar map (a :class:`PolarQuadMesh`), for Q_p of any order;
 :func:`eccentric_quads` carries them onto a disk with an off-centre hole by a Möbius
-map (an :class:`EccentricQuadMesh`, exact geometry too).
+map (an :class:`EccentricQuadMesh`, exact geometry too); :func:`eccentric_grid` does so
+on graded image nodes (:class:`ImageGrading`: angles and layers from the map's metric
+and the field's length scale, :mod:`screening.fem.mesh.grading`).
 
 Modules: ``domains`` (annulus, disk with hole, size field), ``structured`` (the
 log-polar triangle annulus), ``quads`` (polar quadrilaterals and their map), ``eccentric``
-(their Möbius image),
+(their Möbius image), ``grading`` (graded image nodes),
 ``layout`` (grid layouts and dof counts), ``triangles`` (isoparametric classes,
 boundaries, curving), ``gmsh_mesh`` (gmsh generation), ``cache`` (the mesh cache),
 ``files`` (loading files).  This package's namespace re-exports their public names.
@@ -58,10 +60,11 @@ boundaries, curving), ``gmsh_mesh`` (gmsh generation), ``cache`` (the mesh cache
 from screening.fem.mesh.cache import cache_dir
 from screening.fem.mesh.domains import annulus, disk_with_hole, mesh_size
 from screening.fem.mesh.eccentric import (EccentricQuadMesh, MappingMobius, MobiusMap,
-                                          eccentric_dofs, eccentric_quads)
+                                          eccentric_dofs, eccentric_grid, eccentric_quads)
+from screening.fem.mesh.grading import ImageGrading, LengthScale
 from screening.fem.mesh.files import load
 from screening.fem.mesh.layout import PolarLayout, polar_quad_dofs, quad_layout, structured_dofs
-from screening.fem.mesh.quads import MappingPolar, PolarQuadMesh, polar_quads
+from screening.fem.mesh.quads import MappingPolar, PolarQuadMesh, node_quads, polar_quads
 from screening.fem.mesh.structured import (PolarMeshTri2, PolarMeshTri3, PolarMeshTri4,
                                            PolarTriangles)
 from screening.fem.mesh.triangles import MeshTri3, MeshTri4, curve
@@ -91,4 +94,8 @@ __all__ = [
     "MobiusMap",
     "eccentric_dofs",
     "eccentric_quads",
+    "eccentric_grid",
+    "ImageGrading",
+    "LengthScale",
+    "node_quads",
 ]

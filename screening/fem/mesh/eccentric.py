@@ -26,9 +26,10 @@ import numpy as np
 
 from screening.errors import ParameterError, require_annulus, require_finite
 from screening.fem.mesh.layout import polar_quad_dofs
-from screening.fem.mesh.quads import PolarQuadMesh, polar_quads
+from screening.fem.mesh.quads import PolarQuadMesh, node_quads, polar_quads
 
-__all__ = ["MobiusMap", "MappingMobius", "EccentricQuadMesh", "eccentric_quads", "eccentric_dofs"]
+__all__ = ["MobiusMap", "MappingMobius", "EccentricQuadMesh", "eccentric_quads", "eccentric_grid",
+           "eccentric_dofs"]
 
 
 @dataclass(frozen=True)
@@ -166,7 +167,23 @@ def eccentric_quads(r_in, r_out, offset, n_theta, step, h_max=None):
         both circles.
     """
     mob = MobiusMap.from_circles(r_in, r_out, offset)
-    img = polar_quads(mob.rho, 1.0, n_theta, step, h_max)
+    return _onto(polar_quads(mob.rho, 1.0, n_theta, step, h_max), mob)
+
+
+def eccentric_grid(r_in, r_out, offset, radii, angles):
+    """:func:`eccentric_quads` on given image nodes: ``radii`` from ``rho`` to 1 and
+    ``angles`` in [0, 2 pi) of the image annulus (dimensionless; e.g. the graded
+    ones of :class:`screening.fem.mesh.grading.ImageGrading`), the geometry exact
+    as well (:func:`screening.fem.mesh.quads.node_quads`)."""
+    mob = MobiusMap.from_circles(r_in, r_out, offset)
+    radii = np.asarray(radii, dtype=float)
+    if len(radii) < 2 or abs(radii[0] - mob.rho) > 1e-12 or abs(radii[-1] - 1.0) > 1e-12:
+        raise ParameterError("radii", f"must run from the image hole radius {mob.rho!r} to 1")
+    return _onto(node_quads(radii, angles), mob)
+
+
+def _onto(img, mob):
+    """The image grid ``img`` carried onto the physical plane by ``mob``."""
     return EccentricQuadMesh(mob.from_image(img.doflocs), img.t,
                              _boundaries=dict(img.boundaries),
                              polar_map=MappingMobius(img.polar_map, mob),

@@ -26,7 +26,10 @@ class PolarLayout:
     ``r_in * exp(phi * step)`` for ``phi <= n_g`` then ``r_c + (phi - n_g) du``, and
     ``n_theta`` angles; ``param`` is (phi, theta) of every vertex.  Cell
     ``i * n_theta + j`` (+ ``n_r * n_theta`` for the second triangle) covers
-    ``i <= phi <= i + 1``, ``j <= theta n_theta / 2 pi <= j + 1``."""
+    ``i <= phi <= i + 1``, ``j <= theta n_theta / 2 pi <= j + 1``.  A grid on given
+    nodes (:func:`screening.fem.mesh.quads.node_quads`) has ``radii`` (n_r + 1) and
+    ``angles`` (n_theta): layer ``i`` spans ``radii[i:i + 2]``, angle ``j`` starts
+    at ``angles[j]``, and the arithmetic above does not apply."""
 
     r_in: float
     r_out: float
@@ -37,6 +40,8 @@ class PolarLayout:
     n_u: int
     du: float
     param: np.ndarray
+    radii: np.ndarray | None = None
+    angles: np.ndarray | None = None
 
     @property
     def n_r(self):

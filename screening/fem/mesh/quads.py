@@ -10,7 +10,7 @@ them without guessing.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from skfem import MeshQuad1
@@ -19,7 +19,7 @@ from screening.errors import ParameterError, require_annulus
 from screening.fem.mesh.layout import PolarLayout, quad_layout
 from screening.fem.mesh.triangles import facet_index
 
-__all__ = ["PolarQuadMesh", "MappingPolar", "polar_quads"]
+__all__ = ["PolarQuadMesh", "MappingPolar", "polar_quads", "node_quads"]
 
 
 @dataclass(repr=False)
@@ -68,6 +68,40 @@ def polar_quads(r_in, r_out, n_theta, step, h_max=None):
                      r_c + (layer - n_g) * du)
     radii[0], radii[-1] = r_in, r_out
     theta = 2 * math.pi * np.arange(n_t) / n_t
+    layout = PolarLayout(r_in, r_out, n_t, n_g, step, r_c, n_u, du, None)
+    return _quads(radii, theta, 2 * math.pi / n_t, np.where(np.arange(n_r) < n_g, step, 0.0),
+                  layout)
+
+
+def node_quads(radii, angles):
+    r"""Polar quadrilaterals on given node circles and rays: ``radii`` [length]
+    (increasing, from the hole to the wall) and ``angles`` [rad] (increasing in
+    :math:`[0, 2\pi)`).  Every layer is geometric inside (:math:`r = r_i
+    e^{\xi \ln(r_{i+1}/r_i)}`) and every cell spans its own angle, so the map is
+    exact for any spacing: graded grids (:mod:`screening.fem.mesh.grading`) keep
+    the exact geometry of :func:`polar_quads`.  Point location searches the two
+    sorted arrays (``polar_layout.radii``, ``.angles``)."""
+    radii = np.asarray(radii, dtype=float)
+    angles = np.asarray(angles, dtype=float)
+    if radii.ndim != 1 or len(radii) < 2 or not np.all(np.diff(radii) > 0) or radii[0] <= 0:
+        raise ParameterError("radii", "must be at least 2 increasing positive radii")
+    if angles.ndim != 1 or len(angles) < 3 or not np.all(np.diff(angles) > 0) \
+            or angles[0] < 0 or angles[-1] >= 2 * math.pi:
+        raise ParameterError("angles", "must be at least 3 increasing angles in [0, 2 pi)")
+    n_r = len(radii) - 1
+    layout = PolarLayout(radii[0], radii[-1], len(angles), n_r, float("nan"), radii[-1], 0,
+                         0.0, None, radii=radii, angles=angles)
+    dtheta = np.tile(np.diff(np.append(angles, angles[0] + 2 * math.pi)), n_r)
+    return _quads(radii, angles, dtheta, np.log(radii[1:] / radii[:-1]), layout)
+
+
+def _quads(radii, theta, dtheta, steps, layout):
+    """The :class:`PolarQuadMesh` on node ``radii`` and angles ``theta`` (cell angles
+    ``dtheta``: a number, or one per cell); layer ``i``
+    geometric of log-step ``steps[i]`` where that is > 0, else uniform; ``layout``
+    without its ``param`` (filled here)."""
+    n_r, n_t = len(radii) - 1, len(theta)
+    layer = np.arange(n_r + 1)
     R, T = np.meshgrid(radii, theta, indexing="ij")
     p = np.vstack([(R * np.cos(T)).ravel(), (R * np.sin(T)).ravel()])
     idx = np.arange((n_r + 1) * n_t).reshape(n_r + 1, n_t)
@@ -82,23 +116,22 @@ def polar_quads(r_in, r_out, n_theta, step, h_max=None):
             raise ParameterError("mesh", f"boundary {name!r} not on the grid")
         boundaries[name] = np.unique(found).astype(np.int32)
     # per cell: r(xi) = A exp(s xi) + c xi on the reference square [0, 1]^2
-    geometric = np.arange(n_r) < n_g
     A = np.repeat(radii[:-1], n_t)
-    s = np.repeat(np.where(geometric, step, 0.0), n_t)
-    c = np.repeat(np.where(geometric, 0.0, np.diff(radii)), n_t)
+    s = np.repeat(steps, n_t)
+    c = np.repeat(np.where(steps > 0, 0.0, np.diff(radii)), n_t)
     Ph, Th = np.meshgrid(layer.astype(float), theta, indexing="ij")
     return PolarQuadMesh(
         m.doflocs, m.t, _boundaries=boundaries,
-        polar_map=MappingPolar(A, s, c, np.tile(theta, n_r), 2 * math.pi / n_t),
-        polar_layout=PolarLayout(r_in, r_out, n_t, n_g, step, r_c, n_u, du,
-                                 np.vstack([Ph.ravel(), Th.ravel()])))
+        polar_map=MappingPolar(A, s, c, np.tile(theta, n_r), dtheta),
+        polar_layout=replace(layout, param=np.vstack([Ph.ravel(), Th.ravel()])))
 
 
 class MappingPolar:
     r"""The exact polar map of each cell of :func:`polar_quads` (a scikit-fem
     mapping): :math:`r = A e^{s\xi} + c\,\xi`, :math:`\theta = \theta_0 + \Delta\theta
-    \,\eta` on the reference square, with per-cell ``A, s, c, theta0`` (``s = 0``
-    on the uniform layers, ``c = 0`` on the geometric ones).
+    \,\eta` on the reference square, with per-cell ``A, s, c, theta0`` and
+    ``dtheta`` (a number or one per cell; ``s = 0`` on the uniform layers, ``c = 0``
+    on the geometric ones).
 
     Implements what :class:`skfem.CellBasis` and point evaluation use: ``F``,
     ``DF``, ``invDF``, ``detDF`` (points ``X`` of shape (2, nq) shared by the cells,
@@ -106,7 +139,8 @@ class MappingPolar:
     """
 
     def __init__(self, A, s, c, theta0, dtheta):
-        self.A, self.s, self.c, self.theta0, self.dtheta = A, s, c, theta0, dtheta
+        self.A, self.s, self.c, self.theta0 = A, s, c, theta0
+        self.dtheta = np.broadcast_to(np.asarray(dtheta, dtype=float), np.shape(A))
         self._cache = None
 
     def _parts(self, X, tind):
@@ -120,41 +154,42 @@ class MappingPolar:
                         and np.array_equal(cached[1], tkey))):
             return cached[2]
         sel = slice(None) if tkey is None else tkey
-        A, s, c, t0 = (v[sel][:, None] for v in (self.A, self.s, self.c, self.theta0))
+        A, s, c, t0, dt = (v[sel][:, None] for v in (self.A, self.s, self.c, self.theta0,
+                                                     self.dtheta))
         xi, eta = (X[0][None], X[1][None]) if X.ndim == 2 else (X[0], X[1])
         e = np.exp(s * xi)
         r = A * e + c * xi
-        th = t0 + self.dtheta * eta
-        out = (r, A * s * e + c, np.cos(th), np.sin(th))
+        th = t0 + dt * eta
+        out = (r, A * s * e + c, np.cos(th), np.sin(th), dt)
         # CellBasis asks for invDF once per basis function: keep the last one
         self._cache = (np.array(X), None if tkey is None else tkey.copy(), out)
         return out
 
     def F(self, X, tind=None):
-        r, _, ct, st = self._parts(X, tind)
+        r, _, ct, st, _ = self._parts(X, tind)
         return np.array([r * ct, r * st])
 
     def DF(self, X, tind=None):
-        r, dr, ct, st = self._parts(X, tind)
-        d = self.dtheta
+        r, dr, ct, st, d = self._parts(X, tind)
         return np.array([[dr * ct, -r * d * st], [dr * st, r * d * ct]])
 
     def detDF(self, X, tind=None):
-        r, dr, _, _ = self._parts(X, tind)
-        return r * dr * self.dtheta
+        r, dr, _, _, d = self._parts(X, tind)
+        return r * dr * d
 
     def invDF(self, X, tind=None):
-        r, dr, ct, st = self._parts(X, tind)
-        rd = r * self.dtheta
+        r, dr, ct, st, d = self._parts(X, tind)
+        rd = r * d
         return np.array([[ct / dr, st / dr], [-st / rd, ct / rd]])
 
     def invF(self, x, tind=None):
         """Reference coordinates of points ``x`` (2, ncells, n) in the cells."""
         sel = slice(None) if tind is None else tind
-        A, s, c, t0 = (v[sel][:, None] for v in (self.A, self.s, self.c, self.theta0))
+        A, s, c, t0, dt = (v[sel][:, None] for v in (self.A, self.s, self.c, self.theta0,
+                                                     self.dtheta))
         r = np.hypot(x[0], x[1])
         th = np.arctan2(x[1], x[0])
-        eta = np.angle(np.exp(1j * (th - t0 - 0.5 * self.dtheta))) / self.dtheta + 0.5
+        eta = np.angle(np.exp(1j * (th - t0 - 0.5 * dt))) / dt + 0.5
         with np.errstate(divide="ignore", invalid="ignore"):
             xi = np.where(s > 0, np.log(r / A) / np.where(s > 0, s, 1.0),
                           (r - A) / np.where(c != 0, c, 1.0))
