@@ -1,124 +1,217 @@
-"""Off-centre scenes (issue 29): the Möbius Q_p family against the P3 triangles.
+"""Off-centre scenes against NGSolve (issue 29, point 5): time to the true error.
 
-The issue's four scenes (d0 = 1) x tol in {1e-4, 1e-6}, in this one warm process:
+Scenes: the issue's four (d0 = 1) and ``--scenes`` seeded random ones
+(``tests.scene.eccentric_cases.random_scenes``, seed 31: neither the calibration
+family, seed 7, nor the test family, seed 29), x tol in {1e-4, 1e-6, 1e-8}:
 
-* ``mobius``: the Möbius family's refinement loop
-  (:func:`screening.scene.eccentric.plan_eccentric` with its observed-order check);
-* ``p3``: ``solve(scene, order=3)``, the P3 triangles on the gmsh mesh that were the
-  off-centre default before issue 29;
-* ``auto``: ``solve(scene)``, what the package picks now.
+* ``screening``: ``solve(scene, tol=tol)`` in this warm process (what a user gets: the
+  graded Möbius family, or P3 triangles where it predicts them cheaper), best of 2
+  (one run when the first takes > 3 s); time ``time_s["total"]``, every attempt and
+  the estimate.
+* NGSolve (``benchmarks/perf/ngsolve_worker.py`` in its own warm Python, default
+  ``/tmp/ngvenv/bin/python`` or ``$NGSOLVE_PYTHON``): a grid of orders 3-6 x mesh
+  sizes, curved to the order, static condensation, sparse Cholesky; its time is
+  the *fastest grid point whose true error is <= tol* (an oracle with no estimate),
+  that point re-timed once after ours.
 
-Time is the wall time of the whole loop (every attempt and the estimate), best of
-``--repeat``.  The true error is the relative L2 difference from a reference: the
-Möbius family at tol 1e-8 (its estimate, checked >= the true error in
-tests/scene/test_eccentric.py, is recorded beside it).  NGSolve is not run here (the
-issue's NGSolve numbers are quoted from the issue, not re-measured).  The load
-average before and after is recorded.  Writes ``results/fem_offcentre.json`` and
-``.md``.  Run: ``python -m benchmarks.perf.bench_fem_offcentre [--repeat 1]``.
+True errors (not timed): relative L2 against one reference per scene, Q10 on the
+graded Möbius grid at relative size 0.5 (modelled error ~1e-13); the reference is
+checked against an independent NGSolve P10 solution (``reference_check``, relative L2
+at NGSolve's quadrature points).  NGSolve's fields are compared at their own degree
+2p+4 quadrature points, ours at the reference's.  The solvers run interleaved scene by
+scene; the load average is recorded per scene.  Three concentric scenes of
+:mod:`benchmarks.perf.bench_fem_family` (seed 15) are re-run in the same process, to
+compare with ``fem_family.json``.  Writes ``results/fem_offcentre.json`` and ``.md``
+after every scene.  Run: ``python -m benchmarks.perf.bench_fem_offcentre [--scenes 30]``.
 """
 
 import argparse
+import math
+import os
+import tempfile
 import time
 
+import numpy as np
+
 from benchmarks import record
-from screening.scene.eccentric import EccentricCheck, plan_eccentric
+from benchmarks.perf import bench_fem_family as family
+from screening.fem import solver as fem
+from screening.scene.eccentric import EccentricMesh, image_grading
 from screening.scene.observed import difference
-from screening.scene.planning import refine
 from screening.scene.scene import Scene
 from screening.scene.solve import solve
+from tests.scene.eccentric_cases import random_scenes
 
-__all__ = ["SCENES", "TOLS", "run", "markdown", "rewrite", "main"]
+__all__ = ["ISSUE", "TOLS", "scenes", "reference", "run_ours", "run_ngsolve", "summarise",
+           "markdown", "main"]
 
-SCENES = {
-    "r_in 5, r_out 100, offset 30, κ 0.03": dict(r_in=5.0, r_out=100.0, offset=30.0,
-                                                  kappa2=0.03**2),
-    "r_in 5, r_out 60, offset 50, κ 0.05": dict(r_in=5.0, r_out=60.0, offset=50.0,
-                                                 kappa2=0.05**2),
-    "r_in 3, r_out 80, offset 20, κ² −0.01": dict(r_in=3.0, r_out=80.0, offset=20.0,
-                                                   kappa2=-0.01),
-    "r_in 10, r_out 100, offset 40, elastic": dict(r_in=10.0, r_out=100.0, offset=40.0),
-}
-TOLS = (1e-4, 1e-6)
-REF_TOL = 1e-8
-
-
-def _timed(fn, repeat):
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+TOLS = (1e-4, 1e-6, 1e-8)
+SEED = 31
+NG_ORDERS = (3, 4, 5, 6)
+NG_SCALES = (1.0, 0.6, 0.36, 0.22, 0.13, 0.08)
+ISSUE = (dict(r_in=5.0, r_out=100.0, offset=30.0, kappa2=0.03**2),
+         dict(r_in=5.0, r_out=60.0, offset=50.0, kappa2=0.05**2),
+         dict(r_in=3.0, r_out=80.0, offset=20.0, kappa2=-0.01),
+         dict(r_in=10.0, r_out=100.0, offset=40.0))
 
 
-def _mobius(sc, tol):
-    return refine(plan_eccentric(sc, tol), tol, EccentricCheck())
+def scenes(n):
+    """(label, Scene): the issue's four, then ``n`` random ones."""
+    out = [(f"issue {i}", Scene(d0=1.0, **kw)) for i, kw in enumerate(ISSUE)]
+    return out + [(f"seed {SEED} #{i}", sc) for i, sc in enumerate(random_scenes(n, SEED))]
 
 
-def run(repeat=1):
-    """Every scene x tol x method: seconds, dofs, estimate, true error."""
+def reference(sc):
+    """Q10 on the graded Möbius grid at relative size 0.5 (a Solution)."""
+    tt, tr = image_grading(sc, 10).totals()
+    plan = EccentricMesh(sc, 10, max(6, math.ceil(tt / 0.5)), max(3, math.ceil(tr / 0.5)))
+    m, _ = plan.build()
+    return fem.solve(m, 10, sc.material, sc.load_function())
+
+
+def run_ours(sc, tol, ref):
+    """screening's best of 2 at ``tol``: times, element, dofs, estimate, true error."""
+    best = None
+    for _ in range(2):
+        res = solve(sc, tol=tol)
+        if best is None or res.time_s["total"] < best.time_s["total"]:
+            best = res
+        if res.time_s["total"] > 3.0:
+            break
+    gen = best.info.get("generator")
+    return {"time_s": best.time_s["total"], "dofs": best.dofs,
+            "element": f"{'Q' if gen == 'eccentric-quads' else 'P'}{best.info['order']}",
+            "attempts": len(best.info["attempts"]), "estimate": best.error_estimate,
+            "tol_met": best.tol_met, "l2_rel": difference(ref, best.field).l2,
+            "max_error_estimate": best.info.get("max_error_estimate")}
+
+
+def _query(sc, order, scale, dump=None):
+    k = math.sqrt(max(abs(sc.kappa2), abs(sc.kappa_t2)))
+    far = sc.r_out / 3 if k * sc.r_out < 0.5 else min(sc.r_out / 3, 2.5 / k)
+    return dict(r_in=sc.r_in, r_out=sc.r_out, d0=sc.d0, lam=1 / 3, mu=1 / 3, gamma=sc.kappa2,
+                load=sc.load, order=order, h_in=scale * sc.r_in, maxh=scale * far,
+                offset=sc.offset, dump=dump, repeat=1)
+
+
+def _ng_error(path, ref):
+    d = np.load(path)
+    u_ref = ref(np.vstack([d["x"], d["y"]])).T
+    ok = np.all(np.isfinite(u_ref), axis=1)  # points a rounding error outside
+    w, e = d["w"][ok], (d["u"] - u_ref)[ok]
+    return float(np.sqrt(np.sum(w * np.sum(e**2, 1)) / np.sum(w * np.sum(u_ref[ok] ** 2, 1))))
+
+
+def run_ngsolve(ng, sc, ref, dump):
+    """The grid for one scene (an order stops at an error below 1e-8 / 3 or a run
+    over 3 s), each point with its true error."""
     rows = []
-    for name, kw in SCENES.items():
-        sc = Scene(d0=1.0, **kw)
-        t_ref, ref = _timed(lambda: _mobius(sc, REF_TOL), 1)
-        for tol in TOLS:
-            for method, fn in (("mobius", lambda: _mobius(sc, tol)),
-                               ("p3", lambda: solve(sc, tol=tol, order=3)),
-                               ("auto", lambda: solve(sc, tol=tol))):
-                s, res = _timed(fn, repeat)
-                field = res.solution if method == "mobius" else res.field
-                est = res.error_estimate
-                rows.append({"scene": name, "tol": tol, "method": method, "seconds": s,
-                             "dofs": int(field.ndofs), "estimate": est,
-                             "true_l2": difference(ref.solution, field).l2,
-                             "refusal": getattr(res, "refusal", None)
-                             or getattr(res, "info", {}).get("refusal")})
-        rows.append({"scene": name, "tol": REF_TOL, "method": "reference", "seconds": t_ref,
-                     "dofs": int(ref.solution.ndofs), "estimate": ref.error_estimate,
-                     "true_l2": None, "refusal": ref.refusal})
+    for p in NG_ORDERS:
+        for s in NG_SCALES:
+            out = ng(**_query(sc, p, s, dump))
+            if "error" in out:
+                rows.append({"order": p, "scale": s, "error": out["error"]})
+                break
+            out.update(order=p, scale=s, l2_rel=_ng_error(dump, ref))
+            rows.append(out)
+            if out["l2_rel"] < min(TOLS) / 3 or out["total"] > 3.0:
+                break
     return rows
 
 
-def markdown(data):
-    """The report: per scene and tol, each method's time, dofs, estimate, true error."""
-    lines = ["# Off-centre scenes: Möbius Q_p against P3 triangles (issue 29)", "",
-             f"Machine: {record.machine_line(data['machine'])}; load before "
-             f"{data['loadavg_before']}, after {data['loadavg_after']}. Best of "
-             f"{data['repeat']}, one warm process. True error: relative L2 against the "
-             f"Möbius family at tol {REF_TOL:g}. NGSolve not re-run (see the issue).", ""]
-    body = [(r["scene"], f"{r['tol']:g}", r["method"], f"{r['seconds']:.3f}", r["dofs"],
-             f"{r['estimate']:.2e}",
-             "—" if r["true_l2"] is None else f"{r['true_l2']:.2e}",
-             "no" if r["refusal"] else "yes") for r in data["rows"]]
-    lines += record.table(["scene", "tol", "method", "s", "dofs", "estimate", "true L2",
-                           "tol met"], body)
-    lines += ["", "Notes: with one repeat, the first `p3` solve of a scene and tol pays the gmsh "
-              "meshing (the mesh cache is cold), and `auto` reuses that cache when it picks P3. "
-              "A reference that misses its own tol (`tol met` no) is only as good as its "
-              "estimate: the true errors beside it carry that much uncertainty. The issue's "
-              "NGSolve times (its table, another run) are 0.033/0.105, 0.043/0.067, "
-              "0.11/0.68 and 0.023/0.061 s at 1e-4/1e-6 on these four scenes."]
-    return lines
+def _ng_best(ng, sc, rows, tol):
+    best = family.ng_best(rows, tol)
+    if best is not None:  # the winner re-timed once, right after ours
+        again = ng(**_query(sc, best["order"], best["scale"]))
+        if "total" in again and again["total"] < best["total"]:
+            best = {**best, "total": again["total"]}
+    return best
 
 
-def rewrite(path=None):
-    """Regenerate the markdown from the recorded JSON (no new measurement)."""
-    import json
+def _scene_row(ng, label, sc, dump):
+    load = record.loadavg()
+    t0 = time.perf_counter()
+    ref = reference(sc)
+    check = ng(**_query(sc, 10, 0.36, dump))
+    ref_check = _ng_error(dump, ref) if "error" not in check else None
+    grid = run_ngsolve(ng, sc, ref, dump)
+    row = {"label": label, "scene": {"r_in": sc.r_in, "r_out": sc.r_out, "offset": sc.offset,
+                                     "kappa2": sc.kappa2, "load": sc.load},
+           "reference_dofs": ref.ndofs, "reference_check": ref_check, "ngsolve_grid": grid,
+           "tols": {}, "load_before": load}
+    for tol in TOLS:
+        ours = run_ours(sc, tol, ref)
+        best = _ng_best(ng, sc, grid, tol)
+        ratio = ours["time_s"] / best["total"] if best is not None else None
+        row["tols"][str(tol)] = {"screening": ours, "ngsolve_best": best, "ratio": ratio}
+        print(label, tol, f"ours {ours['time_s']:.3f} {ours['element']} {ours['l2_rel']:.1e}",
+              f"ng {best['total']:.3f} P{best['order']} {best['l2_rel']:.1e}" if best else "ng -",
+              f"ratio {ratio:.2f}" if ratio else "", f"check {ref_check}", flush=True)
+    row["wall_s"] = time.perf_counter() - t0
+    row["load_after"] = record.loadavg()
+    return row
 
-    path = record.RESULTS / "fem_offcentre.json" if path is None else path
-    data = json.loads(open(path).read())
-    record.write_markdown(record.RESULTS / "fem_offcentre.md", markdown(data))
+
+def _concentric(ng, n):
+    """n concentric scenes of bench_fem_family (seed 15) re-run here."""
+    rows = []
+    for s in family.family(30, 15)[:n]:
+        grid = family.run_ngsolve(ng, s, min(TOLS) / 3)
+        out = {"scene": s, "tols": {}}
+        for tol in TOLS:
+            ours, best = family.run_screening(s, tol), family.ng_best(grid, tol)
+            out["tols"][str(tol)] = {
+                "screening_s": ours.get("time_s", {}).get("total"), "element": ours.get("element"),
+                "l2_rel": ours.get("l2_rel"), "ngsolve_s": best["total"] if best else None,
+                "ratio": ours["time_s"]["total"] / best["total"] if best and "time_s" in ours
+                else None}
+        rows.append(out)
+    return rows
+
+
+def summarise(rows):
+    out = {}
+    for tol in map(str, TOLS):
+        cells = [r["tols"][tol] for r in rows if tol in r["tols"]]
+        ratios = [c["ratio"] for c in cells if c["ratio"] is not None]
+        ours = [c["screening"] for c in cells]
+        out[tol] = {"scenes": len(cells), "error_le_tol": sum(o["l2_rel"] <= float(tol) for o in ours),
+                    "tol_met": sum(o["tol_met"] for o in ours),
+                    "estimate_ge_true": sum(o["estimate"] >= o["l2_rel"] for o in ours),
+                    "ngsolve_reached": len(ratios),
+                    "ratio_median": float(np.median(ratios)) if ratios else None,
+                    "ratio_worst": float(np.max(ratios)) if ratios else None,
+                    "ratio_best": float(np.min(ratios)) if ratios else None,
+                    "ratio_le_1": sum(r <= 1 for r in ratios)}
+    return out
+
+
+def markdown(d):
+    from benchmarks.perf.fem_offcentre_report import lines
+
+    return lines(d)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--scenes", type=int, default=30)
+    ap.add_argument("--concentric", type=int, default=3)
+    ap.add_argument("--ngsolve-python",
+                    default=os.environ.get("NGSOLVE_PYTHON", "/tmp/ngvenv/bin/python"))
     args = ap.parse_args(argv)
     before = record.loadavg()
-    rows = run(args.repeat)
-    data = {**record.header(), "repeat": args.repeat, "rows": rows, **record.load_span(before)}
-    record.write_result("fem_offcentre", data, markdown(data))
-    print("\n".join(markdown(data)))
+    ng = family.NGSolve(args.ngsolve_python)
+    dump = os.path.join(tempfile.mkdtemp(prefix="ngdump"), "field.npz")
+    warm = Scene(4.0, 50.0, 1.0, offset=10.0, kappa2=1e-3)  # imports, JIT, MKL, both sides
+    _scene_row(ng, "warm-up", warm, dump)
+    data = {**record.header(), "seed": SEED, "tols": TOLS,
+            "ngsolve_grid": {"orders": NG_ORDERS, "scales": NG_SCALES},
+            "concentric": _concentric(ng, args.concentric), "rows": []}
+    for label, sc in scenes(args.scenes):
+        data["rows"].append(_scene_row(ng, label, sc, dump))
+        data["summary"] = summarise(data["rows"])
+        record.write_result("fem_offcentre", {**data, **record.load_span(before)}, markdown(data))
+    ng.p.stdin.close()
 
 
 if __name__ == "__main__":

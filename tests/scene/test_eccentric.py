@@ -29,8 +29,8 @@ def test_estimate_is_never_below_the_true_error_5_scenes():
 
 @pytest.mark.slow
 def test_estimate_is_never_below_the_true_error_30_scenes():
-    # ~2 min: 30 seeded scenes x 2 tols, reference Q_(p+2) on a 1.5x finer mesh
-    _check_honest(random_scenes(30), (1e-4, 1e-6))
+    # 30 seeded scenes x 3 tols, reference Q_(p+2) on a 1.5x finer mesh
+    _check_honest(random_scenes(30), (1e-4, 1e-6, 1e-8))
 
 
 def test_observed_order_inverts_its_model():

@@ -1,0 +1,66 @@
+"""The markdown report of :mod:`benchmarks.perf.bench_fem_offcentre` (from its JSON:
+``python -m benchmarks.perf.fem_offcentre_report`` regenerates it)."""
+
+import json
+
+from benchmarks import record
+
+__all__ = ["lines", "main"]
+
+
+def _f(v, fmt):
+    return "-" if v is None else format(v, fmt)
+
+
+def lines(d):
+    """The report: summary per tol, the concentric rows, one row per scene and tol."""
+    L = ["# Off-centre scenes against NGSolve (issue 29)", "",
+         f"Machine: {record.machine_line(d['machine'])}; load average before "
+         f"{d.get('loadavg_before')}, after {d.get('loadavg_after')}, per scene in the JSON "
+         "(other jobs share the 2 cores: compare the ratios, measured interleaved scene by "
+         f"scene). Scenes: the issue's four, then random ones (seed {d['seed']}). screening: "
+         "`solve(scene, tol=tol)`, best of 2, every attempt and the estimate. NGSolve: "
+         f"fastest point of the grid orders {d['ngsolve_grid']['orders']} x sizes "
+         f"{d['ngsolve_grid']['scales']} (x r_in at the hole, x min(r_out/3, 2.5/kappa) "
+         "elsewhere) whose *true* error meets tol, re-timed once (an oracle with no "
+         "estimate). True errors: relative L2 against Q10 on the graded Möbius grid, "
+         "itself checked against NGSolve P10 (`ref check`).", "",
+         "| tol | scenes | error <= tol | tol_met | estimate >= true | NGSolve reached | "
+         "ratio median | best | worst | ratio <= 1 |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for t, s in d.get("summary", {}).items():
+        L.append(f"| {t} | {s['scenes']} | {s['error_le_tol']} | {s['tol_met']} | "
+                 f"{s['estimate_ge_true']} | {s['ngsolve_reached']} | "
+                 f"{_f(s['ratio_median'], '.2f')} | {_f(s['ratio_best'], '.2f')} | "
+                 f"{_f(s['ratio_worst'], '.2f')} | {s['ratio_le_1']} |")
+    L += ["", "## Concentric scenes (bench_fem_family, seed 15), same run", "",
+          "| # | tol | screening [s] | element | error | NGSolve [s] | ratio |",
+          "|---|---|---|---|---|---|---|"]
+    for i, r in enumerate(d.get("concentric", [])):
+        for t, c in r["tols"].items():
+            L.append(f"| {i} | {t} | {_f(c['screening_s'], '.3f')} | {c['element']} | "
+                     f"{_f(c['l2_rel'], '.1e')} | {_f(c['ngsolve_s'], '.3f')} | "
+                     f"{_f(c['ratio'], '.2f')} |")
+    L += ["", "## Per scene", "",
+          "| scene | r_in | r_out | offset | κ² | load | tol | screening [s] | element | dofs | "
+          "estimate | true L2 | NGSolve [s] | NGSolve order | NGSolve error | ratio | ref check |",
+          "|" + "---|" * 17]
+    for r in d["rows"]:
+        s = r["scene"]
+        for t, c in r["tols"].items():
+            o, b = c["screening"], c["ngsolve_best"]
+            ngs = (f"{b['total']:.3f} | P{b['order']} | {b['l2_rel']:.1e}" if b
+                   else "not reached | | ")
+            L.append(f"| {r['label']} | {s['r_in']:.2f} | {s['r_out']:.1f} | {s['offset']:.1f} | "
+                     f"{s['kappa2']:.2e} | {s['load']} | {t} | {o['time_s']:.3f} | "
+                     f"{o['element']} | {o['dofs']} | {o['estimate']:.1e} | {o['l2_rel']:.1e} | "
+                     f"{ngs} | {_f(c['ratio'], '.2f')} | {_f(r['reference_check'], '.1e')} |")
+    return L
+
+
+def main():
+    path = record.RESULTS / "fem_offcentre.json"
+    record.write_markdown(record.RESULTS / "fem_offcentre.md", lines(json.loads(path.read_text())))
+
+
+if __name__ == "__main__":
+    main()
