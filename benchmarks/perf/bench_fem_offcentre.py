@@ -6,22 +6,23 @@ family, seed 7, nor the test family, seed 29), x tol in {1e-4, 1e-6, 1e-8}:
 
 * ``screening``: ``solve(scene, tol=tol)`` in this warm process (what a user gets: the
   graded Möbius family, or P3 triangles where it predicts them cheaper), best of 2
-  (one run when the first takes > 3 s); time ``time_s["total"]``, every attempt and
-  the estimate.
+  (one run when the first takes > 0.5 s); time ``time_s["total"]``, every attempt and
+  the estimate; also the CPU time of the process (``cpu_s``: under a heavy load the
+  wall times carry the scheduler's noise, the CPU times much less).
 * NGSolve (``benchmarks/perf/ngsolve_worker.py`` in its own warm Python, default
   ``/tmp/ngvenv/bin/python`` or ``$NGSOLVE_PYTHON``): a grid of orders 3-6 x mesh
   sizes, curved to the order, static condensation, sparse Cholesky; its time is
   the *fastest grid point whose true error is <= tol* (an oracle with no estimate),
-  that point re-timed once after ours.
+  that point re-timed once after ours; its CPU time (``cpu``) beside it.
 
 True errors (not timed): relative L2 against one reference per scene, Q10 on the
-graded Möbius grid at relative size 0.5 (modelled error ~1e-13); the reference is
-checked against an independent NGSolve P10 solution (``reference_check``, relative L2
-at NGSolve's quadrature points).  NGSolve's fields are compared at their own degree
+graded Möbius grid at relative size 0.7 (the Q8 mesh planned for tol 1e-8 has s ~ 0.9,
+an error ~3e-9); the reference is checked against an independent NGSolve P10
+solution (``reference_check``, relative L2 at NGSolve's quadrature points).  NGSolve's fields are compared at their own degree
 2p+4 quadrature points, ours at the reference's.  The solvers run interleaved scene by
-scene; the load average is recorded per scene.  Three concentric scenes of
-:mod:`benchmarks.perf.bench_fem_family` (seed 15) are re-run in the same process, to
-compare with ``fem_family.json``.  Writes ``results/fem_offcentre.json`` and ``.md``
+scene; the load average is recorded per scene.  ``--concentric`` (2) concentric scenes
+of :mod:`benchmarks.perf.bench_fem_family` (seed 15) are re-run at the end of the same
+process, to compare with ``fem_family.json``.  Writes ``results/fem_offcentre.json`` and ``.md``
 after every scene.  Run: ``python -m benchmarks.perf.bench_fem_offcentre [--scenes 30]``.
 """
 
@@ -48,7 +49,7 @@ __all__ = ["ISSUE", "TOLS", "scenes", "reference", "run_ours", "run_ngsolve", "s
 TOLS = (1e-4, 1e-6, 1e-8)
 SEED = 31
 NG_ORDERS = (3, 4, 5, 6)
-NG_SCALES = (1.0, 0.6, 0.36, 0.22, 0.13, 0.08)
+NG_SCALES = (0.6, 0.36, 0.22, 0.13)
 ISSUE = (dict(r_in=5.0, r_out=100.0, offset=30.0, kappa2=0.03**2),
          dict(r_in=5.0, r_out=60.0, offset=50.0, kappa2=0.05**2),
          dict(r_in=3.0, r_out=80.0, offset=20.0, kappa2=-0.01),
@@ -62,24 +63,26 @@ def scenes(n):
 
 
 def reference(sc):
-    """Q10 on the graded Möbius grid at relative size 0.5 (a Solution)."""
+    """Q10 on the graded Möbius grid at relative size 0.7 (a Solution)."""
     tt, tr = image_grading(sc, 10).totals()
-    plan = EccentricMesh(sc, 10, max(6, math.ceil(tt / 0.5)), max(3, math.ceil(tr / 0.5)))
+    plan = EccentricMesh(sc, 10, max(6, math.ceil(tt / 0.7)), max(3, math.ceil(tr / 0.7)))
     m, _ = plan.build()
     return fem.solve(m, 10, sc.material, sc.load_function())
 
 
 def run_ours(sc, tol, ref):
     """screening's best of 2 at ``tol``: times, element, dofs, estimate, true error."""
-    best = None
+    best, cpu = None, math.inf
     for _ in range(2):
+        c0 = time.process_time()
         res = solve(sc, tol=tol)
+        cpu = min(cpu, time.process_time() - c0)
         if best is None or res.time_s["total"] < best.time_s["total"]:
             best = res
-        if res.time_s["total"] > 3.0:
+        if res.time_s["total"] > 0.5:
             break
     gen = best.info.get("generator")
-    return {"time_s": best.time_s["total"], "dofs": best.dofs,
+    return {"time_s": best.time_s["total"], "cpu_s": cpu, "dofs": best.dofs,
             "element": f"{'Q' if gen == 'eccentric-quads' else 'P'}{best.info['order']}",
             "attempts": len(best.info["attempts"]), "estimate": best.error_estimate,
             "tol_met": best.tol_met, "l2_rel": difference(ref, best.field).l2,
@@ -104,7 +107,7 @@ def _ng_error(path, ref):
 
 def run_ngsolve(ng, sc, ref, dump):
     """The grid for one scene (an order stops at an error below 1e-8 / 3 or a run
-    over 3 s), each point with its true error."""
+    over 2 s), each point with its true error."""
     rows = []
     for p in NG_ORDERS:
         for s in NG_SCALES:
@@ -114,7 +117,7 @@ def run_ngsolve(ng, sc, ref, dump):
                 break
             out.update(order=p, scale=s, l2_rel=_ng_error(dump, ref))
             rows.append(out)
-            if out["l2_rel"] < min(TOLS) / 3 or out["total"] > 3.0:
+            if out["l2_rel"] < min(TOLS) / 3 or out["total"] > 2.0:
                 break
     return rows
 
@@ -125,6 +128,8 @@ def _ng_best(ng, sc, rows, tol):
         again = ng(**_query(sc, best["order"], best["scale"]))
         if "total" in again and again["total"] < best["total"]:
             best = {**best, "total": again["total"]}
+        if "cpu" in again and again["cpu"] < best["cpu"]:
+            best = {**best, "cpu": again["cpu"]}
     return best
 
 
@@ -132,7 +137,7 @@ def _scene_row(ng, label, sc, dump):
     load = record.loadavg()
     t0 = time.perf_counter()
     ref = reference(sc)
-    check = ng(**_query(sc, 10, 0.36, dump))
+    check = ng(**_query(sc, 10, 0.6, dump))
     ref_check = _ng_error(dump, ref) if "error" not in check else None
     grid = run_ngsolve(ng, sc, ref, dump)
     row = {"label": label, "scene": {"r_in": sc.r_in, "r_out": sc.r_out, "offset": sc.offset,
@@ -143,7 +148,9 @@ def _scene_row(ng, label, sc, dump):
         ours = run_ours(sc, tol, ref)
         best = _ng_best(ng, sc, grid, tol)
         ratio = ours["time_s"] / best["total"] if best is not None else None
-        row["tols"][str(tol)] = {"screening": ours, "ngsolve_best": best, "ratio": ratio}
+        cpu_ratio = ours["cpu_s"] / best["cpu"] if best is not None else None
+        row["tols"][str(tol)] = {"screening": ours, "ngsolve_best": best, "ratio": ratio,
+                                 "cpu_ratio": cpu_ratio}
         print(label, tol, f"ours {ours['time_s']:.3f} {ours['element']} {ours['l2_rel']:.1e}",
               f"ng {best['total']:.3f} P{best['order']} {best['l2_rel']:.1e}" if best else "ng -",
               f"ratio {ratio:.2f}" if ratio else "", f"check {ref_check}", flush=True)
@@ -174,6 +181,7 @@ def summarise(rows):
     for tol in map(str, TOLS):
         cells = [r["tols"][tol] for r in rows if tol in r["tols"]]
         ratios = [c["ratio"] for c in cells if c["ratio"] is not None]
+        cpu = [c["cpu_ratio"] for c in cells if c.get("cpu_ratio") is not None]
         ours = [c["screening"] for c in cells]
         out[tol] = {"scenes": len(cells), "error_le_tol": sum(o["l2_rel"] <= float(tol) for o in ours),
                     "tol_met": sum(o["tol_met"] for o in ours),
@@ -182,7 +190,10 @@ def summarise(rows):
                     "ratio_median": float(np.median(ratios)) if ratios else None,
                     "ratio_worst": float(np.max(ratios)) if ratios else None,
                     "ratio_best": float(np.min(ratios)) if ratios else None,
-                    "ratio_le_1": sum(r <= 1 for r in ratios)}
+                    "ratio_le_1": sum(r <= 1 for r in ratios),
+                    "cpu_ratio_median": float(np.median(cpu)) if cpu else None,
+                    "cpu_ratio_worst": float(np.max(cpu)) if cpu else None,
+                    "cpu_ratio_le_1": sum(r <= 1 for r in cpu)}
     return out
 
 
@@ -195,7 +206,11 @@ def markdown(d):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", type=int, default=30)
-    ap.add_argument("--concentric", type=int, default=3)
+    ap.add_argument("--concentric", type=int, default=2)
+    ap.add_argument("--start", type=int, default=0,
+                    help="first scene (index into the issue's four + the random ones): a "
+                         "second process can take the tail, see fem_offcentre_report.merge")
+    ap.add_argument("--out", default="fem_offcentre")
     ap.add_argument("--ngsolve-python",
                     default=os.environ.get("NGSOLVE_PYTHON", "/tmp/ngvenv/bin/python"))
     args = ap.parse_args(argv)
@@ -203,14 +218,20 @@ def main(argv=None):
     ng = family.NGSolve(args.ngsolve_python)
     dump = os.path.join(tempfile.mkdtemp(prefix="ngdump"), "field.npz")
     warm = Scene(4.0, 50.0, 1.0, offset=10.0, kappa2=1e-3)  # imports, JIT, MKL, both sides
-    _scene_row(ng, "warm-up", warm, dump)
+    for tol in TOLS:
+        solve(warm, tol=tol)
+    ng(**_query(warm, 4, 0.6, dump))
     data = {**record.header(), "seed": SEED, "tols": TOLS,
-            "ngsolve_grid": {"orders": NG_ORDERS, "scales": NG_SCALES},
-            "concentric": _concentric(ng, args.concentric), "rows": []}
-    for label, sc in scenes(args.scenes):
+            "ngsolve_grid": {"orders": NG_ORDERS, "scales": NG_SCALES}, "rows": []}
+    for label, sc in scenes(args.scenes)[args.start:]:
         data["rows"].append(_scene_row(ng, label, sc, dump))
         data["summary"] = summarise(data["rows"])
-        record.write_result("fem_offcentre", {**data, **record.load_span(before)}, markdown(data))
+        data.update(record.load_span(before))
+        record.write_result(args.out, data, markdown(data))
+    # the concentric rows last, in the same process and run
+    data["concentric"] = _concentric(ng, args.concentric)
+    data.update(record.load_span(before))
+    record.write_result(args.out, data, markdown(data))
     ng.p.stdin.close()
 
 

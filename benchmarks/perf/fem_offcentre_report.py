@@ -1,5 +1,6 @@
 """The markdown report of :mod:`benchmarks.perf.bench_fem_offcentre` (from its JSON:
-``python -m benchmarks.perf.fem_offcentre_report`` regenerates it)."""
+``python -m benchmarks.perf.fem_offcentre_report`` regenerates it;
+``... fem_offcentre_report NAME ...`` merges concurrent runs into it)."""
 
 import json
 
@@ -25,13 +26,18 @@ def lines(d):
          "elsewhere) whose *true* error meets tol, re-timed once (an oracle with no "
          "estimate). True errors: relative L2 against Q10 on the graded Möbius grid, "
          "itself checked against NGSolve P10 (`ref check`).", "",
+         "Ratios are screening / NGSolve: wall time (what a user waits for) and, beside it, "
+         "process CPU time (less sensitive to the load).", "",
          "| tol | scenes | error <= tol | tol_met | estimate >= true | NGSolve reached | "
-         "ratio median | best | worst | ratio <= 1 |", "|---|---|---|---|---|---|---|---|---|---|"]
+         "wall ratio median | best | worst | <= 1 | CPU ratio median | worst | <= 1 |",
+         "|" + "---|" * 13]
     for t, s in d.get("summary", {}).items():
         L.append(f"| {t} | {s['scenes']} | {s['error_le_tol']} | {s['tol_met']} | "
                  f"{s['estimate_ge_true']} | {s['ngsolve_reached']} | "
                  f"{_f(s['ratio_median'], '.2f')} | {_f(s['ratio_best'], '.2f')} | "
-                 f"{_f(s['ratio_worst'], '.2f')} | {s['ratio_le_1']} |")
+                 f"{_f(s['ratio_worst'], '.2f')} | {s['ratio_le_1']} | "
+                 f"{_f(s.get('cpu_ratio_median'), '.2f')} | {_f(s.get('cpu_ratio_worst'), '.2f')} "
+                 f"| {s.get('cpu_ratio_le_1', '-')} |")
     L += ["", "## Concentric scenes (bench_fem_family, seed 15), same run", "",
           "| # | tol | screening [s] | element | error | NGSolve [s] | ratio |",
           "|---|---|---|---|---|---|---|"]
@@ -42,8 +48,9 @@ def lines(d):
                      f"{_f(c['ratio'], '.2f')} |")
     L += ["", "## Per scene", "",
           "| scene | r_in | r_out | offset | κ² | load | tol | screening [s] | element | dofs | "
-          "estimate | true L2 | NGSolve [s] | NGSolve order | NGSolve error | ratio | ref check |",
-          "|" + "---|" * 17]
+          "estimate | true L2 | NGSolve [s] | NGSolve order | NGSolve error | ratio | CPU ratio "
+          "| ref check |",
+          "|" + "---|" * 18]
     for r in d["rows"]:
         s = r["scene"]
         for t, c in r["tols"].items():
@@ -53,11 +60,37 @@ def lines(d):
             L.append(f"| {r['label']} | {s['r_in']:.2f} | {s['r_out']:.1f} | {s['offset']:.1f} | "
                      f"{s['kappa2']:.2e} | {s['load']} | {t} | {o['time_s']:.3f} | "
                      f"{o['element']} | {o['dofs']} | {o['estimate']:.1e} | {o['l2_rel']:.1e} | "
-                     f"{ngs} | {_f(c['ratio'], '.2f')} | {_f(r['reference_check'], '.1e')} |")
+                     f"{ngs} | {_f(c['ratio'], '.2f')} | {_f(c.get('cpu_ratio'), '.2f')} | "
+                     f"{_f(r['reference_check'], '.1e')} |")
     return L
 
 
-def main():
+def merge(records):
+    """One record of concurrent runs of the benchmark (``--start`` splits): the rows of
+    each in turn not already in an earlier one, the concentric rows of all, each run's
+    loads and scenes; the summary recomputed."""
+    from benchmarks.perf.bench_fem_offcentre import summarise
+
+    rows, seen = [], set()
+    for d in records:
+        rows += [r for r in d["rows"] if r["label"] not in seen]
+        seen |= {r["label"] for r in d["rows"]}
+    return {**records[0], "rows": rows, "summary": summarise(rows),
+            "concentric": [c for d in records for c in d.get("concentric", [])],
+            "runs": [{k: d.get(k) for k in ("loadavg_before", "loadavg_after")}
+                     | {"scenes": [r["label"] for r in d["rows"]]} for d in records]}
+
+
+def main(argv=None):
+    """Regenerate the markdown from ``fem_offcentre.json``; with names, merge those
+    records (:func:`merge`) into it first."""
+    import sys
+
+    names = (sys.argv[1:] if argv is None else argv) or []
+    if names:
+        data = merge([json.loads((record.RESULTS / f"{n}.json").read_text()) for n in names])
+        record.write_result("fem_offcentre", data, lines(data))
+        return
     path = record.RESULTS / "fem_offcentre.json"
     record.write_markdown(record.RESULTS / "fem_offcentre.md", lines(json.loads(path.read_text())))
 

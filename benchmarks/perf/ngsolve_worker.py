@@ -11,9 +11,10 @@ configuration of one annulus scene::
      "offset": 0.0, "dump": null}
 
 and the answer line holds the wall times (mesh + curving, space + assembly, solve:
-what a user waits for), the number of free dofs and the relative L2 error against
-the closed form (:mod:`screening.continuum.theory`, imported from the checkout; computed
-after the timing, not counted).  Off centre (``offset``: x of the hole centre; the
+what a user waits for) and the process CPU time of them (``cpu``), the number of
+free dofs and the relative L2 error against the closed form
+(:mod:`screening.continuum.theory`, imported from the checkout; computed after the
+timing, not counted).  Off centre (``offset``: x of the hole centre; the
 load is d0 r-hat or d0 theta-hat about it) there is no closed form: with ``dump`` (a
 path) the worker writes the field at the quadrature points of its own mesh
 (``x``, ``y``, ``w``: points and weights of a degree 2p+4 rule on the curved cells,
@@ -49,7 +50,7 @@ def run(q):
     r_in, r_out, d0 = q["r_in"], q["r_out"], q["d0"]
     lam, mu, gamma, p = q["lam"], q["mu"], q["gamma"], q["order"]
     cx = float(q.get("offset", 0.0))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     geo = SplineGeometry()
     geo.AddCircle((0, 0), r_out, bc="outer", leftdomain=1, rightdomain=0)
     geo.AddCircle((cx, 0), r_in, bc="inner", leftdomain=0, rightdomain=1, maxh=q["h_in"])
@@ -78,9 +79,10 @@ def run(q):
     inv = a.mat.Inverse(fes.FreeDofs(True), inverse="sparsecholesky")
     gfu.vec.data += inv * res
     gfu.vec.data += a.harmonic_extension * gfu.vec
-    t3 = time.perf_counter()
+    t3, c3 = time.perf_counter(), time.process_time()
     err = _l2_error(mesh, gfu, q, p) if cx == 0.0 else _dump(mesh, gfu, q, p)
     return {"mesh": t1 - t0, "assemble": t2 - t1, "solve": t3 - t2, "total": t3 - t0,
+            "cpu": c3 - c0,
             "ndof": int(sum(fes.FreeDofs(True))), "ndof_all": int(fes.ndof),
             "elements": int(mesh.ne), "l2_rel": err}
 

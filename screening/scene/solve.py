@@ -24,7 +24,8 @@ off-centre hole), the load on the inner circle, the material and the accuracy as
     cells of size :math:`s\min(r, 1/\kappa)`) fitted on a calibration family
     (``python -m benchmarks.calibration.calibrate_polar``, :mod:`screening.scene.calibration`), checked
     against the closed form or the radial model (the true error).  Off-centre scenes:
-    Q_p on the Möbius image of the polar quadrilaterals (exact geometry), checked by
+    Q_p on the Möbius image of the polar quadrilaterals (exact geometry; angles and
+    layers graded from the map's metric and the field's length scale), checked by
     Richardson with the order observed on its own attempts
     (:mod:`screening.scene.eccentric`), where its predicted size is at most twice the
     triangles'.  Other scenes (or ``order``/``h`` given): P1-P4 triangles, P3 by

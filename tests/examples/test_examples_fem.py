@@ -25,3 +25,12 @@ def test_graded_radial_example(capsys):
     assert fe.error_estimate <= 1e-6 and fe.info["generator"] == "polar-quads"
     out = capsys.readouterr().out
     assert "exact power-law" in out
+
+
+def test_fem_offcentre_example(capsys):
+    res, diff = _load("fem_offcentre").main()
+    assert res.tol_met and res.info["generator"] == "eccentric-quads" and res.info["graded"]
+    # the P3 field at tol 1e-5 differs from the (100x more accurate) Möbius one by
+    # about its own error: an independent discretisation on an unstructured mesh
+    assert diff < 2e-5, diff
+    assert "uniform" in capsys.readouterr().out
