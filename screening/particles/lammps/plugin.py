@@ -9,7 +9,11 @@ rebuild.  ``screening/particles/lammps/screening_hertz.cpp`` defines
   cheaper per force evaluation, ``benchmarks/results/particles.md``);
 * ``fix screening/annulus R_OUT R_C KN KN_WALL``: the Hertz wall and central disk,
   in C++ instead of a Python ``fix external`` callback (which cost ~30 % of an
-  evaluation at N = 45 000).
+  evaluation at N = 45 000);
+
+and ``screening_pfire.cpp`` the command ``screening/pfire``: one FIRE minimisation over
+the positions and the log radius scale to balance at a target pressure
+(:mod:`screening.particles.packing.pressure`).
 
 It is compiled once, on first use, with the system C++ compiler (``$CXX``, else
 ``c++``/``g++``) into a cache folder (``$SCREENING_CACHE``, else
@@ -32,9 +36,11 @@ from pathlib import Path
 
 from screening.particles.lammps.runtime import mpich_file
 
-__all__ = ["SOURCE", "Plugin", "cache_dir", "plugin"]
+__all__ = ["SOURCE", "SOURCES", "Plugin", "cache_dir", "plugin"]
 
 SOURCE = Path(__file__).with_name("screening_hertz.cpp")
+# compiled into the same library: the pressure-controlled FIRE command screening/pfire
+SOURCES = (SOURCE, Path(__file__).with_name("screening_pfire.cpp"))
 
 
 @dataclass(frozen=True)
@@ -115,7 +121,7 @@ def plugin() -> Plugin:
     except (OSError, subprocess.SubprocessError) as exc:
         return Plugin(None, f"{cxx} --version failed: {exc}")
     st = lib.stat()
-    key = hashlib.sha256(b"\0".join([SOURCE.read_bytes(), str(lib.resolve()).encode(),
+    key = hashlib.sha256(b"\0".join([*(src.read_bytes() for src in SOURCES), str(lib.resolve()).encode(),
                                      str(st.st_size).encode(), str(int(st.st_mtime)).encode(),
                                      cxx_version.encode()])).hexdigest()[:16]
     out = cache_dir() / f"screening_hertz-{key}.so"
@@ -124,7 +130,7 @@ def plugin() -> Plugin:
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
     cmd = [cxx, "-O3", "-std=c++17", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG",
-           '-DSCREENING_LAMMPS_VERSION="wheel"', f"-I{inc}", f"-I{mpi_inc}", str(SOURCE),
+           '-DSCREENING_LAMMPS_VERSION="wheel"', f"-I{inc}", f"-I{mpi_inc}", *map(str, SOURCES),
            "-o", str(tmp), str(lib), f"-Wl,-rpath,{lib.parent}"]
     try:
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)

@@ -28,9 +28,16 @@
        fix_modify ID r_c VALUE changes the central-disk radius in place.
        Global vector: [0] force evaluations (calls of post_force, the same on every
        rank; no communication, so a callback on one rank may read it).
+
+   Both styles keep the contact virial of their last evaluation, this rank's share
+   (extract("screening_virial")): sum over contacts of |F| l, l the centre distance
+   (pair) or the distance from the disk centre to the contact point on the circle
+   (fix), so that P = (sum over ranks) / (2 A).  The pressure-controlled FIRE command
+   screening/pfire (screening_pfire.cpp) reads it.
 */
 
 #include "atom.h"
+#include "command.h"
 #include "comm.h"
 #include "error.h"
 #include "fix.h"
@@ -102,6 +109,7 @@ class PairScreeningHertz : public Pair {
     const double *rmass = atom->rmass;
     const bool damped = gamma_n > 0.0;
     double evdwl = 0.0;
+    virial_sum = 0.0;
 
     for (int ii = 0; ii < inum; ii++) {
       const int i = ilist[ii];
@@ -128,6 +136,8 @@ class PairScreeningHertz : public Pair {
           const double meff = rmass[i] * rmass[j] / (rmass[i] + rmass[j]);
           fpair -= meff * gamma_n * vnnr / rsq * poly;
         }
+        // a pair with a ghost is computed on both of its ranks without newton_pair
+        virial_sum += (newton_pair || j < nlocal) ? fmag * r : 0.5 * fmag * r;
         fxi += delx * fpair;
         fyi += dely * fpair;
         fzi += delz * fpair;
@@ -184,8 +194,16 @@ class PairScreeningHertz : public Pair {
 
   double init_one(int, int) override { return cut; }
 
+  void *extract(const char *name, int &dim) override
+  {
+    dim = 0;
+    if (strcmp(name, "screening_virial") == 0) return (void *) &virial_sum;
+    return nullptr;
+  }
+
  private:
   double kn, gamma_n, cut;
+  double virial_sum = 0.0;
 
   static double radius_max(double a, double b) { return a > b ? a : b; }
 
@@ -236,7 +254,7 @@ class FixScreeningAnnulus : public Fix {
     const double *radius = atom->radius;
     const int *mask = atom->mask;
     const int nlocal = atom->nlocal;
-    double e = 0.0;
+    double e = 0.0, w = 0.0;
     for (int i = 0; i < nlocal; i++) {
       if (!(mask[i] & groupbit)) continue;
       const double rad = radius[i];
@@ -247,6 +265,7 @@ class FixScreeningAnnulus : public Fix {
         f[i][0] -= fm * x[i][0] / rho;
         f[i][1] -= fm * x[i][1] / rho;
         e += 0.4 * fm * dw;
+        w += fm * (r_out - rho);
       }
       const double dc = rad + r_c - rho;
       if (dc > 0.0) {
@@ -255,9 +274,11 @@ class FixScreeningAnnulus : public Fix {
         f[i][0] += fm * x[i][0] / rho;
         f[i][1] += fm * x[i][1] / rho;
         e += 0.4 * fm * dc;
+        w += fm * (rho - r_c);
       }
     }
     energy = e;
+    virial_sum = w;
   }
 
   double compute_scalar() override
@@ -268,6 +289,13 @@ class FixScreeningAnnulus : public Fix {
   }
 
   double compute_vector(int) override { return static_cast<double>(ncalls); }
+
+  void *extract(const char *name, int &dim) override
+  {
+    dim = 0;
+    if (strcmp(name, "screening_virial") == 0) return (void *) &virial_sum;
+    return nullptr;
+  }
 
   int modify_param(int narg, char **arg) override
   {
@@ -285,6 +313,7 @@ class FixScreeningAnnulus : public Fix {
   double r_out, r_c, kn, kn_wall;
   bigint ncalls;
   double energy;
+  double virial_sum = 0.0;
 };
 
 Pair *pair_creator(LAMMPS *lmp)
@@ -298,6 +327,9 @@ Fix *fix_creator(LAMMPS *lmp, int narg, char **arg)
 }
 
 }    // namespace
+
+// screening/pfire, in screening_pfire.cpp (compiled into the same library)
+Command *screening_pfire_creator(LAMMPS *lmp);
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
@@ -316,5 +348,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "screening/annulus";
   plugin.info = "screening: Hertz wall and central disk of the annulus";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "command";
+  plugin.name = "screening/pfire";
+  plugin.info = "screening: FIRE over the positions and the log radius scale at a target pressure";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &screening_pfire_creator;
   (*reg)(&plugin, lmp);
 }

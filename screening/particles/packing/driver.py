@@ -37,6 +37,8 @@ from screening.particles.lammps.runtime import is_root
 from screening.particles.packing.files import (DATA_FILE, PACKING_FILE, RUN_FILE, STATE_FILE, SUMMARY_FILE,
                                                load_packing)
 from screening.particles.packing.initial import initial_configuration
+from screening.particles.packing import pressure as _pressure
+from screening.particles.packing.pressure import relax_to_pressure
 from screening.particles.packing.params import (COMPRESS_FIRST, FIRST_FACTOR, R_LARGE, R_SMALL, RAMP_PHI,
                                                 SEARCH_TOL, PackParams)
 from screening.particles.packing.search import first_phi, next_scale, phi_of_scale
@@ -86,6 +88,39 @@ def _start(p: PackParams, status: str, out: Path, ident: dict, types, r0, x0, ph
             raise ParameterError("start", f"{p.start} holds other disk sizes than seed {p.seed} gives")
         return _Search(start["x"], float(start["radius_scale"]))
     return _Search(x0, math.sqrt(phi_first * p.container.area / np.sum(math.pi * r0 ** 2)))
+
+
+def _first_factor(prepare: str) -> float:
+    """The first jammed state's pressure over the target (the pressure-controlled
+    minimisation starts from the unjammed ramp below the target itself)."""
+    return {"compress": COMPRESS_FIRST, "search": FIRST_FACTOR}.get(prepare, 1.0)
+
+
+def _relaxer(p: PackParams, ids, types, radius, x, out: Path, progress, root: bool) -> Relaxer:
+    """A fresh LAMMPS instance holding the disks at ``x`` with radii ``radius``."""
+    rx = Relaxer(p.method_spec, Disks(ids, types, radius, x), p.container, p.omp_threads,
+                 workdir=out, progress=progress)
+    if not root:
+        rx.quiet()
+    return rx
+
+
+def _controlled(rx: Relaxer, p: PackParams, st: _Search, r0, d_mean: float, progress) -> None:
+    """``prepare="pressure"``: one minimisation over positions and ``ln s`` to the target."""
+    rx.set_radii(st.s * R_SMALL, st.s * R_LARGE)
+    for factor, rel in _pressure.LEGS:
+        target = factor * p.pressure
+        tol = p.force_tol if rel is None else max(p.force_tol, rel * target * d_mean)
+        rx.set_dynamics(target)
+        r = relax_to_pressure(rx, st.s, target, tol, p.pressure_tol, (R_SMALL, R_LARGE),
+                              max_evals=50_000_000, label=f"pack pressure-controlled P={target:.4g}",
+                              progress=progress)
+        st.s = r.s
+    if not r.converged:
+        raise ParameterError("force_tol", f"the pressure-controlled minimisation did not reach {p.force_tol:g}")
+    st.s = r.s
+    st.history.append((r.s, r.state.pressure, p.force_tol / (d_mean * p.pressure)))
+    st.x, _ = rx.gather()
 
 
 def _ramp(rx: Relaxer, p: PackParams, st: _Search, r0, phi_first: float, loose_tol: float, d_mean: float,
@@ -193,18 +228,15 @@ def pack(params: PackParams, out, force: bool = False, progress=stderr_progress,
     out.mkdir(parents=True, exist_ok=True)
     meta = {"kind": "pack", "parameters": ident, "versions": versions()}
     ids, types, r0, x0, s0 = initial_configuration(p)
-    phi_first = first_phi((COMPRESS_FIRST if p.prepare == "compress" else FIRST_FACTOR) * p.pressure, p.kn,
-                          p.r_out, p.r_c)
+    phi_first = first_phi(_first_factor(p.prepare) * p.pressure, p.kn, p.r_out, p.r_c)
     st = _start(p, status, out, ident, types, r0, x0, phi_first)
     warm = status == "resume" or p.start is not None
-    rx = Relaxer(p.method_spec, Disks(ids, types, (st.s if warm else s0) * r0, st.x), p.container,
-                 p.omp_threads, workdir=out, progress=progress)
     # under mpiexec every rank runs this function on identical gathered data; only
     # rank 0 reports and writes
     root = is_root()
+    rx = _relaxer(p, ids, types, (st.s if warm else s0) * r0, st.x, out, progress, root)
     if not root:
         progress = None
-        rx.quiet()
     else:
         if status == "resume":
             progress and progress(f"[pack] resuming {out} after {len(st.history)} stages")
@@ -214,8 +246,19 @@ def pack(params: PackParams, out, force: bool = False, progress=stderr_progress,
     try:
         if not warm:
             _ramp(rx, p, st, r0, phi_first, max(p.force_tol, 1e-3 * p.pressure * d_mean), d_mean, progress)
-        rx.set_radii(st.s * R_SMALL, st.s * R_LARGE)
-        _search(rx, p, st, out, ident, r0, max_stages, progress, t0)
+        if p.prepare == "pressure":
+            if not warm:  # the ramped state, saved: a resumed run starts where this one goes on
+                st.x, rad = rx.gather()
+                st.s = float(rad[0] / r0[0])
+                root and _save(out, ident, p, st, rx, time.perf_counter() - t0)
+                st.tally.add(rx.force_evaluations, rx.iterations)
+                rx.close()
+                stop_point("packing ramp")  # Ctrl-C: stop here, the ramped state saved
+                rx = _relaxer(p, ids, types, st.s * r0, st.x, out, progress, root)
+            _controlled(rx, p, st, r0, d_mean, progress)
+        else:
+            rx.set_radii(st.s * R_SMALL, st.s * R_LARGE)
+            _search(rx, p, st, out, ident, r0, max_stages, progress, t0)
         x, radius = rx.gather()
         st.tally.add(rx.force_evaluations, rx.iterations)
         engine = dict(rx.engine)

@@ -34,7 +34,7 @@ RAMP_PHI = (0.55, 0.7, 0.8)  # unjammed intermediate densities of the initial co
 SEARCH_TOL = 1e-3
 # the first jammed state is made at this multiple of the target, then decompressed
 FIRST_FACTOR = 20.0
-PREPARE = ("search", "compress")
+PREPARE = ("search", "compress", "pressure")
 # prepare="compress": the first jammed state at this fraction of the target
 COMPRESS_FIRST = 0.5
 
