@@ -19,13 +19,14 @@
    timestep) in the mass-weighted metric: the disks have their masses, u the mass
    MU sum_i m_i R_i^2 (the kinetic metric of a uniform breathing of all radii).
    It stops when max_i |F_i| < FTOL and |W / (2 AREA P_T) - 1| < PTOL, or after
-   MAXEVAL force evaluations.  s never exceeds S_MAX: the pair cutoff is taken at
-   S_MAX (the command sets the radii to S_MAX R0 for LAMMPS's init, then to s), so
-   no contact is missed while s grows; at S_MAX the loop stops ("smax") and the
-   caller starts it again.
+   MAXEVAL force evaluations.  The pair cutoff is taken at S_MAX (the command sets
+   the radii to S_MAX R0 for LAMMPS's init, then to s), so no contact is missed while
+   s grows; when s reaches S_MAX, S_MAX grows by the same factor S_MAX / S0 and LAMMPS
+   is initialised again (new cutoff, new neighbour lists), FIRE's velocities, step
+   and mixing kept.
 
-   Results (LAMMPS variables): pfire_s (final s), pfire_status (ftol | maxeval |
-   smax), pfire_iterations.  The force evaluations are counted by the boundary fix.
+   Results (LAMMPS variables): pfire_s (final s), pfire_status (ftol | maxeval),
+   pfire_iterations, pfire_regrown (how often the cutoff was re-taken).  The force evaluations are counted by the boundary fix.
    Needs pair_style screening/hertz and exactly one fix screening/annulus.
 */
 
@@ -76,11 +77,13 @@ class ScreeningPFire : public Command {
     input->variable->set(fmt::format("pfire_s equal {:.17g}", std::exp(u)));
     input->variable->set(fmt::format("pfire_status string {}", status));
     input->variable->set(fmt::format("pfire_iterations equal {}", niter));
+    input->variable->set(fmt::format("pfire_regrown equal {}", regrown));
   }
 
  private:
   double p_t = 0.0, area = 0.0, ftol = 0.0, ptol = 0.0, s_max = 0.0, tmax = 1.0, mu = 1.0;
-  bigint maxeval = 0, niter = 0;
+  bigint maxeval = 0, niter = 0, regrown = 0;
+  double growth = 1.0;
   std::vector<double> r0;
   double u = 0.0, vu = 0.0, fu = 0.0, mass_u = 1.0, virial = 0.0;
   Fix *boundary = nullptr;
@@ -108,6 +111,7 @@ class ScreeningPFire : public Command {
       if (!(r0[t] > 0.0)) error->all(FLERR, "screening/pfire: R0 of type {} must be > 0", t);
     }
     u = std::log(s0);
+    growth = s_max / s0;
     if (!force->pair || strcmp(force->pair_style, "screening/hertz") != 0)
       error->all(FLERR, "screening/pfire needs pair_style screening/hertz");
     for (auto *f : modify->get_fix_list())
@@ -156,7 +160,17 @@ class ScreeningPFire : public Command {
     fu = 2.0 * area * p_t - virial;
   }
 
-  void setup()
+  // s reached s_max: take the cutoff at a larger s_max and start LAMMPS again
+  void regrow()
+  {
+    s_max *= growth > 1.0 ? growth : 1.02;
+    regrown++;
+    set_radii(std::log(s_max));
+    lmp->init();
+    setup(false);
+  }
+
+  void setup(bool at_rest = true)
   {
     update->setupflag = 1;
     atom->setup();
@@ -185,6 +199,7 @@ class ScreeningPFire : public Command {
     virial = contact_virial();
     fu = 2.0 * area * p_t - virial;
     update->setupflag = 0;
+    if (!at_rest) return;
     double **v = atom->v;
     for (int i = 0; i < atom->nlocal; i++) v[i][0] = v[i][1] = v[i][2] = 0.0;
     double m = 0.0;
@@ -260,7 +275,6 @@ const char *ScreeningPFire::iterate()
   double alpha = alpha0;
   const bigint start = update->ntimestep;
   bigint last_negative = start;
-  const double umax = std::log(s_max);
   const bigint evals0 = (bigint) boundary->compute_vector(0);
   bool stale = false;    // positions moved since the last force evaluation
   vu = 0.0;
@@ -320,15 +334,9 @@ const char *ScreeningPFire::iterate()
     vu += dtv * fu / mass_u;
     if (vdotf > 0.0) vu = scale1 * vu + scale2 * fu / mass_u;
     u += dtv * vu;
-    bool capped = false;
-    if (u > umax) {
-      u = umax;
-      vu = 0.0;
-      capped = true;
-    }
-    energy_force();
+    if (u > std::log(s_max)) regrow();    // setup() evaluates the forces at u
+    else energy_force();
     if (converged()) return "ftol";
-    if (capped) return "smax";
     if ((bigint) boundary->compute_vector(0) - evals0 >= maxeval) return "maxeval";
   }
 }

@@ -40,13 +40,15 @@ from screening.particles.relax import release_rattlers
 __all__ = ["GROWTH_MARGIN", "LEGS", "PressureRelaxed", "U_MASS", "pfire_command", "relax_to_pressure",
            "scale_derivative"]
 
-# s may grow by this factor within one command before the pair cutoff is re-taken
+# s may grow by this factor before the command takes the pair cutoff again
 GROWTH_MARGIN = 1.02
 # mass of u in units of Σ m_i R_i² (a uniform breathing of all radii)
 U_MASS = 3.0
 # the minimisation's legs: (target / final target, force tolerance relative to P d̄ or
-# None for the requested one); the last leg is the target itself
-LEGS: tuple[tuple[float, float | None], ...] = ((1.0, None),)
+# None for the requested one).  The jamming quench from the unjammed ramp is much
+# cheaper at 20x the target (N = 2000, P = 0.4: 14.9k evaluations to 1e-3 there and
+# 7.3k more for the target, against 53.6k straight to the target and 77k via 5x)
+LEGS: tuple[tuple[float, float | None], ...] = ((20.0, 1e-3), (1.0, None))
 # the command's own pressure tolerance, as a fraction of the requested one: the final
 # numpy check must pass with margin
 INNER_PTOL = 0.2
@@ -65,7 +67,7 @@ class PressureRelaxed:
     converged : bool
         Balanced to ``force_tol`` at the pressure within the tolerance.
     calls : int
-        ``screening/pfire`` commands run (a new one after each cap of ``s`` or rattler move).
+        ``screening/pfire`` commands run (a new one after each rattler move).
     """
 
     state: ContactSummary
