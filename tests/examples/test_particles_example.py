@@ -11,3 +11,12 @@ def test_pack_and_inflate_example(tmp_path):
     spec.loader.exec_module(mod)
     ratio = mod.main(str(tmp_path / "run"), n=300)
     assert 0.8 < ratio < 1.01
+
+
+def test_pressure_controlled_example(tmp_path):
+    path = Path(__file__).resolve().parents[2] / "examples" / "pack_pressure_controlled.py"
+    spec = importlib.util.spec_from_file_location("pack_pressure_controlled", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    ratio, fmax = mod.main(str(tmp_path), n=300)
+    assert abs(ratio - 1) < 0.01 and fmax < 1e-6

@@ -115,11 +115,11 @@ def _controlled(rx: Relaxer, p: PackParams, st: _Search, r0, d_mean: float, prog
         r = relax_to_pressure(rx, st.s, target, tol, p.pressure_tol, (R_SMALL, R_LARGE),
                               max_evals=50_000_000, label=f"pack pressure-controlled P={target:.4g}",
                               progress=progress)
+        if not r.converged:
+            raise ParameterError("force_tol", f"the pressure-controlled minimisation did not reach {tol:g} "
+                                 f"at P = {target:g}")
         st.s = r.s
-    if not r.converged:
-        raise ParameterError("force_tol", f"the pressure-controlled minimisation did not reach {p.force_tol:g}")
-    st.s = r.s
-    st.history.append((r.s, r.state.pressure, p.force_tol / (d_mean * p.pressure)))
+        st.history.append((r.s, r.state.pressure, tol / (d_mean * target)))
     st.x, _ = rx.gather()
 
 
@@ -283,6 +283,8 @@ def _result(p: PackParams, out: Path, ident: dict, x, radius, st: _Search, engin
         "r_c": p.r_c, "kn": p.kn, "kn_wall": p.kn_wall, "target_pressure": p.pressure, "method": p.method,
         "engine": engine, "seed": p.seed, "dir": str(out), "loadavg": list(os.getloadavg()),
         "start_pressure": None if p.start is None else ident["start"]["pressure"],
+        # the default preparation adds no key: result files made before the option stay as they were
+        **({} if p.prepare == "search" else {"prepare": p.prepare}),
     }
 
 

@@ -80,7 +80,9 @@ def test_pressure_controlled_packing_is_balanced_at_the_target(controlled):
     assert res["n_rattlers"] > 0 and rat.sum() == res["n_rattlers"]
     assert np.hypot(*c.force[rat].T).max() < 1e-6
     run = json.loads((out / "run.json").read_text())
-    assert run["parameters"]["prepare"] == "pressure" and res["method"] == "fire" and res["stages"] == 1
+    assert run["parameters"]["prepare"] == "pressure" and res["method"] == "fire" and res["prepare"] == "pressure"
+    # one leg at 20x the target (loose), one at the target
+    assert res["stages"] == 2
 
 
 def test_rotated_and_perturbed_packing_relaxes_back(controlled):
