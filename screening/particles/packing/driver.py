@@ -105,7 +105,7 @@ def _relaxer(p: PackParams, ids, types, radius, x, out: Path, progress, root: bo
     return rx
 
 
-def _controlled(rx: Relaxer, p: PackParams, st: _Search, r0, d_mean: float, progress) -> None:
+def _controlled(rx: Relaxer, p: PackParams, st: _Search, d_mean: float, progress) -> None:
     """``prepare="pressure"``: one minimisation over positions and ``ln s`` to the target."""
     rx.set_radii(st.s * R_SMALL, st.s * R_LARGE)
     for factor, rel in _pressure.LEGS:
@@ -255,7 +255,7 @@ def pack(params: PackParams, out, force: bool = False, progress=stderr_progress,
                 rx.close()
                 stop_point("packing ramp")  # Ctrl-C: stop here, the ramped state saved
                 rx = _relaxer(p, ids, types, st.s * r0, st.x, out, progress, root)
-            _controlled(rx, p, st, r0, d_mean, progress)
+            _controlled(rx, p, st, d_mean, progress)
         else:
             rx.set_radii(st.s * R_SMALL, st.s * R_LARGE)
             _search(rx, p, st, out, ident, r0, max_stages, progress, t0)

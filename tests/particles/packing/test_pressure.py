@@ -135,3 +135,26 @@ def test_pressure_preparation_needs_the_native_engine(tmp_path):
             relax_to_pressure(rx, 1.0, 1.0, 1e-6, 0.01, (R_SMALL, R_LARGE), max_evals=10)
     finally:
         rx.close()
+
+
+def test_scale_grows_past_the_cutoff_margin_and_the_contacts_stay_exact(controlled):
+    """Radii shrunk by 3 %: s must grow past the command's cutoff margin (2 %), LAMMPS
+    is initialised again inside the command, and the end is balanced in numpy."""
+    out, res = controlled
+    d = load_packing(out)
+    box = Container(float(d["r_out"]), float(d["r_c"]), KN, KN)
+    s0 = res["radius_scale"] / 1.03
+    rx = Relaxer(li.METHODS["fire"], Disks(d["ids"], d["types"], d["radius"] / 1.03, d["x"]), box)
+    try:
+        rx.set_radii(s0 * R_SMALL, s0 * R_LARGE)
+        rx.set_dynamics(P_T)
+        r = relax_to_pressure(rx, s0, P_T, 1e-6, 0.01, (R_SMALL, R_LARGE), max_evals=500_000)
+        regrown = rx.lmp.extract_variable("pfire_regrown")
+        x, rad = rx.gather()
+    finally:
+        rx.close()
+    assert regrown >= 1 and r.converged
+    c = C.contacts(x, rad, box)
+    assert np.hypot(*c.force.T).max() < 1e-6
+    assert abs(C.summary(x, rad, box).pressure / P_T - 1) < 0.01
+    assert r.s > s0 * 1.02
