@@ -108,10 +108,10 @@ def _relaxer(p: PackParams, ids, types, radius, x, out: Path, progress, root: bo
 def _controlled(rx: Relaxer, p: PackParams, st: _Search, d_mean: float, progress) -> None:
     """``prepare="pressure"``: one minimisation over positions and ``ln s`` to the target."""
     rx.set_radii(st.s * R_SMALL, st.s * R_LARGE)
-    for factor, rel in _pressure.LEGS:
+    for factor, rel, step_p in _pressure.LEGS:
         target = factor * p.pressure
         tol = p.force_tol if rel is None else max(p.force_tol, rel * target * d_mean)
-        rx.set_dynamics(target)
+        rx.set_dynamics(target if step_p is None else max(target, step_p * p.kn))
         r = relax_to_pressure(rx, st.s, target, tol, p.pressure_tol, (R_SMALL, R_LARGE),
                               max_evals=50_000_000, label=f"pack pressure-controlled P={target:.4g}",
                               progress=progress)

@@ -45,10 +45,14 @@ GROWTH_MARGIN = 1.02
 # mass of u in units of Σ m_i R_i² (a uniform breathing of all radii)
 U_MASS = 3.0
 # the minimisation's legs: (target / final target, force tolerance relative to P d̄ or
-# None for the requested one).  The jamming quench from the unjammed ramp is much
-# cheaper at 20x the target (N = 2000, P = 0.4: 14.9k evaluations to 1e-3 there and
-# 7.3k more for the target, against 53.6k straight to the target and 77k via 5x)
-LEGS: tuple[tuple[float, float | None], ...] = ((20.0, 1e-3), (1.0, None))
+# None for the requested one, pressure whose contact time sets the FIRE step, relative
+# to kn, or None for the leg's target).  The jamming quench from the unjammed ramp is
+# much cheaper at 20x the target (N = 2000, P = 0.4: 14.9k evaluations to 1e-3 there and
+# 7.3k more for the target, against 53.6k straight to the target and 77k via 5x); the
+# short step of the search's first stage (that of 1e-3 kn) did not pay here
+# (N = 2000: 27.1k and 50.9k against 22.9k and 25.0k; N = 5000: 41.5k against 39.3k for
+# the first leg)
+LEGS: tuple[tuple[float, float | None, float | None], ...] = ((20.0, 1e-3, None), (1.0, None, None))
 # the command's own pressure tolerance, as a fraction of the requested one: the final
 # numpy check must pass with margin
 INNER_PTOL = 0.2
