@@ -119,11 +119,16 @@ def relax_to_pressure(rx: Relaxer, s: float, pressure: float, force_tol: float, 
     start = rx.force_evaluations
     calls = 0
     rx.boundary.label = label
+    # the command's own tolerances, with a margin: LAMMPS's forces equal the numpy ones
+    # to ~1e-12, and a call that stops at once is asked for more
+    inner_f, inner_p = 0.9 * force_tol, INNER_PTOL * pressure_tol
     while True:
         left = max_evals - (rx.force_evaluations - start)
-        rx._cmd([pfire_command(pressure, c.area, force_tol, INNER_PTOL * pressure_tol, left, s,
-                               rx.method.tmax, r0)])
+        e0 = rx.force_evaluations
+        rx._cmd([pfire_command(pressure, c.area, inner_f, inner_p, left, s, rx.method.tmax, r0)])
         calls += 1
+        if rx.force_evaluations - e0 <= 2:
+            inner_f, inner_p = 0.5 * inner_f, 0.5 * inner_p
         s = float(rx.lmp.extract_variable("pfire_s"))
         rx.iterations += int(rx.lmp.extract_variable("pfire_iterations"))
         x, r = rx.gather()
