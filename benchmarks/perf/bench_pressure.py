@@ -91,6 +91,30 @@ def _scaling_lines(rows) -> tuple[list[str], dict]:
     return lines, fits
 
 
+def _committed_old_lines(rows) -> tuple[list[str], dict]:
+    """The old path at N = 20 000-80 000 from ``benchmarks/results/protocols/packings.json``
+    (another run, load ~2), and the exponent of its evaluations against N together with
+    this run's smaller N (evaluation counts do not depend on the load; wall times do)."""
+    path = record.RESULTS / "protocols" / "packings.json"
+    if not path.exists():
+        return [], {}
+    old = [r for r in json.loads(path.read_text()).values() if isinstance(r, dict) and r.get("n")]
+    cells = [[r["n"], f"{r['target_pressure']:g}", r["seed"], r["force_evaluations"], f"{r['wall_time_s']:.0f}",
+              f"{r['loadavg'][0]:.1f}"] for r in sorted(old, key=lambda r: (r["target_pressure"], r["n"], r["seed"]))]
+    fits = {}
+    for p in (0.4, 20.0):
+        sel = [(r["n"], r["force_evaluations"]) for r in old if r["target_pressure"] == p]
+        sel += [(r["n"], r["force_evaluations"]) for r in rows if r["target_pressure"] == p and r["prepare"] == "search"]
+        if len({n for n, _ in sel}) >= 2:
+            fits[f"{p:g}/search, with protocols/packings.json"] = _fit_exponent(*zip(*sel))
+    lines = ["", "Old path (`prepare=search`) at large N from `benchmarks/results/protocols/packings.json` "
+             "(another run, machine load ~2; not re-measured here):", ""]
+    lines += record.table(["N", "P", "seed", "evaluations", "wall s", "load"], cells)
+    lines += ["", "Exponent of the old path's evaluations against N, this run's rows and those together:", ""]
+    lines += record.table(["P / prepare", "exponent"], [[k, f"{v:.2f}"] for k, v in fits.items()])
+    return lines, fits
+
+
 def _welch(a, b) -> tuple[float, float]:
     from scipy import stats
 
@@ -120,6 +144,10 @@ def _ensemble_lines(rows) -> tuple[list[str], dict]:
 def report(mode: str) -> None:
     rows = _rows(mode)
     lines, stats = (_scaling_lines if mode == "scaling" else _ensemble_lines)(rows)
+    if mode == "scaling":
+        more, fits = _committed_old_lines(rows)
+        lines += more
+        stats = {"exponents": stats, "exponents_with_committed_old": fits}
     loads = [r["loadavg_before"][0] for r in rows] + [r["loadavg_after"][0] for r in rows]
     head = [f"# Pressure-controlled minimisation against the pressure search: {mode}", "",
             "`python -m benchmarks.perf.bench_pressure " + mode + " ...`; both preparations of each seed in "
