@@ -42,7 +42,9 @@ __all__ = ["GROWTH_MARGIN", "LEGS", "PressureRelaxed", "U_MASS", "pfire_command"
 
 # s may grow by this factor before the command takes the pair cutoff again
 GROWTH_MARGIN = 1.02
-# mass of u in units of Σ m_i R_i² (a uniform breathing of all radii)
+# mass of u in units of Σ m_i R_i² (a uniform breathing of all radii).  Measured on
+# N = 500, P = 1: 0.3 puts the u mode past FIRE's stability edge (2 million
+# evaluations); 1, 3, 10, 40 were within the seed scatter (13.6k-37.2k)
 U_MASS = 3.0
 # the minimisation's legs: (target / final target, force tolerance relative to P d̄ or
 # None for the requested one, pressure whose contact time sets the FIRE step, relative
