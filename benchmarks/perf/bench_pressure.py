@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import shutil
 import time
@@ -84,8 +83,8 @@ def _scaling_lines(rows) -> tuple[list[str], dict]:
                               f"{r['pressure']:.5g}", f"{r['loadavg_before'][0]:.1f}-{r['loadavg_after'][0]:.1f}"])
             fits[f"{p:g}/{prep}"] = _fit_exponent([r["n"] for r in sel], [r["force_evaluations"] for r in sel])
     lines = record.table(["P", "prepare", "N", "seed", "evaluations", "wall s", "P reached", "load"], cells)
-    lines += ["", "Fitted exponent of evaluations against N (least squares in log-log, all seeds), "
-              "beside the sqrt(N) floor (0.5):", ""]
+    lines += ["", ("Fitted exponent of evaluations against N (least squares in log-log, all seeds), "
+                   "beside the sqrt(N) floor (0.5):"), ""]
     lines += record.table(["P / prepare", "exponent"],
                           [[k, "n/a" if v is None else f"{v:.2f}"] for k, v in fits.items()])
     return lines, fits
@@ -107,8 +106,8 @@ def _committed_old_lines(rows) -> tuple[list[str], dict]:
         sel += [(r["n"], r["force_evaluations"]) for r in rows if r["target_pressure"] == p and r["prepare"] == "search"]
         if len({n for n, _ in sel}) >= 2:
             fits[f"{p:g}/search, with protocols/packings.json"] = _fit_exponent(*zip(*sel))
-    lines = ["", "Old path (`prepare=search`) at large N from `benchmarks/results/protocols/packings.json` "
-             "(another run, machine load ~2; not re-measured here):", ""]
+    lines = ["", ("Old path (`prepare=search`) at large N from `benchmarks/results/protocols/packings.json` "
+                  "(another run, machine load ~2; not re-measured here):"), ""]
     lines += record.table(["N", "P", "seed", "evaluations", "wall s", "load"], cells)
     lines += ["", "Exponent of the old path's evaluations against N, this run's rows and those together:", ""]
     lines += record.table(["P / prepare", "exponent"], [[k, f"{v:.2f}"] for k, v in fits.items()])
@@ -169,7 +168,7 @@ def main(argv=None) -> None:
     if not a.report_only:
         measure(a.mode, a.n, a.pressure, a.seeds)
     report(a.mode)
-    log(f"load {os.getloadavg()} done; {math.nan if not _rows(a.mode) else len(_rows(a.mode))} rows")
+    log(f"load {os.getloadavg()} done; {len(_rows(a.mode))} rows")
 
 
 if __name__ == "__main__":

@@ -34,10 +34,10 @@ from screening.particles import contacts as _contacts
 from screening.particles.engine import Disks, Relaxer
 from screening.particles.lammps import input as li
 from screening.particles.lammps.runtime import is_root
+from screening.particles.packing import pressure as _pressure
 from screening.particles.packing.files import (DATA_FILE, PACKING_FILE, RUN_FILE, STATE_FILE, SUMMARY_FILE,
                                                load_packing)
 from screening.particles.packing.initial import initial_configuration
-from screening.particles.packing import pressure as _pressure
 from screening.particles.packing.pressure import relax_to_pressure
 from screening.particles.packing.params import (COMPRESS_FIRST, FIRST_FACTOR, R_LARGE, R_SMALL, RAMP_PHI,
                                                 SEARCH_TOL, PackParams)

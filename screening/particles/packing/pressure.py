@@ -32,12 +32,12 @@ import numpy as np
 
 from screening.errors import ParameterError
 from screening.particles import contacts as _contacts
-from screening.particles.container import Container
 from screening.particles.contacts import ContactSummary
+from screening.particles.container import Container
 from screening.particles.engine import Relaxer
 from screening.particles.relax import release_rattlers
 
-__all__ = ["GROWTH_MARGIN", "LEGS", "PressureRelaxed", "U_MASS", "pfire_command", "relax_to_pressure",
+__all__ = ["GROWTH_MARGIN", "LEGS", "U_MASS", "PressureRelaxed", "pfire_command", "relax_to_pressure",
            "scale_derivative"]
 
 # s may grow by this factor before the command takes the pair cutoff again
