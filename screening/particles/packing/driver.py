@@ -38,9 +38,9 @@ from screening.particles.packing import pressure as _pressure
 from screening.particles.packing.files import (DATA_FILE, PACKING_FILE, RUN_FILE, STATE_FILE, SUMMARY_FILE,
                                                load_packing)
 from screening.particles.packing.initial import initial_configuration
-from screening.particles.packing.pressure import relax_to_pressure
 from screening.particles.packing.params import (COMPRESS_FIRST, FIRST_FACTOR, R_LARGE, R_SMALL, RAMP_PHI,
                                                 SEARCH_TOL, PackParams)
+from screening.particles.packing.pressure import relax_to_pressure
 from screening.particles.packing.search import first_phi, next_scale, phi_of_scale
 from screening.particles.relax import relax, stderr_progress
 from screening.particles.stop import stop_point
