@@ -38,6 +38,11 @@ after the rigid rotation is removed, with one significance rule and a sector boo
 :mod:`~screening.analysis.kappa.options`, :mod:`~screening.analysis.kappa.result`,
 :mod:`~screening.analysis.kappa.blocks`
     :class:`KappaOptions`; :class:`KappaResult` and its typed blocks.
+:mod:`~screening.analysis.kappa.samples`, :mod:`~screening.analysis.kappa.pooled`,
+:mod:`~screening.analysis.kappa.pooling`
+    Several samples of one scene (:class:`Samples`) analysed together: one verdict, κ²
+    with the sample-to-sample spread in its error, the per-sample values and their
+    heterogeneity test; :func:`pool_values` for per-sample estimates alone.
 :mod:`~screening.analysis.kappa.injection`
     :func:`inject_screened`: a screened signal added to a measured run.
 :mod:`~screening.analysis.kappa.readers`
@@ -59,10 +64,13 @@ from screening.analysis.kappa.graded import GRADED_MODELS, GradedFitter
 from screening.analysis.kappa.injection import inject_screened
 from screening.analysis.kappa.models import KAPPA_MODELS, MODELS, ModelFit, ProfileFitter
 from screening.analysis.kappa.options import KappaOptions
+from screening.analysis.kappa.pooled import PooledKappaResult, SampleSummary, analyse_pooled
+from screening.analysis.kappa.pooling import PooledValue, pool_values
 from screening.analysis.kappa.pressure import pressure_profile
 from screening.analysis.kappa.readers import (ParticleData, particle_data, read, read_dump_pair,
                                               read_inflation, read_lammps_dump)
 from screening.analysis.kappa.result import KappaResult
+from screening.analysis.kappa.samples import Sample, Samples
 from screening.analysis.kappa.selection import NO_FIT_P, RULE, decide, decide_dipole
 
 __all__ = ["MODELS", "KAPPA_MODELS", "ModelFit", "ProfileFitter", "DipoleWindows",
@@ -70,4 +78,5 @@ __all__ = ["MODELS", "KAPPA_MODELS", "ModelFit", "ProfileFitter", "DipoleWindows
            "mean_spacing", "fe_cross_check", "inject_screened", "ParticleData", "read",
            "read_lammps_dump", "read_dump_pair", "read_inflation", "particle_data",
            "NO_FIT_P", "RULE", "decide", "decide_dipole", "combine", "sector_draws",
-           "GRADED_MODELS", "GradedFitter", "pressure_profile"]
+           "GRADED_MODELS", "GradedFitter", "pressure_profile", "Sample", "Samples",
+           "PooledKappaResult", "SampleSummary", "analyse_pooled", "PooledValue", "pool_values"]

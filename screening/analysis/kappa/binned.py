@@ -33,7 +33,8 @@ from screening.analysis.kappa.pressure import pressure_arg
 from screening.analysis.kappa.resolution import resolution
 from screening.analysis.kappa.result import KappaResult
 from screening.analysis.kappa.sectors import sector_table
-from screening.analysis.kappa.selection import NO_FIT_P, RULE, decide_dipole, goodness, null_world
+from screening.analysis.kappa.selection import (NO_FIT_P, RULE, Decision, decide_dipole, goodness,
+                                                null_world)
 
 __all__ = ["analyse_binned", "BinnedAnalysis", "binned_analysis", "check_counts"]
 
@@ -52,6 +53,8 @@ class BinnedAnalysis:
         The fit bins' profile.
     draws : (B, S) array
         The bootstrap draws valid on both binnings.
+    decision : Decision
+        The rule's outcome, with the null-world statistics.
     """
 
     result: KappaResult
@@ -59,6 +62,7 @@ class BinnedAnalysis:
     fitter: ProfileFitter
     profile: coarse.RadialProfile
     draws: np.ndarray
+    decision: Decision | None = None
 
 
 @dataclass(frozen=True)
@@ -219,8 +223,14 @@ def _fit_block(o, dec, fits, fam, fit_err, gof, edges):
 
 
 def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitter, progress,
-                    pressure=None) -> BinnedAnalysis:
-    """:func:`analyse_binned` (arguments as there), with what the scans reuse."""
+                    pressure=None, draws=None) -> BinnedAnalysis:
+    """:func:`analyse_binned` (arguments as there), with what the scans reuse.
+
+    ``draws`` (B, columns of ``sums``): the bootstrap draws to use instead of
+    ``options.sectors`` resampled with replacement, e.g. the stratified draws of a
+    pooled analysis (:func:`~screening.analysis.kappa.bootstrap.stratified_draws`), whose
+    sums hold several samples' sectors; ``options.sectors`` stays the sectors per sample
+    (the √(S/(S−1)) factors), and the per-sector table is left out (None)."""
     o = options or KappaOptions()
     r_in, r_out = require_annulus(r_in, r_out)
     d0_fit = d0_of(o, d0)
@@ -229,7 +239,8 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     fprof = coarse.profile_from_sums(fine, *fine_sums)
     check_counts(prof, fprof, len(edges) - 1, edges[0], edges[-1], fine)
     fitter = fitter or ProfileFitter(edges, r_in, r_out)
-    draws = sector_draws(S, int(o.bootstrap), o.seed)
+    pooled = draws is not None
+    draws = sector_draws(S, int(o.bootstrap), o.seed) if draws is None else np.asarray(draws)
     valid = draws[Replicates(draws, {"fit": (edges, sums), "fine": (fine, fine_sums)},
                              {"fit": 2, "fine": 1}).valid]
     fits, dec, boot, reps = fit_rule(prof, sums, fitter, d0_fit, valid, S, o.alpha)
@@ -249,9 +260,10 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
         kappa_err=kappa_err(v.kappa2, comb.kappa2_err) if v.model == "screened" else None,
         p_value=v.p_value, best_model=best, goodness_p=v.goodness_p,
         fit=_fit_block(o, dec, fits, fam, fit_err, v.goodness_p, edges), dipole=dip,
-        combined=comb, sectors=sector_table(edges, sums, fitter, fits, best, d0_fit, S),
+        combined=comb,
+        sectors=None if pooled else sector_table(edges, sums, fitter, fits, best, d0_fit, S),
         graded=graded, profile=prof,
         scene=SceneBlock(r_in=r_in, r_out=r_out, d0=d0,
                          range=[float(edges[0]), float(edges[-1])]),
         options=o, resolution=res_block)
-    return BinnedAnalysis(result, fits, fitter, prof, valid)
+    return BinnedAnalysis(result, fits, fitter, prof, valid, dec)

@@ -28,7 +28,7 @@ import numpy as np
 
 from screening.analysis import coarse
 
-__all__ = ["sector_draws", "Replicates", "profiles_many", "combine", "signed_err"]
+__all__ = ["sector_draws", "stratified_draws", "Replicates", "profiles_many", "combine", "signed_err"]
 
 
 def sector_draws(sectors, replicates, seed):
@@ -37,6 +37,17 @@ def sector_draws(sectors, replicates, seed):
     idx = rng.integers(0, sectors, size=(replicates, sectors))
     return np.stack([np.bincount(i, minlength=sectors) for i in idx]) if replicates else \
         np.zeros((0, sectors), int)
+
+
+def stratified_draws(strata, sectors, replicates, seed):
+    """(replicates, strata * sectors) int array: each stratum's (sample's) ``sectors``
+    resampled with replacement within it, independently (a pooled analysis of several
+    samples: stratum i owns columns ``i * sectors`` to ``(i + 1) * sectors - 1``)."""
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, sectors, size=(replicates, strata, sectors))
+    out = np.zeros((replicates, strata, sectors), int)
+    np.add.at(out, (np.arange(replicates)[:, None, None], np.arange(strata)[None, :, None], idx), 1)
+    return out.reshape(replicates, strata * sectors)
 
 
 class Replicates:

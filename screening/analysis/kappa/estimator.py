@@ -57,8 +57,10 @@ from screening.analysis.kappa.inputs import (OUTER_PART, centre_warning, check_c
                                              check_field)
 from screening.analysis.kappa.models import KAPPA_MODELS
 from screening.analysis.kappa.options import KappaOptions
+from screening.analysis.kappa.pooled import PooledKappaResult, analyse_pooled
 from screening.analysis.kappa.pressure import pressure_arg, pressure_table
 from screening.analysis.kappa.result import KappaResult
+from screening.analysis.kappa.samples import Samples
 from screening.analysis.kappa.scans import node_scan, range_scan
 from screening.errors import ParameterError, require_annulus, require_finite
 
@@ -100,13 +102,12 @@ class Binning:
     annulus: Annulus
 
 
-def _range(o, r_in, r_out, x):
+def _range(o, r_in, r_out, s):
     """(r_min, r_max, s): the analysed range [length], by default ``inner_layers`` and
-    ``outer_layers`` mean spacings s [length] of the positions ``x`` inside the scene."""
+    ``outer_layers`` mean spacings ``s`` [length] inside the scene."""
     for name, v in (("r_min", o.r_min), ("r_max", o.r_max)):
         if v is not None:
             require_finite(name, v)
-    s = mean_spacing(x)
     r_min = r_in + o.inner_layers * s if o.r_min is None else float(o.r_min)
     r_max = r_out - o.outer_layers * s if o.r_max is None else float(o.r_max)
     if not (r_in <= r_min < r_max <= r_out):
@@ -115,14 +116,24 @@ def _range(o, r_in, r_out, x):
     return r_min, r_max, s
 
 
-def _binning(o, r_in, r_out, r_min, r_max, s, a) -> Binning:
-    """The bins of the annulus ``a`` in [r_min, r_max]: fit bins at least ``bin_layers``
-    spacings s wide and ``min_per_bin`` full (at most ``max_bins``), dipole bins
-    ``dipole_bin_layers`` s wide."""
+def _default_bins(o, r_min, r_max, s, n_range):
+    """Fit bins at least ``bin_layers`` spacings s wide and ``min_per_bin`` full (at most
+    ``max_bins``, at least 4) for ``n_range`` particles in [r_min, r_max]."""
+    return int(max(4, min(o.max_bins, (r_max - r_min) // (o.bin_layers * s),
+                          n_range // o.min_per_bin)))
+
+
+def _n_range(a, r_min, r_max):
+    r = a.polar[0]
+    return int(np.count_nonzero((r >= r_min) & (r <= r_max)))
+
+
+def _binning(o, r_in, r_out, r_min, r_max, s, a, bins=None) -> Binning:
+    """The bins of the annulus ``a`` in [r_min, r_max]: ``bins`` fit bins (default the
+    user's, else :func:`_default_bins`), dipole bins ``dipole_bin_layers`` s wide."""
     r, theta, d_r, d_t = a.polar
-    n_range = int(np.count_nonzero((r >= r_min) & (r <= r_max)))
-    bins = o.bins or int(max(4, min(o.max_bins, (r_max - r_min) // (o.bin_layers * s),
-                                    n_range // o.min_per_bin)))
+    n_range = _n_range(a, r_min, r_max)
+    bins = bins or o.bins or _default_bins(o, r_min, r_max, s, n_range)
     S = int(o.sectors)
     edges = coarse.bin_edges(r_min, r_max, bins=bins)
     fine = coarse.bin_edges(r_min, r_max, width=o.dipole_bin_layers * s)
@@ -166,17 +177,63 @@ def _fe_check(o, main, a, r_in, r_out, s):
                           h=o.fe_h_layers * s)
 
 
-def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=None, mask=None,
-                   options: KappaOptions | None = None, progress=None,
-                   pressure=None) -> KappaResult:
+def _prepared(sample, r_in, r_out):
+    """One sample of a pooled analysis checked as :func:`estimate_kappa` checks its data:
+    (n, keep, centre, spacing, warning or None, Annulus)."""
+    x = points("positions", sample.positions)
+    d = points("displacements", sample.displacements, len(x))
+    keep = mask_of(sample.mask, len(x))
+    c, rule = centre_of(x, sample.centre)
+    s = mean_spacing(x)
+    check_field(d, keep, s)
+    check_extent(x, keep, c, r_out, s)
+    return len(x), keep, c, s, centre_warning(x, keep, c, rule, s), select_annulus(
+        x, d, r_in, r_out, c, keep)
+
+
+def _labelled(label, fn, *args):
+    """``fn(*args)`` with a ParameterError's message prefixed by the sample's label."""
+    try:
+        return fn(*args)
+    except ParameterError as exc:
+        raise ParameterError(exc.name, f"{label}: {exc.message}") from None
+
+
+def _estimate_pooled(samples, r_in, r_out, d0, o, pressure) -> PooledKappaResult:
+    """The pooled analysis of :class:`Samples` on shared bins (:mod:`~screening.analysis.kappa.pooled`):
+    the range and bins from the samples' mean spacing, the fewest default bins of any."""
+    labels = samples.labels()
+    prep = [_labelled(lab, _prepared, smp, r_in, r_out) for lab, smp in zip(labels, samples.items)]
+    s = float(np.mean([p[3] for p in prep]))
+    r_min, r_max, _ = _range(o, r_in, r_out, s)
+    bins = o.bins or min(_default_bins(o, r_min, r_max, s, _n_range(p[5], r_min, r_max))
+                         for p in prep)
+    binnings = [_binning(o, r_in, r_out, r_min, r_max, s, p[5], bins) for p in prep]
+    for lab, b, p in zip(labels, binnings, prep):
+        _labelled(lab, _check_binning, o, b, p[2])
+    res = analyse_pooled(binnings[0].edges, [b.sums for b in binnings], binnings[0].fine,
+                         [b.fine_sums for b in binnings], r_in=r_in, r_out=r_out, d0=d0,
+                         options=o, labels=labels, pressure=pressure,
+                         selections=[_selection(p[0], p[1], b) for p, b in zip(prep, binnings)])
+    warnings = tuple(f"{lab}: {p[4]}" for lab, p in zip(labels, prep) if p[4])
+    return replace(res, warnings=warnings + res.warnings)
+
+
+def estimate_kappa(positions, displacements=None, *, r_in, r_out, centre=None, d0=None,
+                   mask=None, options: KappaOptions | None = None, progress=None,
+                   pressure=None) -> KappaResult | PooledKappaResult:
     r"""κ by fit and by dipoles, with bootstrap errors, the verdict and its diagnostics.
 
     Parameters
     ----------
-    positions : (N, 2) array
-        Reference positions (before the perturbation) [length].
+    positions : (N, 2) array or Samples
+        Reference positions (before the perturbation) [length]; or several samples of
+        one scene (:class:`~screening.analysis.kappa.samples.Samples`, each with its
+        positions, displacements, mask and centre): then they are analysed together
+        (:mod:`~screening.analysis.kappa.pooled`) and a
+        :class:`~screening.analysis.kappa.pooled.PooledKappaResult` is returned.
     displacements : (N, 2) array
-        Displacements [length].
+        Displacements [length] (not with Samples).
     r_in : float
         Radius from the centre where the perturbation is imposed [length] (an
         inflation run: r_c + mean disk radius).
@@ -201,13 +258,25 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
 
     Returns
     -------
-    KappaResult
+    KappaResult or PooledKappaResult
         With ``warnings`` (a given centre far from the fitted one); a field without
         displacements, ``r_out`` past the particles or empty outer sectors raise
         ParameterError before any fit (:mod:`~screening.analysis.kappa.inputs`).
     """
     o = options or KappaOptions()
     pressure = _checked_pressure(pressure)
+    if isinstance(positions, Samples):
+        for name, v in (("displacements", displacements), ("centre", centre), ("mask", mask)):
+            if v is not None:
+                raise ParameterError(name, "belongs to each Sample of a pooled analysis, not "
+                                           "to estimate_kappa")
+        r_in, r_out = require_annulus(r_in, r_out)
+        d0 = positions.d0 if d0 is None else d0
+        d0_of(o, d0)
+        return _estimate_pooled(positions, r_in, r_out, d0, o, pressure)
+    if displacements is None:
+        raise ParameterError("displacements", "are needed (an (N, 2) array), unless positions "
+                                              "is a Samples record")
     x = points("positions", positions)
     d = points("displacements", displacements, len(x))
     r_in, r_out = require_annulus(r_in, r_out)
@@ -216,7 +285,7 @@ def estimate_kappa(positions, displacements, *, r_in, r_out, centre=None, d0=Non
         d0 = require_finite("d0", d0)
     keep = mask_of(mask, len(x))
     c, centre_rule = centre_of(x, centre)
-    r_min, r_max, s = _range(o, r_in, r_out, x)
+    r_min, r_max, s = _range(o, r_in, r_out, mean_spacing(x))
     check_field(d, keep, s)
     check_extent(x, keep, c, r_out, s)
     warnings = tuple(w for w in (centre_warning(x, keep, c, centre_rule, s),) if w)

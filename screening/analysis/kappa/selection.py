@@ -77,6 +77,9 @@ class Decision:
         verdict uses the global one).
     replicates : int
         Valid null-world replicates.
+    null : tuple of float
+        The global statistic on each null-world replicate (a pooled analysis compares
+        a rescaled statistic with them).
     """
 
     model: str
@@ -84,6 +87,7 @@ class Decision:
     statistic: float
     p_values: dict
     replicates: int
+    null: tuple = ()
 
 
 def min_replicates(alpha):
@@ -135,7 +139,7 @@ def decide(fits, null_stats, alpha):
     model = "elastic"
     if np.isfinite(p) and p < alpha:
         model = min(ALTERNATIVES, key=lambda m: fits[m].chi2)
-    return Decision(model, p, t_max, per, len(star))
+    return Decision(model, p, t_max, per, len(star), tuple(float(v) for v in star))
 
 
 def decide_dipole(kappa2, null_kappa2, alpha):

@@ -8,7 +8,7 @@ from screening.cli.flags import as_flags
 from screening.cli.main import finite_float
 
 # the library's parameter names of the user's flags
-FLAGS = {"plane": "--plane", "kappa_of_interest": "--kappa-of-interest", "r_out": "--r-out",
+FLAGS = {"plane": "--plane", "samples": "--pool", "kappa_of_interest": "--kappa-of-interest", "r_out": "--r-out",
          "r_in": "--r-in", "centre": "--centre", "centre/r_out": "--centre/--r-out"}
 
 __all__ = ["HELP", "FLAGS", "add_arguments", "data_line", "fe_lines", "graded_lines", "headline",
@@ -20,12 +20,16 @@ HELP = ("kappa of a run (inflation folder or .npz, a LAMMPS dump with compute di
 
 
 def add_arguments(parser):
-    parser.add_argument("path", metavar="FILE",
+    parser.add_argument("path", metavar="FILE", nargs="?", default=None,
                         help="inflation folder or .npz (x_before, x_after, r_in, r_out, d0), "
                              "or a LAMMPS text dump with displace/atom columns")
     parser.add_argument("path2", metavar="FILE2", nargs="?", default=None,
                         help="a second dump (after); FILE is then the dump before, atoms "
                              "matched by id")
+    parser.add_argument("--pool", metavar="RUN", nargs="+", default=None,
+                        help="several samples of one scene (runs, as FILE) analysed together: "
+                             "one verdict, kappa^2 with the sample-to-sample spread in its "
+                             "error, each sample's values and whether they agree")
     parser.add_argument("--centre", type=finite_float, nargs=2, metavar=("X", "Y"),
                         help="centre of the scene (default: the file's, else the circle "
                              "fitted to the convex hull of the positions)")
@@ -79,6 +83,13 @@ def run(args) -> dict:
                             seed=args.seed, fe_check=not args.no_fe, graded=not args.no_graded,
                             lam_over_mu=args.lam_over_mu,
                             kappa_of_interest=args.kappa_of_interest)
+        if args.pool:
+            from screening.cli.commands._kappa_pool import run_pooled
+
+            return run_pooled(args, opts)
+        if args.path is None:
+            raise ParameterError("FILE", "give a run (FILE), a dump pair (FILE FILE2) or "
+                                         "--pool RUN RUN ...")
         data = read(args.path, args.path2, exclude_rattlers=not args.keep_rattlers,
                     centre=None if args.centre is None else tuple(args.centre),
                     r_in=args.r_in, r_out=args.r_out, plane=args.plane)
@@ -104,6 +115,11 @@ def run(args) -> dict:
 
 
 def format_text(res: dict) -> str:
+    if "heterogeneity" in res:  # --pool
+        from screening.cli.commands._kappa_pool import format_pooled
+
+        return format_pooled(res)
+
     def k(v, fmt=".5g"):
         return "-" if v is None else format(v, fmt)  # None: NaN in the JSON
 
