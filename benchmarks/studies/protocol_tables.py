@@ -89,8 +89,10 @@ def size_series(recs) -> list[str]:
     if not sel:
         return []
     lines = ["## Size series at P = 0.4", "",
-             "Seed mean of kappa2 (fit and dipole) per size and protocol, with the error of the mean "
-             "(the per-run bootstrap errors combined). If kappa were a material length, kappa2 would not "
+             "kappa2 (fit and dipole) per size and protocol, the seeds pooled (random effects over the "
+             "per-run bootstrap values, `screening.pipelines.sweep.pool_rows`: the between-seed variance "
+             "enters the error; the plain seed mean with the per-run errors combined, used before, in "
+             "brackets where it differs). If kappa were a material length, kappa2 would not "
              "depend on r_out; if the paper's kappa were the first resonance of the annulus, it would "
              "follow kappa_1 = (first Dirichlet resonance of the radial operator) ~ 3.83 / r_out. "
              "'paper at' is (0.023^2 - mean) / error: how many errors the paper's kappa2 = 5.3e-4 lies "
@@ -102,14 +104,14 @@ def size_series(recs) -> list[str]:
              "|" + "---|" * 12]
     for n, protocol in sorted({(r["n"], r["protocol"]) for r in sel}):
         rs = [r for r in sel if (r["n"], r["protocol"]) == (n, protocol)]
-        (mf, ef), (md, ed) = (_mean([r["row"] for r in rs], name) for name in ("kappa2_fit", "kappa2_dipole"))
+        (mf, ef, tf), (md, ed, td) = (_mean([r["row"] for r in rs], name)
+                                      for name in ("kappa2_fit", "kappa2_dipole"))
         bound = mf + 1.96 * ef
         k1 = resonances(rs[0]["r_in"], rs[0]["r_out"], 1)[0]
         rp = [(r["row"]["r_p_two_zone"], r["row"]["p_two_zone"]) for r in rs
               if r["row"].get("r_p_two_zone") is not None]
         lines.append(
-            f"| {n} | {rs[0]['r_out']:.1f} | {protocol} | {len(rs)} | {mf:.3g} ± {ef:.2g} | {md:.3g} ± "
-            f"{ed:.2g} | {(KAPPA_PAPER ** 2 - mf) / ef:.1f} | {(KAPPA_PAPER ** 2 - md) / ed:.1f} | "
+            f"| {n} | {rs[0]['r_out']:.1f} | {protocol} | {len(rs)} | {tf} | {td} | {(KAPPA_PAPER ** 2 - mf) / ef:.1f} | {(KAPPA_PAPER ** 2 - md) / ed:.1f} | "
             f"{np.sqrt(bound) if bound > 0 else 0:.3g} | {k1:.4f} | "
             f"{', '.join(f'{paper_delta_chi2(r):.3g}' for r in rs)} | "
             f"{', '.join(f'{x:.0f} (p {q:.2g})' for x, q in rp)} |")
@@ -142,10 +144,28 @@ def amplitude_lines(recs) -> list[str]:
     return lines + [""]
 
 
-def _mean(rows, name="kappa2_fit"):
-    """Seed mean of a κ-table column with its error (the per-run errors combined)."""
+def _plain_mean(rows, name="kappa2_fit"):
+    """Seed mean of a κ-table column with its error (the per-run errors combined): what
+    the report gave before the seeds were pooled (issue 26)."""
     v = np.array([r[name] for r in rows])
     return v.mean(), np.sqrt(np.sum(np.array([r[f"{name}_err"] for r in rows]) ** 2)) / len(rows)
+
+
+def _mean(rows, name="kappa2_fit"):
+    """The seeds of a κ-table column pooled (:func:`screening.pipelines.sweep.pool_rows`:
+    random effects, the between-seed variance in the error): (value, error, text), the
+    text with the plain seed mean used before beside it where the two differ."""
+    from screening.pipelines.sweep import pool_rows
+
+    pv = pool_rows(rows, name)
+    if pv is None or len(pv.values) < len(rows):
+        m, e = _plain_mean(rows, name)
+        return m, e, f"{m:.3g} ± {e:.2g}"
+    m, e = _plain_mean(rows, name)
+    text = f"{pv.value:.3g} ± {pv.err:.2g}"
+    if f"{m:.3g} ± {e:.2g}" != text:
+        text += f" (mean {m:.3g} ± {e:.2g})"
+    return pv.value, pv.err, text
 
 
 def damped_lines(recs, last_damped) -> list[str]:
@@ -180,7 +200,8 @@ def damped_lines(recs, last_damped) -> list[str]:
                      f"{sn['paper_delta_chi2']:.3g} | "
                      + (f"{rs['pressure']:.2g} | {_pm(rs['row'], 'kappa2_fit')} | "
                         f"{rs['paper_delta_chi2']:.3g} |" if rs else "- | - | - |"))
-    lines += ["", "Seed means (error of the mean from the per-run errors); 'differ' is (damped − FIRE) over "
+    lines += ["", "Seeds pooled as in the size series (the plain seed mean, used before, in brackets where it "
+              "differs); 'differ' is (damped − FIRE) over "
               "the combined error, 'paper at' and the kappa bound as in the size series; kappa r_out of the "
               "damped mean (where it is > 0) against the first resonance kappa_1 r_out: a material length "
               "keeps kappa, a boundary resonance keeps kappa r_out.", "",
@@ -192,13 +213,12 @@ def damped_lines(recs, last_damped) -> list[str]:
         sel = [p for p in pairs if p[0] == n]
         rest = all("rest" in e for *_, e in sel)
         fields = [e["rest" if rest else "snapshot"] for *_, e in sel]
-        mf, ef = _mean([f["row"] for _, _, f, _ in sel])
-        md, ed = _mean([f["row"] for f in fields])
-        mdd, edd = _mean([f["row"] for f in fields], "kappa2_dipole")
+        mf, ef, tf = _mean([f["row"] for _, _, f, _ in sel])
+        md, ed, td = _mean([f["row"] for f in fields])
+        mdd, edd, tdd = _mean([f["row"] for f in fields], "kappa2_dipole")
         r_in, r_out = fields[0]["r_in"], fields[0]["r_out"]
         bound = md + 1.96 * ed
-        lines.append(f"| {n} | {r_out:.1f} | {len(sel)} | {mf:.3g} ± {ef:.2g} | {md:.3g} ± {ed:.2g} | "
-                     f"{mdd:.3g} ± {edd:.2g} | "
+        lines.append(f"| {n} | {r_out:.1f} | {len(sel)} | {tf} | {td} | {tdd} | "
                      f"{'then FIRE, at rest' if rest else 'snapshot'} | {(md - mf) / np.hypot(ef, ed):.1f} | "
                      f"{(KAPPA_PAPER ** 2 - md) / ed:.1f}, {(KAPPA_PAPER ** 2 - mdd) / edd:.1f} | "
                      f"{np.sqrt(bound) if bound > 0 else 0:.3g} | "

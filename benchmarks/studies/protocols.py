@@ -77,6 +77,7 @@ from benchmarks import record
 from benchmarks.studies import protocol_inflight
 from benchmarks.studies.protocol_inflight import analyse_inflation
 from benchmarks.studies.protocol_inflight import log as _log
+from benchmarks.studies.protocol_pooled import pooled_lines
 from benchmarks.studies.protocol_tables import (HEADER, KAPPA_PAPER, amplitude_lines, damped_lines,
                                                 inflight_lines, packing_lines, paper_delta_chi2,
                                                 profile_figure, run_table, size_series)
@@ -235,6 +236,7 @@ def report():
     lines += amplitude_lines(recs + _rested_runs({r["key"] for r in recs}))
     lines += damped_lines(recs, lambda n, seed: (flight.get(run_key(n, 0.4, seed, "step-damped", 1, 0.25))
                                                  or [{}])[-1])
+    lines += pooled_lines(recs, flight)
     lines += inflight_lines(recs, flight)
     lines += packing_lines(_packings())
     done = {r["key"] for r in recs}

@@ -8,13 +8,17 @@ Writes ``DIR/results.csv``/``results.json`` (via :func:`screening.pipelines.swee
 For the comparison with the paper, each pressure's fitted κ² (Eq. 2 fit with its
 sector-bootstrap error) is set against the paper's κ = 0.023 (κ² = 5.29e-4) and against
 0: ``z_paper = (κ²_fit − 0.023²)/err`` and ``z_zero = κ²_fit/err``; the samples on each
-side of the paper's P_c are also combined (inverse-variance mean of κ²_fit, with the
-χ²/dof of their scatter about it, which tells whether the bootstrap errors are honest).
+side of the paper's P_c are also combined, and so are the samples at each pressure
+(:func:`screening.pipelines.sweep.per_pressure`: the random-effects pool of κ²_fit,
+Cochran's Q for whether the samples agree, the between-sample variance in the error;
+the inverse-variance mean the report used before, which assumes they agree, beside it
+where the two differ).
 
 Run: ``python -m benchmarks.studies.sweep_report benchmarks/results/sweep_N45000``.
 """
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -23,7 +27,7 @@ import numpy as np
 from benchmarks import record
 from screening.pipelines.figures import PAPER_KAPPA, PAPER_P_C, sweep_figures
 from screening.provenance import write_json
-from screening.pipelines.sweep import collect, task_dir
+from screening.pipelines.sweep import collect, per_pressure, pool_rows, task_dir
 from screening.pipelines.transition import transition
 
 __all__ = ["PAPER", "report"]
@@ -70,22 +74,23 @@ def _unfinished(root, sweep):
 
 
 def _combined(lines, low):
-    """Inverse-variance mean of κ²_fit over the samples below (``low``) or at and above
-    the paper's P_c, the χ²/dof of their scatter about it, and how many samples the
-    κ² < 0 form fits best (lowest χ²/dof of the four models)."""
+    """The samples below (``low``) or at and above the paper's P_c pooled
+    (:func:`~screening.pipelines.sweep.pool_rows`: random effects over κ²_fit), beside
+    the inverse-variance mean used before, the χ²/dof of their scatter, and how many
+    samples the κ² < 0 form fits best (lowest χ²/dof of the four models)."""
     sel = [row for row in lines if (row["pressure_target"] < PAPER["p_c"]) == low
            and row["kappa2_fit_err"]]
     if not sel:
         return None
-    k = np.array([row["kappa2_fit"] for row in sel])
-    w = 1 / np.array([row["kappa2_fit_err"] for row in sel]) ** 2
-    mean, err = float((w * k).sum() / w.sum()), float(w.sum() ** -0.5)
+    pool = pool_rows(sel)
+    mean, err = pool.value, pool.err
     chi2 = [[row[c] for c in ("chi2_dof_elastic", "chi2_dof_elastic_compliant",
                               "chi2_dof_screened", "chi2_dof_localised")] for row in sel]
     return {"side": "P < P_c(paper)" if low else "P >= P_c(paper)", "samples": len(sel),
             "kappa2_fit_mean": mean, "kappa2_fit_mean_err": err,
-            "scatter_chi2_dof": float((w * (k - mean) ** 2).sum() / (len(sel) - 1))
-            if len(sel) > 1 else None,
+            "kappa2_fit_ivw_mean": pool.mean_fixed, "kappa2_fit_ivw_err": pool.err_within,
+            "p_heterogeneity": pool.p_heterogeneity, "tau2": pool.tau2,
+            "scatter_chi2_dof": pool.q / pool.dof if pool.dof else None,
             "z_zero": mean / err, "z_paper": (mean - PAPER["kappa"] ** 2) / err,
             "localised_best": sum(1 for c in chi2 if None not in c and min(c) == c[3])}
 
@@ -107,12 +112,14 @@ def report(sweep_dir):
     lines = _report_rows(root, rows)
     sweep = table["sweep"]
     combined = [c for c in (_combined(lines, False), _combined(lines, True)) if c]
-    out = {"sweep": sweep, "rows": lines, "combined": combined, "transition": trans,
+    pools = per_pressure(rows)
+    out = {"sweep": sweep, "rows": lines, "combined": combined,
+           "per_pressure": [p.to_dict() for p in pools], "transition": trans,
            "paper": PAPER, "figures": figures, **record.header()}
     write_json(root / "transition.json", trans or {})
     record.write_result("report", out, folder=root)
     md = (_head_lines(root, rows, sweep, out) + _table_lines(lines) + _combined_lines(combined)
-          + _transition_lines(trans) + _figure_lines(root, figures))
+          + _pressure_lines(pools) + _transition_lines(trans) + _figure_lines(root, figures))
     record.write_markdown(root / "report.md", "\n".join(md))
     print("\n".join(md))
     return out
@@ -185,21 +192,50 @@ def _table_lines(lines) -> list[str]:
     return md
 
 
+def _old(value, err, old, old_err):
+    """The inverse-variance numbers in brackets where they differ from the pool's."""
+    same = math.isclose(value, old, rel_tol=1e-9, abs_tol=1e-15) and math.isclose(err, old_err)
+    return "" if same else f" (inverse-variance {old:.2e} ± {old_err:.1e})"
+
+
 def _combined_lines(combined) -> list[str]:
     """The samples on each side of the paper's P_c combined."""
     md = []
     if combined:
         md += ["Combined samples on each side of the paper's P_c "
-               "(inverse-variance mean of κ²_fit; scatter χ²/dof < 1 means the "
-               "bootstrap errors are larger than the sample-to-sample scatter):", "",
-               "| side | samples | κ²_fit mean ± err | scatter χ²/dof | vs 0, vs 0.023² [σ] "
+               "(random-effects pool of κ²_fit, `screening.pipelines.sweep.pool_rows`: the "
+               "between-sample variance τ² enters the error; the inverse-variance mean used "
+               "before, which assumes the samples agree, in brackets where it differs; "
+               "scatter χ²/dof = Q/(n − 1), > 1 where the samples scatter beyond their errors, "
+               "with Q's p):", "",
+               "| side | samples | κ²_fit pooled ± err | scatter χ²/dof (p) | vs 0, vs 0.023² [σ] "
                "| κ² < 0 form fits best |", "|---|---|---|---|---|---|"]
+        keys = ("kappa2_fit_mean", "kappa2_fit_mean_err", "kappa2_fit_ivw_mean", "kappa2_fit_ivw_err")
         md += [f"| {c['side']} | {c['samples']} | {c['kappa2_fit_mean']:.2e} ± "
-               f"{c['kappa2_fit_mean_err']:.1e} | {_fmt(c['scatter_chi2_dof'], '.2f')} | "
+               f"{c['kappa2_fit_mean_err']:.1e}{_old(*(c[k] for k in keys))}"
+               f" | {_fmt(c['scatter_chi2_dof'], '.2f')} ({_fmt(c['p_heterogeneity'], '.2g')}) | "
                f"{c['z_zero']:+.1f}, {c['z_paper']:+.1f} | {c['localised_best']} of "
                f"{c['samples']} |" for c in combined]
         md += [""]
     return md
+
+
+def _pressure_lines(pools) -> list[str]:
+    """The samples at each pressure with more than one pooled."""
+    pools = [p for p in pools if p.samples > 1 and p.kappa2_fit is not None]
+    if not pools:
+        return []
+    md = ["Samples at one pressure pooled (`screening.pipelines.sweep.per_pressure`: random "
+          "effects over the samples' κ², Cochran's Q p for whether they agree):", "",
+          "| P | samples | κ²_fit pooled ± err | Q p (fit) | κ²_dipole pooled ± err | Q p (dipole) |",
+          "|---|---|---|---|---|---|"]
+    for p in pools:
+        f, d = p.kappa2_fit, p.kappa2_dipole
+        md.append(f"| {p.pressure_target:g} | {p.samples} | {f.value:.2e} ± {f.err:.1e}"
+                  f"{_old(f.value, f.err, f.mean_fixed, f.err_within)} | {f.p_heterogeneity:.2g} | "
+                  + (f"{d.value:.2e} ± {d.err:.1e}{_old(d.value, d.err, d.mean_fixed, d.err_within)} | "
+                     f"{d.p_heterogeneity:.2g} |" if d else "— | — |"))
+    return md + [""]
 
 
 def _transition_lines(trans) -> list[str]:

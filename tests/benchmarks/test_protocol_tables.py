@@ -1,5 +1,7 @@
 """benchmarks.studies.protocol_tables: the protocol report's tables, from records alone."""
 
+import pytest
+
 from benchmarks.studies import protocol_tables as T
 
 ROW = {"model": "elastic", "kappa2_fit": 1e-4, "kappa2_fit_err": 2e-5, "kappa2_dipole": -3e-5,
@@ -49,3 +51,28 @@ def test_damped_lines_need_a_snapshot():
     assert T.damped_lines([], lambda n, seed: {}) == []
     fire = {**_run(1, "n20_fire"), "n": 20, "pressure_target": 0.4, "r_in": 5.0, "r_out": 20.0}
     assert T.damped_lines([fire], lambda n, seed: {}) == []
+
+
+def test_seed_pools_replace_the_plain_means_and_keep_them_beside():
+    rows = [dict(ROW, kappa2_fit=k, kappa2_fit_err=e) for k, e in ((1e-4, 1e-5), (3e-4, 1e-5))]
+    value, err, text = T._mean(rows)
+    assert value == 2e-4  # equal errors: the mean; the seeds disagree (Q = 200): err > the plain one
+    assert err > 5e-5 and "(mean 0.0002 ± 7.1e-06)" in text
+    assert T._mean([ROW, ROW])[2] == "0.0001 ± 1.4e-05"  # they agree: one number
+
+
+def test_protocol_pooled_residual_is_zero_for_an_exact_eq1_profile():
+    from benchmarks.studies import protocol_pooled as P
+    from screening.analysis import coarse
+    from screening.analysis.kappa.models import Bins
+    from screening.continuum.theory import radial_displacement
+
+    edges = coarse.bin_edges(7.5, 170.0, bins=30)
+    b = Bins(edges)
+    r = b.of(lambda x: x)
+    d = 1.25 * b.of(lambda x: radial_displacement(x, 5.5, 171.45, 1.0, 0.0))
+    rec = {"profile": {"r": r, "d_r": d, "d_r_err": 0.01 + 0 * r}, "r_in": 5.5, "r_out": 171.45, "d0": 1.25}
+    assert abs(P.residual(rec)) < 2e-5
+    rec["profile"]["d_r"] = d + 0.01
+    assert P.residual(rec) > 1e-3
+    assert P.fisher([0.5]) == pytest.approx(0.5) and P.fisher([]) is None

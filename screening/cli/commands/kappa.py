@@ -8,7 +8,8 @@ from screening.cli.flags import as_flags
 from screening.cli.main import finite_float
 
 # the library's parameter names of the user's flags
-FLAGS = {"plane": "--plane", "samples": "--pool", "kappa_of_interest": "--kappa-of-interest", "r_out": "--r-out",
+FLAGS = {"plane": "--plane", "samples": "--pool",
+         "kappa_of_interest": "--kappa-of-interest", "r_out": "--r-out",
          "r_in": "--r-in", "centre": "--centre", "centre/r_out": "--centre/--r-out"}
 
 __all__ = ["HELP", "FLAGS", "add_arguments", "data_line", "fe_lines", "graded_lines", "headline",

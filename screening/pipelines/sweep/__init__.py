@@ -50,6 +50,9 @@ Modules:
 ``results``
     :func:`analyse` (κ and the |d| map of a task), :func:`table_row`, :data:`COLUMNS`,
     :func:`collect` (the folder's table).
+``pooled``
+    :func:`per_pressure`: the samples at each pressure pooled (random effects over the
+    rows' κ², with their heterogeneity test), :func:`pool_rows`.
 ``run``
     :func:`open_sweep` / :func:`run_sweep` (check the folder, run the pending tasks,
     collect) and :func:`reanalyse`.
@@ -68,6 +71,7 @@ _EXPORTS = {
     "Place": "remote", "TaskResult": "remote", "deliver": "remote",
     "COLUMNS": "results", "table_row": "results", "analyse": "results", "collect": "results",
     "OpenSweep": "run", "open_sweep": "run", "run_sweep": "run", "reanalyse": "run",
+    "PressurePool": "pooled", "pool_rows": "pooled", "per_pressure": "pooled",
 }
 
 __all__ = list(_EXPORTS)
