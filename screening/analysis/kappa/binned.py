@@ -20,8 +20,8 @@ import numpy as np
 from screening.analysis import coarse
 from screening.errors import ParameterError, require_annulus
 from screening.analysis.kappa.blocks import Combined, DipoleBlock, FitBlock, SceneBlock
-from screening.analysis.kappa.bootstrap import (Replicates, combine, profiles_many, sector_draws,
-                                                signed_err)
+from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale, profiles_many,
+                                                sector_draws, signed_err)
 from screening.analysis.kappa.dipole import DipoleWindows
 from screening.analysis.kappa.fitting import (d0_of, fit_rule, goodness_null_world, kappa_err,
                                               kappa_family, kappa_of, profile_errors)
@@ -122,7 +122,7 @@ def check_counts(prof, fine_prof, bins, r_min, r_max, fine):
                                                   f"{len(fine) - 1} dipole bins are empty")
 
 
-def _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure):
+def _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale):
     """The graded and two-zone block (None with ``graded=False``)."""
     if not o.graded:
         return None
@@ -136,12 +136,12 @@ def _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure):
             note, pr = f"graded_pressure not fitted: {exc}", None
     Y, E = reps
     block = graded_block(gfit, prof.d_r, profile_errors(prof), fitter.eq1, Y, E, d0_fit,
-                         int(o.sectors), o.alpha)
+                         int(o.sectors), o.alpha, scale)
     return replace(block, pressure_profile=None if pr is None else {"r": pr[0], "pressure": pr[1]},
                    note=note, range=[float(edges[0]), float(edges[-1])])
 
 
-def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress):
+def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale):
     """The dipole block on the valid draws; its null world is the Eq. 1 fit on the fine
     bins.  Returns the block and the replicates' aggregate κ²."""
     S = int(o.sectors)
@@ -158,7 +158,7 @@ def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress):
     if progress:
         progress(len(valid), len(valid))
     dip_model, dip_p = decide_dipole(dip_k2, null_dip, o.alpha)
-    dip_err = math.sqrt(S / (S - 1)) * signed_err(boot_dip)
+    dip_err = scale * signed_err(boot_dip)
     block = DipoleBlock(
         model=dip_model, p_value=dip_p, kappa2=dip_k2, kappa=kappa_of(dip_k2),
         kappa2_err=dip_err, kappa_err=kappa_err(dip_k2, dip_err),
@@ -170,11 +170,11 @@ def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress):
     return block, boot_dip
 
 
-def _combined(o, fit_k2, fit_err, dip, boot_fit, boot_dip, n_valid):
+def _combined(o, fit_k2, fit_err, dip, boot_fit, boot_dip, n_valid, scale):
     """Fit and dipole combined per replicate ("both"), or the one the method names."""
     S = int(o.sectors)
     if o.method == "both":
-        comb = combine(fit_k2, dip.kappa2, boot_fit, boot_dip, math.sqrt(S / (S - 1)))
+        comb = combine(fit_k2, dip.kappa2, boot_fit, boot_dip, scale)
     elif o.method == "fit":
         comb = {"kappa2": fit_k2, "kappa2_err": fit_err, "weights": [1.0, 0.0],
                 "correlation": math.nan, "replicates": n_valid}
@@ -244,13 +244,14 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     valid = draws[Replicates(draws, {"fit": (edges, sums), "fine": (fine, fine_sums)},
                              {"fit": 2, "fine": 1}).valid]
     fits, dec, boot, reps = fit_rule(prof, sums, fitter, d0_fit, valid, S, o.alpha)
-    graded = _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure)
-    dip, boot_dip = _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress)
+    scale = error_scale(S, len(sums[0]) // S)  # strata: the samples of a pooled analysis
+    graded = _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale)
+    dip, boot_dip = _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale)
 
     fam = kappa_family(fits, dec.model)
-    fit_err = math.sqrt(S / (S - 1)) * signed_err(boot[fam])  # cluster bootstrap, S sectors
+    fit_err = scale * signed_err(boot[fam])  # cluster bootstrap, S sectors
     fit_k2 = fits[fam].kappa2
-    comb = _combined(o, fit_k2, fit_err, dip, boot[fam], boot_dip, len(valid))
+    comb = _combined(o, fit_k2, fit_err, dip, boot[fam], boot_dip, len(valid), scale)
     v = _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2)
     res_block = resolution(fits, fitter, prof, reps, d0_fit, S, o.alpha, comb.kappa2,
                            comb.kappa2_err, v.model, o.kappa_of_interest) if o.resolution else None

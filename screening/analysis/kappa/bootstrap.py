@@ -16,8 +16,17 @@ from the same particles (about 0.7 here).  The full-covariance (BLUE) weights we
 measured to be optimistic with 16 sectors: on binned synthetic data (N = 45 000,
 κ r_out = 2, 150 seeds) the standardised error of the BLUE combination had a standard
 deviation of 1.17, of the inverse-variance one 1.09 (fit alone 1.10, dipole 0.99).
-Every bootstrap error is multiplied by :math:`\sqrt{S/(S-1)}`, the small-sample
-correction of a cluster bootstrap with S clusters.
+**Error scale** (:func:`error_scale`): every bootstrap error is multiplied by
+:math:`\sqrt{S/(S-1)}\,\sqrt{\nu/(\nu-2)}`, :math:`\nu = S - 1` (with n samples
+resampled within each, :math:`\nu = n(S-1)`).  The first factor is the small-sample
+correction of a cluster bootstrap's variance with S clusters; the second makes the
+standardised error :math:`z = (\hat\kappa^2 - \kappa^2)/\sigma` have unit variance when
+:math:`\sigma^2` is itself estimated from ν degrees of freedom (z is then about
+:math:`t_\nu`, of variance ν/(ν − 2)), so that the 1σ interval is read as a 1σ interval.
+Measured end to end (random disks through ``estimate_kappa``, 500 seeds per cell,
+``benchmarks/results/kappa_calibration_e2e.md``): with the first factor alone sd(z) of
+the fit and combined κ² was 1.11–1.13 (S = 16); both factors (1.109 in all) bring it to
+about 1.04.
 """
 
 from __future__ import annotations
@@ -28,7 +37,15 @@ import numpy as np
 
 from screening.analysis import coarse
 
-__all__ = ["sector_draws", "stratified_draws", "Replicates", "profiles_many", "combine", "signed_err"]
+__all__ = ["error_scale", "sector_draws", "stratified_draws", "Replicates", "profiles_many", "combine", "signed_err"]
+
+
+def error_scale(sectors, strata=1):
+    """Factor on a bootstrap spread of S = ``sectors`` clusters (per stratum, ``strata``
+    strata resampled within each) that makes it a 1σ error: √(S/(S−1)) √(ν/(ν−2)),
+    ν = strata (S − 1) (see the module docstring)."""
+    nu = strata * (sectors - 1)
+    return math.sqrt(sectors / (sectors - 1)) * math.sqrt(nu / (nu - 2))
 
 
 def sector_draws(sectors, replicates, seed):

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from screening.analysis.kappa.blocks import Block, optional, plain
-from screening.analysis.kappa.bootstrap import signed_err
+from screening.analysis.kappa.bootstrap import error_scale, signed_err
 from screening.analysis.kappa.graded import nu_of
 from screening.analysis.kappa.models import _chi2_rows
 from screening.analysis.kappa.selection import bootstrap_p, null_world
@@ -38,7 +38,7 @@ RULE = ("per model m: T = chi2_elastic - chi2_m against Eq. 1, p from the same s
         "bootstrap in the null world as the verdict (replicate deviations added to the "
         "Eq. 1 fit, m refitted on the grid), p = (1 + #{T* >= T}) / (1 + B); "
         "preferred over Eq. 1 if p < alpha; errors: spread of the replicates' "
-        "parameters times sqrt(S/(S-1))")
+        "parameters times error_scale(S) = sqrt(S/(S-1)) sqrt(nu/(nu-2)), nu = S - 1")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -121,7 +121,7 @@ class GradedBlock(Block):
         return {**out, **plain(rest.pop("fits")), **rest}
 
 
-def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha):
+def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha, scale=None):
     r"""Fits of the graded and two-zone models and their test against Eq. 1.
 
     Parameters
@@ -138,6 +138,9 @@ def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha):
     sectors : int
     alpha : float
         Significance level.
+    scale : float, optional
+        Factor on the replicates' spread (default
+        :func:`~screening.analysis.kappa.bootstrap.error_scale` of ``sectors``).
 
     Returns
     -------
@@ -155,7 +158,7 @@ def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha):
         Z = null_world(Y, y[None, :], mu0[None, :], sectors)
         null_e = chi2_fixed_shapes(eq1[None, :], Z, E, d0)[:, 0]
         null = gfitter.fit_many(Z, E, d0)
-    scale = math.sqrt(sectors / (sectors - 1))
+    scale = error_scale(sectors) if scale is None else scale
     tests = {}
     for m, f in fits.items():
         t = float(c_e[0]) - f.chi2

@@ -1,0 +1,267 @@
+r"""End-to-end calibration of the κ rule: particle data through the public API.
+
+Every seed builds a particle field and calls :func:`screening.analysis.kappa.estimate_kappa`
+on it, so the whole path a user's data takes is calibrated: positions → fitted centre
+and rigid-rotation removal → binning → fit and dipole → the rule.  (The older
+``bench_kappa_calibration`` draws per-sector bin sums directly.)
+
+Cells
+-----
+* ``disks``: N random disks (uniform in the annulus of an N-disk packing at the
+  measured density, :func:`~screening.analysis.kappa.synthetic.scene_for`), the exact
+  Eq. 1 field (or Eq. 2 for a coverage cell) with d0 = 1.25, plus white noise
+  ``noise`` × d0 per component.
+* ``real``: the shipped N = 45 000, P = 50 run (its own non-affine noise): the angular
+  mean of d_r and d_θ (fine radial bins, interpolated) is replaced by the exact Eq. 1
+  (or Eq. 2) field; each resample assembles the 16 angular sectors from sectors of the
+  run drawn with replacement and rotated into place.
+
+Measured per cell: the rule's p (rejection at α = 0.01 and 0.05 from the same p), the
+verdicts, and z = (κ²_combined − κ²_true)/σ (two-sided 1σ coverage, sd(z)).  Options:
+``KappaOptions(resolution=False, graded=False, fe_check=False)`` without scans (none of
+them changes the verdict, the p or κ²).
+
+Resumable: each finished seed is appended to ``benchmarks/results/kappa_e2e_raw/CELL.jsonl``;
+a rerun skips the seeds it has.  ``python -m benchmarks.calibration.bench_kappa_e2e run
+[CELL ...]`` computes, ``... report`` writes ``benchmarks/results/kappa_calibration_e2e.{json,md}``
+from the raw files.  Run it as ``nice -n 19 python -m benchmarks.calibration.bench_kappa_e2e run``.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks import record
+from screening.analysis.kappa import KappaOptions, estimate_kappa
+from screening.analysis.kappa.synthetic import scene_for
+from screening.continuum.theory import RadialSolution
+
+__all__ = ["Cell", "CELLS", "field", "run_cell", "summary", "main"]
+
+ROOT = Path(__file__).resolve().parents[2]
+RAW = ROOT / "benchmarks" / "results" / "kappa_e2e_raw"
+REAL = ROOT / "screening" / "data" / "large_N45000_P50.npz"
+D0 = 1.25
+SECTORS = 16
+OPTIONS = dict(resolution=False, graded=False, fe_check=False, exclude_layers=(), node_offsets=())
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One calibration cell: ``kind`` "disks" or "real", size, white noise [d0], κ r_out."""
+
+    kind: str
+    n: int
+    noise: float
+    kappa_r_out: float
+    seeds: int
+
+    @property
+    def name(self):
+        return f"{self.kind}_n{self.n}_noise{self.noise:g}_kr{self.kappa_r_out:g}"
+
+
+CELLS = (Cell("disks", 20000, 0.4, 0.0, 500), Cell("disks", 5000, 0.4, 0.0, 500),
+         Cell("disks", 20000, 0.4, 2.0, 500), Cell("real", 45000, 0.0, 0.0, 500),
+         Cell("disks", 20000, 0.1, 0.0, 500), Cell("disks", 5000, 0.1, 0.0, 500),
+         Cell("real", 45000, 0.0, 2.0, 300), Cell("disks", 5000, 0.6, 0.0, 500),
+         Cell("disks", 20000, 0.6, 0.0, 500), Cell("disks", 80000, 0.4, 0.0, 500))
+
+
+def _exact(r_in, r_out, kappa_r_out, r):
+    # particles outside the scene (the real run's outer layer) are not analysed: clip
+    r = np.clip(r, r_in, r_out)
+    return RadialSolution(r_in, r_out, D0, (kappa_r_out / r_out) ** 2).displacement(r)
+
+
+def _disks(cell, seed):
+    r_in, r_out = scene_for(cell.n)
+    rng = np.random.default_rng(seed)
+    r = np.sqrt(rng.uniform(r_in**2, r_out**2, cell.n))
+    th = rng.uniform(0, 2 * np.pi, cell.n)
+    u = np.c_[np.cos(th), np.sin(th)]
+    d = _exact(r_in, r_out, cell.kappa_r_out, r)[:, None] * u
+    return r[:, None] * u, d + cell.noise * D0 * rng.standard_normal((cell.n, 2)), r_in, r_out
+
+
+@functools.cache
+def _real_noise():
+    """The shipped run's positions, its displacement less its angular mean (radial and
+    azimuthal, fine bins linearly interpolated), its radii and sector of each particle."""
+    z = np.load(REAL)
+    x, d = z["x_before"], z["d"]
+    r_in, r_out = float(z["r_in"]), float(z["r_out"])
+    r = np.hypot(*x.T)
+    th = np.arctan2(x[:, 1], x[:, 0]) % (2 * np.pi)
+    er, et = np.c_[np.cos(th), np.sin(th)], np.c_[-np.sin(th), np.cos(th)]
+    dr, dt = np.sum(d * er, 1), np.sum(d * et, 1)
+    edges = np.linspace(r.min(), r.max() + 1e-9, 160)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    idx = np.clip(np.digitize(r, edges) - 1, 0, len(mid) - 1)
+    mr = np.bincount(idx, dr, len(mid)) / np.maximum(np.bincount(idx, None, len(mid)), 1)
+    mt = np.bincount(idx, dt, len(mid)) / np.maximum(np.bincount(idx, None, len(mid)), 1)
+    noise = (dr - np.interp(r, mid, mr))[:, None] * er + (dt - np.interp(r, mid, mt))[:, None] * et
+    sector = np.minimum((th / (2 * np.pi / SECTORS)).astype(int), SECTORS - 1)
+    return x, noise, r, sector, r_in, r_out
+
+
+def _rotate(v, a):
+    c, s = np.cos(a), np.sin(a)
+    return np.c_[c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]]
+
+
+def _real(cell, seed):
+    x, noise, r, sector, r_in, r_out = _real_noise()
+    rng = np.random.default_rng(seed)
+    src = rng.integers(0, SECTORS, SECTORS)
+    xs, ns = [], []
+    for target, j in enumerate(src):
+        sel = sector == j
+        a = (target - j) * 2 * np.pi / SECTORS
+        xs.append(_rotate(x[sel], a))
+        ns.append(_rotate(noise[sel], a))
+    xs, ns = np.concatenate(xs), np.concatenate(ns)
+    rr = np.hypot(*xs.T)
+    d = _exact(r_in, r_out, cell.kappa_r_out, rr)[:, None] * xs / rr[:, None] + ns
+    return xs, d, r_in, r_out
+
+
+def field(cell, seed):
+    """(positions, displacements, r_in, r_out) of one seed of ``cell``."""
+    return (_disks if cell.kind == "disks" else _real)(cell, seed)
+
+
+def _one(cell, seed):
+    x, d, r_in, r_out = field(cell, seed)
+    t = time.perf_counter()
+    res = estimate_kappa(x, d, r_in=r_in, r_out=r_out,
+                         options=KappaOptions(seed=seed, **OPTIONS))
+    k2 = (cell.kappa_r_out / r_out) ** 2
+    return {"seed": seed, "p": res.fit.p_value, "model": res.model, "dipole_p": res.dipole.p_value,
+            "kappa2": res.combined.kappa2, "kappa2_err": res.combined.kappa2_err,
+            "fit_kappa2": res.fit.kappa2, "fit_kappa2_err": res.fit.kappa2_err,
+            "dipole_kappa2": res.dipole.kappa2, "dipole_kappa2_err": res.dipole.kappa2_err,
+            "kappa2_true": k2, "goodness_p": res.goodness_p, "s": time.perf_counter() - t}
+
+
+def _done(path):
+    if not path.exists():
+        return {}
+    out = {}
+    for line in path.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:  # a line cut by a kill: recomputed
+            continue
+        out[row["seed"]] = row
+    return out
+
+
+def run_cell(cell):
+    """Compute the missing seeds of ``cell``, appending each to its raw file."""
+    RAW.mkdir(parents=True, exist_ok=True)
+    path = RAW / f"{cell.name}.jsonl"
+    have = _done(path)
+    with path.open("a") as f:
+        for seed in range(cell.seeds):
+            if seed in have:
+                continue
+            f.write(json.dumps(_one(cell, 100_000 + seed if cell.kind == "disks" else seed)
+                               | {"seed": seed}) + "\n")
+            f.flush()
+
+
+def _band(n, p, level=0.99):
+    from scipy import stats
+    lo, hi = stats.binom.interval(level, n, p)
+    return [int(lo), int(hi)]
+
+
+def summary(cell, rows):
+    """Rejection counts, verdicts and coverage of one cell's rows."""
+    p = np.array([r["p"] for r in rows])
+    n = len(rows)
+    out = {"cell": cell.name, "kind": cell.kind, "n": cell.n, "noise": cell.noise,
+           "kappa_r_out": cell.kappa_r_out, "seeds": n,
+           "s_per_analysis": float(np.mean([r["s"] for r in rows])),
+           "verdicts": {m: sum(r["model"] == m for r in rows) for m in
+                        ("elastic", "elastic_compliant", "screened", "localised", "no_fit")}}
+    for a in (0.01, 0.05):
+        out[f"reject_{a}"] = int(np.sum(p < a))
+        out[f"band_{a}"] = _band(n, a)
+        out[f"dipole_reject_{a}"] = int(np.sum(np.array([r["dipole_p"] for r in rows]) < a))
+    for name, key in (("combined", "kappa2"), ("fit", "fit_kappa2"), ("dipole", "dipole_kappa2")):
+        v = np.array([(r[key], r[f"{key}_err"], r["kappa2_true"]) for r in rows], float)
+        z = (v[:, 0] - v[:, 2]) / v[:, 1]
+        z = z[np.isfinite(z)]
+        out[name] = {"inside": int(np.sum(np.abs(z) <= 1)), "above": int(np.sum(z > 1)),
+                     "below": int(np.sum(z < -1)), "z_std": float(np.std(z, ddof=1)),
+                     "z_mean": float(np.mean(z))}
+    out["band_inside"], out["band_tail"] = _band(n, 0.6827), _band(n, 0.1587)
+    return out
+
+
+def _ok(lo_hi, v):
+    return "✓" if lo_hi[0] <= v <= lo_hi[1] else "✗"
+
+
+def report(res):
+    lines = ["# End-to-end calibration of the κ rule (particle data, public API)", "",
+             f"Machine: {record.machine_line(res['machine'])}.  Command: `nice -n 19 python -m "
+             "benchmarks.calibration.bench_kappa_e2e run` then `... report`.", "",
+             "Each seed: particles → `estimate_kappa` (fitted centre, rotation removed, default "
+             "binning, fit and dipole, the rule with 200 null-world sector-bootstrap replicates).  "
+             "`disks`: random disks with the exact field plus white noise (× d0 = 1.25 per "
+             "component); `real`: the shipped N = 45 000, P = 50 run with its angular mean replaced "
+             "by the exact field, sectors resampled.  ✓: inside the 99 % binomial band.", "",
+             "## Size of the rule (κ = 0: exact Eq. 1)", "",
+             "| cell | seeds | p < 0.01 | band | p < 0.05 | band | dipole p < 0.01 / 0.05 | "
+             "no_fit | s/analysis |", "|---|---|---|---|---|---|---|---|---|"]
+    for c in res["cells"]:
+        if c["kappa_r_out"]:
+            continue
+        r1, r5 = c["reject_0.01"], c["reject_0.05"]
+        lines.append(f"| {c['cell']} | {c['seeds']} | {r1} {_ok(c['band_0.01'], r1)}"
+                     f" | {c['band_0.01']} | {r5} {_ok(c['band_0.05'], r5)} | "
+                     f"{c['band_0.05']} | {c['dipole_reject_0.01']} / {c['dipole_reject_0.05']} | "
+                     f"{c['verdicts']['no_fit']} | {c['s_per_analysis']:.2f} |")
+    lines += ["", "## Two-sided coverage of the 1σ interval of κ²", "",
+              "| cell | seeds | estimate | inside | above | below | band inside / tail | sd(z) | mean z |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for c in res["cells"]:
+        for name in ("combined", "fit", "dipole"):
+            e = c[name]
+            sd_ok = "✓" if 0.95 <= e["z_std"] <= 1.05 else "✗"
+            tail = c["band_tail"]
+            lines.append(f"| {c['cell']} | {c['seeds']} | {name} | {e['inside']} "
+                         f"{_ok(c['band_inside'], e['inside'])} | {e['above']} {_ok(tail, e['above'])} | "
+                         f"{e['below']} {_ok(c['band_tail'], e['below'])} | {c['band_inside']} / "
+                         f"{c['band_tail']} | {e['z_std']:.2f} {sd_ok} | {e['z_mean']:+.2f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv):
+    cmd, names = (argv[0] if argv else "run"), argv[1:]
+    cells = [c for c in CELLS if not names or c.name in names]
+    if cmd == "run":
+        for c in cells:
+            t = time.perf_counter()
+            run_cell(c)
+            print(c.name, f"{time.perf_counter() - t:.0f} s", flush=True)
+        return
+    done = [(c, list(_done(RAW / f"{c.name}.jsonl").values())) for c in cells]
+    res = {**record.header(), "options": {k: list(v) if isinstance(v, tuple) else v
+                                          for k, v in OPTIONS.items()},
+           "cells": [summary(c, rows) for c, rows in done if len(rows) >= 10]}
+    record.write_result("kappa_calibration_e2e", res, report(res))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

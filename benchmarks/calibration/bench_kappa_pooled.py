@@ -1,0 +1,167 @@
+r"""Calibration of the pooled analysis over samples (:func:`screening.analysis.kappa.pooled.analyse_pooled`).
+
+Groups of n synthetic samples of one scene (per-sector bin sums of exact Eq. 1 / Eq. 2
+plus the measured per-disk noise, :func:`~screening.analysis.kappa.synthetic.binned_sums`,
+N = 20 000 each), each sample with its own true κ²_i = K + τ ε_i (ε_i standard normal;
+τ = 0: the samples agree).  Measured per cell: the pooled rule's rejections of Eq. 1
+(α = 0.01, 0.05, from the same p; with the widened and the within-only null), the
+heterogeneity test's rejections, and z = (κ²_pooled − K)/σ for the error with the
+sample-to-sample spread and for the within-sample error alone; the mean pooled error
+against n (1/√n when the samples agree); the Q test's power against one shifted sample.
+
+Resumable (``benchmarks/results/kappa_pooled_raw/CELL.jsonl``).
+``nice -n 19 python -m benchmarks.calibration.bench_kappa_pooled run`` then ``... report``
+→ ``benchmarks/results/kappa_pooled.{json,md}``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks import record
+from screening.analysis.kappa import KappaOptions
+from screening.analysis.kappa.pooled import analyse_pooled
+from screening.analysis.kappa.synthetic import binned_sums, default_binning, scene_for
+
+__all__ = ["Cell", "CELLS", "group", "main"]
+
+ROOT = Path(__file__).resolve().parents[2]
+RAW = ROOT / "benchmarks" / "results" / "kappa_pooled_raw"
+N = 20000
+R_IN, R_OUT = scene_for(N)
+FINE, GROUP = default_binning(R_IN, R_OUT, 1.01)
+OPTIONS = KappaOptions(resolution=False, graded=False, fe_check=False)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """``samples`` per group, true κ r_out of the mean, between-sample τ [1/length²],
+    ``shift`` added to the last sample's κ² [1/length²], groups."""
+
+    samples: int
+    kappa_r_out: float
+    tau: float
+    shift: float
+    groups: int
+
+    @property
+    def name(self):
+        return f"n{self.samples}_kr{self.kappa_r_out:g}_tau{self.tau:g}_shift{self.shift:g}"
+
+
+CELLS = (Cell(3, 0.0, 0.0, 0.0, 200), Cell(3, 2.0, 0.0, 0.0, 150),
+         Cell(3, 2.0, 1e-4, 0.0, 150), Cell(3, 0.0, 1e-4, 0.0, 150), Cell(6, 2.0, 1e-4, 0.0, 100),
+         Cell(2, 2.0, 0.0, 0.0, 20), Cell(4, 2.0, 0.0, 0.0, 20), Cell(8, 2.0, 0.0, 0.0, 20),
+         Cell(3, 2.0, 0.0, 3e-4, 30))
+
+
+def group(cell, g):
+    """The pooled result of group ``g`` of ``cell`` (seeds fixed by cell and group)."""
+    rng = np.random.default_rng(7_000_000 + 1000 * g + cell.samples)
+    k2 = (cell.kappa_r_out / R_OUT) ** 2
+    truth = k2 + cell.tau * rng.standard_normal(cell.samples)
+    truth[-1] += cell.shift
+    parts = [binned_sums(t, N, R_IN, R_OUT, FINE, GROUP, seed=int(rng.integers(1 << 30)))
+             for t in truth]
+    return analyse_pooled(parts[0][0], [p[1] for p in parts], FINE, [p[2] for p in parts],
+                          r_in=R_IN, r_out=R_OUT, options=KappaOptions(
+                              **{**OPTIONS.__dict__, "seed": g}))
+
+
+def _row(cell, g):
+    res = group(cell, g)
+    return {"g": g, "p": res.p_value, "p_within": res.p_value_within, "model": res.model,
+            "kappa2": res.kappa2, "err": res.kappa2_err, "err_within": res.kappa2_err_within,
+            "p_het": res.heterogeneity.p_heterogeneity, "tau2": res.heterogeneity.tau2,
+            "kappa2_true": (cell.kappa_r_out / R_OUT) ** 2,
+            "single_err": float(np.mean([s.kappa2_err for s in res.samples]))}
+
+
+def _rows(cell):
+    path = RAW / f"{cell.name}.jsonl"
+    out = {}
+    if path.exists():
+        for line in path.read_text().splitlines():
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            out[r["g"]] = r
+    return out
+
+
+def run(cells):
+    RAW.mkdir(parents=True, exist_ok=True)
+    for cell in cells:
+        have = _rows(cell)
+        with (RAW / f"{cell.name}.jsonl").open("a") as f:
+            for g in range(cell.groups):
+                if g not in have:
+                    f.write(json.dumps(_row(cell, g)) + "\n")
+                    f.flush()
+        print(cell.name, "done", flush=True)
+
+
+def _band(n, p, level=0.99):
+    from scipy import stats
+    lo, hi = stats.binom.interval(level, n, p)
+    return [int(lo), int(hi)]
+
+
+def summary(cell, rows):
+    a = {k: np.array([r[k] for r in rows], float) for k in rows[0] if k != "model"}
+    out = {"cell": cell.name, **cell.__dict__, "groups_done": len(rows),
+           "band_0.01": _band(len(rows), 0.01), "band_0.05": _band(len(rows), 0.05),
+           "band_inside": _band(len(rows), 0.6827),
+           "mean_err": float(np.mean(a["err"])), "mean_err_within": float(np.mean(a["err_within"])),
+           "mean_single_err": float(np.mean(a["single_err"]))}
+    for lvl in (0.01, 0.05):
+        out[f"reject_{lvl}"] = int(np.sum(a["p"] < lvl))
+        out[f"reject_within_{lvl}"] = int(np.sum(a["p_within"] < lvl))
+        out[f"het_{lvl}"] = int(np.sum(a["p_het"] < lvl))
+    for name, e in (("err", a["err"]), ("err_within", a["err_within"])):
+        z = (a["kappa2"] - a["kappa2_true"]) / e
+        out[f"z_{name}"] = {"inside": int(np.sum(np.abs(z) <= 1)), "sd": float(np.std(z, ddof=1)),
+                            "mean": float(np.mean(z))}
+    return out
+
+
+def report(res):
+    lines = ["# Pooled analysis over samples: calibration on synthetic groups", "",
+             f"Machine: {record.machine_line(res['machine'])}.  Command: `nice -n 19 python -m "
+             "benchmarks.calibration.bench_kappa_pooled run` then `... report`.", "",
+             f"Samples: binned synthetic N = {N} (exact Eq. 1 / Eq. 2 bin means plus the measured "
+             "per-disk noise), κ²_i = K + τ ε_i; `shift` is added to the last sample's κ².  "
+             "Rejections: the pooled rule's p < α (widened null; within-only in brackets); "
+             "heterogeneity: Cochran's Q p < α; z = (κ²_pooled − K)/σ.", "",
+             "| cell | groups | rule p < 0.01 | p < 0.05 | band 0.01 / 0.05 | Q p < 0.01 | Q p < 0.05 "
+             "| inside 1σ (err) | sd z (err) | inside 1σ (within) | sd z (within) | band inside | "
+             "mean err / single err |", "|" + "---|" * 13]
+    for c in res["cells"]:
+        lines.append(
+            f"| {c['cell']} | {c['groups_done']} | {c['reject_0.01']} ({c['reject_within_0.01']}) | "
+            f"{c['reject_0.05']} ({c['reject_within_0.05']}) | {c['band_0.01']} / {c['band_0.05']} | "
+            f"{c['het_0.01']} | {c['het_0.05']} | {c['z_err']['inside']} | {c['z_err']['sd']:.2f} | "
+            f"{c['z_err_within']['inside']} | {c['z_err_within']['sd']:.2f} | {c['band_inside']} | "
+            f"{c['mean_err'] / c['mean_single_err']:.3f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv):
+    cmd, names = (argv[0] if argv else "run"), argv[1:]
+    cells = [c for c in CELLS if not names or c.name in names]
+    if cmd == "run":
+        run(cells)
+        return
+    res = {**record.header(), "cells": [summary(c, list(_rows(c).values())) for c in cells
+                                        if len(_rows(c)) >= 5]}
+    record.write_result("kappa_pooled", res, report(res))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
