@@ -18,3 +18,13 @@ def test_kappa_lammps_dump_example_reads_the_dump_and_recovers_kappa(capsys, mon
     assert "read 40000 atoms (columns c_MyDisp, frame 0 of 1, timestep 1000)" in out
     # the paper's kappa (kappa r_out = 4) is well inside what 40 000 particles resolve
     assert res.resolution.kappa_detectable < 0.023 and not res.resolution.inconclusive
+
+
+def test_kappa_pooled_example_pools_three_samples_and_flags_a_shifted_fourth(capsys):
+    agree, disagree = load("kappa_pooled").main()
+    k2 = (2.0 / 86.0) ** 2
+    assert agree.model == "screened" and abs(agree.kappa2 - k2) < 3 * agree.kappa2_err
+    assert not agree.heterogeneous
+    assert agree.kappa2_err < min(s.kappa2_err for s in agree.samples)
+    assert disagree.heterogeneous and disagree.kappa2_err > disagree.kappa2_err_within
+    assert "samples DISAGREE" in capsys.readouterr().out
