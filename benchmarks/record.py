@@ -17,7 +17,7 @@ from typing import Any, Iterable, Sequence
 from screening import provenance
 
 __all__ = ["ROOT", "RESULTS", "loadavg", "load_span", "machine", "header", "machine_line", "table",
-           "write_markdown", "write_result", "child_env"]
+           "write_markdown", "write_result", "replace_block", "child_env"]
 
 #: the repository root (the folder that holds ``screening/`` and ``benchmarks/``)
 ROOT = Path(__file__).resolve().parents[1]
@@ -79,6 +79,20 @@ def write_result(name: str, data: Any, markdown: Sequence[str] | str | None = No
     if markdown is not None:
         write_markdown(folder / f"{name}.md", markdown)
     return out
+
+
+def replace_block(path: str | Path, name: str, text: str) -> Path:
+    """Replace the lines between ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->`` of the
+    markdown file ``path`` by ``text`` (a generated table in a hand-written page)."""
+    path = Path(path)
+    s = path.read_text()
+    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+    if begin not in s or end not in s:
+        raise ValueError(f"{path}: no block {name!r}")
+    head, rest = s.split(begin, 1)
+    tail = rest.split(end, 1)[1]
+    write_markdown(path, head + begin + "\n" + text.rstrip("\n") + "\n" + end + tail)
+    return path
 
 
 def child_env(**extra: str) -> dict[str, str]:

@@ -190,6 +190,7 @@ def summary(cell, rows):
     n = len(rows)
     out = {"cell": cell.name, "kind": cell.kind, "n": cell.n, "noise": cell.noise,
            "kappa_r_out": cell.kappa_r_out, "seeds": n,
+           "rescaled": any("errors_rescaled" in r for r in rows),
            "s_per_analysis": float(np.mean([r["s"] for r in rows])),
            "verdicts": {m: sum(r["model"] == m for r in rows) for m in
                         ("elastic", "elastic_compliant", "screened", "localised", "no_fit")}}
@@ -220,8 +221,13 @@ def report(res):
              "binning, fit and dipole, the rule with 200 null-world sector-bootstrap replicates).  "
              "`disks`: random disks with the exact field plus white noise (× d0 = 1.25 per "
              "component); `real`: the shipped N = 45 000, P = 50 run with its angular mean replaced "
-             "by the exact field, sectors resampled.  ✓: inside the 99 % binomial band.", "",
-             "## Size of the rule (κ = 0: exact Eq. 1)", "",
+             "by the exact field, sectors resampled.  ✓: inside the 99 % binomial band.", ""]
+    return "\n".join(lines + tables(res)) + "\n"
+
+
+def tables(res) -> list[str]:
+    """The size and coverage tables (the report's body and the docs' block)."""
+    lines = ["### Size of the rule (κ = 0: exact Eq. 1)", "",
              "| cell | seeds | p < 0.01 | band | p < 0.05 | band | dipole p < 0.01 / 0.05 | "
              "no_fit | s/analysis |", "|---|---|---|---|---|---|---|---|---|"]
     for c in res["cells"]:
@@ -232,7 +238,7 @@ def report(res):
                      f" | {c['band_0.01']} | {r5} {_ok(c['band_0.05'], r5)} | "
                      f"{c['band_0.05']} | {c['dipole_reject_0.01']} / {c['dipole_reject_0.05']} | "
                      f"{c['verdicts']['no_fit']} | {c['s_per_analysis']:.2f} |")
-    lines += ["", "## Two-sided coverage of the 1σ interval of κ²", "",
+    lines += ["", "### Two-sided coverage of the 1σ interval of κ²", "",
               "| cell | seeds | estimate | inside | above | below | band inside / tail | sd(z) | mean z |",
               "|---|---|---|---|---|---|---|---|---|"]
     for c in res["cells"]:
@@ -244,7 +250,11 @@ def report(res):
                          f"{_ok(c['band_inside'], e['inside'])} | {e['above']} {_ok(tail, e['above'])} | "
                          f"{e['below']} {_ok(c['band_tail'], e['below'])} | {c['band_inside']} / "
                          f"{c['band_tail']} | {e['z_std']:.2f} {sd_ok} | {e['z_mean']:+.2f} |")
-    return "\n".join(lines) + "\n"
+    rescaled = [c["cell"] for c in res["cells"] if c.get("rescaled")]
+    if rescaled:
+        lines += ["", "Cells computed before `error_scale` and converted (errors × √(15/13), exact: "
+                      "checked equal to a rerun on seeds 0–2; p unchanged): " + ", ".join(rescaled) + "."]
+    return lines + ["", f"Seeds per cell as listed; machine: {record.machine_line(res['machine'])}."]
 
 
 def main(argv):
@@ -261,6 +271,7 @@ def main(argv):
                                           for k, v in OPTIONS.items()},
            "cells": [summary(c, rows) for c, rows in done if len(rows) >= 10]}
     record.write_result("kappa_calibration_e2e", res, report(res))
+    record.replace_block(ROOT / "docs" / "kappa.md", "e2e-calibration", "\n".join(tables(res)))
 
 
 if __name__ == "__main__":

@@ -134,8 +134,13 @@ def summary(cell, rows):
 def report(res):
     lines = ["# Pooled analysis over samples: calibration on synthetic groups", "",
              f"Machine: {record.machine_line(res['machine'])}.  Command: `nice -n 19 python -m "
-             "benchmarks.calibration.bench_kappa_pooled run` then `... report`.", "",
-             f"Samples: binned synthetic N = {N} (exact Eq. 1 / Eq. 2 bin means plus the measured "
+             "benchmarks.calibration.bench_kappa_pooled run` then `... report`.", ""]
+    return "\n".join(lines + tables(res)) + "\n"
+
+
+def tables(res) -> list[str]:
+    """The calibration table (the report's body and the docs' block)."""
+    lines = [f"Samples: binned synthetic N = {N} (exact Eq. 1 / Eq. 2 bin means plus the measured "
              "per-disk noise), κ²_i = K + τ ε_i; `shift` is added to the last sample's κ².  "
              "Rejections: the pooled rule's p < α (widened null; within-only in brackets); "
              "heterogeneity: Cochran's Q p < α; z = (κ²_pooled − K)/σ.", "",
@@ -149,7 +154,7 @@ def report(res):
             f"{c['het_0.01']} | {c['het_0.05']} | {c['z_err']['inside']} | {c['z_err']['sd']:.2f} | "
             f"{c['z_err_within']['inside']} | {c['z_err_within']['sd']:.2f} | {c['band_inside']} | "
             f"{c['mean_err'] / c['mean_single_err']:.3f} |")
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 def main(argv):
@@ -161,6 +166,7 @@ def main(argv):
     res = {**record.header(), "cells": [summary(c, list(_rows(c).values())) for c in cells
                                         if len(_rows(c)) >= 5]}
     record.write_result("kappa_pooled", res, report(res))
+    record.replace_block(ROOT / "docs" / "kappa.md", "pooled-calibration", "\n".join(tables(res)))
 
 
 if __name__ == "__main__":
