@@ -278,3 +278,49 @@ def test_the_fe_check_says_what_a_right_model_leaves(tmp_path, capsys):
     assert "||d_FE - d_CG|| / ||d_CG||" in lines[i]
     assert lines[i + 1].startswith("  the coarse-grained noise alone leaves 0.")
     assert "a right model sits near it" in lines[i + 1]
+
+
+@pytest.fixture(scope="module")
+def pool(tmp_path_factory):
+    """Three samples of one scene (N = 8000, r_out = 55, kappa r_out = 3)."""
+    folder = tmp_path_factory.mktemp("pool")
+    paths = []
+    for s in range(3):
+        x, xa = inflation((3 / 55.0) ** 2, n=8000, r_out=55.0, seed=60 + s)
+        paths.append(folder / f"s{s}.npz")
+        np.savez(paths[-1], x_before=x, x_after=xa, r_in=5.0, r_out=55.0, d0=1.25)
+    return [str(p) for p in paths]
+
+
+def test_kappa_pool_gives_one_verdict_the_samples_and_their_agreement(pool, capsys):
+    code = main(["kappa", "--pool", *pool, "--no-fe", "--no-graded", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0
+    data = json.loads(out)
+    assert data["model"] == "screened" and len(data["samples"]) == 3
+    assert abs(data["kappa2"] - (3 / 55.0) ** 2) < 3 * data["kappa2_err"]
+    assert [s["label"] for s in data["samples"]] == pool and data["sources"] == pool
+    assert data["heterogeneity"]["dof"] == 2 and data["pooled"]["fit"]["bins"] >= 4
+    main(["kappa", "--pool", *pool, "--no-fe", "--no-graded"])
+    text = capsys.readouterr().out
+    assert text.startswith("pooled over 3 samples: kappa^2 = ") and "samples agree" in text
+    assert "verdict: screened" in text
+
+
+@pytest.mark.parametrize("extra,needle", [
+    (["FILE2"], "--pool: takes the runs themselves"),
+    ([], "--pool: needs at least 2 runs, got 1")])
+def test_kappa_pool_refuses_a_dump_pair_and_a_single_run(pool, capsys, extra, needle):
+    argv = ["kappa", pool[0], *(pool[1:2] if extra else []), "--pool"] + (pool[2:] if extra else [])
+    if not extra:
+        argv = ["kappa", "--pool", pool[0]]
+    assert main(argv) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_kappa_pool_refuses_runs_of_different_scenes(pool, tmp_path, capsys):
+    x, xa = inflation(0.0, n=8000, r_out=70.0, seed=3)
+    other = tmp_path / "other.npz"
+    np.savez(other, x_before=x, x_after=xa, r_in=5.0, r_out=70.0, d0=1.25)
+    assert main(["kappa", "--pool", pool[0], str(other), "--no-fe"]) == 2
+    assert "--pool: the runs are not one scene: r_out ranges over 55 to 70" in capsys.readouterr().err
