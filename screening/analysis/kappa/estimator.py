@@ -266,17 +266,30 @@ def estimate_kappa(positions, displacements=None, *, r_in, r_out, centre=None, d
     o = options or KappaOptions()
     pressure = _checked_pressure(pressure)
     if isinstance(positions, Samples):
-        for name, v in (("displacements", displacements), ("centre", centre), ("mask", mask)):
-            if v is not None:
-                raise ParameterError(name, "belongs to each Sample of a pooled analysis, not "
-                                           "to estimate_kappa")
-        r_in, r_out = require_annulus(r_in, r_out)
-        d0 = positions.d0 if d0 is None else d0
-        d0_of(o, d0)
-        return _estimate_pooled(positions, r_in, r_out, d0, o, pressure)
+        return _pooled_entry(positions, displacements, centre, mask, r_in, r_out, d0, o, pressure)
     if displacements is None:
         raise ParameterError("displacements", "are needed (an (N, 2) array), unless positions "
                                               "is a Samples record")
+    return _estimate_one(positions, displacements, r_in, r_out, centre, d0, mask, o, progress,
+                         pressure)
+
+
+def _pooled_entry(samples, displacements, centre, mask, r_in, r_out, d0, o, pressure):
+    """:func:`estimate_kappa` of a :class:`Samples` record: the arguments that belong to
+    each sample refused, then :func:`_estimate_pooled`."""
+    for name, v in (("displacements", displacements), ("centre", centre), ("mask", mask)):
+        if v is not None:
+            raise ParameterError(name, "belongs to each Sample of a pooled analysis, not "
+                                       "to estimate_kappa")
+    r_in, r_out = require_annulus(r_in, r_out)
+    d0 = samples.d0 if d0 is None else d0
+    d0_of(o, d0)
+    return _estimate_pooled(samples, r_in, r_out, d0, o, pressure)
+
+
+def _estimate_one(positions, displacements, r_in, r_out, centre, d0, mask, o, progress,
+                  pressure) -> KappaResult:
+    """:func:`estimate_kappa` of one sample (arguments as there, options ``o``)."""
     x = points("positions", positions)
     d = points("displacements", displacements, len(x))
     r_in, r_out = require_annulus(r_in, r_out)
