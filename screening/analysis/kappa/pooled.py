@@ -216,6 +216,12 @@ def analyse_pooled(edges, sums, fine, fine_sums, *, r_in, r_out, d0=None, option
         raise ParameterError("samples", f"a pooled analysis needs at least 2 samples with both "
                                         f"binnings, got {n} and {len(fine_sums)}")
     labels = tuple(labels or (f"sample {i}" for i in range(n)))
+    S = int(o.sectors)
+    shape = (S, len(edges) - 1)
+    bad = [i for i in range(n) if np.shape(sums[i][0]) != shape]
+    if bad:
+        raise ParameterError("sums", f"every sample needs ({S} sectors, {shape[1]} bins) sums on "
+                                     f"the shared edges; samples {bad} do not")
     fitter = ProfileFitter(edges, r_in, r_out)
     own = []
     for i in range(n):
@@ -224,7 +230,6 @@ def analyse_pooled(edges, sums, fine, fine_sums, *, r_in, r_out, d0=None, option
         if selections is not None:
             res = replace(res, selection=selections[i])
         own.append(res)
-    S = int(o.sectors)
     draws = stratified_draws(n, S, int(o.bootstrap), o.seed)
     main = binned_analysis(edges, _stack(sums), fine, _stack(fine_sums), r_in, r_out, d0, o,
                            fitter, None, pressure, draws=draws)
@@ -233,10 +238,13 @@ def analyse_pooled(edges, sums, fine, fine_sums, *, r_in, r_out, d0=None, option
 
 def _pooled_result(main, own, labels, o) -> PooledKappaResult:
     comb = main.result.combined
-    k = [r.combined.kappa2 for r in own]
-    e = [r.combined.kappa2_err for r in own]
-    het = pool_values(k, e)
-    w = 1 / np.asarray(e) ** 2
+    k, e = (np.array([getattr(r.combined, a) for r in own], float) for a in ("kappa2", "kappa2_err"))
+    ok = np.isfinite(k) & np.isfinite(e) & (e > 0)
+    if not np.any(ok):  # no sample's combination: their fit kappa2 instead
+        k, e = (np.array([getattr(r.fit, a) for r in own], float) for a in ("kappa2", "kappa2_err"))
+        ok = np.isfinite(k) & np.isfinite(e) & (e > 0)
+    het = pool_values(k[ok], e[ok])
+    w = 1 / e[ok] ** 2
     c2 = float(np.sum((w / w.sum()) ** 2))
     within = comb.kappa2_err
     err = math.sqrt(within**2 + het.tau2 * c2)

@@ -132,3 +132,12 @@ def test_samples_are_a_typed_input():
     bad = Samples([Sample(x, xa - x), Sample(x, np.zeros_like(x), label="zero")])
     with pytest.raises(ParameterError, match="zero: .*all zero"):
         estimate_kappa(bad, r_in=5.0, r_out=40.0, options=FAST)
+
+
+def test_analyse_pooled_refuses_sums_on_other_bins():
+    a = binned_sums(0.0, N, R_IN, R_OUT, FINE, GROUP, seed=1)
+    b = binned_sums(0.0, N, R_IN, R_OUT, FINE, GROUP, seed=2, sectors=8)
+    with pytest.raises(ParameterError, match="sums: .*samples \\[1\\]"):
+        analyse_pooled(a[0], [a[1], b[1]], FINE, [a[2], b[2]], r_in=R_IN, r_out=R_OUT, options=FAST)
+    with pytest.raises(ParameterError, match="samples"):
+        analyse_pooled(a[0], [a[1]], FINE, [a[2]], r_in=R_IN, r_out=R_OUT, options=FAST)
