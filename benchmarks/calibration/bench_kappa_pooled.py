@@ -54,9 +54,9 @@ class Cell:
         return f"n{self.samples}_kr{self.kappa_r_out:g}_tau{self.tau:g}_shift{self.shift:g}"
 
 
-CELLS = (Cell(3, 0.0, 0.0, 0.0, 200), Cell(3, 2.0, 1e-4, 0.0, 80), Cell(3, 0.0, 1e-4, 0.0, 80),
-         Cell(3, 2.0, 0.0, 0.0, 100), Cell(2, 2.0, 0.0, 0.0, 20), Cell(4, 2.0, 0.0, 0.0, 20),
-         Cell(8, 2.0, 0.0, 0.0, 20), Cell(3, 2.0, 0.0, 3e-4, 30), Cell(6, 2.0, 1e-4, 0.0, 60))
+CELLS = (Cell(3, 0.0, 0.0, 0.0, 200), Cell(3, 2.0, 1e-4, 0.0, 150), Cell(3, 0.0, 1e-4, 0.0, 150),
+         Cell(3, 2.0, 0.0, 0.0, 150), Cell(2, 2.0, 0.0, 0.0, 20), Cell(8, 2.0, 0.0, 0.0, 20),
+         Cell(3, 2.0, 0.0, 3e-4, 30), Cell(6, 2.0, 1e-4, 0.0, 60), Cell(4, 2.0, 0.0, 0.0, 20))
 
 
 def group(cell, g):
