@@ -238,6 +238,11 @@ def tables(res) -> list[str]:
                      f" | {c['band_0.01']} | {r5} {_ok(c['band_0.05'], r5)} | "
                      f"{c['band_0.05']} | {c['dipole_reject_0.01']} / {c['dipole_reject_0.05']} | "
                      f"{c['verdicts']['no_fit']} | {c['s_per_analysis']:.2f} |")
+    lines += ["", "### Power (κ > 0: exact Eq. 2)", "", "| cell | seeds | verdict screened | p < 0.01 |",
+              "|---|---|---|---|"]
+    for c in res["cells"]:
+        if c["kappa_r_out"]:
+            lines.append(f"| {c['cell']} | {c['seeds']} | {c['verdicts']['screened']} | {c['reject_0.01']} |")
     lines += ["", "### Two-sided coverage of the 1σ interval of κ²", "",
               "| cell | seeds | estimate | inside | above | below | band inside / tail | sd(z) | mean z |",
               "|---|---|---|---|---|---|---|---|---|"]
