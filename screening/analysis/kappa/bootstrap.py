@@ -25,8 +25,10 @@ standardised error :math:`z = (\hat\kappa^2 - \kappa^2)/\sigma` have unit varian
 :math:`t_\nu`, of variance ν/(ν − 2)), so that the 1σ interval is read as a 1σ interval.
 Measured end to end (random disks through ``estimate_kappa``, 500 seeds per cell,
 ``benchmarks/results/kappa_calibration_e2e.md``): with the first factor alone sd(z) of
-the fit and combined κ² was 1.11–1.13 (S = 16); both factors (1.109 in all) bring it to
-about 1.04.
+the fit and combined κ² was 1.11–1.13 (S = 16, N = 5 000); both factors (1.109 in all)
+bring it to 1.03–1.05 there and to 0.98–0.99 at κ r_out = 2, N = 20 000; at N = 20 000
+with κ² ≈ 0 it stays 1.10–1.12 (docs/kappa.md: the fit's replicates are held to the
+data's κ family).
 """
 
 from __future__ import annotations
