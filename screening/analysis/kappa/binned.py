@@ -20,8 +20,8 @@ import numpy as np
 from screening.analysis import coarse
 from screening.errors import ParameterError, require_annulus
 from screening.analysis.kappa.blocks import Combined, DipoleBlock, FitBlock, SceneBlock
-from screening.analysis.kappa.bootstrap import (Replicates, combine, profiles_many, sector_draws,
-                                                signed_err)
+from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale, profiles_many,
+                                                sector_draws, signed_err)
 from screening.analysis.kappa.dipole import DipoleWindows
 from screening.analysis.kappa.fitting import (d0_of, fit_rule, goodness_null_world, kappa_err,
                                               kappa_family, kappa_of, profile_errors)
@@ -33,7 +33,8 @@ from screening.analysis.kappa.pressure import pressure_arg
 from screening.analysis.kappa.resolution import resolution
 from screening.analysis.kappa.result import KappaResult
 from screening.analysis.kappa.sectors import sector_table
-from screening.analysis.kappa.selection import NO_FIT_P, RULE, decide_dipole, goodness, null_world
+from screening.analysis.kappa.selection import (NO_FIT_P, RULE, Decision, decide_dipole, goodness,
+                                                null_world)
 
 __all__ = ["analyse_binned", "BinnedAnalysis", "binned_analysis", "check_counts"]
 
@@ -52,6 +53,8 @@ class BinnedAnalysis:
         The fit bins' profile.
     draws : (B, S) array
         The bootstrap draws valid on both binnings.
+    decision : Decision
+        The rule's outcome, with the null-world statistics.
     """
 
     result: KappaResult
@@ -59,6 +62,7 @@ class BinnedAnalysis:
     fitter: ProfileFitter
     profile: coarse.RadialProfile
     draws: np.ndarray
+    decision: Decision | None = None
 
 
 @dataclass(frozen=True)
@@ -118,7 +122,7 @@ def check_counts(prof, fine_prof, bins, r_min, r_max, fine):
                                                   f"{len(fine) - 1} dipole bins are empty")
 
 
-def _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure):
+def _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale):
     """The graded and two-zone block (None with ``graded=False``)."""
     if not o.graded:
         return None
@@ -132,12 +136,12 @@ def _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure):
             note, pr = f"graded_pressure not fitted: {exc}", None
     Y, E = reps
     block = graded_block(gfit, prof.d_r, profile_errors(prof), fitter.eq1, Y, E, d0_fit,
-                         int(o.sectors), o.alpha)
+                         int(o.sectors), o.alpha, scale)
     return replace(block, pressure_profile=None if pr is None else {"r": pr[0], "pressure": pr[1]},
                    note=note, range=[float(edges[0]), float(edges[-1])])
 
 
-def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress):
+def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale):
     """The dipole block on the valid draws; its null world is the Eq. 1 fit on the fine
     bins.  Returns the block and the replicates' aggregate κ²."""
     S = int(o.sectors)
@@ -154,7 +158,7 @@ def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress):
     if progress:
         progress(len(valid), len(valid))
     dip_model, dip_p = decide_dipole(dip_k2, null_dip, o.alpha)
-    dip_err = math.sqrt(S / (S - 1)) * signed_err(boot_dip)
+    dip_err = scale * signed_err(boot_dip)
     block = DipoleBlock(
         model=dip_model, p_value=dip_p, kappa2=dip_k2, kappa=kappa_of(dip_k2),
         kappa2_err=dip_err, kappa_err=kappa_err(dip_k2, dip_err),
@@ -166,11 +170,11 @@ def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress):
     return block, boot_dip
 
 
-def _combined(o, fit_k2, fit_err, dip, boot_fit, boot_dip, n_valid):
+def _combined(o, fit_k2, fit_err, dip, boot_fit, boot_dip, n_valid, scale):
     """Fit and dipole combined per replicate ("both"), or the one the method names."""
     S = int(o.sectors)
     if o.method == "both":
-        comb = combine(fit_k2, dip.kappa2, boot_fit, boot_dip, math.sqrt(S / (S - 1)))
+        comb = combine(fit_k2, dip.kappa2, boot_fit, boot_dip, scale)
     elif o.method == "fit":
         comb = {"kappa2": fit_k2, "kappa2_err": fit_err, "weights": [1.0, 0.0],
                 "correlation": math.nan, "replicates": n_valid}
@@ -219,8 +223,14 @@ def _fit_block(o, dec, fits, fam, fit_err, gof, edges):
 
 
 def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitter, progress,
-                    pressure=None) -> BinnedAnalysis:
-    """:func:`analyse_binned` (arguments as there), with what the scans reuse."""
+                    pressure=None, draws=None) -> BinnedAnalysis:
+    """:func:`analyse_binned` (arguments as there), with what the scans reuse.
+
+    ``draws`` (B, columns of ``sums``): the bootstrap draws to use instead of
+    ``options.sectors`` resampled with replacement, e.g. the stratified draws of a
+    pooled analysis (:func:`~screening.analysis.kappa.bootstrap.stratified_draws`), whose
+    sums hold several samples' sectors; ``options.sectors`` stays the sectors per sample
+    (the √(S/(S−1)) factors), and the per-sector table is left out (None)."""
     o = options or KappaOptions()
     r_in, r_out = require_annulus(r_in, r_out)
     d0_fit = d0_of(o, d0)
@@ -229,17 +239,19 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     fprof = coarse.profile_from_sums(fine, *fine_sums)
     check_counts(prof, fprof, len(edges) - 1, edges[0], edges[-1], fine)
     fitter = fitter or ProfileFitter(edges, r_in, r_out)
-    draws = sector_draws(S, int(o.bootstrap), o.seed)
+    pooled = draws is not None
+    draws = sector_draws(S, int(o.bootstrap), o.seed) if draws is None else np.asarray(draws)
     valid = draws[Replicates(draws, {"fit": (edges, sums), "fine": (fine, fine_sums)},
                              {"fit": 2, "fine": 1}).valid]
     fits, dec, boot, reps = fit_rule(prof, sums, fitter, d0_fit, valid, S, o.alpha)
-    graded = _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure)
-    dip, boot_dip = _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress)
+    scale = error_scale(S, len(sums[0]) // S)  # strata: the samples of a pooled analysis
+    graded = _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale)
+    dip, boot_dip = _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale)
 
     fam = kappa_family(fits, dec.model)
-    fit_err = math.sqrt(S / (S - 1)) * signed_err(boot[fam])  # cluster bootstrap, S sectors
+    fit_err = scale * signed_err(boot[fam])  # cluster bootstrap, S sectors
     fit_k2 = fits[fam].kappa2
-    comb = _combined(o, fit_k2, fit_err, dip, boot[fam], boot_dip, len(valid))
+    comb = _combined(o, fit_k2, fit_err, dip, boot[fam], boot_dip, len(valid), scale)
     v = _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2)
     res_block = resolution(fits, fitter, prof, reps, d0_fit, S, o.alpha, comb.kappa2,
                            comb.kappa2_err, v.model, o.kappa_of_interest) if o.resolution else None
@@ -249,9 +261,10 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
         kappa_err=kappa_err(v.kappa2, comb.kappa2_err) if v.model == "screened" else None,
         p_value=v.p_value, best_model=best, goodness_p=v.goodness_p,
         fit=_fit_block(o, dec, fits, fam, fit_err, v.goodness_p, edges), dipole=dip,
-        combined=comb, sectors=sector_table(edges, sums, fitter, fits, best, d0_fit, S),
+        combined=comb,
+        sectors=None if pooled else sector_table(edges, sums, fitter, fits, best, d0_fit, S),
         graded=graded, profile=prof,
         scene=SceneBlock(r_in=r_in, r_out=r_out, d0=d0,
                          range=[float(edges[0]), float(edges[-1])]),
         options=o, resolution=res_block)
-    return BinnedAnalysis(result, fits, fitter, prof, valid)
+    return BinnedAnalysis(result, fits, fitter, prof, valid, dec)
