@@ -48,6 +48,7 @@ def check_balanced(folder, kn_wall=KN):
     """The inflation in ``folder`` ends below the force tolerance (numpy); its arrays."""
     z = load_inflation(folder)
     box = Container(float(z["r_out"]), float(z["r_c_after"]), KN, kn_wall)
-    c = C.contacts(z["x_after"], z["radius"], box)
+    # a distributed source changes every radius (radius_after)
+    c = C.contacts(z["x_after"], z.get("radius_after", z["radius"]), box)
     assert np.hypot(*c.force.T).max() < 1e-6
     return z

@@ -167,13 +167,13 @@ def read_dump_pair(before, after, *, frame_before=-1, frame_after=-1, centre=Non
                          "positions": "first dump", "plane": plane_text})
 
 
-def _rattler_mask(x_before, x_after, radius, r_c, r_c_after, r_wall):
+def _rattler_mask(x_before, x_after, radius, radius_after, r_c, r_c_after, r_wall):
     from screening.particles.contacts import contacts, rattlers
     from screening.particles.container import Container
 
     rat = np.zeros(len(x_before), bool)
-    for x, rc in ((x_before, r_c), (x_after, r_c_after)):
-        rat |= rattlers(len(x), contacts(x, radius, Container(r_wall, rc, 1.0, 1.0)))
+    for x, r, rc in ((x_before, radius, r_c), (x_after, radius_after, r_c_after)):
+        rat |= rattlers(len(x), contacts(x, r, Container(r_wall, rc, 1.0, 1.0)))
     return ~rat
 
 
@@ -183,22 +183,22 @@ def _scene_radii(z, keys, radius, p, notes):
     if {"r_in", "r_out", "d0"} <= keys:
         notes["radii_rule"] = "given"
         return tuple(float(z[k]) for k in ("r_in", "r_out", "d0"))
-    if {"r_c", "r_out", "d0", "radius"} <= keys:
+    if {"r_c", "r_out", "radius"} <= keys:  # no d0: a distributed source (no imposed d(r_in))
         a = float(np.mean(radius))
         notes["radii_rule"] = "r_in = r_c + mean disk radius, r_out = r_wall - mean disk radius"
-        return float(z["r_c"]) + a, float(z["r_out"]) - a, float(z["d0"])
+        return float(z["r_c"]) + a, float(z["r_out"]) - a, float(z["d0"]) if "d0" in keys else None
     raise ParameterError("PATH", f"{p}: needs scalars r_in, r_out, d0 (or r_c, "
-                                 f"r_out, d0 and radius of an inflation run)")
+                                 f"r_out, radius and d0 of an inflation run)")
 
 
-def _inflation_pressure(z, keys, x_after, radius, notes):
+def _inflation_pressure(z, keys, x_after, radius_after, notes):
     """P(r) of the inflated packing (positions ``x_after`` [length]) where the ``.npz``
     ``z`` has the radii, container and stiffnesses, else None; what it is goes into
     ``notes``."""
-    if radius is None or not {"r_c_after", "r_out", "kn", "kn_wall"} <= keys:
+    if radius_after is None or not {"r_c_after", "r_out", "kn", "kn_wall"} <= keys:
         return None
     # after the inflation: the moduli the displacement field responded with
-    pressure = pressure_profile(x_after, radius, float(z["r_out"]), float(z["r_c_after"]),
+    pressure = pressure_profile(x_after, radius_after, float(z["r_out"]), float(z["r_c_after"]),
                                 float(z["kn"]), float(z["kn_wall"]))
     notes["pressure"] = ("contact virial of the inflated packing per disk, binned "
                          "in r (two mean diameters, at most an eighth of the annulus)")
@@ -248,17 +248,19 @@ def read_inflation(path, *, exclude_rattlers=True) -> ParticleData:
         d = (np.asarray(z["x_after"], float) - xb) if "x_after" in keys else \
             np.asarray(z["d"], float)
         radius = np.asarray(z["radius"], float) if "radius" in keys else None
+        # a distributed source changes every radius; the central disk's leaves them
+        radius_after = np.asarray(z["radius_after"], float) if "radius_after" in keys else radius
         notes = {}
         r_in, r_out, d0 = _scene_radii(z, keys, radius, p, notes)
         mask = None
         if exclude_rattlers and radius is not None and {"r_c", "r_c_after", "r_out"} <= keys:
-            mask = _rattler_mask(xb, xb + d, radius, float(z["r_c"]), float(z["r_c_after"]),
+            mask = _rattler_mask(xb, xb + d, radius, radius_after, float(z["r_c"]), float(z["r_c_after"]),
                                  float(z["r_out"]))
             notes["rattlers"] = int(np.count_nonzero(~mask))
         else:
             notes["rattlers"] = None  # no contact data: not excluded
         ids = np.asarray(z["ids"]) if "ids" in keys else None
-        pressure = _inflation_pressure(z, keys, xb + d, radius, notes)
+        pressure = _inflation_pressure(z, keys, xb + d, radius_after, notes)
     return ParticleData(xb, d, ids, radius, (0.0, 0.0), r_in, r_out, d0, mask, str(p), notes,
                         pressure)
 

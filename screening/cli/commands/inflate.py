@@ -14,12 +14,17 @@ __all__ = ["HELP", "add_arguments", "format_text", "run"]
 STOPS_ON_CTRL_C = True
 
 HELP = "inflate the central disk of a packing made by 'screening pack'"
+FLAGS = {"by": "--by", "growth": "--growth", "protocol": "--protocol", "stages": "--stages",
+         "force_tol": "--force-tol", "kn_wall": "--kn-wall", "dt": "--dt", "handover": "--handover"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("dir", metavar="DIR", help="folder of a finished 'screening pack' run")
-    parser.add_argument("--by", type=finite_float, default=0.25,
+    parser.add_argument("--by", type=finite_float, default=None,
                         help="relative growth of the central-disk radius (default 0.25)")
+    parser.add_argument("--growth", default="central", choices=("central", "distributed"),
+                        help="what grows (default central): the central disk by --by, or every disk "
+                             "by the research group's distributed profile g(r) (one step; docs/particles.md)")
     parser.add_argument("--protocol", default=DEFAULT_PROTOCOL, choices=PROTOCOLS,
                         help=f"how the inflated state is reached (default {DEFAULT_PROTOCOL}): staged-fire = "
                              "--stages FIRE steps, step-fire = one step + FIRE, step-damped = one step + "
@@ -49,18 +54,24 @@ def run(args) -> dict:
     from screening.particles.inflation.params import InflateParams
     from screening.particles.relax import stderr_progress
 
+    from screening.cli.flags import as_flags
+
     ip = InflateParams(by=args.by, protocol=args.protocol, stages=args.stages, force_tol=args.force_tol,
-                       kn_wall=args.kn_wall, dt=args.dt, handover=args.handover)
+                       kn_wall=args.kn_wall, dt=args.dt, handover=args.handover, growth=args.growth)
+    with as_flags(FLAGS):  # the parameters the user typed, checked before any work
+        ip.validated()
     r = inflate(args.dir, ip, force=args.force, progress=None if args.quiet else stderr_progress)
-    keys = ["protocol", "d0", "pressure_after", "kn_wall", "damped_steps", "handover_at", "fmax",
+    keys = ["protocol", "growth", "d0", "pressure_after", "kn_wall", "damped_steps", "handover_at", "fmax",
             "force_evaluations", "wall_time_s", "pressure_before", "pressure_wall_after",
             "pressure_centre_after", "r_c", "r_c_after", "rigid_rotation", "dir", "reused"]
     return {k: r[k] for k in keys if k in r}
 
 
 def format_text(r: dict) -> str:
-    return (f"inflated central disk r_c {r['r_c']:.5g} -> {r['r_c_after']:.5g} (d0 = {r['d0']:.5g}, "
-            f"{r.get('protocol', DEFAULT_PROTOCOL)}) in "
+    what = (f"rescaled every disk by the distributed profile (central disk r_c {r['r_c']:.5g} fixed"
+            if r.get("growth") == "distributed" else
+            f"inflated central disk r_c {r['r_c']:.5g} -> {r['r_c_after']:.5g} (d0 = {r['d0']:.5g}")
+    return (f"{what}, {r.get('protocol', DEFAULT_PROTOCOL)}) in "
             f"{r['dir']}{' (reused)' if r.get('reused') else ''}\n"
             f"  pressure {r['pressure_before']:.6g} -> {r['pressure_after']:.6g}  max|F| {r['fmax']:.3g}\n"
             f"  rigid rotation {r['rigid_rotation']:.3g} rad  force evaluations {r['force_evaluations']}  "

@@ -55,7 +55,7 @@ def _damped_phase(run: InflationRun, x_start, p_ref: float, resumed: Resumed | N
     """The damped dynamics from ``x_start``: (x, engine, s), x None when stopped early."""
     method = dataclasses.replace(li.METHODS["damped"], dt=run.params.dt)
     progress = run.progress
-    rx = Relaxer(method, run.source.disks(x_start), run.container.with_r_c(run.r_c_after),
+    rx = Relaxer(method, run.disks(x_start), run.container.with_r_c(run.r_c_after),
                  run.source.params.omp_threads, workdir=run.source.folder, progress=progress, resumed=resumed)
     if not is_root():
         progress = None
@@ -118,5 +118,5 @@ def inflate_damped(run: InflationRun, x0, p_ref: float, z, max_steps: int | None
                                 "ke": float(z["handover_ke"])}
         engine = {"pair": li.METHODS["damped"].pair, "boundary": li.METHODS["damped"].boundary}
     x2 = relax_fire(run.source, x1, run.container.with_r_c(run.r_c_after), run.force_tol, run.tally,
-                    "inflate step-damped: FIRE finish", run.progress if is_root() else None)
+                    "inflate step-damped: FIRE finish", run.progress if is_root() else None, run.radius_after)
     return x2, {**engine, "finish": run.source.params.method}, extra

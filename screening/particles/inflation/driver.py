@@ -19,10 +19,11 @@ from screening import runfolder
 from screening.errors import ParameterError, require_positive
 from screening.particles import contacts as _contacts
 from screening.particles.inflation.damped import inflate_damped
+from screening.particles.inflation.distributed import radius_factor
 from screening.particles.inflation.files import (INFLATION_FILE, INFLATION_STATE, INFLATION_SUMMARY,
                                                  rigid_rotation)
 from screening.particles.inflation.fire import inflate_fire, relax_fire
-from screening.particles.inflation.params import InflateParams, legacy_identity
+from screening.particles.inflation.params import DISTRIBUTED, InflateParams, legacy_identity
 from screening.particles.inflation.protocols import STEP_DAMPED
 from screening.particles.inflation.run import Checkpoint, InflationRun, Source, finished_packing
 from screening.particles.lammps.runtime import is_root
@@ -61,9 +62,19 @@ def _reference(source: Source, container, z, force_tol: float, tally: RunTally, 
     return x0
 
 
+def _radius_after(source: Source, ip: InflateParams, x0):
+    """The disk radii after the inflation: the packing's, or (distributed source) each
+    rescaled by g(r) at its reference position."""
+    radius, r_out = source.arrays["radius"], float(source.arrays["r_out"])
+    if ip.growth != DISTRIBUTED:
+        return radius
+    return radius * radius_factor(np.hypot(x0[:, 0], x0[:, 1]), r_out)
+
+
 def inflate(folder, params: InflateParams = InflateParams(), force: bool = False,
             progress=stderr_progress, max_stages: int | None = None, max_steps: int | None = None) -> dict:
-    """Inflate the central disk of the packing in ``folder``; writes ``inflation.npz``.
+    """Inflate the central disk of the packing in ``folder`` (or, with
+    ``params.growth="distributed"``, rescale every disk); writes ``inflation.npz``.
 
     Each relaxed stage (each block of damped dynamics) is saved
     (``inflation_state.npz``, atomically), so a killed inflation resumes from there
@@ -109,7 +120,8 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
     x0 = _reference(source, container, z, force_tol, tally, progress)
     s0 = _contacts.summary(x0, source.arrays["radius"], container)
     checkpoint = Checkpoint(state, ident, x0, tally, t0)
-    ctx = InflationRun(source, ip, container, force_tol, tally, checkpoint, progress)
+    ctx = InflationRun(source, ip, container, force_tol, tally, checkpoint, progress,
+                       _radius_after(source, ip, x0))
     if ip.protocol == STEP_DAMPED:
         x1, engine, extra = inflate_damped(ctx, x0, s0.pressure, z, max_steps)
     else:
@@ -128,9 +140,11 @@ def _result(ctx: InflationRun, x0, x1, s0, engine: dict, extra: dict) -> dict:
     """The JSON summary of a finished inflation (less provenance)."""
     ip, radius = ctx.params, ctx.source.arrays["radius"]
     r_c0, r_c1 = ctx.container.r_c, ctx.r_c_after
-    s1 = _contacts.summary(x1, radius, ctx.container.with_r_c(r_c1))
+    s1 = _contacts.summary(x1, ctx.radius_after, ctx.container.with_r_c(r_c1))
+    distributed = ip.growth == DISTRIBUTED
     return {
-        "protocol": ip.protocol, "d0": ip.by * r_c0, "r_c": r_c0, "r_c_after": r_c1,
+        "protocol": ip.protocol, **({"growth": ip.growth} if distributed else {}),
+        "d0": None if distributed else ip.by * r_c0, "r_c": r_c0, "r_c_after": r_c1,
         "r_out": ctx.container.r_out, "kn_wall": ctx.container.kn_wall, "pressure_before": s0.pressure,
         "pressure_after": s1.pressure, "pressure_wall_after": s1.pressure_wall,
         "pressure_centre_after": s1.pressure_centre, "fmax": s1.fmax, "z_after": s1.z,
@@ -145,8 +159,10 @@ def _result(ctx: InflationRun, x0, x1, s0, engine: dict, extra: dict) -> dict:
 def _write(ctx: InflationRun, x0, x1, result: dict, meta: dict) -> None:
     """The result files of a finished inflation; the checkpoint goes."""
     d, pp = ctx.source.arrays, ctx.source.params
+    # the central disk imposes d0 and keeps the radii; the distributed source the reverse
+    growth = {"d0": result["d0"]} if result["d0"] is not None else {"radius_after": ctx.radius_after}
     write_npz(ctx.source.folder / INFLATION_FILE, ids=d["ids"], x_before=x0, x_after=x1, radius=d["radius"],
-              r_c=result["r_c"], r_c_after=result["r_c_after"], d0=result["d0"], r_out=result["r_out"],
+              r_c=result["r_c"], r_c_after=result["r_c_after"], **growth, r_out=result["r_out"],
               kn=pp.kn, kn_wall=result["kn_wall"], pressure_before=result["pressure_before"],
               pressure_after=result["pressure_after"], fmax=result["fmax"],
               rigid_rotation=result["rigid_rotation"], seed=pp.seed, provenance=np.array(to_json(meta)))

@@ -48,16 +48,17 @@ def relax_cascade(rx: Relaxer, force_tol: float, p_est: float, label: str, progr
 
 
 def relax_fire(source: Source, x, container: Container, force_tol: float, tally: RunTally, label: str,
-               progress):
+               progress, radius=None):
     """FIRE (the packing's method) from ``x`` in ``container``: the relaxed x.
 
-    Adds its force evaluations and iterations to ``tally``.
+    ``radius``: the disk radii (default the packing's).  Adds its force evaluations and
+    iterations to ``tally``.
     """
     pp = source.params
-    rx = Relaxer(pp.method_spec, source.disks(x), container, pp.omp_threads, workdir=source.folder,
-                 progress=progress)
+    disks = source.disks(x, radius)
+    rx = Relaxer(pp.method_spec, disks, container, pp.omp_threads, workdir=source.folder, progress=progress)
     try:
-        p_est = _contacts.summary(x, source.arrays["radius"], container).p_scale
+        p_est = _contacts.summary(x, disks.radius, container).p_scale
         s = relax_cascade(rx, force_tol, p_est, label, progress if is_root() else None)
         if not s.converged:
             raise ParameterError("force_tol", f"{label}: FIRE did not reach {force_tol:g}")
@@ -93,8 +94,8 @@ def inflate_fire(run: InflationRun, x0, p_est: float, z, max_stages: int | None)
     if z is not None:
         p_est = float(z["p_est"])
     r_c0 = run.container.r_c
-    r_c_start = r_c0 * (1.0 + ip.by * k0 / ip.stages)
-    rx = Relaxer(pp.method_spec, run.source.disks(x_start), run.container.with_r_c(r_c_start), pp.omp_threads,
+    r_c_start = r_c0 * (1.0 + run.by * k0 / ip.stages)
+    rx = Relaxer(pp.method_spec, run.disks(x_start), run.container.with_r_c(r_c_start), pp.omp_threads,
                  workdir=run.source.folder, progress=progress)
     root = is_root()
     if not root:
@@ -105,7 +106,7 @@ def inflate_fire(run: InflationRun, x0, p_est: float, z, max_stages: int | None)
     base = RunTally(run.tally.evaluations, run.tally.iterations)
     try:
         for k in range(k0 + 1, ip.stages + 1):
-            r_c = r_c0 * (1.0 + ip.by * k / ip.stages)
+            r_c = r_c0 * (1.0 + run.by * k / ip.stages)
             rx.set_r_c(r_c)
             label = f"inflate stage {k}/{ip.stages} r_c={r_c:.5g}"
             s = relax_cascade(rx, run.force_tol, p_est, label, progress)

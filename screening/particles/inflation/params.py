@@ -12,9 +12,15 @@ from screening.particles.inflation.protocols import (DEFAULT_PROTOCOL, PROTOCOLS
                                                     STEP_FIRE)
 from screening.particles.lammps import input as li
 
-__all__ = ["DEFAULT_HANDOVER", "InflateParams", "STAGED_STAGES", "legacy_identity"]
+__all__ = ["CENTRAL", "DEFAULT_BY", "DEFAULT_HANDOVER", "DISTRIBUTED", "GROWTHS", "InflateParams", "STAGED_STAGES",
+           "legacy_identity"]
 
 STAGED_STAGES = 5
+DEFAULT_BY = 0.25
+# what grows: the central disk (docs/physics.md), or every disk by the research group's
+# profile (screening.particles.inflation.distributed)
+CENTRAL, DISTRIBUTED = "central", "distributed"
+GROWTHS = (CENTRAL, DISTRIBUTED)
 # default hand-over of step-damped to FIRE, in units of P d̄ (0: all damped): at N =
 # 2000 it ends 1e-6..8e-6 (rms) from the all-damped end state, where moving the start
 # by 1e-10 moves the end by 0.1-0.2 (benchmarks/results/damped_dt_n2000_p0.4.md)
@@ -27,9 +33,10 @@ class InflateParams:
 
     Attributes
     ----------
-    by : float
+    by : float or None
         Relative growth of the central-disk radius, ``r_c_after = r_c (1 + by)``;
-        0 < by <= 1.
+        0 < by <= 1; ``None``: :data:`DEFAULT_BY` (0.25).  ``growth="distributed"``
+        takes none (its amplitude is fixed by the profile).
     protocol : str
         One of :data:`~screening.particles.inflation.protocols.PROTOCOLS` (its module
         docstring).
@@ -51,24 +58,46 @@ class InflateParams:
         packing's and the current pressure, d̄ the mean diameter); 0: damped to the
         end; ``None``:
         :data:`DEFAULT_HANDOVER` (0.01).
+    growth : str
+        ``"central"`` (default): the central disk grows by ``by``.  ``"distributed"``:
+        the central disk stays, every disk radius is multiplied by g(r) of
+        :func:`screening.particles.inflation.distributed.radius_factor` at its position
+        before the inflation (one step: ``step-fire`` or ``step-damped``).
     """
 
-    by: float = 0.25
+    by: float | None = None
     protocol: str = DEFAULT_PROTOCOL
     stages: int | None = None
     force_tol: float | None = None
     kn_wall: float | None = None
     dt: float | None = None
     handover: float | None = None
+    growth: str = CENTRAL
 
-    def validated(self) -> "InflateParams":
-        by = require_positive("by", self.by)
+    def _by(self) -> float | None:
+        if self.growth not in GROWTHS:
+            raise ParameterError("growth", f"must be one of {list(GROWTHS)}, got {self.growth!r}")
+        if self.growth == DISTRIBUTED:
+            if self.by is not None:
+                raise ParameterError("by", f"applies to growth {CENTRAL!r} only (the distributed profile "
+                                     f"has a fixed amplitude), got {self.by!r}")
+            if self.stages not in (None, 1):
+                raise ParameterError("stages", "growth 'distributed' is one step: stages must be 1 or None, "
+                                     f"got {self.stages!r}")
+            return None
+        by = require_positive("by", DEFAULT_BY if self.by is None else self.by)
         if by > 1.0:
             raise ParameterError("by", f"must be in (0, 1], got {self.by!r}")
+        return float(by)
+
+    def validated(self) -> "InflateParams":
+        by = self._by()
         if self.protocol not in PROTOCOLS:
             raise ParameterError("protocol", f"must be one of {list(PROTOCOLS)}, got {self.protocol!r}")
         staged = self.protocol == STAGED_FIRE
-        stages = (STAGED_STAGES if staged else 1) if self.stages is None else self.stages
+        # the distributed growth is one step: the default staged-fire becomes step-fire
+        default_stages = STAGED_STAGES if staged and self.growth == CENTRAL else 1
+        stages = default_stages if self.stages is None else self.stages
         if not isinstance(stages, (int, np.integer)) or not (1 <= stages <= 1000):
             raise ParameterError("stages", f"must be an integer in 1..1000, got {self.stages!r}")
         if not staged and stages != 1:
@@ -88,13 +117,15 @@ class InflateParams:
             raise ParameterError("handover", f"must be in [0, 1) (units of P d̄), got {self.handover!r}")
         # one FIRE stage is step-fire, whichever name asked for it: one identity per state
         protocol = STEP_FIRE if staged and stages == 1 else self.protocol
-        return dataclasses.replace(self, by=float(by), protocol=protocol, stages=int(stages),
+        return dataclasses.replace(self, by=by, protocol=protocol, stages=int(stages),
                                    dt=float(dt) if damped else None, handover=handover if damped else None)
 
     def identity(self, force_tol: float, kn_wall: float) -> dict:
         """Everything that defines the inflated state (``validated()`` first)."""
         ident = {"protocol": self.protocol, "by": self.by, "stages": self.stages, "force_tol": force_tol,
                  "kn_wall": kn_wall}
+        if self.growth != CENTRAL:  # the central growth's identity predates the field
+            ident["growth"] = self.growth
         if self.protocol == STEP_DAMPED:
             m = li.METHODS["damped"]
             ident.update(dt=self.dt, viscous=m.viscous, gamma_n=m.gamma_n, handover=self.handover,

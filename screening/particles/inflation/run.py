@@ -12,10 +12,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
 from screening import runfolder
 from screening.particles.container import Container
 from screening.particles.engine import Disks
-from screening.particles.inflation.params import InflateParams
+from screening.particles.inflation.params import CENTRAL, InflateParams
 from screening.particles.packing.files import finished_run, load_packing
 from screening.particles.packing.params import PackParams
 from screening.particles.tally import RunTally
@@ -52,9 +54,10 @@ class Source:
     def load(cls, folder: Path, params: PackParams) -> "Source":
         return cls(folder, params, load_packing(folder))
 
-    def disks(self, x) -> Disks:
-        """The packing's disks at positions ``x``."""
-        return Disks.of_packing(self.arrays, x)
+    def disks(self, x, radius=None) -> Disks:
+        """The packing's disks at positions ``x`` (with radii ``radius``, default its own)."""
+        d = self.arrays
+        return Disks(d["ids"], d["types"], d["radius"] if radius is None else radius, x)
 
     def container(self, r_c: float, kn_wall: float) -> Container:
         """The packing's wall and ``kn``, with central radius ``r_c`` and wall stiffness ``kn_wall``."""
@@ -98,6 +101,9 @@ class InflationRun:
         The whole inflation's cost (resumed calls included).
     checkpoint : Checkpoint
     progress : callable or None
+    radius_after : (N,) array
+        Disk radii after the inflation (length units): the packing's, or rescaled by
+        the distributed source.
     """
 
     source: Source
@@ -107,8 +113,18 @@ class InflationRun:
     tally: RunTally
     checkpoint: Checkpoint
     progress: Callable[[str], None] | None
+    radius_after: np.ndarray
+
+    @property
+    def by(self) -> float:
+        """Relative growth of the central-disk radius (0 for the distributed source)."""
+        return self.params.by if self.params.growth == CENTRAL else 0.0
 
     @property
     def r_c_after(self) -> float:
         """Central-disk radius after the inflation (length units)."""
-        return self.container.r_c * (1.0 + self.params.by)
+        return self.container.r_c * (1.0 + self.by)
+
+    def disks(self, x) -> Disks:
+        """The disks after the inflation, at positions ``x``."""
+        return self.source.disks(x, self.radius_after)
