@@ -51,7 +51,7 @@ def run_table(rows) -> list[str]:
         w = r["row"]
         lines.append(
             f"| {r['seed']} | {r['protocol']} | {_fmt(r['inflation_parameters'].get('dt'), 'g')} | "
-            f"{r['kn_wall_factor']:g} | {r['by']:g} | {w['model']} | {_pm(w, 'kappa2_fit')} | "
+            f"{r['kn_wall_factor']:g} | {'distributed' if r['by'] is None else format(r['by'], 'g')} | {w['model']} | {_pm(w, 'kappa2_fit')} | "
             f"{_pm(w, 'kappa2_dipole')} | {_fmt(w.get('chi2_dof_elastic'))} | "
             f"{_fmt(w.get('chi2_dof_elastic_compliant'))} | {_fmt(w.get('chi2_dof_screened'))} | "
             f"{_fmt(w.get('chi2_dof_localised'))} | {_fmt(w.get('chi2_dof_graded_power'))} | "

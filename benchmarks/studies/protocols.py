@@ -46,6 +46,11 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
 ``trend-20k-P0.4``
     N = 20 000, P = 0.4, seeds 4-11: step-damped, for the damped protocol's size trend
     (with the seeds 1-3 of ``size-20k-P0.4``).
+``distributed-2k-P0.4`` / ``distributed-2k-P29.35`` / ``distributed-20k-P0.4``
+    The research group's distributed source (every radius times g(r),
+    :mod:`screening.particles.inflation.distributed`; ``by`` None in the spec) under
+    step-damped, beside the central-disk inflation of the same packings (N = 2000) or
+    of ``size-20k-P0.4`` (N = 20 000).
 
 Each finished run writes a small JSON under ``benchmarks/results/protocols/runs/``
 (the run's parameters, cost, pressures, the κ table row, the binned profile); a rerun
@@ -96,6 +101,8 @@ KN = 2e5
 
 # (protocol, kn_wall factor, by)
 ALL = [("staged-fire", 1, 0.25), ("step-fire", 1, 0.25), ("step-damped", 1, 0.25), ("step-damped", 5, 0.25)]
+# by None: the distributed source (growth="distributed") instead of the central disk
+DISTRIBUTED = ("step-damped", 1, None)
 GROUPS = {
     "ablation-45k-P0.1": [(45000, 0.1, 0, (*p, "bench")) for p in [ALL[1], ALL[2]]] + [(45000, 0.1, 0,
                                                                                         ALL[2])],
@@ -112,6 +119,9 @@ GROUPS = {
                            for protocol in ("step-fire", "step-damped")],
     "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
     "trend-20k-P0.4": [(20000, 0.4, seed, ALL[2]) for seed in range(4, 12)],
+    "distributed-2k-P0.4": [(2000, 0.4, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
+    "distributed-2k-P29.35": [(2000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
+    "distributed-20k-P0.4": [(20000, 0.4, seed, DISTRIBUTED) for seed in (1, 2, 3)],
 }
 
 
@@ -132,7 +142,8 @@ NOTES = {
 
 
 def run_key(n, pressure, seed, protocol, kw, by, source=None):
-    return f"n{n}_p{pressure:g}_s{seed}_{protocol}_kw{kw:g}_by{by:g}" + (f"_{source}" if source else "")
+    growth = "distributed" if by is None else f"by{by:g}"
+    return f"n{n}_p{pressure:g}_s{seed}_{protocol}_kw{kw:g}_{growth}" + (f"_{source}" if source else "")
 
 
 def _packing(n, pressure, seed) -> Path:
@@ -171,7 +182,8 @@ def run_one(n, pressure, seed, spec) -> dict:
     _log(f"{key}: start")
     src = _packing(n, pressure, seed)
     folder = _inflation_folder(src, key, protocol, by, kw, *source)
-    ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN).validated()
+    ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN,
+                       growth="distributed" if by is None else "central").validated()
     if source:  # analysed as the benchmark ran it
         inf = json.loads((folder / "inflation.json").read_text())
         if inf["inflation_parameters"].get("protocol", "step-fire") != protocol:
@@ -208,7 +220,7 @@ def _rattlers(folder) -> float:
     from screening.particles.inflation.files import load_inflation
 
     z = load_inflation(folder)
-    c = C.contacts(z["x_after"], z["radius"], Container(float(z["r_out"]), float(z["r_c_after"]), float(z["kn"]),
+    c = C.contacts(z["x_after"], z.get("radius_after", z["radius"]), Container(float(z["r_out"]), float(z["r_c_after"]), float(z["kn"]),
                                                        float(z["kn_wall"])))
     return float(np.mean(C.rattlers(len(z["radius"]), c)))
 
