@@ -82,6 +82,7 @@ from benchmarks import record
 from benchmarks.studies import protocol_inflight
 from benchmarks.studies.protocol_inflight import analyse_inflation
 from benchmarks.studies.protocol_inflight import log as _log
+from benchmarks.studies.protocol_distributed import distributed_figure, distributed_lines
 from benchmarks.studies.protocol_tables import (HEADER, KAPPA_PAPER, amplitude_lines, damped_lines,
                                                 inflight_lines, packing_lines, paper_delta_chi2,
                                                 profile_figure, run_table, size_series)
@@ -205,7 +206,7 @@ def run_one(n, pressure, seed, spec) -> dict:
            "damped_steps": inf.get("damped_steps"), "engine": inf.get("engine"),
            "analysis_s": time.perf_counter() - t, "row": row,
            "profile": {m: k["profile"][m] for m in ("r", "d_r", "d_r_err", "count")},
-           "r_in": k["r_in"], "r_out": k["r_out"], "d0": k["d0"],
+           "r_in": k["r_in"], "r_out": k["r_out"], "d0": k["d0"], "r_wall": inf["r_out"],
            "machine": record.machine(), "loadavg": record.loadavg(), "versions": versions()}
     write_json(out, rec)
     _log(f"{key}: {row['model']} kappa2 fit {row['kappa2_fit']:.3g} dipole {row['kappa2_dipole']:.3g}, "
@@ -248,6 +249,10 @@ def report():
     lines += damped_lines(recs, lambda n, seed: (flight.get(run_key(n, 0.4, seed, "step-damped", 1, 0.25))
                                                  or [{}])[-1])
     lines += inflight_lines(recs, flight)
+    lines += distributed_lines(recs)
+    if distributed_figure(recs, OUT / "profiles_distributed.png"):
+        lines += ["![d_r(r) of the distributed source with the fitted eigenstrain answer]"
+                  "(profiles_distributed.png)", ""]
     lines += packing_lines(_packings())
     done = {r["key"] for r in recs}
     pending = [k for n, p, s, spec in _group_runs() if (k := run_key(n, p, s, *spec)) not in done]

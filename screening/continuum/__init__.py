@@ -3,6 +3,8 @@
 ``theory``
     Eq. 1 (elastic), Eq. 2 (Bessel), κ² < 0 and κ → 0; divergence, dipole and
     displacement line integrals (:class:`RadialSolution`).
+``eigenstrain``
+    The classical annulus answering a radial eigenstrain (a distributed source).
 ``resonances``
     Resonances of the annulus: the determinant, its zeros, the amplification of
     rounding errors near one.
