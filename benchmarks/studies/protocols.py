@@ -50,7 +50,7 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
     The research group's distributed source (every radius times g(r),
     :mod:`screening.particles.inflation.distributed`; ``by`` None in the spec) under
     step-damped, beside the central-disk inflation of the same packings (N = 2000) or
-    of ``size-20k-P0.4`` (N = 20 000).
+    of ``trend-20k-P0.4`` (N = 20 000, seeds 4-6).
 
 Each finished run writes a small JSON under ``benchmarks/results/protocols/runs/``
 (the run's parameters, cost, pressures, the κ table row, the binned profile); a rerun
@@ -122,7 +122,7 @@ GROUPS = {
     "trend-20k-P0.4": [(20000, 0.4, seed, ALL[2]) for seed in range(4, 12)],
     "distributed-2k-P0.4": [(2000, 0.4, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
     "distributed-2k-P29.35": [(2000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
-    "distributed-20k-P0.4": [(20000, 0.4, seed, DISTRIBUTED) for seed in (1, 2, 3)],
+    "distributed-20k-P0.4": [(20000, 0.4, seed, DISTRIBUTED) for seed in (4, 5, 6)],
 }
 
 
