@@ -11,3 +11,14 @@ def test_pack_and_inflate_example(tmp_path):
     spec.loader.exec_module(mod)
     ratio = mod.main(str(tmp_path / "run"), n=300)
     assert 0.8 < ratio < 1.01
+
+
+def test_distributed_source_example(tmp_path):
+    path = Path(__file__).resolve().parents[2] / "examples" / "distributed_source.py"
+    spec = importlib.util.spec_from_file_location("distributed_source", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    # the elastic eigenstrain answer's amplitude: 2K/(K + mu) <= 2, a little more where the
+    # packing rearranges (2.08-2.30 at N = 2000); a source applied twice or not at all
+    # would give ~4 or 0
+    assert 1.8 < mod.main(str(tmp_path / "run")) < 2.6
