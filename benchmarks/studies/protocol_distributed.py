@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from screening.continuum.eigenstrain import distributed_source_profile
+from screening.continuum.resonances import resonances
 from screening.continuum.theory import radial_displacement
 
 __all__ = ["distributed_fit", "distributed_lines", "distributed_figure"]
@@ -52,14 +53,16 @@ def distributed_lines(recs) -> list[str]:
              "<= 2 (`screening.continuum.eigenstrain`). Below: beta fitted as the only free parameter, "
              "chi2/dof of that model and of Eq. 1 (free amplitude) against the nominal bin errors, the "
              "smallest d_r / error (negative: d_r < 0 somewhere), and the estimator's verdict with kappa2 by "
-             "the fit, beside the central-disk inflation (25 %, step-damped) of the same packing.", "",
+             "the fit and that kappa over the annulus's first resonance kappa_1 (the paper's 0.023 is "
+             "1.03 kappa_1 of its annulus), beside the central-disk inflation (25 %, step-damped) of the same "
+             "packing.", "",
              "| N | P | seed | P after | beta | chi2/dof eigenstrain | chi2/dof Eq. 1 | min d_r/err | verdict "
-             "| kappa2 fit | kappa r_out | central: verdict, kappa2 fit |",
+             "| kappa2 fit | kappa / kappa_1 | central: verdict, kappa2 fit |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in dist:
         f, w = distributed_fit(r), r["row"]
         k2 = w.get("kappa2_fit")
-        kr = "-" if k2 is None or k2 <= 0 else f"{np.sqrt(k2) * r['r_out']:.2g}"
+        kr = "-" if k2 is None or k2 <= 0 else f"{np.sqrt(k2) / resonances(r['r_in'], r['r_out'], 1)[0]:.3f}"
         c = central.get((r["n"], r["pressure_target"], r["seed"]))
         cc = "-" if c is None else f"{c['row']['model']}, {c['row']['kappa2_fit']:.2g}"
         lines.append(f"| {r['n']} | {r['pressure_target']:g} | {r['seed']} | {r['pressure_after']:.3g} | "

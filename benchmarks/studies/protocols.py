@@ -46,11 +46,11 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
 ``trend-20k-P0.4``
     N = 20 000, P = 0.4, seeds 4-11: step-damped, for the damped protocol's size trend
     (with the seeds 1-3 of ``size-20k-P0.4``).
-``distributed-2k-P0.4`` / ``distributed-2k-P29.35`` / ``distributed-20k-P0.4``
+``distributed-2k-P0.4`` / ``distributed-2k-P29.35`` / ``distributed-20k-P0.4`` / ``distributed-20k-P29.35``
     The research group's distributed source (every radius times g(r),
     :mod:`screening.particles.inflation.distributed`; ``by`` None in the spec) under
     step-damped, beside the central-disk inflation of the same packings (N = 2000) or
-    of ``trend-20k-P0.4`` (N = 20 000, seeds 4-6).
+    of ``trend-20k-P0.4`` (N = 20 000, seeds 4-6; at P = 29.35 both on fresh packings).
 
 Each finished run writes a small JSON under ``benchmarks/results/protocols/runs/``
 (the run's parameters, cost, pressures, the κ table row, the binned profile); a rerun
@@ -123,6 +123,7 @@ GROUPS = {
     "distributed-2k-P0.4": [(2000, 0.4, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
     "distributed-2k-P29.35": [(2000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
     "distributed-20k-P0.4": [(20000, 0.4, seed, DISTRIBUTED) for seed in (4, 5, 6)],
+    "distributed-20k-P29.35": [(20000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
 }
 
 
