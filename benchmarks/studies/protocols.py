@@ -46,6 +46,9 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
 ``trend-20k-P0.4``
     N = 20 000, P = 0.4, seeds 4-11: step-damped, for the damped protocol's size trend
     (with the seeds 1-3 of ``size-20k-P0.4``).
+``amplitude-20k-P0.4-damped``
+    N = 20 000, P = 0.4, seeds 4-6: step-damped at 5 % (the 25 % runs are in
+    ``trend-20k-P0.4``).
 ``distributed-2k-P0.4`` / ``distributed-2k-P29.35`` / ``distributed-20k-P0.4`` / ``distributed-20k-P29.35``
     The research group's distributed source (every radius times g(r),
     :mod:`screening.particles.inflation.distributed`; ``by`` None in the spec) under
@@ -120,6 +123,7 @@ GROUPS = {
                            for protocol in ("step-fire", "step-damped")],
     "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
     "trend-20k-P0.4": [(20000, 0.4, seed, ALL[2]) for seed in range(4, 12)],
+    "amplitude-20k-P0.4-damped": [(20000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (4, 5, 6)],
     "distributed-2k-P0.4": [(2000, 0.4, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
     "distributed-2k-P29.35": [(2000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
     "distributed-20k-P0.4": [(20000, 0.4, seed, DISTRIBUTED) for seed in (4, 5, 6)],
