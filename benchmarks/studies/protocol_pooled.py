@@ -90,7 +90,8 @@ def groups_of(recs, flight) -> dict:
     """(N, P, protocol, kn_wall, by) -> the run records of its seeds, for the groups with
     at least two (finished runs, and the unfinished damped ones from ``flight``)."""
     done = {r["key"] for r in recs}
-    allr = [r for r in recs if not r["key"].endswith("_bench")]
+    # the distributed source (by None) has no central-disk model to pool: its own section
+    allr = [r for r in recs if not r["key"].endswith("_bench") and r["by"] is not None]
     allr += [r for r in _inflight_records(flight) if r["key"] not in done]
     out = {}
     for r in allr:

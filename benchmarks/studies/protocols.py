@@ -46,6 +46,14 @@ the graded and two-zone elastic null models).  Groups of runs (:data:`GROUPS`):
 ``trend-20k-P0.4``
     N = 20 000, P = 0.4, seeds 4-11: step-damped, for the damped protocol's size trend
     (with the seeds 1-3 of ``size-20k-P0.4``).
+``amplitude-20k-P0.4-damped``
+    N = 20 000, P = 0.4, seeds 4-6: step-damped at 5 % (the 25 % runs are in
+    ``trend-20k-P0.4``).
+``distributed-2k-P0.4`` / ``distributed-2k-P29.35`` / ``distributed-20k-P0.4`` / ``distributed-20k-P29.35``
+    The research group's distributed source (every radius times g(r),
+    :mod:`screening.particles.inflation.distributed`; ``by`` None in the spec) under
+    step-damped, beside the central-disk inflation of the same packings (N = 2000) or
+    of ``trend-20k-P0.4`` (N = 20 000, seeds 4-6; at P = 29.35 both on fresh packings).
 
 Each finished run writes a small JSON under ``benchmarks/results/protocols/runs/``
 (the run's parameters, cost, pressures, the κ table row, the binned profile); a rerun
@@ -75,6 +83,7 @@ import numpy as np
 
 from benchmarks import record
 from benchmarks.studies import protocol_inflight
+from benchmarks.studies.protocol_distributed import distributed_figure, distributed_lines
 from benchmarks.studies.protocol_inflight import analyse_inflation
 from benchmarks.studies.protocol_inflight import log as _log
 from benchmarks.studies.protocol_pooled import pooled_lines
@@ -97,6 +106,8 @@ KN = 2e5
 
 # (protocol, kn_wall factor, by)
 ALL = [("staged-fire", 1, 0.25), ("step-fire", 1, 0.25), ("step-damped", 1, 0.25), ("step-damped", 5, 0.25)]
+# by None: the distributed source (growth="distributed") instead of the central disk
+DISTRIBUTED = ("step-damped", 1, None)
 GROUPS = {
     "ablation-45k-P0.1": [(45000, 0.1, 0, (*p, "bench")) for p in [ALL[1], ALL[2]]] + [(45000, 0.1, 0,
                                                                                         ALL[2])],
@@ -113,6 +124,11 @@ GROUPS = {
                            for protocol in ("step-fire", "step-damped")],
     "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
     "trend-20k-P0.4": [(20000, 0.4, seed, ALL[2]) for seed in range(4, 12)],
+    "amplitude-20k-P0.4-damped": [(20000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (4, 5, 6)],
+    "distributed-2k-P0.4": [(2000, 0.4, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
+    "distributed-2k-P29.35": [(2000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
+    "distributed-20k-P0.4": [(20000, 0.4, seed, DISTRIBUTED) for seed in (4, 5, 6)],
+    "distributed-20k-P29.35": [(20000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
 }
 
 
@@ -133,7 +149,8 @@ NOTES = {
 
 
 def run_key(n, pressure, seed, protocol, kw, by, source=None):
-    return f"n{n}_p{pressure:g}_s{seed}_{protocol}_kw{kw:g}_by{by:g}" + (f"_{source}" if source else "")
+    growth = "distributed" if by is None else f"by{by:g}"
+    return f"n{n}_p{pressure:g}_s{seed}_{protocol}_kw{kw:g}_{growth}" + (f"_{source}" if source else "")
 
 
 def _packing(n, pressure, seed) -> Path:
@@ -172,7 +189,8 @@ def run_one(n, pressure, seed, spec) -> dict:
     _log(f"{key}: start")
     src = _packing(n, pressure, seed)
     folder = _inflation_folder(src, key, protocol, by, kw, *source)
-    ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN).validated()
+    ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN,
+                       growth="distributed" if by is None else "central").validated()
     if source:  # analysed as the benchmark ran it
         inf = json.loads((folder / "inflation.json").read_text())
         if inf["inflation_parameters"].get("protocol", "step-fire") != protocol:
@@ -194,7 +212,7 @@ def run_one(n, pressure, seed, spec) -> dict:
            "damped_steps": inf.get("damped_steps"), "engine": inf.get("engine"),
            "analysis_s": time.perf_counter() - t, "row": row,
            "profile": {m: k["profile"][m] for m in ("r", "d_r", "d_r_err", "count")},
-           "r_in": k["r_in"], "r_out": k["r_out"], "d0": k["d0"],
+           "r_in": k["r_in"], "r_out": k["r_out"], "d0": k["d0"], "r_wall": inf["r_out"],
            "machine": record.machine(), "loadavg": record.loadavg(), "versions": versions()}
     write_json(out, rec)
     _log(f"{key}: {row['model']} kappa2 fit {row['kappa2_fit']:.3g} dipole {row['kappa2_dipole']:.3g}, "
@@ -209,7 +227,7 @@ def _rattlers(folder) -> float:
     from screening.particles.inflation.files import load_inflation
 
     z = load_inflation(folder)
-    c = C.contacts(z["x_after"], z["radius"], Container(float(z["r_out"]), float(z["r_c_after"]), float(z["kn"]),
+    c = C.contacts(z["x_after"], z.get("radius_after", z["radius"]), Container(float(z["r_out"]), float(z["r_c_after"]), float(z["kn"]),
                                                        float(z["kn_wall"])))
     return float(np.mean(C.rattlers(len(z["radius"]), c)))
 
@@ -238,6 +256,10 @@ def report():
                                                  or [{}])[-1])
     lines += pooled_lines(recs, flight)
     lines += inflight_lines(recs, flight)
+    lines += distributed_lines(recs)
+    if distributed_figure(recs, OUT / "profiles_distributed.png"):
+        lines += ["![d_r(r) of the distributed source with the fitted eigenstrain answer]"
+                  "(profiles_distributed.png)", ""]
     lines += packing_lines(_packings())
     done = {r["key"] for r in recs}
     pending = [k for n, p, s, spec in _group_runs() if (k := run_key(n, p, s, *spec)) not in done]
