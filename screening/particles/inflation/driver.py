@@ -73,8 +73,7 @@ def _radius_after(source: Source, ip: InflateParams, x0):
 
 def inflate(folder, params: InflateParams = InflateParams(), force: bool = False,
             progress=stderr_progress, max_stages: int | None = None, max_steps: int | None = None) -> dict:
-    """Inflate the central disk of the packing in ``folder`` (or, with
-    ``params.growth="distributed"``, rescale every disk); writes ``inflation.npz``.
+    """Inflate the packing in ``folder`` (its central disk, or every disk: ``params.growth``).
 
     Each relaxed stage (each block of damped dynamics) is saved
     (``inflation_state.npz``, atomically), so a killed inflation resumes from there
@@ -112,16 +111,15 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
         return _reused(folder, ident, pp.kn_wall)
     source = Source.load(folder, pp)
     container = source.container(float(source.arrays["r_c"]), kn_wall)
-    state = folder / INFLATION_STATE
-    z = None if force else runfolder.load_state(state, ident, "inflation")
+    z = None if force else runfolder.load_state(folder / INFLATION_STATE, ident, "inflation")
     t0 = time.perf_counter()
     tally = RunTally() if z is None else RunTally(int(z["force_evaluations"]), int(z["iterations"]),
                                                   float(z["wall_time_s"]))
     x0 = _reference(source, container, z, force_tol, tally, progress)
     s0 = _contacts.summary(x0, source.arrays["radius"], container)
-    checkpoint = Checkpoint(state, ident, x0, tally, t0)
-    ctx = InflationRun(source, ip, container, force_tol, tally, checkpoint, progress,
-                       _radius_after(source, ip, x0))
+    checkpoint = Checkpoint(folder / INFLATION_STATE, ident, x0, tally, t0)
+    radius_after = _radius_after(source, ip, x0)
+    ctx = InflationRun(source, ip, container, force_tol, tally, checkpoint, progress, radius_after)
     if ip.protocol == STEP_DAMPED:
         x1, engine, extra = inflate_damped(ctx, x0, s0.pressure, z, max_steps)
     else:
