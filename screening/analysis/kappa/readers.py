@@ -216,7 +216,8 @@ def read_inflation(path, *, exclude_rattlers=True) -> ParticleData:
     ``path`` is an inflation folder (holding ``inflation.npz`` of ``screening inflate``)
     or an ``.npz`` with ``x_before`` and ``x_after`` (or the displacement ``d``), N×2,
     and either scalars ``r_in``, ``r_out``, ``d0`` or those of an inflation run
-    (``r_c``, ``r_out`` the wall, ``d0``, ``radius``).  For an inflation run r_in is
+    (``r_c``, ``r_out`` the wall, ``radius``, and ``d0`` where the central disk grew;
+    ``radius_after`` where every disk did, the distributed source).  For an inflation run r_in is
     the first layer of disk centres, :math:`r_c + \bar a`, where the imposed
     :math:`d_0 = r_c^{after} - r_c` is the displacement of material points, and r_out
     is the layer of centres touching the wall, :math:`r_{wall} - \bar a`.  The centre
