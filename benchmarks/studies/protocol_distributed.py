@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.studies.protocol_pooled import edges_of
+from screening.analysis.kappa.models import Bins
 from screening.continuum.eigenstrain import distributed_source_profile
 from screening.continuum.resonances import resonances
 from screening.continuum.theory import radial_displacement
@@ -31,9 +33,13 @@ def distributed_fit(rec) -> dict:
     ok = np.isfinite(y) & np.isfinite(e) & (e > 0)
     r, y, e = r[ok], y[ok], e[ok]
     r_in, r_out = rec["r_in"], rec["r_out"]
-    shape = distributed_source_profile(np.clip(r, r_in, r_out), r_in, r_out, rec["r_wall"], beta=1.0)
+    # the models averaged over each bin's area, as the estimator does
+    bins = Bins(edges_of(r))
+    shape = bins.of(lambda x: distributed_source_profile(np.clip(x, r_in, r_out), r_in, r_out, rec["r_wall"],
+                                                        beta=1.0))
     beta, beta_err, chi2_dist = _amplitude_fit(y, e, shape)
-    _, _, chi2_eq1 = _amplitude_fit(y, e, radial_displacement(np.clip(r, r_in, r_out), r_in, r_out, 1.0))
+    _, _, chi2_eq1 = _amplitude_fit(y, e, bins.of(lambda x: radial_displacement(np.clip(x, r_in, r_out), r_in,
+                                                                                 r_out, 1.0)))
     return {"beta": beta, "beta_err": beta_err, "chi2_dof_distributed": chi2_dist, "chi2_dof_eq1": chi2_eq1,
             "min_z": float(np.min(y / e)), "bins": int(len(y))}
 
