@@ -36,6 +36,8 @@ TARGETS = [
      "handing over to FIRE after the avalanche, to max|F| < 1e-6, from the measured sweep's packing",
      45000, 0.1, 1800.0),
     ("pack80k", "pack N=80000 P=0.4 to max|F|<1e-6, |P/P_t-1|<1%", 80000, 0.4, 900.0),
+    ("pack80k-pressure", "pack N=80000 P=0.4 to max|F|<1e-6, |P/P_t-1|<1%, one pressure-controlled "
+     "FIRE minimisation (prepare='pressure')", 80000, 0.4, 900.0),
     ("task45k", "sweep low-pressure task N=45000 P=0.1: pack + 5-stage inflation", 45000, 0.1, 900.0),
 ]
 
@@ -160,10 +162,13 @@ def section_targets(keys=None):
         elif key == "damped45k-sweep":
             measured, evals, extra = _damped_from_sweep(n, pressure)
         elif key.startswith("pack"):
-            r = pack(PackParams(n=n, pressure=pressure, seed=1), pk, progress=progress)
+            prepare = "pressure" if key.endswith("-pressure") else "search"
+            if prepare != "search":
+                pk = WORK / f"target_pack_n{n}_p{pressure}_{prepare}"
+            r = pack(PackParams(n=n, pressure=pressure, seed=1, prepare=prepare), pk, progress=progress)
             measured, evals = r["wall_time_s"], r["force_evaluations"]
             extra = {"pressure_reached": r["pressure"], "fmax": r["fmax"], "phi": r["phi"], "z": r["z"],
-                     "stages": r["stages"], "reused_packing": r["reused"]}
+                     "stages": r["stages"], "reused_packing": r["reused"], "prepare": prepare}
         else:
             rp = pack(PackParams(n=n, pressure=pressure, seed=1), pk, progress=progress)
             folder = WORK / f"target_{key}"
