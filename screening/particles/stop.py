@@ -8,14 +8,21 @@ calling ctypes callback function") and dropped: the run goes on.  So while
 :class:`Stopped` there — a rerun resumes from that checkpoint.  A second Ctrl-C
 restores the default action (the process ends at once, the last checkpoint kept).
 
-Under ``mpiexec`` every rank gets the signal; rank 0, which writes the checkpoints,
-stops after writing one, and the launcher ends the other ranks.
+Under ``mpiexec`` every rank gets the signal, but not at the same moment: one rank may
+see it just before a stop point and another just after.  Every rank of such a run
+passes the same stop points in the same order, so :func:`stop_point` decides
+collectively there (an ``MPI_Allreduce`` of the request): all ranks stop at the same
+point, or none does (a rank that stopped alone would leave the others waiting in the
+next collective LAMMPS call forever).
 """
 
 from __future__ import annotations
 
+import ctypes
 import functools
+import os
 import signal
+import sys
 import threading
 from contextlib import contextmanager
 
@@ -37,9 +44,38 @@ def stop_requested() -> bool:
     return _request().is_set()
 
 
-def stop_point(where: str = "checkpoint") -> None:
-    """A safe point: raise :class:`Stopped` if a stop was asked for."""
-    if _request().is_set():
+# MPICH's handles (its fixed ABI: the libmpi.so.12 the lammps wheel links against)
+_MPI_COMM_WORLD, _MPI_INT, _MPI_MAX = 0x44000000, 0x4C000405, 0x58000001
+
+
+def _any_rank(flag: bool) -> bool:
+    """``flag`` of this process, or'ed over the ranks of an ``mpiexec`` run in which
+    every rank runs the same code (not an :mod:`mpi4py.futures` pool, whose ranks run
+    different tasks and never meet at the same stop point)."""
+    if int(os.environ.get("PMI_SIZE", "1")) <= 1 or "mpi4py.futures" in sys.modules:
+        return flag
+    from screening.particles.lammps.runtime import _load_libmpi
+
+    path = _load_libmpi()
+    if path is None:
+        return flag
+    lib = ctypes.CDLL(path)
+    started, ended = ctypes.c_int(0), ctypes.c_int(0)
+    lib.MPI_Initialized(ctypes.byref(started))
+    lib.MPI_Finalized(ctypes.byref(ended))
+    if not started.value or ended.value:
+        return flag
+    mine, any_ = ctypes.c_int(int(flag)), ctypes.c_int(0)
+    lib.MPI_Allreduce(ctypes.byref(mine), ctypes.byref(any_), 1, ctypes.c_int(_MPI_INT),
+                      ctypes.c_int(_MPI_MAX), ctypes.c_int(_MPI_COMM_WORLD))
+    return bool(any_.value)
+
+
+def stop_point(where: str = "checkpoint", collective: bool = True) -> None:
+    """A safe point: raise :class:`Stopped` if a stop was asked for (on any rank, under
+    ``mpiexec``; ``collective=False`` where the ranks do not pass the same points, e.g. a
+    loop over a pool's results, which finish in each rank's own order)."""
+    if (_any_rank if collective else bool)(_request().is_set()):
         raise Stopped(f"stopped after the last {where} on Ctrl-C; rerun the same command to resume")
 
 

@@ -145,7 +145,7 @@ class Executor:
                 done = ()
             for f in done:
                 yield running.pop(f), f.result()
-            stop_point("finished task")
+            stop_point("finished task", collective=False)
 
     def close(self) -> None:
         """Shut the executor down (waiting for its workers); idempotent."""
