@@ -15,7 +15,8 @@ STOPS_ON_CTRL_C = True
 
 HELP = "inflate the central disk of a packing made by 'screening pack'"
 FLAGS = {"by": "--by", "growth": "--growth", "protocol": "--protocol", "stages": "--stages",
-         "force_tol": "--force-tol", "kn_wall": "--kn-wall", "dt": "--dt", "handover": "--handover"}
+         "force_tol": "--force-tol", "kn_wall": "--kn-wall", "dt": "--dt", "handover": "--handover",
+         "finish": "--finish"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,6 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--handover", type=finite_float, default=None,
                         help="step-damped: finish with FIRE once max|F| and sqrt(KE per disk) are below "
                              "HANDOVER * P * mean diameter (default 0.01; 0: damped to the end)")
+    parser.add_argument("--finish", default="fire", choices=("fire", "newton"),
+                        help="how step-fire's relaxation ends (default fire): fire = FIRE to the tolerance, "
+                             "newton = FIRE to max|F| 1e-3, then Newton's method (serial only)")
     parser.add_argument("--force-tol", type=finite_float, default=None,
                         help="force tolerance (default: the packing's)")
     parser.add_argument("--force", action="store_true", help="recompute a finished inflation")
@@ -57,12 +61,13 @@ def run(args) -> dict:
     from screening.cli.flags import as_flags
 
     ip = InflateParams(by=args.by, protocol=args.protocol, stages=args.stages, force_tol=args.force_tol,
-                       kn_wall=args.kn_wall, dt=args.dt, handover=args.handover, growth=args.growth)
+                       kn_wall=args.kn_wall, dt=args.dt, handover=args.handover, growth=args.growth,
+                       finish=args.finish)
     with as_flags(FLAGS):  # the parameters the user typed, checked before any work
         ip.validated()
     r = inflate(args.dir, ip, force=args.force, progress=None if args.quiet else stderr_progress)
-    keys = ["protocol", "growth", "d0", "pressure_after", "kn_wall", "damped_steps", "handover_at", "fmax",
-            "force_evaluations", "wall_time_s", "pressure_before", "pressure_wall_after",
+    keys = ["protocol", "finish", "growth", "d0", "pressure_after", "kn_wall", "damped_steps", "handover_at", "fmax",
+            "force_evaluations", "evaluations_equivalent", "wall_time_s", "pressure_before", "pressure_wall_after",
             "pressure_centre_after", "r_c", "r_c_after", "rigid_rotation", "dir", "reused"]
     return {k: r[k] for k in keys if k in r}
 

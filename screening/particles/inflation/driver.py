@@ -23,7 +23,8 @@ from screening.particles.inflation.distributed import radius_factor
 from screening.particles.inflation.files import (INFLATION_FILE, INFLATION_STATE, INFLATION_SUMMARY,
                                                  rigid_rotation)
 from screening.particles.inflation.fire import inflate_fire, relax_fire
-from screening.particles.inflation.params import DISTRIBUTED, InflateParams, legacy_identity
+from screening.particles.inflation.finish import check_serial
+from screening.particles.inflation.params import DISTRIBUTED, NEWTON_FINISH, InflateParams, legacy_identity
 from screening.particles.inflation.protocols import STEP_DAMPED
 from screening.particles.inflation.run import Checkpoint, InflationRun, Source, finished_packing
 from screening.particles.lammps.runtime import is_root
@@ -102,6 +103,8 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
     """
     ip = params.validated()
     _check_limits(max_stages, max_steps)
+    if ip.finish == NEWTON_FINISH:
+        check_serial()
     folder = Path(folder)
     run, pp = finished_packing(folder, "DIR")
     force_tol = pp.force_tol if ip.force_tol is None else float(ip.force_tol)
@@ -141,7 +144,7 @@ def _result(ctx: InflationRun, x0, x1, s0, engine: dict, extra: dict) -> dict:
     s1 = _contacts.summary(x1, ctx.radius_after, ctx.container.with_r_c(r_c1))
     distributed = ip.growth == DISTRIBUTED
     return {
-        "protocol": ip.protocol, **({"growth": ip.growth} if distributed else {}),
+        "protocol": ip.protocol, "finish": ip.finish, **({"growth": ip.growth} if distributed else {}),
         "d0": None if distributed else ip.by * r_c0, "r_c": r_c0, "r_c_after": r_c1,
         "r_out": ctx.container.r_out, "kn_wall": ctx.container.kn_wall, "pressure_before": s0.pressure,
         "pressure_after": s1.pressure, "pressure_wall_after": s1.pressure_wall,
@@ -149,9 +152,19 @@ def _result(ctx: InflationRun, x0, x1, s0, engine: dict, extra: dict) -> dict:
         "n_rattlers_after": s1.n_rattlers, "rigid_rotation": rigid_rotation(x0, x1), "engine": engine,
         **extra,
         "force_evaluations": int(ctx.tally.evaluations), "iterations": int(ctx.tally.iterations),
+        **_equivalent(ctx.tally.evaluations, extra),
         "wall_time_s": ctx.tally.wall_s, "n": int(len(radius)), "dir": str(ctx.source.folder),
         "loadavg": list(os.getloadavg()),
     }
+
+
+def _equivalent(evaluations: int, extra: dict) -> dict:
+    """With the Newton finish: FIRE's evaluations plus Newton's wall time in FIRE's
+    cost per evaluation (``evaluations_equivalent``)."""
+    newton = extra.get("newton")
+    if not newton:
+        return {}
+    return {"evaluations_equivalent": evaluations + newton.get("newton_evaluations_equivalent", 0.0)}
 
 
 def _write(ctx: InflationRun, x0, x1, result: dict, meta: dict) -> None:

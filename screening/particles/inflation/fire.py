@@ -11,6 +11,8 @@ from screening.errors import ParameterError
 from screening.particles import contacts as _contacts
 from screening.particles.container import Container
 from screening.particles.engine import Relaxer
+from screening.particles.inflation.finish import relax_newton
+from screening.particles.inflation.params import NEWTON_FINISH
 from screening.particles.inflation.run import InflationRun, Source
 from screening.particles.lammps.input import D_MEAN
 from screening.particles.lammps.runtime import is_root
@@ -104,16 +106,16 @@ def inflate_fire(run: InflationRun, x0, p_est: float, z, max_stages: int | None)
     if k0 and progress:
         progress(f"[inflate] resuming {run.source.folder} after {k0} of {ip.stages} stages")
     base = RunTally(run.tally.evaluations, run.tally.iterations)
+    extra = {}
     try:
         for k in range(k0 + 1, ip.stages + 1):
             r_c = r_c0 * (1.0 + run.by * k / ip.stages)
             rx.set_r_c(r_c)
             label = f"inflate stage {k}/{ip.stages} r_c={r_c:.5g}"
-            s = relax_cascade(rx, run.force_tol, p_est, label, progress)
+            x1, s, extra = _relax_stage(rx, run.force_tol, p_est, label, progress, ip.finish)
             if not s.converged:
                 raise ParameterError("force_tol", f"inflation stage {k} did not reach {run.force_tol:g}")
             p_est = s.state.p_scale
-            x1, _ = rx.gather()
             run.tally.set_since(base, rx.force_evaluations, rx.iterations)
             if root and k < ip.stages:
                 run.checkpoint.save(x=x1, stage=k, p_est=p_est)
@@ -124,4 +126,15 @@ def inflate_fire(run: InflationRun, x0, p_est: float, z, max_stages: int | None)
         engine = dict(rx.engine)
     finally:
         rx.close()
-    return x1, engine, {}
+    return x1, engine, extra
+
+
+def _relax_stage(rx: Relaxer, force_tol: float, p_est: float, label: str, progress, finish: str):
+    """One stage's relaxation by ``finish``: ``(x, Relaxed, extra)``, ``extra`` the
+    Newton finish's record (``{}`` for FIRE's)."""
+    if finish == NEWTON_FINISH:
+        x, s, info = relax_newton(rx, force_tol, lambda r, tol: relax_cascade(r, tol, p_est, label, progress),
+                                  label, progress)
+        return x, s, {"finish": finish, "newton": info}
+    s = relax_cascade(rx, force_tol, p_est, label, progress)
+    return (rx.gather()[0] if s.converged else None), s, {}

@@ -12,8 +12,8 @@ from screening.particles.inflation.protocols import (DEFAULT_PROTOCOL, PROTOCOLS
                                                     STEP_FIRE)
 from screening.particles.lammps import input as li
 
-__all__ = ["CENTRAL", "DEFAULT_BY", "DEFAULT_HANDOVER", "DISTRIBUTED", "GROWTHS", "InflateParams", "STAGED_STAGES",
-           "legacy_identity"]
+__all__ = ["CENTRAL", "DEFAULT_BY", "DEFAULT_HANDOVER", "DISTRIBUTED", "FINISHES", "FIRE_FINISH", "GROWTHS",
+           "InflateParams", "NEWTON_FINISH", "STAGED_STAGES", "legacy_identity"]
 
 STAGED_STAGES = 5
 DEFAULT_BY = 0.25
@@ -25,6 +25,10 @@ GROWTHS = (CENTRAL, DISTRIBUTED)
 # 2000 it ends 1e-6..8e-6 (rms) from the all-damped end state, where moving the start
 # by 1e-10 moves the end by 0.1-0.2 (benchmarks/results/damped_dt_n2000_p0.4.md)
 DEFAULT_HANDOVER = 1e-2
+# how a FIRE relaxation ends: FIRE to the tolerance, or FIRE to a loose tolerance and
+# then Newton's method (screening.particles.inflation.finish)
+FIRE_FINISH, NEWTON_FINISH = "fire", "newton"
+FINISHES = (FIRE_FINISH, NEWTON_FINISH)
 
 
 @dataclass(frozen=True)
@@ -63,6 +67,12 @@ class InflateParams:
         the central disk stays, every disk radius is multiplied by g(r) of
         :func:`screening.particles.inflation.distributed.radius_factor` at its position
         before the inflation (one step: ``step-fire`` or ``step-damped``).
+    finish : str
+        ``"fire"`` (default): FIRE relaxes to ``force_tol``.  ``"newton"``
+        (``step-fire`` only, serial only): FIRE to max |F| < 1e-3, then the Newton finish
+        of :mod:`screening.particles.newton` to ``force_tol``, with FIRE taking over
+        from the 1e-3 state where Newton does not converge
+        (:mod:`screening.particles.inflation.finish`).
     """
 
     by: float | None = None
@@ -73,6 +83,7 @@ class InflateParams:
     dt: float | None = None
     handover: float | None = None
     growth: str = CENTRAL
+    finish: str = FIRE_FINISH
 
     def _by(self) -> float | None:
         if self.growth not in GROWTHS:
@@ -117,8 +128,16 @@ class InflateParams:
             raise ParameterError("handover", f"must be in [0, 1) (units of P d̄), got {self.handover!r}")
         # one FIRE stage is step-fire, whichever name asked for it: one identity per state
         protocol = STEP_FIRE if staged and stages == 1 else self.protocol
+        self._check_finish(protocol)
         return dataclasses.replace(self, by=by, protocol=protocol, stages=int(stages),
                                    dt=float(dt) if damped else None, handover=handover if damped else None)
+
+    def _check_finish(self, protocol: str) -> None:
+        if self.finish not in FINISHES:
+            raise ParameterError("finish", f"must be one of {list(FINISHES)}, got {self.finish!r}")
+        if self.finish == NEWTON_FINISH and protocol != STEP_FIRE:
+            raise ParameterError("finish", f"'newton' applies to protocol {STEP_FIRE} only (one FIRE "
+                                 f"relaxation to finish), not {protocol}")
 
     def identity(self, force_tol: float, kn_wall: float) -> dict:
         """Everything that defines the inflated state (``validated()`` first)."""
@@ -126,6 +145,8 @@ class InflateParams:
                  "kn_wall": kn_wall}
         if self.growth != CENTRAL:  # the central growth's identity predates the field
             ident["growth"] = self.growth
+        if self.finish != FIRE_FINISH:  # as the FIRE finish's
+            ident["finish"] = self.finish
         if self.protocol == STEP_DAMPED:
             m = li.METHODS["damped"]
             ident.update(dt=self.dt, viscous=m.viscous, gamma_n=m.gamma_n, handover=self.handover,
