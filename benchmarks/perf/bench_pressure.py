@@ -6,7 +6,11 @@ the same process, alternating.
 records force evaluations and wall time per packing (and the load average beside each)
 and fits the exponent of evaluations against N per pressure and preparation;
 ``ensemble --n 5000 --pressure 20 --seeds 1 ... 10`` compares φ, Z and the rattler
-fraction of the two preparations with Welch's two-sample t-test.  Every packing's row is
+fraction of the two preparations with Welch's two-sample t-test;
+``response --n 5000 --pressure 0.4 20 --seeds 1 ... 10`` packs, inflates (one step, 25 %)
+and analyses every seed with both preparations and compares the inflation response
+(:mod:`benchmarks.perf.pressure_response`), written beside the ensemble's packing
+statistics.  Every packing's row is
 appended to a JSON-lines file in the work folder as soon as it is made (a killed run
 keeps what it measured, a rerun skips it); the report is written from all rows:
 ``benchmarks/results/particles_pressure_<mode>.json`` and ``.md``.
@@ -23,6 +27,7 @@ import time
 import numpy as np
 
 from benchmarks import record
+from benchmarks.perf import pressure_response as response
 from benchmarks.perf.particles_work import WORK, log
 from screening.particles.packing.driver import pack
 from screening.particles.packing.params import PackParams
@@ -140,32 +145,51 @@ def _ensemble_lines(rows) -> tuple[list[str], dict]:
     return lines, tests
 
 
+def _ensemble_rows() -> list[dict]:
+    """The ensemble's packing rows: the work folder's, else those of the committed
+    result (the packings of that run are not kept)."""
+    rows = _rows("ensemble")
+    path = record.RESULTS / "particles_pressure_ensemble.json"
+    if not rows and path.exists():
+        rows = json.loads(path.read_text())["rows"]
+    return rows
+
+
 def report(mode: str) -> None:
-    rows = _rows(mode)
+    rows = _ensemble_rows() if mode in ("ensemble", "response") else _rows(mode)
     lines, stats = (_scaling_lines if mode == "scaling" else _ensemble_lines)(rows)
+    loads = [r["loadavg_before"][0] for r in rows] + [r["loadavg_after"][0] for r in rows]
     if mode == "scaling":
         more, fits = _committed_old_lines(rows)
         lines += more
         stats = {"exponents": stats, "exponents_with_committed_old": fits}
-    loads = [r["loadavg_before"][0] for r in rows] + [r["loadavg_after"][0] for r in rows]
+    data = {"rows": rows, "statistics": stats}
+    if mode in ("ensemble", "response"):
+        resp = response.rows()
+        data.update(response_rows=resp, response_statistics=response.compare(resp))
+        lines += ["", *response.markdown(data["response_statistics"]), *response.sample_lines(resp)]
+        mode = "ensemble"
+        loads += [r["loadavg_before"][0] for r in resp] + [r["loadavg_after"][0] for r in resp]
     head = [f"# Pressure-controlled minimisation against the pressure search: {mode}", "",
-            "`python -m benchmarks.perf.bench_pressure " + mode + " ...`; both preparations of each seed in "
-            "the same process, one after the other; method `fire` (native plugin) for both; machine shared "
+            "`python -m benchmarks.perf.bench_pressure " + mode + " ...` (and `response ...`); both "
+            "preparations of each seed in the same process, one after the other; method `fire` (native plugin) for both; machine shared "
             f"(2 cores, other jobs running; load average {min(loads):.1f}-{max(loads):.1f} over the rows).", "",
             record.machine_line(record.machine()), ""]
-    record.write_result(f"particles_pressure_{mode}", {**record.header(), "rows": rows, "statistics": stats},
-                        head + lines)
+    record.write_result(f"particles_pressure_{mode}", {**record.header(), **data}, head + lines)
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("mode", choices=["scaling", "ensemble"])
+    ap.add_argument("mode", choices=["scaling", "ensemble", "response"])
     ap.add_argument("--n", type=int, nargs="+", default=[2000, 5000])
     ap.add_argument("--pressure", type=float, nargs="+", default=[0.4, 20.0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
     ap.add_argument("--report-only", action="store_true")
     a = ap.parse_args(argv)
-    if not a.report_only:
+    if a.mode == "response":
+        for _ in ([] if a.report_only else response.measure(a.n, a.pressure, a.seeds)):
+            report(a.mode)  # the record after every sample
+    elif not a.report_only:
         measure(a.mode, a.n, a.pressure, a.seeds)
     report(a.mode)
     log(f"load {os.getloadavg()} done; {len(_rows(a.mode))} rows")

@@ -35,7 +35,9 @@ from screening.provenance import to_json, versions, write_json, write_npz
 __all__ = ["inflate", "relax_state"]
 
 
-def _check_limits(max_stages, max_steps) -> None:
+def _check_limits(max_stages, max_steps, ip: InflateParams) -> None:
+    if ip.finish == NEWTON_FINISH:
+        check_serial()
     for name, val in (("max_stages", max_stages), ("max_steps", max_steps)):
         if val is not None and (int(val) != val or val < 1):
             raise ParameterError(name, f"must be an integer >= 1 or None, got {val!r}")
@@ -102,9 +104,7 @@ def inflate(folder, params: InflateParams = InflateParams(), force: bool = False
         The JSON summary (also ``folder/inflation.json``).
     """
     ip = params.validated()
-    _check_limits(max_stages, max_steps)
-    if ip.finish == NEWTON_FINISH:
-        check_serial()
+    _check_limits(max_stages, max_steps, ip)
     folder = Path(folder)
     run, pp = finished_packing(folder, "DIR")
     force_tol = pp.force_tol if ip.force_tol is None else float(ip.force_tol)
