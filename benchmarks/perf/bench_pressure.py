@@ -172,7 +172,8 @@ def report(mode: str) -> None:
         loads += [r["loadavg_before"][0] for r in resp] + [r["loadavg_after"][0] for r in resp]
     head = [f"# Pressure-controlled minimisation against the pressure search: {mode}", "",
             "`python -m benchmarks.perf.bench_pressure " + mode + " ...` (and `response ...`); both "
-            "preparations of each seed in the same process, one after the other; method `fire` (native plugin) for both; machine shared "
+            "preparations of each seed in the same process, one after the other; method `fire` (native "
+            "plugin) for both; machine shared "
             f"(2 cores, other jobs running; load average {min(loads):.1f}-{max(loads):.1f} over the rows).", "",
             record.machine_line(record.machine()), ""]
     record.write_result(f"particles_pressure_{mode}", {**record.header(), **data}, head + lines)

@@ -24,7 +24,7 @@ from screening.particles.inflation.files import (INFLATION_FILE, INFLATION_STATE
                                                  rigid_rotation)
 from screening.particles.inflation.fire import inflate_fire, relax_fire
 from screening.particles.inflation.finish import check_serial
-from screening.particles.inflation.params import DISTRIBUTED, NEWTON_FINISH, InflateParams, legacy_identity
+from screening.particles.inflation.params import DISTRIBUTED, FIRE_FINISH, NEWTON_FINISH, InflateParams, legacy_identity
 from screening.particles.inflation.protocols import STEP_DAMPED
 from screening.particles.inflation.run import Checkpoint, InflationRun, Source, finished_packing
 from screening.particles.lammps.runtime import is_root
@@ -144,7 +144,9 @@ def _result(ctx: InflationRun, x0, x1, s0, engine: dict, extra: dict) -> dict:
     s1 = _contacts.summary(x1, ctx.radius_after, ctx.container.with_r_c(r_c1))
     distributed = ip.growth == DISTRIBUTED
     return {
-        "protocol": ip.protocol, "finish": ip.finish, **({"growth": ip.growth} if distributed else {}),
+        # the finish, as the packing's prepare, is named where it is not the default
+        "protocol": ip.protocol, **({"finish": ip.finish} if ip.finish != FIRE_FINISH else {}),
+        **({"growth": ip.growth} if distributed else {}),
         "d0": None if distributed else ip.by * r_c0, "r_c": r_c0, "r_c_after": r_c1,
         "r_out": ctx.container.r_out, "kn_wall": ctx.container.kn_wall, "pressure_before": s0.pressure,
         "pressure_after": s1.pressure, "pressure_wall_after": s1.pressure_wall,

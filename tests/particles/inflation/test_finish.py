@@ -48,7 +48,7 @@ def test_newton_finish_is_balanced_and_ends_where_fire_ends(both):
 
 def test_the_finish_is_recorded_and_part_of_the_identity(both):
     (f_fire, r_fire), (f_newton, r_newton) = both["fire"], both["newton"]
-    assert r_fire["finish"] == "fire" and "newton" not in r_fire
+    assert "finish" not in r_fire and "newton" not in r_fire  # the default, unnamed (as prepare)
     saved = json.loads((f_newton / "inflation.json").read_text())
     assert saved["finish"] == "newton" and saved["inflation_parameters"]["finish"] == "newton"
     fire_saved = json.loads((f_fire / "inflation.json").read_text())
