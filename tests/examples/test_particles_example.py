@@ -31,3 +31,13 @@ def test_distributed_source_example(tmp_path):
     # packing rearranges (2.08-2.30 at N = 2000); a source applied twice or not at all
     # would give ~4 or 0
     assert 1.8 < mod.main(str(tmp_path / "run")) < 2.6
+
+
+def test_newton_finish_example(tmp_path):
+    path = Path(__file__).resolve().parents[2] / "examples" / "inflate_newton_finish.py"
+    spec = importlib.util.spec_from_file_location("inflate_newton_finish", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    # both end states balanced to 1e-6 in one basin: FIRE's last three decades of force
+    # move the disks by ~1e-3 of the displacement, the two ends agree far below that
+    assert mod.main(str(tmp_path), n=300, pressure=2.0) < 1e-5
