@@ -31,6 +31,7 @@ from benchmarks.perf.particles_work import WORK, log
 from benchmarks.perf.pressure_response import _non_affine
 from screening.analysis.coarse import bin_edges, remove_rigid_rotation
 from screening.analysis.kappa import read
+from screening.particles.inflation import finish as _finish
 from screening.particles.inflation.driver import inflate
 from screening.particles.inflation.files import load_inflation
 from screening.particles.inflation.params import InflateParams
@@ -58,7 +59,8 @@ def _packing(n: int, seed: int, prepare: str):
 
 
 def _inflated(src, n: int, seed: int, finish: str):
-    folder = WORK / f"newton_inflate_{finish}_n{n}_s{seed}"
+    start = "" if finish == "fire" or _finish.NEWTON_START == 1e-3 else f"_from{_finish.NEWTON_START:g}"
+    folder = WORK / f"newton_inflate_{finish}{start}_n{n}_s{seed}"
     if not (folder / "inflation.json").exists():
         shutil.rmtree(folder, ignore_errors=True)
         folder.mkdir(parents=True)
@@ -84,7 +86,8 @@ def measure_one(n: int, seed: int, prepare: str) -> dict:
     na, _ = _non_affine(a["x_before"], d, keep, edges)
     nw = newton["newton"]
     tail = fire["force_evaluations"] - nw["fire_evaluations"]  # FIRE's evaluations below 1e-3
-    row = {"n": n, "seed": seed, "prepare": prepare, "pack_evaluations": pk["force_evaluations"],
+    row = {"n": n, "seed": seed, "prepare": prepare, "newton_start": _finish.NEWTON_START,
+           "pack_evaluations": pk["force_evaluations"],
            "pressure_before": fire["pressure_before"], "pressure_after": fire["pressure_after"],
            "fire_evaluations": fire["force_evaluations"], "fire_wall_s": fire["wall_time_s"],
            "fire_fmax": fire["fmax"], "fire_tail_evaluations": tail,
@@ -94,13 +97,15 @@ def measure_one(n: int, seed: int, prepare: str) -> dict:
            "newton_evaluations_equivalent": nw.get("newton_evaluations_equivalent", 0.0),
            "evaluations_equivalent": newton.get("evaluations_equivalent", newton["force_evaluations"]),
            "newton_wall_s": newton["wall_time_s"], "newton_fmax": newton["fmax"], "fallback": nw.get("fallback"),
-           "newton_pressure_after": newton["pressure_after"], "first": order[0], "rms_difference": diff, "non_affine_rms": na,
+           "newton_pressure_after": newton["pressure_after"], "first": order[0], "rms_difference": diff,
+           "non_affine_rms": na,
            "reused": bool(fire.get("reused") or newton.get("reused")), **record.load_span(before)}
     return row
 
 
 def markdown(data: dict) -> list[str]:
-    cells = [[r["n"], r["seed"], r["prepare"], f"{r['pressure_after']:.4g}", r["fire_evaluations"],
+    cells = [[r["n"], r["seed"], r["prepare"], f"{r.get('newton_start', 1e-3):g}", f"{r['pressure_after']:.4g}",
+              r["fire_evaluations"],
               f"{r['fire_wall_s']:.1f}", r["newton_fire_evaluations"],
               f"{r['newton_iterations']} / {r['newton_factorisations']}", f"{r['newton_s']:.2f}",
               f"{r['newton_evaluations_equivalent']:.0f} (tail {r['fire_tail_evaluations']})",
@@ -109,18 +114,20 @@ def markdown(data: dict) -> list[str]:
               f"{r['newton_fmax']:.1e}" + (" (FIRE fallback)" if r["fallback"] else ""),
               f"{r['rms_difference']:.1e} / {r['non_affine_rms']:.3f}",
               f"{r['loadavg_before'][0]:.1f}-{r['loadavg_after'][0]:.1f}"]
-             for r in sorted(data["rows"], key=lambda r: (r["n"], r["seed"]))]
+             for r in sorted(data["rows"], key=lambda r: (r["n"], r.get("newton_start", 1e-3), r["seed"]))]
     return ([f"# Newton finish of the one-step 25 % inflation against FIRE (P = {PRESSURE})", "",
              "`python -m benchmarks.perf.bench_newton_inflation`; per sample `inflate --protocol step-fire` "
              "with `--finish fire` and `--finish newton` on copies of one packing, in the same process, one "
              "after the other, FIRE first for odd seeds (machine shared; load over the sample in the last column).", "",
              record.machine_line(data["machine"]), "",
-             "FIRE evals: the default inflation to max|F| < 1e-6. Newton: FIRE evals to 1e-3, Newton steps / "
+             "FIRE evals: the default inflation to max|F| < 1e-6. Newton: FIRE evals to the hand-over (\"Newton "
+             "from\", 1e-3 in the package; other values set by `--newton-start` for this measurement), Newton steps / "
              "LU factorisations and seconds, its evaluations-equivalent (Newton s / FIRE's cost per "
              "evaluation in that run) beside the FIRE evaluations it replaces (tail: FIRE's below 1e-3), the "
              "whole configuration's evaluations-equivalent and wall time. rms diff: end states, non-rattlers, "
              "against the non-affine rms displacement.", ""]
-            + record.table(["N", "seed", "packing", "P after", "FIRE evals", "FIRE s", "Newton: FIRE evals",
+            + record.table(["N", "seed", "packing", "Newton from", "P after", "FIRE evals", "FIRE s",
+                            "Newton: FIRE evals",
                             "steps / LUs", "Newton s", "Newton evals-eq", "total evals-eq", "total s",
                             "FIRE s / Newton-config s", "Newton max F", "rms diff / non-affine", "load"], cells))
 
@@ -130,17 +137,21 @@ def main(argv=None) -> None:
     ap.add_argument("--n", type=int, nargs="+", default=[5000, 20000])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
     ap.add_argument("--prepare", default="search", choices=("search", "pressure"))
+    ap.add_argument("--newton-start", type=float, default=_finish.NEWTON_START,
+                    help="max|F| at which FIRE hands over to Newton (a measurement: the package's is fixed)")
     ap.add_argument("--report-only", action="store_true")
     a = ap.parse_args(argv)
-    done = {(r["n"], r["seed"], r["prepare"]) for r in _rows()}
+    _finish.NEWTON_START = a.newton_start
+    done = {(r["n"], r["seed"], r["prepare"], r.get("newton_start", 1e-3)) for r in _rows()}
     ROWS.parent.mkdir(parents=True, exist_ok=True)
     for n in ([] if a.report_only else a.n):
         for seed in a.seeds:
-            if (n, seed, a.prepare) in done:
+            if (n, seed, a.prepare, a.newton_start) in done:
                 continue
             row = measure_one(n, seed, a.prepare)
             log(f"newton-inflation N={n} seed={seed}: FIRE {row['fire_evaluations']} evals "
-                f"{row['fire_wall_s']:.1f} s; Newton config {row['evaluations_equivalent']:.0f} evals-eq {row['newton_wall_s']:.1f} s")
+                f"{row['fire_wall_s']:.1f} s; Newton config {row['evaluations_equivalent']:.0f} evals-eq "
+                f"{row['newton_wall_s']:.1f} s")
             with open(ROWS, "a") as fh:
                 fh.write(json.dumps(row) + "\n")
             data = {**record.header(), "rows": _rows()}

@@ -82,6 +82,7 @@ def relax_newton(rx: Relaxer, force_tol: float, cascade, label: str, progress):
     info.update(newton_iterations=nw.iterations, newton_factorisations=nw.factorisations,
                 newton_s=nw.wall_s, newton_solve_s=nw.solve_s,
                 newton_evaluations_equivalent=nw.evaluations_equivalent, newton_fmax=nw.fmax,
+                newton_fmax_history=[float(f) for f in nw.fmax_history], newton_released=nw.released,
                 fallback=not nw.converged)
     if progress:
         progress(f"{label}: Newton from max|F| {loose.state.fmax:.3g}: {nw.iterations} steps, max|F| "
