@@ -21,8 +21,10 @@ verdicts, and z = (κ²_combined − κ²_true)/σ (two-sided 1σ coverage, sd(z
 ``KappaOptions(resolution=False, graded=False, fe_check=False)`` without scans (none of
 them changes the verdict, the p or κ²).
 
-Resumable: each finished seed is appended to ``benchmarks/results/kappa_e2e_raw/CELL.jsonl``;
-a rerun skips the seeds it has.  ``python -m benchmarks.calibration.bench_kappa_e2e run
+Resumable: each finished seed is appended to ``benchmarks/results/kappa_e2e_raw_r2/CELL.jsonl``
+(the rule with each replicate's own κ family and the scale-mixed p; the earlier rule's
+seeds stay in ``kappa_e2e_raw/``); a rerun skips the seeds it has.  Cells named on the
+command line run in the order given.  ``python -m benchmarks.calibration.bench_kappa_e2e run
 [CELL ...]`` computes, ``... report`` writes ``benchmarks/results/kappa_calibration_e2e.{json,md}``
 from the raw files.  Run it as ``nice -n 19 python -m benchmarks.calibration.bench_kappa_e2e run``.
 """
@@ -46,7 +48,7 @@ from screening.continuum.theory import RadialSolution
 __all__ = ["Cell", "CELLS", "field", "run_cell", "summary", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
-RAW = ROOT / "benchmarks" / "results" / "kappa_e2e_raw"
+RAW = ROOT / "benchmarks" / "results" / "kappa_e2e_raw_r2"
 REAL = ROOT / "screening" / "data" / "large_N45000_P50.npz"
 D0 = 1.25
 SECTORS = 16
@@ -264,7 +266,11 @@ def tables(res) -> list[str]:
 
 def main(argv):
     cmd, names = (argv[0] if argv else "run"), argv[1:]
-    cells = [c for c in CELLS if not names or c.name in names]
+    by_name = {c.name: c for c in CELLS}
+    unknown = [n for n in names if n not in by_name]
+    if unknown:
+        raise SystemExit(f"unknown cells {unknown}; known: {sorted(by_name)}")
+    cells = [by_name[n] for n in names] if names else list(CELLS)
     if cmd == "run":
         for c in cells:
             t = time.perf_counter()

@@ -21,7 +21,7 @@ from screening.analysis import coarse
 from screening.errors import ParameterError, require_annulus
 from screening.analysis.kappa.blocks import Combined, DipoleBlock, FitBlock, SceneBlock
 from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale, profiles_many,
-                                                sector_draws, signed_err)
+                                                scale_dof, sector_draws, signed_err)
 from screening.analysis.kappa.dipole import DipoleWindows
 from screening.analysis.kappa.fitting import (d0_of, fit_rule, goodness_null_world, kappa_err,
                                               kappa_family, kappa_of, profile_errors)
@@ -34,7 +34,7 @@ from screening.analysis.kappa.resolution import resolution
 from screening.analysis.kappa.result import KappaResult
 from screening.analysis.kappa.sectors import sector_table
 from screening.analysis.kappa.selection import (NO_FIT_P, RULE, Decision, decide_dipole, goodness,
-                                                null_world)
+                                                null_world, smallest_p)
 
 __all__ = ["analyse_binned", "BinnedAnalysis", "binned_analysis", "check_counts"]
 
@@ -141,7 +141,7 @@ def _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale):
                    note=note, range=[float(edges[0]), float(edges[-1])])
 
 
-def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale):
+def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale, dof):
     """The dipole block on the valid draws; its null world is the Eq. 1 fit on the fine
     bins.  Returns the block and the replicates' aggregate κ²."""
     S = int(o.sectors)
@@ -157,7 +157,7 @@ def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale):
     boot_slide = sliding.fluxes_many(G)[0]
     if progress:
         progress(len(valid), len(valid))
-    dip_model, dip_p = decide_dipole(dip_k2, null_dip, o.alpha)
+    dip_model, dip_p = decide_dipole(dip_k2, null_dip, o.alpha, dof)
     dip_err = scale * signed_err(boot_dip)
     block = DipoleBlock(
         model=dip_model, p_value=dip_p, kappa2=dip_k2, kappa=kappa_of(dip_k2),
@@ -213,7 +213,7 @@ def _fit_block(o, dec, fits, fam, fit_err, gof, edges):
         kappa_at_search_edge=bool(fits[fam].at_search_edge), score=dec.p_value,
         p_value=dec.p_value, statistic=dec.statistic, p_values=dec.p_values, test=RULE,
         replicates=dec.replicates,
-        p_min=1.0 / (1 + dec.replicates),  # the smallest p these replicates can give
+        p_min=smallest_p(dec.replicates, dec.dof),  # the smallest p these replicates give
         chi2={m: f.chi2 for m, f in fits.items()},
         chi2_dof={m: f.chi2_dof for m, f in fits.items()},
         goodness_p={m: goodness(f) for m, f in fits.items()},  # plain chi2, independent bins
@@ -244,17 +244,20 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     valid = draws[Replicates(draws, {"fit": (edges, sums), "fine": (fine, fine_sums)},
                              {"fit": 2, "fine": 1}).valid]
     fits, dec, boot, reps = fit_rule(prof, sums, fitter, d0_fit, valid, S, o.alpha)
-    scale = error_scale(S, len(sums[0]) // S)  # strata: the samples of a pooled analysis
+    strata = len(sums[0]) // S  # the samples of a pooled analysis
+    scale, dof = error_scale(S, strata), scale_dof(S, strata)
     graded = _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale)
-    dip, boot_dip = _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale)
+    dip, boot_dip = _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale, dof)
 
     fam = kappa_family(fits, dec.model)
-    fit_err = scale * signed_err(boot[fam])  # cluster bootstrap, S sectors
+    # the replicates' own better κ family, as the data's fit_k2 (cluster bootstrap, S sectors)
+    fit_err = scale * signed_err(boot["signed"])
     fit_k2 = fits[fam].kappa2
-    comb = _combined(o, fit_k2, fit_err, dip, boot[fam], boot_dip, len(valid), scale)
+    comb = _combined(o, fit_k2, fit_err, dip, boot["signed"], boot_dip, len(valid), scale)
     v = _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2)
     res_block = resolution(fits, fitter, prof, reps, d0_fit, S, o.alpha, comb.kappa2,
-                           comb.kappa2_err, v.model, o.kappa_of_interest) if o.resolution else None
+                           comb.kappa2_err, v.model, o.kappa_of_interest,
+                           dec.dof) if o.resolution else None
     best = v.chosen if v.chosen in MODELS else "elastic"
     result = KappaResult(
         model=v.model, kappa=v.kappa, kappa2=v.kappa2, kappa2_err=comb.kappa2_err,

@@ -27,8 +27,9 @@ Measured end to end (random disks through ``estimate_kappa``, 500 seeds per cell
 ``benchmarks/results/kappa_calibration_e2e.md``): with the first factor alone sd(z) of
 the fit and combined κ² was 1.11–1.13 (S = 16, N = 5 000); both factors (1.109 in all)
 bring it to 1.03–1.05 there and to 0.98–0.99 at κ r_out = 2, N = 20 000; at N = 20 000
-with κ² ≈ 0 it stays 1.10–1.12 (docs/kappa.md: the fit's replicates are held to the
-data's κ family).
+with κ² ≈ 0 it stayed 1.10–1.15 while the fit's replicates were held to the data's κ
+family: each replicate now takes its own better family (:func:`~screening.analysis.kappa.fitting.signed_kappa2`),
+as the data's estimate does (docs/kappa.md).
 """
 
 from __future__ import annotations
@@ -39,14 +40,20 @@ import numpy as np
 
 from screening.analysis import coarse
 
-__all__ = ["error_scale", "sector_draws", "stratified_draws", "Replicates", "profiles_many", "combine", "signed_err"]
+__all__ = ["scale_dof", "error_scale", "sector_draws", "stratified_draws", "Replicates", "profiles_many", "combine", "signed_err"]
+
+
+def scale_dof(sectors, strata=1):
+    """ν = strata (S − 1): the degrees of freedom of a sector bootstrap's variance with
+    S = ``sectors`` clusters per stratum (the errors' t factor, the rule's scale mixing)."""
+    return int(strata) * (int(sectors) - 1)
 
 
 def error_scale(sectors, strata=1):
     """Factor on a bootstrap spread of S = ``sectors`` clusters (per stratum, ``strata``
     strata resampled within each) that makes it a 1σ error: √(S/(S−1)) √(ν/(ν−2)),
-    ν = strata (S − 1) (see the module docstring)."""
-    nu = strata * (sectors - 1)
+    ν = :func:`scale_dof` (see the module docstring)."""
+    nu = scale_dof(sectors, strata)
     return math.sqrt(sectors / (sectors - 1)) * math.sqrt(nu / (nu - 2))
 
 

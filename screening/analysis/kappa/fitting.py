@@ -14,11 +14,12 @@ import math
 import numpy as np
 
 from screening.errors import ParameterError, require_finite
-from screening.analysis.kappa.bootstrap import profiles_many
+from screening.analysis.kappa.bootstrap import profiles_many, scale_dof
 from screening.analysis.kappa.models import KAPPA_MODELS
 from screening.analysis.kappa.selection import ALTERNATIVES, decide, goodness_bootstrap, null_world
 
-__all__ = ["floor_errors", "profile_errors", "d0_of", "fit_rule", "goodness_null_world",
+__all__ = ["LR_DOF_DIRECTIONS", "floor_errors", "profile_errors", "d0_of", "fit_rule", "signed_kappa2",
+           "goodness_null_world",
            "kappa_family", "kappa_of", "kappa_err"]
 
 
@@ -43,6 +44,19 @@ def d0_of(options, d0):
     return None
 
 
+LR_DOF_DIRECTIONS = 2  # the rule's ν in units of the sectors' S - 1 (fit_rule)
+
+
+def signed_kappa2(boot):
+    """Per replicate, the κ² of the κ family (screened, κ² ≥ 0, or localised, κ² ≤ 0)
+    with the smaller χ²: the signed estimator the data's κ² comes from
+    (:func:`kappa_family`), so its spread is that estimator's.  Held to the data's
+    family instead, replicates near κ² = 0 could not cross 0 and the error came out
+    7–10 % small there (docs/kappa.md)."""
+    (c_s, k_s), (c_l, k_l) = boot["screened"], boot["localised"]
+    return np.where(c_s <= c_l, k_s, k_l)
+
+
 def fit_rule(prof, sums, fitter, d0_fit, draws, sectors, alpha):
     """Fit the data, then the replicates and their null-world twins on ``draws``.
 
@@ -50,8 +64,12 @@ def fit_rule(prof, sums, fitter, d0_fit, draws, sectors, alpha):
     -------
     fits, decision, boot, (Y, E)
         The fits of the data (model -> :class:`~screening.analysis.kappa.models.ModelFit`),
-        the rule's :class:`~screening.analysis.kappa.selection.Decision`, the per-family
-        replicate κ² (aligned with ``draws``), and the replicate profiles and errors.
+        the rule's :class:`~screening.analysis.kappa.selection.Decision` (its p mixed
+        over the bootstrap's scale, ν = :data:`LR_DOF_DIRECTIONS` times
+        :func:`~screening.analysis.kappa.bootstrap.scale_dof` of the sectors and the
+        samples in ``sums``), the replicate κ² (aligned with
+        ``draws``) per κ family and ``"signed"`` (:func:`signed_kappa2`), and the
+        replicate profiles and errors.
     """
     fits = fitter.fit(prof.d_r, profile_errors(prof), d0_fit)
     mu0 = fitter.curve(fits["elastic"])
@@ -62,7 +80,13 @@ def fit_rule(prof, sums, fitter, d0_fit, draws, sectors, alpha):
     nf = fitter.fit_many(Z, E, d0_fit)
     null = [{m: max(nf["elastic"][0][i] - nf[m][0][i], 0.0) for m in ALTERNATIVES}
             for i in range(len(draws))]
-    return fits, decide(fits, null, alpha), {m: boot[m][1] for m in KAPPA_MODELS}, (Y, E)
+    # T probes two directions of the profile (the κ families and the compliant one), each
+    # with S - 1 degrees of freedom in the bootstrap's covariance: ν = 2 (S - 1), as
+    # measured (2/CV² of the mean T* over data sets: 25-32 on white noise, 18.5 on the
+    # real noise; docs/kappa.md)
+    dof = LR_DOF_DIRECTIONS * scale_dof(sectors, len(sums[0]) // sectors)
+    reps = {m: boot[m][1] for m in KAPPA_MODELS} | {"signed": signed_kappa2(boot)}
+    return fits, decide(fits, null, alpha, dof), reps, (Y, E)
 
 
 def goodness_null_world(fits, model, fitter, prof, Y, E, d0_fit, sectors):

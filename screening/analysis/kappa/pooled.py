@@ -175,7 +175,7 @@ def _verdict(main, f, alpha):
     res, dec = main.result, main.decision
     if res.options.method == "dipole":
         return res.model, res.p_value  # the dipole rule is not widened (documented)
-    p = bootstrap_p(dec.statistic / f**2, dec.null)
+    p = bootstrap_p(dec.statistic / f**2, dec.null, dec.dof)
     if res.model == "no_fit":
         return "no_fit", p
     model = "elastic"

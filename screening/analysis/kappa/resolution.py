@@ -6,8 +6,9 @@ replicates :math:`z^*_i = \mu^{(0)} + \sqrt{S/(S-1)}(y^*_i - y)`
 Adding the difference between Eq. 2 of a given κ and Eq. 1, both of the fitted Eq. 1
 amplitude, makes them replicates of a run whose true field is Eq. 2 with that κ; the
 rule's statistic :math:`T` on each, compared with the same null distribution
-:math:`T^*` the verdict used, says whether the rule would have fired
-(:math:`p = (1 + \#\{T^* \ge T\})/(1 + B) < \alpha`).  The power at κ is the fraction of
+:math:`T^*` the verdict used, says whether the rule would have fired (its p, with the
+bootstrap's scale mixed over ν degrees of freedom, below α:
+:func:`~screening.analysis.kappa.selection.critical_statistic`).  The power at κ is the fraction of
 replicates on which it fires; ``kappa_detectable`` is the smallest κ with power ≥ 80 %,
 found on a log grid of :math:`\kappa r_{out}` in [0.05, 50] refined by bisection (None:
 reached nowhere on it; the power falls again at large κ, where Eq. 2 decays inside the
@@ -41,7 +42,7 @@ import numpy as np
 
 from screening.analysis.kappa.blocks import Block
 from screening.analysis.kappa.models import unit_shape
-from screening.analysis.kappa.selection import ALTERNATIVES, null_world
+from screening.analysis.kappa.selection import ALTERNATIVES, critical_statistic, null_world
 
 __all__ = ["Resolution", "POWER", "Z_95", "KR_RANGE", "power_at", "resolution"]
 
@@ -80,21 +81,19 @@ def _max_stat(nf):
 def power_at(kappa, ctx):
     """Fraction of the null-world replicates of ``ctx`` (from :func:`_context`) on which
     the rule fires with Eq. 2 of ``kappa`` [1/length] injected."""
-    fitter, Z, E, d0_fit, amp, null_sorted, alpha = ctx
+    fitter, Z, E, d0_fit, amp, t_crit = ctx
     b = fitter.bins
     shape = amp * (b.of(lambda r: unit_shape(kappa**2, fitter.r_in, fitter.r_out, r))
                    - b.of(lambda r: unit_shape(0.0, fitter.r_in, fitter.r_out, r)))
     t = _max_stat(fitter.fit_many(Z + shape[None, :], E, d0_fit))
-    exceed = len(null_sorted) - np.searchsorted(null_sorted, t, side="left")  # #{T* >= T}
-    p = (1 + exceed) / (1 + len(null_sorted))
-    return float(np.mean(p < alpha))
+    return float(np.mean(t > t_crit))
 
 
-def _context(fits, fitter, prof, Y, E, d0_fit, sectors, alpha):
+def _context(fits, fitter, prof, Y, E, d0_fit, sectors, alpha, dof):
     mu0 = fitter.curve(fits["elastic"])
     Z = null_world(Y, prof.d_r[None, :], mu0[None, :], sectors)
-    null_sorted = np.sort(_max_stat(fitter.fit_many(Z, E, d0_fit)))
-    return fitter, Z, E, d0_fit, float(fits["elastic"].amplitude), null_sorted, alpha
+    t_crit = critical_statistic(_max_stat(fitter.fit_many(Z, E, d0_fit)), alpha, dof)
+    return fitter, Z, E, d0_fit, float(fits["elastic"].amplitude), t_crit
 
 
 def _detectable(ctx, r_out, grid=16, steps=8):
@@ -116,7 +115,7 @@ def _detectable(ctx, r_out, grid=16, steps=8):
 
 
 def resolution(fits, fitter, prof, reps, d0_fit, sectors, alpha, kappa2, kappa2_err, model,
-               kappa_of_interest) -> Resolution:
+               kappa_of_interest, dof=None) -> Resolution:
     """The :class:`Resolution` of a run (module docstring).
 
     Parameters
@@ -133,9 +132,13 @@ def resolution(fits, fitter, prof, reps, d0_fit, sectors, alpha, kappa2, kappa2_
         The verdict.
     kappa_of_interest : float
         κ whose detectability decides ``inconclusive`` [1/length].
+    dof : int, optional
+        ν of the rule's scale mixing (the verdict's ``Decision.dof``; default 2 (S − 1),
+        :func:`~screening.analysis.kappa.fitting.fit_rule`).
     """
     Y, E = reps
-    ctx = _context(fits, fitter, prof, Y, E, d0_fit, sectors, alpha)
+    ctx = _context(fits, fitter, prof, Y, E, d0_fit, sectors, alpha,
+                   2 * (sectors - 1) if dof is None else dof)
     k_det = _detectable(ctx, fitter.r_out) if len(Y) else None
     upper = kappa2 + Z_95 * kappa2_err if math.isfinite(kappa2_err) else math.nan
     return Resolution(

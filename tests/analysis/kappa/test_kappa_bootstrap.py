@@ -6,7 +6,10 @@ import pytest
 from scipy import stats
 
 from screening.analysis import coarse
-from screening.analysis.kappa.bootstrap import Replicates, combine, profiles_many, sector_draws
+from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale, profiles_many,
+                                                sector_draws)
+from screening.analysis.kappa.fitting import fit_rule, signed_kappa2
+from screening.analysis.kappa.synthetic import binned_sums
 
 from tests.analysis.kappa.test_kappa_selection import Binned
 
@@ -77,3 +80,35 @@ def test_one_sigma_interval_has_two_sided_coverage():
     tlo, thi = stats.binom.interval(0.999, 80, 0.1587)
     assert lo <= inside <= hi and tlo <= above <= thi and tlo <= below <= thi, (inside, above,
                                                                                below)
+
+
+def test_signed_replicates_take_their_own_better_kappa_family():
+    boot = {"screened": (np.array([1.0, 5.0, 2.0]), np.array([1e-4, 2e-4, 0.0])),
+            "localised": (np.array([3.0, 4.0, 2.0]), np.array([-1e-4, -3e-4, -0.0]))}
+    np.testing.assert_array_equal(signed_kappa2(boot), [1e-4, -3e-4, 0.0])
+
+
+def _replicates(scene, k2, seed):
+    e, s, fs = binned_sums(k2, scene.n, scene.r_in, scene.r_out, scene.fine, scene.group,
+                           seed=seed)
+    prof = coarse.profile_from_sums(e, *s)
+    draws = sector_draws(16, 200, seed)
+    return fit_rule(prof, s, scene.fitter, None, draws, 16, 0.01)
+
+
+def test_the_fit_error_is_the_spread_of_the_signed_estimator():
+    """κ = 0: the replicates of the signed estimator fall on both sides of 0 (held to
+    the data's family they cannot, and spread less), and the fit error is their spread
+    × error_scale;
+    κ r_out = 3: every replicate is screened, as the data."""
+    scene = Binned(20000)
+    fits, dec, reps, _ = _replicates(scene, 0.0, 11)
+    assert np.any(reps["signed"] > 0) and np.any(reps["signed"] < 0)
+    assert np.all(reps["screened"] >= 0) and np.all(reps["localised"] <= 0)
+    assert np.std(reps["signed"]) > np.std(reps["screened"])  # the data's family here
+    res = scene.run(0.0, 11, resolution=False)
+    assert res.fit.kappa2_err == pytest.approx(error_scale(16) * np.std(reps["signed"], ddof=1),
+                                               rel=1e-9)
+    big = (3.0 / scene.r_out) ** 2
+    _, _, reps, _ = _replicates(scene, big, 12)
+    np.testing.assert_array_equal(reps["signed"], reps["screened"])

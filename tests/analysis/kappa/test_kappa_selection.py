@@ -8,8 +8,9 @@ import pytest
 from scipy import stats
 
 from screening.analysis.kappa import KappaOptions, ModelFit, ProfileFitter, analyse_binned
-from screening.analysis.kappa.selection import (bootstrap_p, decide, decide_dipole, goodness,
-                                                goodness_bootstrap, min_replicates, null_world,
+from screening.analysis.kappa.selection import (bootstrap_p, critical_statistic, decide,
+                                                decide_dipole, goodness, goodness_bootstrap,
+                                                min_replicates, null_world, smallest_p,
                                                 statistics)
 from screening.analysis.kappa.synthetic import binned_sums, default_binning, scene_for
 
@@ -23,6 +24,55 @@ def test_bootstrap_p_counts_ties_and_the_observation():
     assert bootstrap_p(3.0, [1.0, 3.0, 5.0, 0.0]) == pytest.approx(3 / 5)
     assert bootstrap_p(9.0, np.zeros(199)) == pytest.approx(1 / 200)
     assert math.isnan(bootstrap_p(1.0, []))
+
+
+def _scale_noisy_worlds(order, nu, worlds=3000, b=200, seed=3):
+    """Data sets whose statistic T has a known null law (χ²₁, or |N(0, 1)| for order 1)
+    and whose B bootstrap replicates carry that law times a scale c ~ χ²_ν/ν of their
+    own (a covariance estimated from ν + 1 clusters): (T, T*) per world."""
+    rng = np.random.default_rng(seed)
+    g = rng.standard_normal((worlds, b + 1))
+    x = g**2 if order == 2 else np.abs(g)
+    c = rng.chisquare(nu, worlds)[:, None] / nu
+    return x[:, 0], x[:, 1:] * (c if order == 2 else np.sqrt(c))
+
+
+@pytest.mark.parametrize("order", [2, 1])
+def test_scale_mixed_p_is_calibrated_where_the_counting_p_is_not(order):
+    """With the replicates' scale uncertain (ν = 8), the counting p rejects too often
+    (the normal-for-t error: about 0.086 at α = 0.05, 0.033 at 0.01); mixed over χ²_ν/ν it
+    rejects at α, inside the 99.9 % binomial band of 3000 worlds."""
+    T, star = _scale_noisy_worlds(order, 8)
+    for alpha in (0.05, 0.01):
+        lo, hi = stats.binom.interval(0.999, len(T), alpha)
+        counting = sum(bootstrap_p(t, v) < alpha for t, v in zip(T, star))
+        mixed = sum(bootstrap_p(t, v, 8, order) < alpha for t, v in zip(T, star))
+        assert counting > hi, (alpha, counting, hi)
+        assert lo <= mixed <= hi, (alpha, mixed, lo, hi)
+
+
+def test_scale_mixed_p_limits_and_closed_form():
+    v = np.array([1.0, 2.0, 4.0])
+    own = stats.chi2.cdf(15, 15)  # the observation's own term, P(c' <= 1)
+    assert bootstrap_p(0.0, v, 15) == 1.0
+    assert bootstrap_p(1e9, v, 15) == pytest.approx(own / 4)  # beyond every replicate
+    assert smallest_p(3, 15) == pytest.approx(own / 4) and smallest_p(3) == 1 / 4
+    expect = (own + sum(stats.chi2.cdf(15 * x / 2.5, 15) for x in v)) / 4
+    assert bootstrap_p(2.5, v, 15) == pytest.approx(expect, rel=1e-12)
+    expect1 = (own + sum(stats.chi2.cdf(15 * (x / 2.5) ** 2, 15) for x in v)) / 4
+    assert bootstrap_p(2.5, v, 15, order=1) == pytest.approx(expect1, rel=1e-12)
+    # a scale known exactly (ν → ∞) is the counting p with the observation at mid-rank
+    rng = np.random.default_rng(0)
+    null = rng.chisquare(1, 999)
+    assert bootstrap_p(3.0, null, 10**7) == pytest.approx(bootstrap_p(3.0, null) - 0.5e-3,
+                                                          abs=2e-4)
+
+
+def test_critical_statistic_is_where_the_mixed_p_crosses_alpha():
+    null = np.random.default_rng(2).chisquare(1, 199)
+    t = critical_statistic(null, 0.05, 30)
+    assert bootstrap_p(t * (1 + 1e-6), null, 30) < 0.05 <= bootstrap_p(t * (1 - 1e-6), null, 30)
+    assert critical_statistic(null[:10], 0.05, 30) == math.inf  # 1/(1 + B) >= alpha
 
 
 def test_decide_uses_the_maximum_statistic_and_picks_the_best_alternative():
