@@ -10,9 +10,11 @@ bootstrap (docs/kappa.md, "Elastic null models").
 This example (1) prints those fits for the shipped low-pressure N = 45 000 run, then
 (2) injects a known soft core (r_p = 40, core moduli 0.3 × the outer ones) into the
 shipped high-pressure run, keeping its own non-affine noise, and prints what is
-recovered.  The soft core makes the verdict "localised" (κ² < 0 beats Eq. 1), yet the
-two-zone model fits far better (χ²/dof 1.5 against 21) and finds r_p = 41.7 ± 3.1:
-a κ² < 0 verdict alone does not tell screening from a soft elastic core.  (A core
+recovered.  With the soft core κ² < 0 fits far better than Eq. 1 (χ²/dof 21 against
+55; the verdict's p is 0.017 in this correlated noise, so at α = 0.01 the verdict stays
+"elastic", the dipole rule says "localised", p = 0.009), yet the two-zone model fits
+better still (χ²/dof 1.5) and finds r_p = 41.7 ± 3.4: a κ² < 0 preference alone does
+not tell screening from a soft elastic core.  (A core
 r_p = 20 of the same ratio is not detected in this noise: p = 0.39 against Eq. 1.)
 It returns the recovered two-zone block.
 
