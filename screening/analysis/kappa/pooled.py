@@ -12,10 +12,14 @@ own (its verdict, κ² ± σ from its own sector bootstrap), and all together:
 2. **Do the samples agree?**  Cochran's Q of the per-sample combined κ² about their
    inverse-variance mean, against χ²_{n−1}, and the between-sample variance τ²
    (:func:`~screening.analysis.kappa.pooling.pool_values`).
-3. **Error with the sample-to-sample spread**: :math:`\sigma^2 = \sigma^2_{within} +
-   \hat\tau^2 \sum_i c_i^2`, :math:`c_i` the samples' inverse-variance weights — the
-   between-sample scatter enters the error of the pooled κ² as far as the samples
-   show it (τ² = 0 when they agree within their errors).
+3. **Error with the sample-to-sample spread**: the larger of
+   :math:`\sqrt{\sigma^2_{within} + \hat\tau^2 \sum_i c_i^2}` (:math:`c_i` the samples'
+   inverse-variance weights; the between-sample scatter as far as τ̂² shows it) and the
+   Hartung–Knapp error of the per-sample κ² as a 68.27 % half-width
+   (:attr:`~screening.analysis.kappa.pooling.PooledValue.err_hk`, t with n − 1 degrees
+   of freedom).  With τ̂² alone the error was short where the samples scatter: three
+   samples with τ = 1e-4 (about twice their own errors), 100 groups: 60 % inside ±1σ,
+   89 % inside ±2σ; with the maximum 70 % and 92 % (docs/kappa.md).
 4. **One verdict**: the rule's statistic T of the pooled profile against its
    null-world replicates; with τ² > 0 the replicates' noise is widened by
    :math:`f = \sigma/\sigma_{within}` (T is quadratic in the noise, so T/f² is compared
@@ -50,7 +54,8 @@ POOLED_RULE = ("samples pooled: per-sector sums side by side, stratified sector 
                "(each sample's sectors resampled within it); the rule's T of the pooled profile "
                "against its null-world replicates, T / f^2 with f = err / err_within; "
                "err^2 = err_within^2 + tau2 sum c_i^2 (tau2: DerSimonian-Laird from the "
-               "per-sample kappa2, c_i their inverse-variance weights); heterogeneity: Cochran's "
+               "per-sample kappa2, c_i their inverse-variance weights), or the Hartung-Knapp "
+               "error t_(n-1)(0.8413) sigma_HK if larger; heterogeneity: Cochran's "
                "Q of the per-sample kappa2 against chi2_(n-1)")
 
 
@@ -248,6 +253,8 @@ def _pooled_result(main, own, labels, o) -> PooledKappaResult:
     c2 = float(np.sum((w / w.sum()) ** 2))
     within = comb.kappa2_err
     err = math.sqrt(within**2 + het.tau2 * c2)
+    if math.isfinite(het.err_hk):
+        err = max(err, het.err_hk)
     f = err / within if within > 0 else 1.0
     model, p = _verdict(main, f, o.alpha)
     kappa2 = comb.kappa2

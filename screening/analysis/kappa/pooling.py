@@ -15,6 +15,11 @@ plastic history) has to enter the error of the pooled value.
 * **Pooled value** with random-effects weights :math:`w^*_i = 1/(\sigma_i^2 +
   \hat\tau^2)`: :math:`\hat k = \sum w^* k / \sum w^*`, error :math:`(\sum w^*)^{-1/2}`;
   with :math:`\hat\tau^2 = 0` it is the inverse-variance mean.
+* **Hartung–Knapp error** (``err_hk``): the spread of the :math:`k_i` themselves about
+  :math:`\hat k`, :math:`\sigma^2_{HK} = \sum w^*_i (k_i - \hat k)^2 / ((n-1)\sum
+  w^*_i)`, times the t quantile :math:`t_{n-1}(0.8413)` so that ±err_hk is a 68.27 %
+  interval (the pivot is :math:`t_{n-1}`): with few samples τ̂² is often 0 or small by
+  chance, and the DerSimonian–Laird error alone is then short.
 
 The size of the Q test and the coverage of the error were measured on synthetic
 samples (docs/kappa.md, "Pooled samples").
@@ -43,6 +48,9 @@ class PooledValue:
         Random-effects pooled value and its 1σ error (the unit of the inputs).
     err_within : float
         The error with τ² = 0 (inverse-variance mean of independent samples).
+    err_hk : float
+        The Hartung–Knapp error as a 68.27 % half-width (module docstring; NaN for one
+        sample).
     mean_fixed : float
         The inverse-variance (fixed-effect) mean.
     tau2 : float
@@ -58,6 +66,7 @@ class PooledValue:
     value: float
     err: float
     err_within: float
+    err_hk: float
     mean_fixed: float
     tau2: float
     q: float
@@ -114,8 +123,12 @@ def pool_values(values, errors) -> PooledValue:
     ws = 1 / (s**2 + tau2)
     value = float(np.sum(ws * k) / np.sum(ws))
     p = float(stats.chi2.sf(q, n - 1)) if n > 1 else math.nan
+    err_hk = math.nan
+    if n > 1:  # the samples' own spread about the pooled value, t-scaled to a 1σ interval
+        hk2 = float(np.sum(ws * (k - value) ** 2) / ((n - 1) * np.sum(ws)))
+        err_hk = float(stats.t.ppf(stats.norm.cdf(1.0), n - 1)) * math.sqrt(hk2)
     return PooledValue(value=value, err=float(np.sum(ws) ** -0.5),
-                       err_within=float(np.sum(w) ** -0.5),
+                       err_within=float(np.sum(w) ** -0.5), err_hk=err_hk,
                        mean_fixed=float(np.sum(w * k) / np.sum(w)), tau2=float(tau2), q=q,
                        dof=n - 1, p_heterogeneity=p,
                        i2=float(max(0.0, (q - (n - 1)) / q)) if q > 0 else 0.0,
