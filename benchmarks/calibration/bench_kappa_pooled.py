@@ -9,7 +9,9 @@ heterogeneity test's rejections, and z = (κ²_pooled − K)/σ for the error wi
 sample-to-sample spread and for the within-sample error alone; the mean pooled error
 against n (1/√n when the samples agree); the Q test's power against one shifted sample.
 
-Resumable (``benchmarks/results/kappa_pooled_raw/CELL.jsonl``).
+Resumable (``benchmarks/results/kappa_pooled_raw_r2/CELL.jsonl``: the current rule, with
+the Hartung–Knapp maximum in the error; the earlier rule's groups stay in
+``kappa_pooled_raw/``).  Cells named on the command line run in the order given.
 ``nice -n 19 python -m benchmarks.calibration.bench_kappa_pooled run`` then ``... report``
 → ``benchmarks/results/kappa_pooled.{json,md}``.
 """
@@ -31,7 +33,7 @@ from screening.analysis.kappa.synthetic import binned_sums, default_binning, sce
 __all__ = ["Cell", "CELLS", "group", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
-RAW = ROOT / "benchmarks" / "results" / "kappa_pooled_raw"
+RAW = ROOT / "benchmarks" / "results" / "kappa_pooled_raw_r2"
 N = 20000
 R_IN, R_OUT = scene_for(N)
 FINE, GROUP = default_binning(R_IN, R_OUT, 1.01)
@@ -77,6 +79,7 @@ def _row(cell, g):
     return {"g": g, "p": res.p_value, "p_within": res.p_value_within, "model": res.model,
             "kappa2": res.kappa2, "err": res.kappa2_err, "err_within": res.kappa2_err_within,
             "p_het": res.heterogeneity.p_heterogeneity, "tau2": res.heterogeneity.tau2,
+            "err_hk": res.heterogeneity.err_hk,
             "kappa2_true": (cell.kappa_r_out / R_OUT) ** 2,
             "single_err": float(np.mean([s.kappa2_err for s in res.samples]))}
 
@@ -158,7 +161,11 @@ def tables(res) -> list[str]:
 
 def main(argv):
     cmd, names = (argv[0] if argv else "run"), argv[1:]
-    cells = [c for c in CELLS if not names or c.name in names]
+    by_name = {c.name: c for c in CELLS}
+    unknown = [n for n in names if n not in by_name]
+    if unknown:
+        raise SystemExit(f"unknown cells {unknown}; known: {sorted(by_name)}")
+    cells = [by_name[n] for n in names] if names else list(CELLS)
     if cmd == "run":
         run(cells)
         return
