@@ -40,11 +40,13 @@ observation's own, as one of B + 1 exchangeable draws (the counting p's "1").  O
 simulated worlds whose replicates carry a χ²_ν/ν scale (ν = 8, 15, 30; 6000 worlds,
 B = 200) it rejects at 0.73–0.93 % for α = 0.01 and 5.1–5.3 % for 0.05, where the
 counting p gives 1.6–3.5 % and 6.3–8.5 %.  For a T beyond all T* it is
-F_ν(ν)/(1 + B) (about 0.53/(1 + B)), and 1 for T = 0.  If :math:`p < \alpha` the verdict is the alternative with the smallest χ²
-(all alternatives have the same number of parameters), else ``"elastic"``.  The dipole
-verdict is the sign of :math:`\kappa^2` when its p is below α.  The smallest reachable
-p is :math:`1/(1+B)`, so at least :math:`2/\alpha` replicates are required (200 for
-α = 0.01).
+F_ν(ν)/(1 + B) (about 0.53/(1 + B)), and 1 for T = 0.
+
+If :math:`p < \alpha` the verdict is the alternative with the smallest χ² (all
+alternatives have the same number of parameters), else ``"elastic"``.  The dipole
+verdict is the sign of :math:`\kappa^2` when its p is below α.  The counting p cannot
+go below :math:`1/(1+B)` (the mixed one below :func:`smallest_p`), so at least
+:math:`2/\alpha` replicates are required (200 for α = 0.01).
 
 **Goodness of fit** is a separate question, answered in the same null-world way: the
 chosen model's χ² against the χ² of that model refitted to replicates built on its own
