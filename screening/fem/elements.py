@@ -1,9 +1,10 @@
-r"""Scalar finite elements and bases: Lagrange P1-P4 triangles, nodal Q_p quadrilaterals.
+r"""Scalar finite elements and bases: Lagrange P1-P6 triangles, nodal Q_p quadrilaterals.
 
 The vector space of every field is the square of the scalar basis built here
 (:func:`basis`), dofs interleaved: component ``a`` of scalar dof ``i`` is global dof
-``2 i + a``.  Triangles take scikit-fem's Lagrange elements (isoparametric on curved
-meshes); the polar quadrilaterals of :func:`screening.fem.mesh.polar_quads` take
+``2 i + a``.  Triangles take scikit-fem's Lagrange elements for P1-P4 and
+:class:`~screening.fem.lagrange.ElementTriP` for P5 and P6 (the same basis functions
+where both exist; isoparametric on curved meshes); the polar quadrilaterals of :func:`screening.fem.mesh.polar_quads` take
 :class:`ElementQuadGLL` on their exact polar map.
 """
 
@@ -16,11 +17,15 @@ from skfem.element import (ElementH1, ElementTriP1, ElementTriP2, ElementTriP3,
 from skfem.refdom import RefQuad
 
 from screening.errors import ParameterError
+from screening.fem.lagrange import ElementTriP, tri_element
 from screening.fem.mesh.quads import PolarQuadMesh
 
-__all__ = ["ElementQuadGLL", "element", "element_order", "basis"]
+__all__ = ["ElementQuadGLL", "TRIANGLE_ORDERS", "element", "element_order", "basis"]
 
-_ELEMENTS = {1: ElementTriP1, 2: ElementTriP2, 3: ElementTriP3, 4: ElementTriP4}
+_ELEMENTS = {1: ElementTriP1, 2: ElementTriP2, 3: ElementTriP3, 4: ElementTriP4,
+             5: tri_element(5), 6: tri_element(6)}
+#: The triangle orders (Lagrange P_p) of the fem2d solver.
+TRIANGLE_ORDERS = tuple(_ELEMENTS)
 
 
 class ElementQuadGLL(ElementH1):
@@ -88,16 +93,17 @@ class ElementQuadGLL(ElementH1):
 
 
 def element(order):
-    """Scalar Lagrange element of ``order`` 1, 2, 3 or 4."""
+    """Scalar Lagrange triangle of ``order`` 1-6."""
     if isinstance(order, bool) or order not in _ELEMENTS:
-        raise ParameterError("order", f"must be 1, 2, 3 or 4, got {order!r}")
+        raise ParameterError("order", f"must be an integer 1-6, got {order!r}")
     return _ELEMENTS[int(order)]()
 
 
 def basis(mesh, order, intorder=None):
-    """Scalar :class:`skfem.CellBasis` of ``order`` on ``mesh`` (Lagrange P1-P4 on
+    """Scalar :class:`skfem.CellBasis` of ``order`` on ``mesh`` (:func:`element` on
     triangles; :class:`ElementQuadGLL` Q_p of any order on the polar quadrilaterals
-    of :func:`screening.fem.mesh.polar_quads`, with their exact map).
+    of :func:`screening.fem.mesh.polar_quads`, with their exact map).  Lagrange P1-P6 on
+    triangles.
 
     The default quadrature (degree ``2 order``) integrates the mass term exactly on
     straight elements; on curved ones the integrand is rational and the extra error
@@ -112,6 +118,6 @@ def basis(mesh, order, intorder=None):
 
 def element_order(elem):
     """Polynomial order of a scalar element of this module (``p`` of Q_p)."""
-    if isinstance(elem, ElementQuadGLL):
+    if isinstance(elem, (ElementQuadGLL, ElementTriP)):
         return elem.p
     return {v: k for k, v in _ELEMENTS.items()}[type(elem)]

@@ -44,6 +44,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from screening.errors import ParameterError, require_positive
+from screening.fem.elements import TRIANGLE_ORDERS
 from screening.scene.axisymmetric import solve_closed_form, solve_radial_model
 from screening.scene.fem2d import solve_fem2d
 from screening.scene.scene import Result, Scene
@@ -65,7 +66,7 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
         ``"auto"``: when :attr:`Scene.axisymmetric` and neither ``order`` nor ``h``
         is given, the closed form (homogeneous material) or the radial model
         (graded material); else fem2d.
-    order : {1, 2, 3, 4}, optional
+    order : {1, 2, 3, 4, 5, 6}, optional
         fem2d on P``order`` triangles (default: the Q_p families where they apply,
         else P3).
     h : float, optional
@@ -105,8 +106,8 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
 def _choose_model(scene, model, order, h):
     """(the model ``solve`` runs, the checked ``h``): ``model`` checked against the
     scene and the fem2d options, or the pick of ``"auto"``."""
-    if order is not None and (isinstance(order, bool) or order not in (1, 2, 3, 4)):
-        raise ParameterError("order", f"must be 1, 2, 3 or 4, got {order!r}")
+    if order is not None and (isinstance(order, bool) or order not in TRIANGLE_ORDERS):
+        raise ParameterError("order", f"must be an integer 1-6, got {order!r}")
     if h is not None:
         h = require_positive("h", h)
     if model == "auto":

@@ -92,7 +92,7 @@ def test_indefinite_operator_beyond_first_resonances():
 def test_bad_inputs():
     m = mesh.annulus(R_IN, R_OUT, 0.5)
     with pytest.raises(ParameterError, match="order"):
-        solve(m, 5, Material(), radial_load(1.0))
+        solve(m, 7, Material(), radial_load(1.0))
     with pytest.raises(ParameterError, match="order"):
         element(0)
     with pytest.raises(ParameterError, match="mu"):

@@ -35,6 +35,6 @@ def test_solve_checks_model_and_scene():
     with pytest.raises(ParameterError, match="scene"):
         solve((5.0, 172.0, 1.0))
     with pytest.raises(ParameterError, match="order"):
-        solve(Scene(5.0, 172.0, 1.0), order=5)
+        solve(Scene(5.0, 172.0, 1.0), order=7)
     with pytest.raises(ParameterError, match="model"):
         solve(Scene(5.0, 172.0, 1.0), model="radial", order=2)

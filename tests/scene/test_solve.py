@@ -132,7 +132,7 @@ def test_bad_inputs():
     with pytest.raises(ParameterError, match="tol"):
         Scene(**REF, tol=0.0)
     with pytest.raises(ParameterError, match="order"):
-        solve(Scene(**REF), order=5)
+        solve(Scene(**REF), order=7)
     with pytest.raises(ParameterError, match="h"):
         solve(Scene(**REF), h=-1.0)
     with pytest.raises(ParameterError, match="offset"):
@@ -190,7 +190,7 @@ def test_cli_rotation_and_kappa_t(capsys):
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["--kappa", "0.023", "--order", "5"], "--order"),
+    (["--kappa", "0.023", "--order", "7"], "--order"),
     (["--kappa", "0.023", "--h", "0"], "--h"),
     (["--kappa", "-1"], "--kappa"),
     (["--elastic", "--kappa-t", "0.1"], "--kappa-t"),

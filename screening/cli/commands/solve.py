@@ -44,7 +44,7 @@ def add_arguments(parser):
                         default="auto",
                         help="auto: the closed form when axisymmetric, else 2D FEM; "
                              "radial: the 1D spectral model")
-    parser.add_argument("--order", type=_int, help="FEM order 1-4 (default 3; implies fem2d)")
+    parser.add_argument("--order", type=_int, help="FEM triangle order 1-6 (default 3; implies fem2d)")
     parser.add_argument("--h", type=finite_float,
                         help="FEM element size at the inner circle [length] (fixes the mesh; "
                              "implies fem2d)")
@@ -91,8 +91,8 @@ def run(args) -> dict:
     from screening.scene.solve import solve
 
     scene = scene_from_args(args)
-    if args.order is not None and args.order not in (1, 2, 3, 4):
-        raise ParameterError("--order", f"must be 1, 2, 3 or 4, got {args.order!r}")
+    if args.order is not None and args.order not in (1, 2, 3, 4, 5, 6):
+        raise ParameterError("--order", f"must be an integer 1-6, got {args.order!r}")
     if args.h is not None and args.h <= 0:
         raise ParameterError("--h", f"must be > 0, got {args.h!r}")
     r = np.asarray(args.r, dtype=float) if args.r else default_radii(scene)

@@ -27,8 +27,8 @@ def _check_geometry(r_in, r_out, h, geometry, grading, offset=0.0):
     h = require_positive("h", h)
     if h > r_out - r_in:
         raise ParameterError("h", f"must be <= r_out - r_in = {r_out - r_in!r}, got {h!r}")
-    if isinstance(geometry, bool) or geometry not in (1, 2, 3, 4):
-        raise ParameterError("geometry", f"must be 1, 2, 3 or 4, got {geometry!r}")
+    if isinstance(geometry, bool) or geometry not in (1, 2, 3, 4, 5, 6):
+        raise ParameterError("geometry", f"must be an integer 1-6, got {geometry!r}")
     grading = require_finite("grading", grading)
     if not 0 <= grading <= 1:
         raise ParameterError("grading", f"must be in [0, 1], got {grading!r}")
@@ -67,8 +67,9 @@ def annulus(r_in, r_out, h, geometry=2, grading=1.0, generator="structured",
     h : float
         Element size at the inner circle [length], ``0 < h <= r_out - r_in`` and at
         least 8 edges on the inner circle.
-    geometry : {1, 2, 3, 4}
-        Order of the geometry (1 straight, 2 quadratic, 3 cubic isoparametric).
+    geometry : {1, 2, 3, 4, 5, 6}
+        Order of the geometry (1 straight, 2-6 isoparametric, boundary triangles
+        blended exactly onto the circles: :func:`screening.fem.mesh.curve`).
     grading : float
         Exponent :math:`g \in [0, 1]` of the size field (module docstring).
     generator : {"structured", "gmsh"}

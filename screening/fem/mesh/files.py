@@ -34,8 +34,8 @@ def load(path, geometry=None, circles=None, _straight=False):
     path : str or Path
         gmsh ``.msh`` (physical names), ``.xdmf``/``.vtu`` with cell sets, ...
         Linear (``triangle``/``line``) or quadratic (``triangle6``/``line3``) cells.
-    geometry : {None, 1, 2, 3}
-        ``None`` keeps the file's order.  2 or 3 re-curves the boundaries onto the
+    geometry : {None, 1, 2, 3, 4, 5, 6}
+        ``None`` keeps the file's order.  2-6 re-curve the boundaries onto the
         circles in ``circles`` (``name -> ((cx, cy), r)``); without ``circles`` a
         circle is fitted to each boundary's vertices and must fit to 1e-8.
 
@@ -63,8 +63,8 @@ def load(path, geometry=None, circles=None, _straight=False):
     m = from_meshio(mio, _straight=_straight)
     if geometry is None or geometry == 1 and not isinstance(m, MeshTri2):
         return m
-    if isinstance(geometry, bool) or geometry not in (1, 2, 3, 4):
-        raise ParameterError("geometry", f"must be 1, 2, 3 or 4, got {geometry!r}")
+    if isinstance(geometry, bool) or geometry not in (1, 2, 3, 4, 5, 6):
+        raise ParameterError("geometry", f"must be an integer 1-6, got {geometry!r}")
     straight = MeshTri1(m.p, m.t)
     straight = replace(straight, _boundaries=dict(m.boundaries))
     if geometry == 1:

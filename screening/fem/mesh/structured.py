@@ -18,9 +18,11 @@ import numpy as np
 from skfem import MeshTri1, MeshTri2
 
 from screening.fem.mesh.layout import PolarLayout, structured_layout
-from screening.fem.mesh.triangles import MeshTri3, MeshTri4, tri1_with_boundaries
+from screening.fem.mesh.triangles import (MeshTri3, MeshTri4, MeshTri5, MeshTri6,
+                                          tri1_with_boundaries)
 
 __all__ = ["PolarTriangles", "PolarMeshTri2", "PolarMeshTri3", "PolarMeshTri4",
+           "PolarMeshTri5", "PolarMeshTri6",
            "structured_annulus"]
 
 
@@ -54,7 +56,22 @@ class PolarMeshTri4(MeshTri4, PolarTriangles):
     polar_layout: PolarLayout | None = None
 
 
-_CLASSES = {2: PolarMeshTri2, 3: PolarMeshTri3, 4: PolarMeshTri4}
+@dataclass(repr=False)
+class PolarMeshTri5(MeshTri5, PolarTriangles):
+    """Quintic structured annulus with its grid layout."""
+
+    polar_layout: PolarLayout | None = None
+
+
+@dataclass(repr=False)
+class PolarMeshTri6(MeshTri6, PolarTriangles):
+    """Sextic structured annulus with its grid layout."""
+
+    polar_layout: PolarLayout | None = None
+
+
+_CLASSES = {2: PolarMeshTri2, 3: PolarMeshTri3, 4: PolarMeshTri4, 5: PolarMeshTri5,
+            6: PolarMeshTri6}
 
 
 def structured_annulus(r_in, r_out, h, geometry, aspect=1.0, h_max=None):

@@ -2,9 +2,11 @@ r"""Triangle meshes: the isoparametric classes, boundaries from vertex pairs, an
 curving a straight mesh's boundaries onto circles.
 
 scikit-fem has straight (:class:`~skfem.MeshTri1`) and quadratic
-(:class:`~skfem.MeshTri2`) triangle meshes; :class:`MeshTri3` and :class:`MeshTri4`
-add cubic and quartic geometry.  :func:`curve` places the edge nodes of boundary
-edges on their circles (equal angles along the arc); interior edges stay straight.
+(:class:`~skfem.MeshTri2`) triangle meshes; :class:`MeshTri3` to :class:`MeshTri6`
+add cubic to sextic geometry.  :func:`curve` maps every node of each triangle with a
+boundary edge through an exact blending of the circle into the triangle
+(:mod:`screening.fem.mesh.blending`), so that the geometry error converges at the
+element's own rate; interior edges stay straight.
 """
 
 from __future__ import annotations
@@ -17,8 +19,10 @@ from skfem import MeshTri1, MeshTri2
 from skfem.element import Element, ElementTriP3, ElementTriP4
 
 from screening.errors import ParameterError
+from screening.fem.lagrange import tri_element
+from screening.fem.mesh.blending import blend_nodes, edge_nodes
 
-__all__ = ["MeshTri3", "MeshTri4", "ISOPARAMETRIC", "facet_index",
+__all__ = ["MeshTri3", "MeshTri4", "MeshTri5", "MeshTri6", "ISOPARAMETRIC", "CURVINGS", "facet_index",
            "tri1_with_boundaries", "curve"]
 
 
@@ -46,8 +50,27 @@ class MeshTri4(MeshTri2):
     sort_t: bool = True
 
 
+@dataclass(repr=False)
+class MeshTri5(MeshTri2):
+    """A quintic (21-node) isoparametric triangle mesh (as :class:`MeshTri3`, with
+    :class:`~screening.fem.lagrange.ElementTriP` of order 5 as the mapping element)."""
+
+    elem: Type[Element] = tri_element(5)
+    sort_t: bool = True
+
+
+@dataclass(repr=False)
+class MeshTri6(MeshTri2):
+    """A sextic (28-node) isoparametric triangle mesh (as :class:`MeshTri5`, order 6)."""
+
+    elem: Type[Element] = tri_element(6)
+    sort_t: bool = True
+
+
 #: Mesh class of each curved geometry order.
-ISOPARAMETRIC = {2: MeshTri2, 3: MeshTri3, 4: MeshTri4}
+ISOPARAMETRIC = {2: MeshTri2, 3: MeshTri3, 4: MeshTri4, 5: MeshTri5, 6: MeshTri6}
+#: How :func:`curve` places the nodes of boundary triangles.
+CURVINGS = ("blend", "edges")
 
 
 def facet_index(mesh, pairs):
@@ -87,48 +110,40 @@ def tri1_with_boundaries(p, t, boundary_pairs):
     return replace(m, _boundaries=boundaries)
 
 
-def curve(mesh, circles, geometry):
-    """Isoparametric copy of a straight mesh with boundary nodes on circles.
+def curve(mesh, circles, geometry, curving="blend"):
+    """Isoparametric copy of a straight mesh with its boundaries on circles.
 
     Parameters
     ----------
     mesh : skfem.MeshTri1
         Straight-sided mesh with the boundaries named in ``circles``.
     circles : dict
-        ``name -> ((cx, cy), radius)``: the circle that boundary approximates.
-    geometry : {1, 2, 3, 4}
+        ``name -> ((cx, cy), radius)`` [length]: the circle that boundary approximates.
+    geometry : {1, 2, 3, 4, 5, 6}
         Target order; 1 returns ``mesh`` unchanged.
+    curving : {"blend", "edges"}
+        ``"blend"`` (default): every node of a triangle with a boundary edge is the
+        image of its reference position under the exact blending map
+        (:func:`screening.fem.mesh.blending.blend_nodes`): geometry error
+        :math:`O(h^{p+1})` with derivatives that scale as the element's.
+        ``"edges"``: only the boundary-edge nodes go onto the circle, interior nodes
+        stay where straight interpolation puts them (the curving before issue 29,
+        kept to measure against: P4 converges as about h^3.4 on it).
 
     Notes
     -----
-    Each boundary edge between corner vertices at angles :math:`\\theta_a, \\theta_b`
-    gets its edge nodes at :math:`\\theta_a + s(\\theta_b - \\theta_a)` on the circle,
-    with :math:`s` the node's fraction along the chord; this is orientation-free.
+    Boundary vertices are first projected radially onto their circles (gmsh puts them
+    there to ~1e-16; this removes any file rounding) and every other node is placed
+    from the projected vertices.
     """
+    if isinstance(geometry, bool) or geometry not in (1, *ISOPARAMETRIC):
+        raise ParameterError("geometry", f"must be 1-6, got {geometry!r}")
+    if curving not in CURVINGS:
+        raise ParameterError("curving", f"must be one of {CURVINGS}, got {curving!r}")
     if geometry == 1:
         return mesh
     cls = ISOPARAMETRIC[geometry]
     m = cls.from_mesh(MeshTri1(mesh.p, np.ascontiguousarray(np.sort(mesh.t, axis=0))))
     m = replace(m, _boundaries=dict(mesh.boundaries or {}))
-    x = m.doflocs.copy()
-    for name, (centre, radius) in circles.items():
-        facets = m.boundaries[name]
-        c = np.asarray(centre, dtype=float)[:, None]
-        a, b = m.p[:, m.facets[0, facets]], m.p[:, m.facets[1, facets]]
-        ta = np.arctan2(a[1] - c[1], a[0] - c[0])
-        dt = np.angle(np.exp(1j * (np.arctan2(b[1] - c[1], b[0] - c[0]) - ta)))
-        ab = b - a
-        ab2 = np.sum(ab * ab, axis=0)
-        # in 2D the edge nodes are scikit-fem's facet dofs (1 row for P2, 2 for P3)
-        edofs = m.dofs.facet_dofs[:, facets]
-        for row in range(edofs.shape[0]):
-            nodes = edofs[row]
-            s = np.sum((x[:, nodes] - a) * ab, axis=0) / ab2
-            ang = ta + s * dt
-            x[:, nodes] = c + radius * np.vstack([np.cos(ang), np.sin(ang)])
-        # the vertices themselves onto the circle too (gmsh puts them there already,
-        # to ~1e-16; this removes any file rounding)
-        for v in (m.facets[0, facets], m.facets[1, facets]):
-            ang = np.arctan2(x[1, v] - c[1], x[0, v] - c[0])
-            x[:, v] = c + radius * np.vstack([np.cos(ang), np.sin(ang)])
-    return replace(m, doflocs=x)
+    place = blend_nodes if curving == "blend" else edge_nodes
+    return replace(m, doflocs=place(m, circles))

@@ -33,7 +33,7 @@ def test_hole_tags(geometry, tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("kw, name", [
     (dict(h=0.0), "h"), (dict(h=-1.0), "h"), (dict(h=float("nan")), "h"),
-    (dict(h=5.0), "h"), (dict(geometry=5), "geometry"), (dict(geometry=0), "geometry"),
+    (dict(h=5.0), "h"), (dict(geometry=7), "geometry"), (dict(geometry=0), "geometry"),
     (dict(grading=1.5), "grading"), (dict(r_in=3.0), "r_in"), (dict(r_in=-1.0), "r_in"),
     (dict(generator="tetgen"), "generator"), (dict(grading=0.5), "grading"),
     (dict(h_max=0.0), "h_max"),
