@@ -5,13 +5,13 @@ tagged ``inner`` (the circle of radius :math:`r_{in}` carrying the load) and
 ``outer`` (the fixed wall :math:`r = r_{out}`, centred at the origin).
 
 Geometry order.  ``geometry=1`` gives straight-sided triangles (polygonal circles,
-which limits any element to :math:`O(h^2)` in L2).  ``geometry=2`` and ``3`` are
-isoparametric :class:`MeshTri2` / :class:`MeshTri3`.  On gmsh meshes and loaded files
-the nodes of boundary edges are placed *on the circles* (equal angles along the arc)
-and interior edges stay straight; on the structured annulus every node is the exact
-polar image of its (ln r, θ) position, so interior edges are arcs and rays too.
-Use ``geometry >= order`` of the field element for optimal rates (P2 on
-``geometry=2``: L2 :math:`O(h^3)`; P3 on ``geometry=3``: :math:`O(h^4)`).
+which limits any element to :math:`O(h^2)` in L2).  ``geometry=2`` to ``6`` are
+isoparametric :class:`MeshTri2` to :class:`MeshTri6`.  On gmsh meshes and loaded files
+every node of a triangle with a boundary edge is placed by an exact blending of the
+circle into that triangle (:mod:`screening.fem.mesh.blending`) and interior edges stay
+straight; on the structured annulus every node is the exact polar image of its
+(ln r, θ) position, so interior edges are arcs and rays too.  Use ``geometry = order``
+of the field element for optimal rates (P_p on geometry p: L2 :math:`O(h^{p+1})`).
 
 Size.  ``h`` is the element size at the inner circle and ``grading`` :math:`g` makes
 the target size grow away from it,
@@ -52,7 +52,7 @@ Modules: ``domains`` (annulus, disk with hole, size field), ``structured`` (the
 log-polar triangle annulus), ``quads`` (polar quadrilaterals and their map), ``eccentric``
 (their Möbius image), ``grading`` (graded image nodes),
 ``layout`` (grid layouts and dof counts), ``triangles`` (isoparametric classes,
-boundaries, curving), ``gmsh_mesh`` (gmsh generation), ``cache`` (the mesh cache),
+boundaries, curving), ``blending`` (node positions of curved boundary triangles), ``gmsh_mesh`` (gmsh generation), ``cache`` (the mesh cache),
 ``files`` (loading files).  This package's namespace re-exports their public names.
 """
 
@@ -66,12 +66,14 @@ from screening.fem.mesh.files import load
 from screening.fem.mesh.layout import PolarLayout, polar_quad_dofs, quad_layout, structured_dofs
 from screening.fem.mesh.quads import MappingPolar, PolarQuadMesh, node_quads, polar_quads
 from screening.fem.mesh.structured import (PolarMeshTri2, PolarMeshTri3, PolarMeshTri4,
-                                           PolarTriangles)
-from screening.fem.mesh.triangles import MeshTri3, MeshTri4, curve
+                                           PolarMeshTri5, PolarMeshTri6, PolarTriangles)
+from screening.fem.mesh.triangles import MeshTri3, MeshTri4, MeshTri5, MeshTri6, curve
 
 __all__ = [
     "MeshTri3",
     "MeshTri4",
+    "MeshTri5",
+    "MeshTri6",
     "annulus",
     "disk_with_hole",
     "load",
@@ -88,6 +90,8 @@ __all__ = [
     "PolarMeshTri2",
     "PolarMeshTri3",
     "PolarMeshTri4",
+    "PolarMeshTri5",
+    "PolarMeshTri6",
     "cache_dir",
     "EccentricQuadMesh",
     "MappingMobius",

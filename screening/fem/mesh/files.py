@@ -3,7 +3,7 @@
 Boundary line sets are found by gmsh physical names or meshio cell sets; unused
 nodes are dropped and the connectivity is rebuilt from the corner nodes (sorted,
 so that P3 stays conforming); quadratic files keep their mid-edge nodes, linear
-ones can be re-curved onto their circles (:func:`screening.fem.mesh.curve`).
+ones can be re-curved onto their circles at geometry 2-6 (:func:`screening.fem.mesh.curve`).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def load(path, geometry=None, circles=None, _straight=False):
 
     Returns
     -------
-    skfem.MeshTri1, MeshTri2 or MeshTri3
+    skfem.MeshTri1, MeshTri2, or MeshTri3-MeshTri6
         Boundaries ``inner`` and ``outer`` (facet indices of the new numbering).
 
     Raises

@@ -116,3 +116,23 @@ def test_shipped_hole_mesh_loads():
     r = np.hypot(m.p[0, m.facets[:, m.boundaries["inner"]]] - 40.0,
                  m.p[1, m.facets[:, m.boundaries["inner"]]])
     assert np.allclose(r, 5.0, atol=1e-9)
+
+
+def test_shipped_mesh_at_p6_blends_with_fitted_circles():
+    # a user's linear file at geometry 6 (fitted circles, exact blending): P6 far
+    # better than P3 on it, and than P6 with only the edge nodes on the circles
+    from screening.fem.mesh.files import _fit_circle
+    from screening.fem.mesh.triangles import curve
+
+    m = mesh.load(REFERENCE / "annulus_unit_h0.25.msh", geometry=6)
+    assert type(m) is mesh.MeshTri6
+    ex = axisymmetric_field(RadialSolution(1.0, 3.0, 0.2, 2.0))[0]
+    mat, f = Material.from_kappa(2.0), radial_load(0.2)
+    e6 = solve(m, 6, mat, f).errors(ex)["l2_rel"]
+    e3 = solve(mesh.load(REFERENCE / "annulus_unit_h0.25.msh", geometry=3), 3, mat,
+               f).errors(ex)["l2_rel"]
+    flat = mesh.load(REFERENCE / "annulus_unit_h0.25.msh", geometry=1)
+    circles = {n: _fit_circle(flat.p[:, np.unique(flat.facets[:, b])], n)
+               for n, b in flat.boundaries.items()}
+    edges = solve(curve(flat, circles, 6, "edges"), 6, mat, f).errors(ex)["l2_rel"]
+    assert e6 < e3 / 100 and e6 < edges / 30, (e6, e3, edges)
