@@ -16,9 +16,8 @@ def _f(v, fmt):
 def lines(d):
     """The report: summary per tol, the concentric rows, one row per scene and tol."""
     L = ["# Off-centre scenes against NGSolve (issue 29)", "",
-         f"Machine: {record.machine_line(d['machine'])}; load average before "
-         f"{d.get('loadavg_before')}, after {d.get('loadavg_after')}, per scene in the JSON "
-         "(other jobs share the 2 cores: compare the ratios, measured interleaved scene by "
+         f"Machine: {record.machine_line(d['machine'])}; load averages per run below "
+         "and per scene in the JSON (other jobs share the 2 cores: compare the ratios, measured interleaved scene by "
          f"scene). Scenes: the issue's four, then random ones (seed {d['seed']}). screening: "
          "`solve(scene, tol=tol)`, best of 2, every attempt and the estimate. NGSolve: "
          f"fastest point of the grid orders {d['ngsolve_grid']['orders']} x sizes "
@@ -27,7 +26,15 @@ def lines(d):
          "estimate). True errors: relative L2 against Q10 on the graded Möbius grid, "
          "itself checked against NGSolve P10 (`ref check`).", "",
          "Ratios are screening / NGSolve: wall time (what a user waits for) and, beside it, "
-         "process CPU time (less sensitive to the load).", "",
+         "process CPU time (less sensitive to the load).", ""]
+    runs = d.get("runs") or [{"scenes": [r["label"] for r in d["rows"]],
+                              "loadavg_before": d.get("loadavg_before"),
+                              "loadavg_after": d.get("loadavg_after")}]
+    for k, run in enumerate(runs):
+        L.append(f"Run {k + 1}: {len(run['scenes'])} scenes "
+                 f"({' to '.join(run['scenes'][:1] + run['scenes'][-1:]) or 'no off-centre scene'}), load "
+                 f"before {run.get('loadavg_before')}, after {run.get('loadavg_after')}.")
+    L += ["",
          "| tol | scenes | error <= tol | tol_met | estimate >= true | NGSolve reached | "
          "wall ratio median | best | worst | <= 1 | CPU ratio median | worst | <= 1 |",
          "|" + "---|" * 13]
@@ -65,20 +72,31 @@ def lines(d):
     return L
 
 
+def _position(label):
+    """Index of a scene label in :func:`benchmarks.perf.bench_fem_offcentre.scenes`
+    (the issue's four first, then the random ones)."""
+    kind, _, rest = label.partition(" ")
+    return int(rest) if kind == "issue" else 4 + int(rest.rsplit("#", 1)[1])
+
+
 def merge(records):
     """One record of concurrent runs of the benchmark (``--start`` splits): the rows of
-    each in turn not already in an earlier one, the concentric rows of all, each run's
-    loads and scenes; the summary recomputed."""
+    each in turn not already in an earlier one, in scene order; the concentric rows of
+    all; each run's loads and scenes (a record that is itself a merge contributes its
+    own runs); the summary recomputed."""
     from benchmarks.perf.bench_fem_offcentre import summarise
 
-    rows, seen = [], set()
+    rows, seen, runs = [], set(), []
     for d in records:
-        rows += [r for r in d["rows"] if r["label"] not in seen]
+        new = [r for r in d["rows"] if r["label"] not in seen]
+        rows += new
         seen |= {r["label"] for r in d["rows"]}
+        runs += d.get("runs") or [{k: d.get(k) for k in ("loadavg_before", "loadavg_after")}
+                                  | {"scenes": [r["label"] for r in new]}]
+    rows.sort(key=lambda r: _position(r["label"]))
     return {**records[0], "rows": rows, "summary": summarise(rows),
             "concentric": [c for d in records for c in d.get("concentric", [])],
-            "runs": [{k: d.get(k) for k in ("loadavg_before", "loadavg_after")}
-                     | {"scenes": [r["label"] for r in d["rows"]]} for d in records]}
+            "runs": runs}
 
 
 def main(argv=None):
