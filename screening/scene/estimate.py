@@ -1,5 +1,6 @@
 r"""Error checks of a fem2d field: the relative L2 error against an exact reference
-(concentric scenes) or a Richardson estimate against a mesh 1.5x coarser (others).
+(concentric scenes) or a Richardson estimate on meshes 1.5x and 2.25x coarser with the
+order observed on the three (others).
 
 The reference of a concentric scene is far more accurate than what it checks: the
 closed form (homogeneous material) or the radial model at 1e-12 (graded).
@@ -58,28 +59,37 @@ def estimate_polar(scene, sol):
 
 def estimate_triangles(scene, sol, order, h, scale, solver):
     """(estimate, kind) of a triangle solution of order ``order`` at inner size ``h``
-    [length]: against the reference (axisymmetric scenes), by the solve's own
-    quadrature times :data:`QUADRATURE_MARGIN`, else Richardson."""
+    [length] against the reference (axisymmetric scenes), by the solve's own
+    quadrature times :data:`QUADRATURE_MARGIN`; else (estimate, kind, extra):
+    Richardson on this mesh and two coarser ones with the order observed on them
+    (:func:`screening.scene.observed.richardson`), ``extra`` holding the observed
+    order and the max-norm estimate."""
     if scene.axisymmetric:
         ref, what = check_reference(scene)
         exact = radial_field_function(ref, scene.load)
         est = QUADRATURE_MARGIN * sol.errors(exact, intorder="solve")["l2_rel"]
         return est, (f"fem2d: relative L2 error against {what}, degree-2p quadrature "
                      f"x {QUADRATURE_MARGIN}")
-    # Richardson: the same scene on a mesh 1.5x coarser (less if the inner circle
-    # would get under 8 edges)
-    c = min(1.5, 0.999 * 2 * math.pi * scene.r_in / 8 / h)
+    # Richardson with the order observed on three meshes: h, c h and c^2 h (c <= 1.5,
+    # less if the inner circle of the coarsest would get under 8 edges)
+    c = min(1.5, math.sqrt(0.999 * 2 * math.pi * scene.r_in / 8 / h))
     if c < 1.1:
         raise ParameterError("h", "too coarse for a Richardson error estimate: need h <= "
-                                  f"{2 * math.pi * scene.r_in / 8 / 1.1:.4g}")
-    m, _ = triangle_mesh(scene, order, c * h, c * scale)
+                                  f"{2 * math.pi * scene.r_in / 8 / 1.1**2:.4g}")
     from screening.fem import solver as fem
+    from screening.scene.observed import difference, richardson
 
-    coarse = fem.solve(m, order, scene.material, scene.load_function(), solver=solver)
-    diff = l2_difference(sol, coarse)
-    ratio = c ** (order + 1)
-    return diff / (ratio - 1.0), ("fem2d: Richardson, |u_h - u_ch|_L2 / |u_h|_L2 / "
-                                  f"(c^{order + 1} - 1), c = {c:.3g}")
+    coarse = []
+    for f in (c, c * c):
+        m, _ = triangle_mesh(scene, order, f * h, f * scale)
+        coarse.append(fem.solve(m, order, scene.material, scene.load_function(),
+                                solver=solver))
+    d2, d1 = difference(sol, coarse[0]), difference(coarse[0], coarse[1])
+    l2, mx, q = richardson(d1, d2, c, c, order)
+    return l2, (f"fem2d: Richardson on meshes h, {c:.3g} h, {c * c:.3g} h with the order "
+                "observed on them (capped at p+1), x safety factor (screening.scene."
+                "observed)"), {"difference_l2": d2.l2, "observed_order": q,
+                               "max_error_estimate": mx}
 
 
 def radial_field_function(f, load):

@@ -6,12 +6,13 @@ import math
 import numpy as np
 
 from screening.fem import solver as fem
-from screening.scene.eccentric import EccentricCheck, EccentricMesh, plan_eccentric
+from screening.scene.eccentric import (EccentricCheck, EccentricMesh, image_grading,
+                                       plan_eccentric)
 from screening.scene.observed import difference
 from screening.scene.planning import refine
 from screening.scene.scene import Scene
 
-__all__ = ["random_scenes", "solve_eccentric", "true_errors"]
+__all__ = ["random_scenes", "solve_eccentric", "true_errors", "reference"]
 
 
 def random_scenes(n, seed=29):
@@ -47,3 +48,15 @@ def true_errors(scene, done):
     ref = fem.solve(m, ref_plan.order, scene.material, scene.load_function())
     d = difference(ref, done.solution)
     return d.l2, d.max
+
+
+def reference(scene, order=10, size=0.7):
+    """Q``order`` on the graded Möbius grid at relative size ``size`` (a Solution): an
+    independent reference for the triangle path (exact geometry, another element;
+    ~3e-9 or better on the random scenes, checked against NGSolve P10 in
+    benchmarks/results/fem_offcentre.md)."""
+    tt, tr = image_grading(scene, order).totals()
+    plan = EccentricMesh(scene, order, max(6, math.ceil(tt / size)),
+                         max(3, math.ceil(tr / size)))
+    m, _ = plan.build()
+    return fem.solve(m, order, scene.material, scene.load_function())

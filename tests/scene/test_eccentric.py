@@ -49,12 +49,14 @@ def test_off_centre_scene_reports_order_and_max_norm_and_agrees_with_p3():
     assert res.info["generator"] == "eccentric-quads" and res.tol_met
     assert "Richardson" in res.error_kind and res.info["observed_order"] > 3
     assert res.info["max_error_estimate"] > 0
-    # the P3 triangles at their own estimate: the two fields differ by about it (the
-    # Möbius field is ~100x more accurate; the P3 Richardson estimate assumes its rate)
+    # the P3 triangles at their own estimate: the Möbius field is ~100x more accurate,
+    # so the difference is the triangles' true error, which their estimate (observed
+    # order x safety factor 3) bounds without being wildly pessimistic (4.2x measured)
     tri = solve(sc, order=3, tol=1e-5)
     d = difference(res.field, tri.field).l2
     assert res.error_estimate < 0.1 * tri.error_estimate
-    assert 0.5 * tri.error_estimate < d < 1.5 * tri.error_estimate, (d, tri.error_estimate)
+    assert d <= tri.error_estimate < 10 * d, (d, tri.error_estimate)
+    assert tri.info["observed_order"] > 3 and tri.info["max_error_estimate"] > 0
 
 
 def test_plan_sizes_and_refinement():
