@@ -34,3 +34,12 @@ def test_fem_offcentre_example(capsys):
     # about its own error: an independent discretisation on an unstructured mesh
     assert diff < 2e-5, diff
     assert "uniform" in capsys.readouterr().out
+
+
+def test_fem_triangles_example(capsys):
+    errs = _load("fem_triangles").main()
+    blended = [errs[p][0] for p in (2, 3, 4, 5, 6)]
+    # ~10x per order with the exact blending (measured 3.7e-3 ... 5.0e-7)
+    assert all(b < a / 5 for a, b in zip(blended, blended[1:])), blended
+    assert blended[-1] < 2e-6 and errs[6][1] > 20 * blended[-1], errs
+    assert "edge nodes only" in capsys.readouterr().out
