@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from screening.scene.observed import difference, richardson
 
-__all__ = ["RATIO", "ORDERS", "DOFS_FACTOR", "EccentricMesh", "final_angles", "image_grading",
+__all__ = ["RATIO", "ORDERS", "EccentricMesh", "final_angles", "image_grading",
            "plan_eccentric", "prefer_eccentric", "EccentricCheck"]
 
 RATIO = 1.5  # size ratio of successive meshes before the order is known
@@ -36,7 +36,6 @@ _A = 0.01  # the uniform grid
 # and 0.9 (0.9 only for Q8), true error against Q_(p+2) 1.5x finer: 6.0e-5, 1.3e-6,
 # 2.2e-8; medians ~2.5e-5, 1.6e-7, 1.1e-9)
 _A_GRADED = {4: 9e-5, 6: 1.9e-6, 8: 3.2e-8}
-DOFS_FACTOR = 2.0  # prefer_eccentric: measured on the issue's scenes (docs/fem.md)
 
 
 @dataclass(frozen=True)
@@ -172,15 +171,15 @@ def plan_eccentric(scene, tol, graded=True):
 
 
 def prefer_eccentric(scene, tol):
-    """Whether the Möbius family is the pick for an off-centre ``scene`` at ``tol``:
-    its predicted final dofs at most :data:`DOFS_FACTOR` times those of the P3
-    triangle plan (:func:`screening.scene.planning.plan_triangles`); high-order
-    dofs on the exact geometry cost about as much each, and the triangles' a priori
-    size is optimistic."""
-    from screening.scene.planning import plan_triangles
-
-    ecc = plan_eccentric(scene, tol).scaled(1 / RATIO**2).dofs()
-    return ecc <= DOFS_FACTOR * plan_triangles(scene, tol, None, None).dofs()
+    """Whether the Möbius family is the pick for ``scene`` at ``tol``: for every
+    off-centre scene.  Measured (benchmarks/results/fem_triangles.md): on the off-centre
+    scene set its fastest grid point at each tol 1e-4, 1e-6, 1e-8 beat the fastest
+    curved P3-P6 triangles (exact blending) on every scene; the rule before (Möbius
+    where its predicted dofs were at most twice the P3 plan's) picked P3 on three of
+    32 scenes at 1e-4, at 6-14x NGSolve's time, where the Möbius loop takes 0.3-0.6 s.
+    ``tol`` is kept for the planner's signature."""
+    del tol
+    return not scene.concentric
 
 
 class EccentricCheck:

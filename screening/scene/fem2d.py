@@ -16,9 +16,8 @@ __all__ = ["solve_fem2d"]
 
 def solve_fem2d(scene, tol, order, h, solver):
     """Q_p on the polar quadrilaterals for axisymmetric scenes and on their Möbius
-    image for off-centre ones where that is predicted cheaper
-    (:func:`~screening.scene.eccentric.prefer_eccentric`), with neither ``order``
-    nor ``h`` given; P``order`` triangles otherwise."""
+    image for off-centre ones (:func:`~screening.scene.eccentric.prefer_eccentric`),
+    with neither ``order`` nor ``h`` given; P``order`` triangles otherwise."""
     t_start = time.perf_counter()
     if scene.axisymmetric and order is None and h is None:
         plan, plans = plan_polar(scene, tol)

@@ -27,10 +27,12 @@ off-centre hole), the load on the inner circle, the material and the accuracy as
     Q_p on the Möbius image of the polar quadrilaterals (exact geometry; angles and
     layers graded from the map's metric and the field's length scale), checked by
     Richardson with the order observed on its own attempts
-    (:mod:`screening.scene.eccentric`), where its predicted size is at most twice the
-    triangles'.  Other scenes (or ``order``/``h`` given): P1-P4 triangles, P3 by
-    default on a graded gmsh mesh from :math:`e \approx C (h/r_{in})^{4}`, checked by
-    Richardson extrapolation against a mesh 1.5x coarser.  A miss refines the mesh
+    (:mod:`screening.scene.eccentric`): measured faster than the curved P_p triangles
+    on every off-centre scene.  Other scenes (or ``order``/``h`` given): P1-P6
+    triangles, P3 by default, on a graded gmsh mesh whose boundary triangles are
+    blended exactly onto the circles, first size from
+    :math:`e \approx C (h/r_{in})^{p+1}`, checked by Richardson on meshes 1.5x and
+    2.25x coarser with the order observed on them.  A miss refines the mesh
     and solves again; a loop that stops short of tol returns its best field with
     ``tol_met`` False and ``info["refusal"]`` (the tol to ask for).
 
@@ -67,8 +69,8 @@ def solve(scene: Scene, tol=None, model="auto", order=None, h=None, solver="auto
         is given, the closed form (homogeneous material) or the radial model
         (graded material); else fem2d.
     order : {1, 2, 3, 4, 5, 6}, optional
-        fem2d on P``order`` triangles (default: the Q_p families where they apply,
-        else P3).
+        fem2d on curved P``order`` triangles (default: the Q_p families where they
+        apply, else P3).
     h : float, optional
         fem2d element size at the inner circle [length]; fixes the mesh (no
         refinement loop; the estimate is still reported).
