@@ -210,6 +210,9 @@ def main(argv=None):
     ap.add_argument("--start", type=int, default=0,
                     help="first scene (index into the issue's four + the random ones): a "
                          "second process can take the tail, see fem_offcentre_report.merge")
+    ap.add_argument("--only", type=int, nargs="+",
+                    help="run only these scenes (indices as --start), e.g. to rerun the "
+                         "scenes whose pick changed")
     ap.add_argument("--out", default="fem_offcentre")
     ap.add_argument("--ngsolve-python",
                     default=os.environ.get("NGSOLVE_PYTHON", "/tmp/ngvenv/bin/python"))
@@ -223,7 +226,9 @@ def main(argv=None):
     ng(**_query(warm, 4, 0.6, dump))
     data = {**record.header(), "seed": SEED, "tols": TOLS,
             "ngsolve_grid": {"orders": NG_ORDERS, "scales": NG_SCALES}, "rows": []}
-    for label, sc in scenes(args.scenes)[args.start:]:
+    todo = scenes(args.scenes)
+    todo = [todo[i] for i in args.only] if args.only else todo[args.start:]
+    for label, sc in todo:
         data["rows"].append(_scene_row(ng, label, sc, dump))
         data["summary"] = summarise(data["rows"])
         data.update(record.load_span(before))

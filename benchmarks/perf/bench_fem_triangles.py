@@ -9,8 +9,9 @@ scene (one solve per point, no error estimate: the best a family can do at that 
 * ``triangles``: P_p on geometry p, ``p`` in :data:`TRI_ORDERS` (P2 is never close at
   these tols), on the graded gmsh
   mesh of :func:`screening.scene.planning.triangle_mesh` at inner sizes
-  :data:`TRI_SCALES` x r_in (1/κ cap scaled with h); time = mesh (gmsh generation, a
-  fresh cache) + assembly + solve, and ``solve_s`` without the mesh;
+  :data:`TRI_SCALES` x r_in (1/κ cap scaled with h); time = mesh (gmsh generation
+  into a fresh cache for the first order at each h, the cached copy for the others,
+  and the blending) + assembly + solve, and ``solve_s`` without the mesh;
 * ``mobius``: Q_p, ``p`` in :data:`Q_ORDERS`, on the graded Möbius grid at relative
   sizes :data:`Q_SIZES` (:class:`screening.scene.eccentric.EccentricMesh`); time =
   grid + assembly + solve.
@@ -144,7 +145,9 @@ def lines(d):
          f"{d.get('loadavg_before')}, after {d.get('loadavg_after')} (per scene in the "
          "JSON; other jobs share the 2 cores). Oracle grids, one solve per point, no "
          f"estimate: triangles P{TRI_ORDERS} on the graded gmsh mesh at h = "
-         f"{TRI_SCALES} x r_in (time includes gmsh generation), Möbius Q{Q_ORDERS} on "
+         f"{TRI_SCALES} x r_in (time includes the mesh: gmsh generation for the first "
+         "order at each h, the cache's copy for the others, and the blending; "
+         f"`solve_s` without it in the JSON), Möbius Q{Q_ORDERS} on "
          f"the graded image grid at relative sizes {Q_SIZES}. Time = the fastest point "
          "whose true error (relative L2 against the Q10 reference) is <= tol. "
          "`auto`: `solve(scene, tol)` with its estimate, once.", "",

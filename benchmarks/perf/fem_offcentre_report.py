@@ -1,6 +1,7 @@
 """The markdown report of :mod:`benchmarks.perf.bench_fem_offcentre` (from its JSON:
 ``python -m benchmarks.perf.fem_offcentre_report`` regenerates it;
-``... fem_offcentre_report NAME ...`` merges concurrent runs into it)."""
+``... fem_offcentre_report NAME ...`` merges runs into it, later ones replacing the
+rows of scenes they rerun)."""
 
 import json
 
@@ -80,21 +81,23 @@ def _position(label):
 
 
 def merge(records):
-    """One record of concurrent runs of the benchmark (``--start`` splits): the rows of
-    each in turn not already in an earlier one, in scene order; the concentric rows of
-    all; each run's loads and scenes (a record that is itself a merge contributes its
-    own runs); the summary recomputed."""
+    """One record of several runs of the benchmark (``--start`` splits, ``--only``
+    reruns): every scene row of each in turn, a later run's row replacing an earlier
+    one of the same scene (a rerun), in scene order; the concentric rows of all; each
+    run's loads and the scenes it still contributes (a record that is itself a merge
+    contributes its own runs); the summary recomputed."""
     from benchmarks.perf.bench_fem_offcentre import summarise
 
-    rows, seen, runs = [], set(), []
+    rows, runs = {}, []
     for d in records:
-        new = [r for r in d["rows"] if r["label"] not in seen]
-        rows += new
-        seen |= {r["label"] for r in d["rows"]}
-        runs += d.get("runs") or [{k: d.get(k) for k in ("loadavg_before", "loadavg_after")}
-                                  | {"scenes": [r["label"] for r in new]}]
-    rows.sort(key=lambda r: _position(r["label"]))
-    return {**records[0], "rows": rows, "summary": summarise(rows),
+        labels = [r["label"] for r in d["rows"]]
+        for run in runs:  # rows this record reruns no longer come from earlier runs
+            run["scenes"] = [x for x in run["scenes"] if x not in labels]
+        rows.update({r["label"]: r for r in d["rows"]})
+        runs += [dict(run) for run in d.get("runs") or []] or [
+            {k: d.get(k) for k in ("loadavg_before", "loadavg_after")} | {"scenes": labels}]
+    ordered = sorted(rows.values(), key=lambda r: _position(r["label"]))
+    return {**records[0], "rows": ordered, "summary": summarise(ordered),
             "concentric": [c for d in records for c in d.get("concentric", [])],
             "runs": runs}
 
