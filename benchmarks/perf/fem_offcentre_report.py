@@ -18,7 +18,8 @@ def lines(d):
     """The report: summary per tol, the concentric rows, one row per scene and tol."""
     L = ["# Off-centre scenes against NGSolve (issue 29)", "",
          f"Machine: {record.machine_line(d['machine'])}; load averages per run below "
-         "and per scene in the JSON (other jobs share the 2 cores: compare the ratios, measured interleaved scene by "
+         "and per scene in the JSON (other jobs share the 2 cores: compare the ratios, "
+         "measured interleaved scene by "
          f"scene). Scenes: the issue's four, then random ones (seed {d['seed']}). screening: "
          "`solve(scene, tol=tol)`, best of 2, every attempt and the estimate. NGSolve: "
          f"fastest point of the grid orders {d['ngsolve_grid']['orders']} x sizes "
@@ -32,8 +33,8 @@ def lines(d):
                               "loadavg_before": d.get("loadavg_before"),
                               "loadavg_after": d.get("loadavg_after")}]
     for k, run in enumerate(runs):
-        L.append(f"Run {k + 1}: {len(run['scenes'])} scenes "
-                 f"({' to '.join(run['scenes'][:1] + run['scenes'][-1:]) or 'no off-centre scene'}), load "
+        span = " to ".join(run["scenes"][:1] + run["scenes"][-1:]) or "no off-centre scene"
+        L.append(f"Run {k + 1}: {len(run['scenes'])} scenes ({span}), load "
                  f"before {run.get('loadavg_before')}, after {run.get('loadavg_after')}.")
     L += ["",
          "| tol | scenes | error <= tol | tol_met | estimate >= true | NGSolve reached | "

@@ -44,7 +44,8 @@ def add_arguments(parser):
                         default="auto",
                         help="auto: the closed form when axisymmetric, else 2D FEM; "
                              "radial: the 1D spectral model")
-    parser.add_argument("--order", type=_int, help="FEM triangle order 1-6 (default 3; implies fem2d)")
+    parser.add_argument("--order", type=_int,
+                        help="FEM triangle order 1-6 (default 3; implies fem2d)")
     parser.add_argument("--h", type=finite_float,
                         help="FEM element size at the inner circle [length] (fixes the mesh; "
                              "implies fem2d)")

@@ -22,7 +22,8 @@ from screening.errors import ParameterError
 from screening.fem.lagrange import tri_element
 from screening.fem.mesh.blending import blend_nodes, edge_nodes
 
-__all__ = ["MeshTri3", "MeshTri4", "MeshTri5", "MeshTri6", "ISOPARAMETRIC", "CURVINGS", "facet_index",
+__all__ = ["MeshTri3", "MeshTri4", "MeshTri5", "MeshTri6", "ISOPARAMETRIC", "CURVINGS",
+           "facet_index",
            "tri1_with_boundaries", "curve"]
 
 
