@@ -4,8 +4,9 @@ The vector space of every field is the square of the scalar basis built here
 (:func:`basis`), dofs interleaved: component ``a`` of scalar dof ``i`` is global dof
 ``2 i + a``.  Triangles take scikit-fem's Lagrange elements for P1-P4 and
 :class:`~screening.fem.lagrange.ElementTriP` for P5 and P6 (the same basis functions
-where both exist; isoparametric on curved meshes); the polar quadrilaterals of :func:`screening.fem.mesh.polar_quads` take
-:class:`ElementQuadGLL` on their exact polar map.
+where both exist; isoparametric on curved meshes); the polar quadrilaterals of
+:func:`screening.fem.mesh.polar_quads` take :class:`ElementQuadGLL` on their exact
+polar map.
 """
 
 from __future__ import annotations
@@ -102,8 +103,7 @@ def element(order):
 def basis(mesh, order, intorder=None):
     """Scalar :class:`skfem.CellBasis` of ``order`` on ``mesh`` (:func:`element` on
     triangles; :class:`ElementQuadGLL` Q_p of any order on the polar quadrilaterals
-    of :func:`screening.fem.mesh.polar_quads`, with their exact map).  Lagrange P1-P6 on
-    triangles.
+    of :func:`screening.fem.mesh.polar_quads`, with their exact map).
 
     The default quadrature (degree ``2 order``) integrates the mass term exactly on
     straight elements; on curved ones the integrand is rational and the extra error
