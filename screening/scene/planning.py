@@ -72,13 +72,18 @@ def kappa_scale(scene):
     return math.sqrt(k2)
 
 
-def size_cap(scene, h, scale):
-    """Triangle size cap 0.15 (tol/1e-6)^(1/4) scale / κ [length] (P3 error ~ (κ h)^4),
-    or None (no screening length to resolve)."""
+def size_cap(scene, h, scale, order=3):
+    """Triangle size cap [length] for P``order``: ``scale / κ`` times
+    :math:`\min(0.2 p,\ 4.74\,tol^{1/(p+1)})` (the P_p error ~ (κ h)^(p+1); for
+    P3 this is 0.15 min(4, (tol/1e-6)^(1/4)), the cap measured on the reference
+    scene, and the constant is carried to P4-P6; P1 and P2 keep the P3 cap, which
+    their refinement loop corrects), or None (no screening length to resolve)."""
     k = kappa_scale(scene)
     if k is None:
         return None
-    return 0.15 * min(4.0, (scene.tol / 1e-6) ** 0.25) * scale / k
+    p = max(3, int(order))
+    kh = min(0.2 * p, 0.15 * 10**1.5 * scene.tol ** (1.0 / (p + 1)))
+    return kh * scale / k
 
 
 def triangle_mesh(scene, order, h, scale):
@@ -86,7 +91,7 @@ def triangle_mesh(scene, order, h, scale):
     1/κ size cap scaled by ``scale`` too."""
     k = kappa_scale(scene)
     # screened solutions oscillate/decay on 1/kappa: cap the size there
-    h_max = size_cap(scene, h, scale)
+    h_max = size_cap(scene, h, scale, order)
     from screening.fem import mesh as meshes
 
     if scene.concentric:
@@ -137,7 +142,7 @@ class TriangleMesh:
         from screening.fem import mesh as meshes
 
         sc = self.scene
-        h, h_max = self.h, size_cap(sc, self.h, self.scale)
+        h, h_max = self.h, size_cap(sc, self.h, self.scale, self.order)
         if sc.concentric:
             return meshes.structured_dofs(sc.r_in, sc.r_out, h, self.order,
                                           aspect=2.0 if kappa_scale(sc) is not None else 1.0,

@@ -157,3 +157,15 @@ def test_size_cap_and_kappa_scale():
     assert planning.size_cap(SC, 1.0, 2.0) == 0.15 * 1.0 * 2.0 / 0.1
     rot = Scene(5.0, 50.0, 1.0, kappa2=0.01, kappa_t2=0.04, load="rotation")
     assert planning.kappa_scale(rot) == 0.2
+
+
+def test_size_cap_grows_with_the_order():
+    # P3: the measured cap; P6 at 1e-6 4.4x coarser (error ~ (κ h)^(p+1)), so a P6
+    # plan on a decaying scene fits where the P3 cap would ask 1.3e6 dofs a priori
+    sc = Scene(5.0, 50.0, 1.0, kappa2=0.01, tol=1e-6)
+    assert planning.size_cap(sc, 1.0, 1.0, 3) == pytest.approx(0.15 / 0.1)
+    assert planning.size_cap(sc, 1.0, 1.0, 1) == planning.size_cap(sc, 1.0, 1.0, 3)
+    assert planning.size_cap(sc, 1.0, 1.0, 6) == pytest.approx(
+        0.15 * 10**1.5 * 1e-6 ** (1 / 7) / 0.1)
+    far = Scene(4.182, 100.86, 1.0, kappa2=-0.004183, offset=50.86, load="rotation")
+    assert planning.plan_triangles(far, 1e-6, 6, None).dofs() < planning.MAX_DOFS
