@@ -73,7 +73,7 @@ def kappa_scale(scene):
 
 
 def size_cap(scene, h, scale, order=3):
-    """Triangle size cap [length] for P``order``: ``scale / κ`` times
+    r"""Triangle size cap [length] for P``order``: ``scale / κ`` times
     :math:`\min(0.2 p,\ 4.74\,tol^{1/(p+1)})` (the P_p error ~ (κ h)^(p+1); for
     P3 this is 0.15 min(4, (tol/1e-6)^(1/4)), the cap measured on the reference
     scene, and the constant is carried to P4-P6; P1 and P2 keep the P3 cap, which
