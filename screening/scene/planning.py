@@ -12,7 +12,7 @@ how to refine after a miss:
     A miss shrinks both sizes by :math:`\mathrm{clamp}(0.9 (tol/e)^{1/q}, 0.5, 0.9)`;
     a miss after four meshes, or a refinement that does not help, stops the loop.
 :class:`TriangleMesh`
-    :math:`P_1`-:math:`P_4` triangles (other scenes, or ``order``/``h`` given), inner
+    :math:`P_1`-:math:`P_6` triangles (other scenes, or ``order``/``h`` given), inner
     size from :math:`e \approx C (h/r_{in})^{p+1}` (:func:`plan_triangles`); a miss
     shrinks h by :math:`\mathrm{clamp}(0.9 (tol/e)^{1/(p+1)}, 0.25, 0.9)`, and the
     fourth mesh is returned whatever its estimate (a given ``h``: the only one).
