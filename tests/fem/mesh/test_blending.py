@@ -88,7 +88,7 @@ def test_edge_only_curving_loses_the_rate():
 def test_rate_off_centre_against_the_mobius_reference(tmp_path, monkeypatch):
     # off centre, no closed form: the Möbius Q10 reference (exact geometry); uniform
     # gmsh meshes; measured slopes 2.7, 3.6, 4.5, 5.4, 6.1 (p = 2..6), the edge-only
-    # curving 3.2 at p = 4-6
+    # curving 3.2 at p = 4 and ~3.2 on the last pairs at p = 5, 6
     from benchmarks.perf.bench_fem_offcentre import reference
     from screening.scene.observed import difference
     from screening.scene.scene import Scene
@@ -109,6 +109,11 @@ def test_rate_off_centre_against_the_mobius_reference(tmp_path, monkeypatch):
         return out
 
     # pre-asymptotic on these four sizes (uniform meshes): at least p, p + 1 - 0.9
-    for p in (2, 3, 4, 5, 6):
-        assert _slope(hs, errors(p, "blend")) > p, p
-    assert _slope(hs, errors(5, "edges")) < 4.0
+    blend = {p: errors(p, "blend") for p in (2, 3, 4, 5, 6)}
+    for p, e in blend.items():
+        assert _slope(hs, e) > p, p
+    # edge-only P5: a pre-asymptotic first step (6.5), then 3.3 and 3.2 (slope over the
+    # last three sizes), and 200x the blended error at the finest
+    edges = errors(5, "edges")
+    assert _slope(hs[1:], edges[1:]) < 4.0
+    assert edges[-1] > 30 * blend[5][-1]
