@@ -42,6 +42,15 @@ def test_observed_order_inverts_its_model():
     assert observed_order(1e9, 1.0, 1.5, 1.5, 8) == 8  # capped
 
 
+def test_every_off_centre_scene_picks_the_mobius_family():
+    # seed 31 #21 at 1e-4: P3 triangles under the earlier dofs rule (4.3 s, 12x
+    # NGSolve's time in benchmarks/results/fem_offcentre.md before), Möbius Q4 now
+    sc = random_scenes(22, 31)[21]
+    assert prefer_eccentric(sc, 1e-4) and not prefer_eccentric(Scene(5.0, 50.0, 1.0), 1e-4)
+    res = solve(sc, tol=1e-4)
+    assert res.info["generator"] == "eccentric-quads" and res.tol_met
+
+
 def test_off_centre_scene_reports_order_and_max_norm_and_agrees_with_p3():
     sc = Scene(10.0, 100.0, 1.0, offset=40.0, tol=1e-6)
     assert prefer_eccentric(sc, 1e-6)
@@ -49,12 +58,14 @@ def test_off_centre_scene_reports_order_and_max_norm_and_agrees_with_p3():
     assert res.info["generator"] == "eccentric-quads" and res.tol_met
     assert "Richardson" in res.error_kind and res.info["observed_order"] > 3
     assert res.info["max_error_estimate"] > 0
-    # the P3 triangles at their own estimate: the two fields differ by about it (the
-    # Möbius field is ~100x more accurate; the P3 Richardson estimate assumes its rate)
+    # the P3 triangles at their own estimate: the Möbius field is ~100x more accurate,
+    # so the difference is the triangles' true error, which their estimate (observed
+    # order x safety factor 3) bounds without being wildly pessimistic (4.2x measured)
     tri = solve(sc, order=3, tol=1e-5)
     d = difference(res.field, tri.field).l2
     assert res.error_estimate < 0.1 * tri.error_estimate
-    assert 0.5 * tri.error_estimate < d < 1.5 * tri.error_estimate, (d, tri.error_estimate)
+    assert d <= tri.error_estimate < 10 * d, (d, tri.error_estimate)
+    assert tri.info["observed_order"] > 3 and tri.info["max_error_estimate"] > 0
 
 
 def test_plan_sizes_and_refinement():
