@@ -52,6 +52,10 @@ None is the distributed source (``growth="distributed"``) instead of the central
     :mod:`screening.particles.inflation.distributed`; ``by`` None in the spec) under
     step-damped, beside the central-disk inflation of the same packings (N = 2000) or
     of ``trend-20k-P0.4`` (N = 20 000, seeds 4-6; at P = 29.35 both on fresh packings).
+``preparation-2k-P0.4``
+    N = 2000, P = 0.4, seeds 1-6: the research group's preparation (only ever compressed,
+    each step relaxed by their damped dynamics; ``source`` "group") against the FIRE
+    search, each packing inflated by step-damped.
 """
 
 from __future__ import annotations
@@ -83,6 +87,7 @@ GROUPS = {
     "distributed-2k-P29.35": [(2000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
     "distributed-20k-P0.4": [(20000, 0.4, seed, DISTRIBUTED) for seed in (4, 5, 6)],
     "distributed-20k-P29.35": [(20000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
+    "preparation-2k-P0.4": [(2000, 0.4, seed, p) for seed in range(1, 7) for p in ((*ALL[2], "group"), ALL[2])],
 }
 
 

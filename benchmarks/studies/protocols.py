@@ -57,16 +57,26 @@ __all__ = ["GROUPS", "KAPPA_PAPER", "run_key", "run_one", "report", "paper_delta
 OUT = record.RESULTS / "protocols"
 WORK = Path(os.environ.get("SCREENING_PROTOCOLS_WORK", "/tmp/screening-protocols"))
 KN = 2e5
+# the research group's preparation: only ever compressed, each step relaxed by their
+# damped dynamics (gran/hertz/history, gamma_n 500, fix viscous 0.4); their dt 1e-5 only
+# costs time (the adaptation of their script in the field notes ran at 2e-3)
+GROUP_PREPARATION = dict(prepare="compress", method="group", dt=2e-3)
 
 
 
-def _packing(n, pressure, seed) -> Path:
+def _packing(n, pressure, seed, prepare=None) -> Path:
     """The packing folder of (n, pressure, seed): the sweep's own N = 45 000 packing for
-    seed 0, else a fresh ``screening pack``."""
+    seed 0, else a fresh ``screening pack`` (the FIRE search; ``prepare="group"``: the
+    research group's preparation, :data:`GROUP_PREPARATION`)."""
     if seed == 0:
         from benchmarks.perf.particles_targets import sweep_packing
 
         return sweep_packing(n, pressure)[0]
+    if prepare == "group":
+        folder = WORK / f"pack_n{n}_p{pressure:g}_s{seed}_group"
+        pack(PackParams(n=n, pressure=pressure, seed=seed, **GROUP_PREPARATION), folder,
+             progress=_log if n >= 20000 else None)
+        return folder
     folder = WORK / f"pack_n{n}_p{pressure:g}_s{seed}"
     pack(PackParams(n=n, pressure=pressure, seed=seed), folder, progress=None)
     return folder
@@ -94,7 +104,9 @@ def run_one(n, pressure, seed, spec) -> dict:
     if out.exists():
         return json.loads(out.read_text())
     _log(f"{key}: start")
-    src = _packing(n, pressure, seed)
+    prepare = "group" if source == ["group"] else None
+    source = [] if prepare else source
+    src = _packing(n, pressure, seed, prepare)
     folder = _inflation_folder(src, key, protocol, by, kw, *source)
     ip = InflateParams(by=by, protocol=protocol, kn_wall=None if kw == 1 else kw * KN,
                        growth="distributed" if by is None else "central").validated()
@@ -110,6 +122,7 @@ def run_one(n, pressure, seed, spec) -> dict:
         {"pressure": inf["pressure_before"], "pressure_wall": None, "phi": None, "z": None}
     row = table_row(n, pressure, 0, seed, summary, k)
     rec = {"key": key, "n": n, "pressure_target": pressure, "seed": seed, "protocol": protocol,
+           **({"prepare": GROUP_PREPARATION} if prepare else {}),
            "inflation_parameters":
                json.loads((folder / "inflation.json").read_text())["inflation_parameters"],
            "rattlers_after": _rattlers(folder), "rattlers_excluded": excluded,
