@@ -39,6 +39,8 @@ TARGETS = [
     ("pack80k-pressure", "pack N=80000 P=0.4 to max|F|<1e-6, |P/P_t-1|<1%, one pressure-controlled "
      "FIRE minimisation (prepare='pressure')", 80000, 0.4, 900.0),
     ("task45k", "sweep low-pressure task N=45000 P=0.1: pack + 5-stage inflation", 45000, 0.1, 900.0),
+    ("step80k-newton", "one-step 25% inflation N=80000 P=0.4, FIRE to max|F| 1e-3 then the Newton finish to "
+     "1e-6 (step-fire, finish='newton'), from the pack80k-pressure packing", 80000, 0.4, 300.0),
 ]
 
 
@@ -143,6 +145,24 @@ def _damped_from_sweep(n, pressure):
         "ke_after_damped": r.get("ke_after_damped")}
 
 
+def _step_newton(n, pressure):
+    """The one-step inflation finished by Newton, on a copy of the ``pack80k-pressure``
+    packing (a finished copy is reused: its recorded wall time and evaluations)."""
+    from screening.particles.inflation.driver import inflate
+    from screening.particles.inflation.params import InflateParams
+
+    src = WORK / f"target_pack_n{n}_p{pressure}_pressure"
+    folder = WORK / f"target_step_n{n}_p{pressure}_newton"
+    if not (folder / "packing.npz").exists():
+        shutil.copytree(src, folder, dirs_exist_ok=True)
+    r = inflate(folder, InflateParams(by=0.25, protocol="step-fire", finish="newton"),
+                progress=lambda m: _log(m) if "step" not in m else None)
+    return r["wall_time_s"], r["force_evaluations"], {
+        "pressure_before": r["pressure_before"], "pressure_after": r["pressure_after"], "fmax": r["fmax"],
+        "stages": 1, "engine": r["engine"], "protocol": "step-fire", "finish": "newton",
+        "evaluations_equivalent": r.get("evaluations_equivalent"), "newton": r.get("newton")}
+
+
 def section_targets(keys=None):
     """Run each of :data:`TARGETS` not yet in ``particles_targets.json`` (resumable: a
     killed pack or inflation resumes from its folder under WORK)."""
@@ -161,6 +181,8 @@ def section_targets(keys=None):
             measured, evals, extra = _step_from_sweep(n, pressure)
         elif key == "damped45k-sweep":
             measured, evals, extra = _damped_from_sweep(n, pressure)
+        elif key == "step80k-newton":
+            measured, evals, extra = _step_newton(n, pressure)
         elif key.startswith("pack"):
             prepare = "pressure" if key.endswith("-pressure") else "search"
             if prepare != "search":

@@ -41,6 +41,7 @@ from benchmarks.studies.protocol_groups import FIGURES, GROUPS, NOTES, run_key
 from benchmarks.studies.protocol_inflight import analyse_inflation
 from benchmarks.studies.protocol_inflight import log as _log
 from benchmarks.studies.protocol_pooled import pooled_lines
+from benchmarks.studies.protocol_preparation import preparation_lines
 from benchmarks.studies.protocol_tables import (HEADER, KAPPA_PAPER, amplitude_lines, damped_lines,
                                                 inflight_lines, packing_lines, paper_delta_chi2,
                                                 profile_figure, run_table, size_series)
@@ -180,6 +181,7 @@ def report():
     if distributed_figure(recs, OUT / "profiles_distributed.png"):
         lines += ["![d_r(r) of the distributed source with the fitted eigenstrain answer]"
                   "(profiles_distributed.png)", ""]
+    lines += preparation_lines(recs)
     lines += packing_lines(_packings())
     done = {r["key"] for r in recs}
     pending = [k for n, p, s, spec in _group_runs() if (k := run_key(n, p, s, *spec)) not in done]
