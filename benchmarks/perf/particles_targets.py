@@ -160,7 +160,9 @@ def _step_newton(n, pressure):
     return r["wall_time_s"], r["force_evaluations"], {
         "pressure_before": r["pressure_before"], "pressure_after": r["pressure_after"], "fmax": r["fmax"],
         "stages": 1, "engine": r["engine"], "protocol": "step-fire", "finish": "newton",
-        "evaluations_equivalent": r.get("evaluations_equivalent"), "newton": r.get("newton")}
+        "evaluations_equivalent": r.get("evaluations_equivalent"), "newton": r.get("newton"),
+        # a reused inflation: the load of this call is not the run's; its own (at its end) is
+        "reused_inflation": r["reused"], "run_loadavg_end": r.get("loadavg")}
 
 
 def section_targets(keys=None):
