@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from screening.scene.observed import difference, richardson
 
 __all__ = ["RATIO", "ORDERS", "EccentricMesh", "final_angles", "image_grading",
-           "plan_eccentric", "prefer_eccentric", "EccentricCheck"]
+           "plan_eccentric", "EccentricCheck"]
 
 RATIO = 1.5  # size ratio of successive meshes before the order is known
 _TRIES = 6
@@ -168,18 +168,6 @@ def plan_eccentric(scene, tol, graded=True):
     t_theta, t_r = image_grading(scene, order).totals()
     return EccentricMesh(scene, order, max(6, math.ceil(t_theta / s - 1e-9)),
                          max(3, math.ceil(t_r / s - 1e-9)))
-
-
-def prefer_eccentric(scene, tol):
-    """Whether the Möbius family is the pick for ``scene`` at ``tol``: for every
-    off-centre scene.  Measured (benchmarks/results/fem_triangles.md): on the off-centre
-    scene set its fastest grid point at each tol 1e-4, 1e-6, 1e-8 beat the fastest
-    curved P3-P6 triangles (exact blending) on every scene; the rule before (Möbius
-    where its predicted dofs were at most twice the P3 plan's) picked P3 on three of
-    32 scenes at 1e-4, at 6-14x NGSolve's time, where the Möbius loop takes 0.3-0.6 s.
-    ``tol`` is kept for the planner's signature."""
-    del tol
-    return not scene.concentric
 
 
 class EccentricCheck:

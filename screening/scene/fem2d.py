@@ -7,7 +7,7 @@ from __future__ import annotations
 import time
 
 from screening.scene import estimate
-from screening.scene.eccentric import EccentricCheck, plan_eccentric, prefer_eccentric
+from screening.scene.eccentric import EccentricCheck, plan_eccentric
 from screening.scene.planning import plan_polar, plan_triangles, refine
 from screening.scene.scene import Result
 
@@ -16,8 +16,8 @@ __all__ = ["solve_fem2d"]
 
 def solve_fem2d(scene, tol, order, h, solver):
     """Q_p on the polar quadrilaterals for axisymmetric scenes and on their Möbius
-    image for off-centre ones (:func:`~screening.scene.eccentric.prefer_eccentric`),
-    with neither ``order`` nor ``h`` given; P``order`` triangles otherwise."""
+    image for off-centre ones, with neither ``order`` nor ``h`` given; P``order``
+    triangles otherwise."""
     t_start = time.perf_counter()
     if scene.axisymmetric and order is None and h is None:
         plan, plans = plan_polar(scene, tol)
@@ -25,8 +25,11 @@ def solve_fem2d(scene, tol, order, h, solver):
         planned = {"planned": {str(p): {"n_theta": v.n_theta, "step": v.step,
                                         "cells": v.cells, "predicted_s": v.predicted_s}
                                for p, v in plans.items()}}
-    elif not scene.concentric and order is None and h is None \
-            and prefer_eccentric(scene, tol):
+    # off centre the Möbius family beat the curved P3-P6 triangles on every scene
+    # measured (benchmarks/results/fem_triangles.md; the rule before, Möbius where its
+    # predicted dofs were at most twice the P3 plan's, picked P3 on 3 of 32 scenes at
+    # 1e-4, at 6-14x NGSolve's time)
+    elif not scene.concentric and order is None and h is None:
         done = refine(plan_eccentric(scene, tol), tol, EccentricCheck(), solver)
         planned = {}
     else:

@@ -4,7 +4,7 @@ the family choice, the info it reports, and agreement with the P3 triangles."""
 import numpy as np
 import pytest
 
-from screening.scene.eccentric import EccentricMesh, plan_eccentric, prefer_eccentric
+from screening.scene.eccentric import EccentricMesh, plan_eccentric
 from screening.scene.observed import difference, observed_order
 from screening.scene.scene import Scene
 from screening.scene.solve import solve
@@ -46,14 +46,12 @@ def test_every_off_centre_scene_picks_the_mobius_family():
     # seed 31 #21 at 1e-4: P3 triangles under the earlier dofs rule (4.3 s, 12x
     # NGSolve's time in benchmarks/results/fem_offcentre.md before), Möbius Q4 now
     sc = random_scenes(22, 31)[21]
-    assert prefer_eccentric(sc, 1e-4) and not prefer_eccentric(Scene(5.0, 50.0, 1.0), 1e-4)
     res = solve(sc, tol=1e-4)
     assert res.info["generator"] == "eccentric-quads" and res.tol_met
 
 
 def test_off_centre_scene_reports_order_and_max_norm_and_agrees_with_p3():
     sc = Scene(10.0, 100.0, 1.0, offset=40.0, tol=1e-6)
-    assert prefer_eccentric(sc, 1e-6)
     res = solve(sc)
     assert res.info["generator"] == "eccentric-quads" and res.tol_met
     assert "Richardson" in res.error_kind and res.info["observed_order"] > 3
