@@ -98,6 +98,8 @@ _SMALL = ("At r_out = 43 the paper's kappa = 0.023 is kappa r_out = 1: Eq. 2 lie
 FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "ablation-45k-P0.4", "ablation-45k-P20", "paper-80k-P0.4",
            "paper-80k-P29.35")
 NOTES = {
+    "preparation-2k-P0.4": "Two rows per seed: the FIRE search's packing first, then the group's preparation "
+                           "(run key `_group`); the comparison is in its own section below.",
     "ablation-5k-P0.4": _SMALL,
     "ablation-5k-P20": _SMALL,
     "amplitude-5k-P0.4": _SMALL,

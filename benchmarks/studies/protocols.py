@@ -171,14 +171,17 @@ def report():
         lines += run_table(rows)
         lines.append("")
     flight = _inflight_record()
-    lines += size_series(recs)
-    lines += amplitude_lines(recs + _rested_runs({r["key"] for r in recs}))
-    lines += damped_lines(recs, lambda n, seed: (flight.get(run_key(n, 0.4, seed, "step-damped", 1, 0.25))
-                                                 or [{}])[-1])
-    lines += pooled_lines(recs, flight)
+    # the sections that pool seeds take the FIRE search's packings only: the group's
+    # preparation makes another ensemble (its own section compares the two)
+    search = [r for r in recs if "prepare" not in r]
+    lines += size_series(search)
+    lines += amplitude_lines(search + _rested_runs({r["key"] for r in recs}))
+    lines += damped_lines(search, lambda n, seed: (flight.get(run_key(n, 0.4, seed, "step-damped", 1, 0.25))
+                                                   or [{}])[-1])
+    lines += pooled_lines(search, flight)
     lines += inflight_lines(recs, flight)
-    lines += distributed_lines(recs)
-    if distributed_figure(recs, OUT / "profiles_distributed.png"):
+    lines += distributed_lines(search)
+    if distributed_figure(search, OUT / "profiles_distributed.png"):
         lines += ["![d_r(r) of the distributed source with the fitted eigenstrain answer]"
                   "(profiles_distributed.png)", ""]
     lines += preparation_lines(recs)
