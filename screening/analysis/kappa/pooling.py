@@ -15,6 +15,9 @@ plastic history) has to enter the error of the pooled value.
 * **Pooled value** with random-effects weights :math:`w^*_i = 1/(\sigma_i^2 +
   \hat\tau^2)`: :math:`\hat k = \sum w^* k / \sum w^*`, error :math:`(\sum w^*)^{-1/2}`;
   with :math:`\hat\tau^2 = 0` it is the inverse-variance mean.
+* **The pooled error** ``err`` is the larger of the DerSimonian–Laird error ``err_dl``
+  and the Hartung–Knapp error below (the rule the calibration of pooled samples
+  supports; either alone is short in some regime).
 * **Hartung–Knapp error** (``err_hk``): the spread of the :math:`k_i` themselves about
   :math:`\hat k`, :math:`\sigma^2_{HK} = \sum w^*_i (k_i - \hat k)^2 / ((n-1)\sum
   w^*_i)`, times the t quantile :math:`t_{n-1}(0.8413)` so that ±err_hk is a 68.27 %
@@ -45,7 +48,10 @@ class PooledValue:
     Attributes
     ----------
     value, err : float
-        Random-effects pooled value and its 1σ error (the unit of the inputs).
+        Random-effects pooled value and its 1σ error (the unit of the inputs): the
+        larger of ``err_dl`` and ``err_hk`` (``err_dl`` for one sample).
+    err_dl : float
+        The DerSimonian–Laird error :math:`(\sum w^*_i)^{-1/2}`.
     err_within : float
         The error with τ² = 0 (inverse-variance mean of independent samples).
     err_hk : float
@@ -65,6 +71,7 @@ class PooledValue:
 
     value: float
     err: float
+    err_dl: float
     err_within: float
     err_hk: float
     mean_fixed: float
@@ -127,7 +134,8 @@ def pool_values(values, errors) -> PooledValue:
     if n > 1:  # the samples' own spread about the pooled value, t-scaled to a 1σ interval
         hk2 = float(np.sum(ws * (k - value) ** 2) / ((n - 1) * np.sum(ws)))
         err_hk = float(stats.t.ppf(stats.norm.cdf(1.0), n - 1)) * math.sqrt(hk2)
-    return PooledValue(value=value, err=float(np.sum(ws) ** -0.5),
+    err_dl = float(np.sum(ws) ** -0.5)
+    return PooledValue(value=value, err=max(err_dl, err_hk) if n > 1 else err_dl, err_dl=err_dl,
                        err_within=float(np.sum(w) ** -0.5), err_hk=err_hk,
                        mean_fixed=float(np.sum(w * k) / np.sum(w)), tau2=float(tau2), q=q,
                        dof=n - 1, p_heterogeneity=p,

@@ -42,14 +42,16 @@ def test_pool_values_matches_the_closed_forms():
     assert p.q == pytest.approx(q) and p.tau2 == pytest.approx(tau2)
     assert p.mean_fixed == pytest.approx(mean)
     assert p.value == pytest.approx(np.sum(ws * k) / np.sum(ws))
-    assert p.err == pytest.approx(np.sum(ws) ** -0.5)
+    assert p.err_dl == pytest.approx(np.sum(ws) ** -0.5)
     assert p.p_heterogeneity == pytest.approx(stats.chi2.sf(q, 2))
     # samples that agree exactly: tau2 = 0, the inverse-variance mean
     same = pool_values([3.0, 3.0], [1.0, 2.0])
-    assert same.tau2 == 0 and same.value == 3.0 and same.err == pytest.approx((1 + 0.25) ** -0.5)
+    assert same.tau2 == 0 and same.value == 3.0 and same.err_dl == pytest.approx((1 + 0.25) ** -0.5)
     hk = np.sqrt(np.sum(ws * (k - p.value) ** 2) / (2 * np.sum(ws)))
     assert p.err_hk == pytest.approx(stats.t.ppf(0.841344746, 2) * hk, rel=1e-8)
-    assert np.isnan(pool_values([1.0], [1.0]).err_hk)
+    assert p.err == max(p.err_dl, p.err_hk) and same.err == max(same.err_dl, same.err_hk)
+    one = pool_values([1.0], [1.0])
+    assert np.isnan(one.err_hk) and one.err == one.err_dl == 1.0
 
 
 def test_the_hartung_knapp_maximum_covers_where_tau2_alone_is_short():
@@ -65,8 +67,8 @@ def test_the_hartung_knapp_maximum_covers_where_tau2_alone_is_short():
         for _ in range(groups):
             k = tau * rng.standard_normal(n) + s * rng.standard_normal(n)
             p = pool_values(k, s)
-            inside_dl += abs(p.value) <= p.err
-            inside_max += abs(p.value) <= max(p.err, p.err_hk)
+            inside_dl += abs(p.value) <= p.err_dl
+            inside_max += abs(p.value) <= p.err
         if tau:
             assert inside_dl < lo and lo <= inside_max <= hi, (inside_dl, inside_max, lo, hi)
         else:
