@@ -43,7 +43,7 @@ __all__ = ["PooledValue", "pool_values", "heterogeneity_tau2"]
 
 @dataclass(frozen=True)
 class PooledValue:
-    """Per-sample estimates pooled (:func:`pool_values`).
+    r"""Per-sample estimates pooled (:func:`pool_values`).
 
     Attributes
     ----------
