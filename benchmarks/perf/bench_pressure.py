@@ -34,7 +34,7 @@ from screening.particles.packing.params import PackParams
 
 __all__ = ["main", "measure", "report"]
 
-PREPARES = ("search", "pressure")
+PREPARES = response.PREPARES
 
 
 def _rows_path(mode: str):
@@ -48,28 +48,22 @@ def _rows(mode: str) -> list[dict]:
 
 def measure(mode: str, ns, pressures, seeds) -> None:
     """Pack every (N, P, seed) with both preparations, appending a row per packing."""
-    done = {(r["n"], r["target_pressure"], r["seed"], r["prepare"]) for r in _rows(mode)}
     WORK.mkdir(parents=True, exist_ok=True)
-    for n in ns:
-        for p in pressures:
-            for seed in seeds:
-                for prep in PREPARES:
-                    if (n, p, seed, prep) in done:
-                        continue
-                    out = WORK / f"pressure_{mode}_{prep}_n{n}_p{p}_s{seed}"
-                    shutil.rmtree(out, ignore_errors=True)
-                    before = record.loadavg()
-                    t0 = time.perf_counter()
-                    r = pack(PackParams(n=n, pressure=p, seed=seed, prepare=prep), out, progress=None)
-                    row = {"n": n, "target_pressure": p, "seed": seed, "prepare": prep, "method": r["method"],
-                           "force_evaluations": r["force_evaluations"], "wall_time_s": time.perf_counter() - t0,
-                           "pressure": r["pressure"], "fmax": r["fmax"], "phi": r["phi"], "z": r["z"],
-                           "rattler_fraction": r["n_rattlers"] / n, "stages": r["stages"],
-                           **record.load_span(before)}
-                    log(f"{mode} {row}")
-                    with open(_rows_path(mode), "a") as fh:
-                        fh.write(json.dumps(row) + "\n")
-                    shutil.rmtree(out, ignore_errors=True)
+    for n, p, seed, prep in response.pending(ns, pressures, seeds, _rows(mode)):
+        out = WORK / f"pressure_{mode}_{prep}_n{n}_p{p}_s{seed}"
+        shutil.rmtree(out, ignore_errors=True)
+        before = record.loadavg()
+        t0 = time.perf_counter()
+        r = pack(PackParams(n=n, pressure=p, seed=seed, prepare=prep), out, progress=None)
+        row = {"n": n, "target_pressure": p, "seed": seed, "prepare": prep, "method": r["method"],
+               "force_evaluations": r["force_evaluations"], "wall_time_s": time.perf_counter() - t0,
+               "pressure": r["pressure"], "fmax": r["fmax"], "phi": r["phi"], "z": r["z"],
+               "rattler_fraction": r["n_rattlers"] / n, "stages": r["stages"],
+               **record.load_span(before)}
+        log(f"{mode} {row}")
+        with open(_rows_path(mode), "a") as fh:
+            fh.write(json.dumps(row) + "\n")
+        shutil.rmtree(out, ignore_errors=True)
 
 
 def _fit_exponent(ns, evals) -> float | None:

@@ -33,7 +33,7 @@ from screening.particles.inflation.params import InflateParams
 from screening.particles.packing.driver import pack
 from screening.particles.packing.params import R_LARGE, R_SMALL, PackParams
 
-__all__ = ["PREPARES", "ROWS", "compare", "measure_one", "options_for", "rows", "scalar_tests"]
+__all__ = ["PREPARES", "ROWS", "compare", "measure_one", "pending", "options_for", "rows", "scalar_tests"]
 
 PREPARES = ("search", "pressure")
 ROWS = WORK / "pressure_response_rows.jsonl"
@@ -228,21 +228,24 @@ def sample_lines(rs: list[dict]) -> list[str]:
                       "P after", "non-affine rms", "κ² fit", "κ² dipole", "verdict", "load"], cells)
 
 
-def measure(ns, pressures, seeds) -> None:
+def pending(ns, pressures, seeds, rows_done):
+    """``(n, P, seed, prepare)`` of every sample not among ``rows_done`` (rows with
+    ``n``, ``target_pressure``, ``seed``, ``prepare``), in the order given, both
+    preparations of a seed one after the other."""
+    done = {(r["n"], r["target_pressure"], r["seed"], r["prepare"]) for r in rows_done}
+    return [key for n in ns for p in pressures for seed in seeds for prep in PREPARES
+            if (key := (n, p, seed, prep)) not in done]
+
+
+def measure(ns, pressures, seeds):
     """Every (N, P, seed) with both preparations, pressures in the order given; a row
     appended (and the report rewritten by ``after``) after each sample."""
-    done = {(r["n"], r["target_pressure"], r["seed"], r["prepare"]) for r in rows()}
     ROWS.parent.mkdir(parents=True, exist_ok=True)
-    for n in ns:
-        for p in pressures:
-            for seed in seeds:
-                for prep in PREPARES:
-                    if (n, p, seed, prep) in done:
-                        continue
-                    row = measure_one(n, p, seed, prep)
-                    log(f"response N={n} P={p:g} seed={seed} {prep}: pack {row['pack_evaluations']} "
-                        f"({row['pack_wall_s']:.0f} s), inflation {row['inflation_evaluations']} "
-                        f"({row['inflation_wall_s']:.0f} s), kappa2 fit {row['kappa2_fit']:.3g}")
-                    with open(ROWS, "a") as fh:
-                        fh.write(json.dumps(row) + "\n")
-                    yield row
+    for n, p, seed, prep in pending(ns, pressures, seeds, rows()):
+        row = measure_one(n, p, seed, prep)
+        log(f"response N={n} P={p:g} seed={seed} {prep}: pack {row['pack_evaluations']} "
+            f"({row['pack_wall_s']:.0f} s), inflation {row['inflation_evaluations']} "
+            f"({row['inflation_wall_s']:.0f} s), kappa2 fit {row['kappa2_fit']:.3g}")
+        with open(ROWS, "a") as fh:
+            fh.write(json.dumps(row) + "\n")
+        yield row

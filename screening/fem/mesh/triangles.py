@@ -128,7 +128,7 @@ def curve(mesh, circles, geometry, curving="blend"):
         (:func:`screening.fem.mesh.blending.blend_nodes`): geometry error
         :math:`O(h^{p+1})` with derivatives that scale as the element's.
         ``"edges"``: only the boundary-edge nodes go onto the circle, interior nodes
-        stay where straight interpolation puts them (the curving before issue 29,
+        stay where straight interpolation puts them (the earlier curving,
         kept to measure against: P4 converges as about h^3.4 on it).
 
     Notes
