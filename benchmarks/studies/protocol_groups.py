@@ -56,6 +56,13 @@ None is the distributed source (``growth="distributed"``) instead of the central
     N = 2000, P = 0.4, seeds 1-6: the research group's preparation (only ever compressed,
     each step relaxed by their damped dynamics; ``source`` "group") against the FIRE
     search, each packing inflated by step-damped.
+``preparation-fast-2k-P0.4``
+    The same seeds by the faster path to the group's preparation (source "group-fast":
+    the same damped compression on the native pair, its tight stages handed over to
+    FIRE), step-damped: checked against the group's own packings of the same seeds.
+``preparation-20k-P0.4``
+    N = 20 000, P = 0.4, seeds 4-6 by the faster path, step-damped; their FIRE-search
+    counterparts are seeds 4-6 of ``trend-20k-P0.4``.
 """
 
 from __future__ import annotations
@@ -88,6 +95,8 @@ GROUPS = {
     "distributed-20k-P0.4": [(20000, 0.4, seed, DISTRIBUTED) for seed in (4, 5, 6)],
     "distributed-20k-P29.35": [(20000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
     "preparation-2k-P0.4": [(2000, 0.4, seed, p) for seed in range(1, 7) for p in ((*ALL[2], "group"), ALL[2])],
+    "preparation-fast-2k-P0.4": [(2000, 0.4, seed, (*ALL[2], "group-fast")) for seed in range(1, 7)],
+    "preparation-20k-P0.4": [(20000, 0.4, seed, (*ALL[2], "group-fast")) for seed in (4, 5, 6)],
 }
 
 
@@ -98,6 +107,8 @@ _SMALL = ("At r_out = 43 the paper's kappa = 0.023 is kappa r_out = 1: Eq. 2 lie
 FIGURES = ("ablation-5k-P0.4", "size-20k-P0.4", "ablation-45k-P0.4", "ablation-45k-P20", "paper-80k-P0.4",
            "paper-80k-P29.35")
 NOTES = {
+    "preparation-fast-2k-P0.4": "The faster path to the group's preparation (run key `_group-fast`); the "
+                                "comparison with the group's own packings is in the preparation section below.",
     "preparation-2k-P0.4": "Two rows per seed: the FIRE search's packing first, then the group's preparation "
                            "(run key `_group`); the comparison is in its own section below.",
     "ablation-5k-P0.4": _SMALL,

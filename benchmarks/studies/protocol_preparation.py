@@ -1,14 +1,15 @@
-"""The research group's preparation against the FIRE search (``preparation-*`` groups of
-the protocol study): the report's section, a function of the run records alone."""
+"""The research group's preparation, its faster path and the FIRE search
+(``preparation-*`` groups of the protocol study): the report's section, a function of
+the run records (and the packings' costs) alone."""
 
 from __future__ import annotations
 
 import numpy as np
 from scipy import stats
 
-__all__ = ["QUANTITIES", "preparation_lines"]
+__all__ = ["PREPARATIONS", "QUANTITIES", "kind", "preparation_lines"]
 
-#: (label, value of a run record) compared between the two preparations
+#: (label, value of a run record) compared between the preparations
 QUANTITIES = (
     ("phi (packing)", lambda r: r["row"]["phi"]),
     ("Z (packing)", lambda r: r["row"]["z"]),
@@ -19,39 +20,86 @@ QUANTITIES = (
     ("kappa2 dipole", lambda r: r["row"]["kappa2_dipole"]),
     ("chi2/dof Eq. 1", lambda r: r["row"]["chi2_dof_elastic"]),
 )
+#: the preparations in column order: (kind, column label, suffix of the packing folder)
+PREPARATIONS = (("group", "group's preparation", "_group"), ("group-fast", "faster path", "_group-fast"),
+                ("search", "FIRE search", ""))
 
 
-def _pairs(recs):
-    """{(n, P, protocol, by): (group records, search records)} over the scenes that have
-    runs from the group's preparation."""
+def kind(rec) -> str:
+    """Which preparation made the packing of a run record: ``group`` (the group's
+    damped compression), ``group-fast`` (the same with the tight stages by FIRE) or
+    ``search`` (the study's default)."""
+    prep = rec.get("prepare")
+    if prep is None:
+        return "search"
+    return "group-fast" if prep.get("tight_method") else "group"
+
+
+def _scenes(recs):
+    """{(n, P, protocol, by): {kind: records}} over the scenes with runs from a group
+    preparation."""
     out = {}
     for r in recs:
-        if r.get("prepare", {}).get("method") == "group":
-            out.setdefault((r["n"], r["pressure_target"], r["protocol"], r["by"]), ([], []))[0].append(r)
+        if kind(r) != "search":
+            out.setdefault((r["n"], r["pressure_target"], r["protocol"], r["by"]), {})
     for r in recs:
         k = (r["n"], r["pressure_target"], r["protocol"], r["by"])
-        if k in out and "prepare" not in r and r["kn_wall_factor"] == 1 and not r["key"].endswith("_bench"):
-            out[k][1].append(r)
+        if k in out and r["kn_wall_factor"] == 1 and not r["key"].endswith("_bench"):
+            out[k].setdefault(kind(r), []).append(r)
     return out
 
 
-def preparation_lines(recs) -> list[str]:
+def _welch(a, b) -> str:
+    if len(a) < 2 or len(b) < 2:
+        return "–"
+    return f"{stats.ttest_ind(a, b, equal_var=False)[1]:.3g}"
+
+
+def _cell(a) -> str:
+    return f"{a.mean():.4g} ± {a.std(ddof=1):.2g} ({len(a)})" if len(a) >= 2 else "–"
+
+
+def _cost_rows(n, p, seeds_of, kinds, packings) -> list[str]:
+    """Evaluations and wall time of the packings (``packings``: ``packings.json``)."""
+    rows = []
+    for label, key in (("packing force evaluations", "force_evaluations"), ("packing wall s", "wall_time_s"),
+                       ("load (1 min) while packing", "loadavg")):
+        cells = []
+        for k in kinds:
+            suffix = dict((kk, s) for kk, _, s in PREPARATIONS)[k]
+            v = [packings.get(f"pack_n{n}_p{p:g}_s{s}{suffix}", {}).get(key) for s in seeds_of[k]]
+            v = [x[0] if key == "loadavg" else x for x in v if x is not None]
+            cells.append(f"{min(v):.3g}–{max(v):.3g} ({len(v)})" if v else "–")
+        rows.append(f"| {label} | " + " | ".join(cells) + " | | |")
+    return rows
+
+
+def preparation_lines(recs, packings=None) -> list[str]:
     """The report's section on the preparation (empty without such runs)."""
-    groups = {k: v for k, v in _pairs(recs).items() if len(v[0]) >= 2 and len(v[1]) >= 2}
-    if not groups:
+    scenes = {k: v for k, v in _scenes(recs).items() if sum(len(x) >= 2 for x in v.values()) >= 2}
+    if not scenes:
         return []
-    lines = ["## The research group's preparation against the FIRE search", "",
+    lines = ["## The research group's preparation, its faster path and the FIRE search", "",
              "The group's way: the packing only ever compressed, each step relaxed by their damped dynamics "
              "(gran/hertz/history, gamma_n 500, fix viscous 0.4, dt 2e-3; `PackParams(prepare=\"compress\", "
-             "method=\"group\")`), against the study's FIRE search (the default), on the same seeds' disks, each "
-             "inflated by the same protocol. Mean ± seed sd (number of seeds); Welch's t-test between the two.", ""]
-    for (n, p, protocol, by), (grp, srch) in sorted(groups.items()):
+             "method=\"group\")`). The faster path: the same compression with the search stages by the same "
+             "dynamics on the native pair and the tight stages (to max|F| < 1e-6) handed over to FIRE "
+             "(`method=\"group-native\", tight_method=\"fire\"`). The FIRE search is the study's default. Same "
+             "seeds' disks, each packing inflated by the same protocol. Mean ± seed sd (number of seeds); "
+             "Welch's t-test p between the faster path and the group's way, and between the group's way and "
+             "the search. Costs: range over seeds (wall times on a shared, loaded machine).", ""]
+    for (n, p, protocol, by), by_kind in sorted(scenes.items()):
+        kinds = [k for k, _, _ in PREPARATIONS]
+        labels = [lab for _, lab, _ in PREPARATIONS]
         lines += [f"N = {n}, P = {p:g}, {protocol}, by {by:g}:", "",
-                  "| quantity | group's preparation | FIRE search | Welch t | p |", "|---|---|---|---|---|"]
+                  "| quantity | " + " | ".join(labels) + " | p fast–group | p group–search |",
+                  "|---|---|---|---|---|---|"]
         for label, get in QUANTITIES:
-            a, b = (np.array([get(r) for r in rs], float) for rs in (grp, srch))
-            t, pv = stats.ttest_ind(a, b, equal_var=False)
-            lines.append(f"| {label} | {a.mean():.4g} ± {a.std(ddof=1):.2g} ({len(a)}) | "
-                         f"{b.mean():.4g} ± {b.std(ddof=1):.2g} ({len(b)}) | {t:.2f} | {pv:.3g} |")
+            v = {k: np.array([get(r) for r in by_kind.get(k, [])], float) for k in kinds}
+            lines.append(f"| {label} | " + " | ".join(_cell(v[k]) for k in kinds) +
+                         f" | {_welch(v['group-fast'], v['group'])} | {_welch(v['group'], v['search'])} |")
+        if packings:
+            seeds_of = {k: sorted(r["seed"] for r in by_kind.get(k, [])) for k in kinds}
+            lines += _cost_rows(n, p, seeds_of, kinds, packings)
         lines.append("")
     return lines

@@ -62,20 +62,24 @@ KN = 2e5
 # damped dynamics (gran/hertz/history, gamma_n 500, fix viscous 0.4); their dt 1e-5 only
 # costs time (the adaptation of their script in the field notes ran at 2e-3)
 GROUP_PREPARATION = dict(prepare="compress", method="group", dt=2e-3)
+# its faster path (issue 27): the same dynamics on the native pair, the tight stages by FIRE
+GROUP_FAST_PREPARATION = dict(prepare="compress", method="group-native", tight_method="fire")
+#: run source -> packing parameters of the preparation other than the FIRE search
+PREPARATIONS = {"group": GROUP_PREPARATION, "group-fast": GROUP_FAST_PREPARATION}
 
 
 
 def _packing(n, pressure, seed, prepare=None) -> Path:
     """The packing folder of (n, pressure, seed): the sweep's own N = 45 000 packing for
-    seed 0, else a fresh ``screening pack`` (the FIRE search; ``prepare="group"``: the
-    research group's preparation, :data:`GROUP_PREPARATION`)."""
+    seed 0, else a fresh ``screening pack`` (the FIRE search; ``prepare`` a key of
+    :data:`PREPARATIONS`: the research group's preparation or its faster path)."""
     if seed == 0:
         from benchmarks.perf.particles_targets import sweep_packing
 
         return sweep_packing(n, pressure)[0]
-    if prepare == "group":
-        folder = WORK / f"pack_n{n}_p{pressure:g}_s{seed}_group"
-        pack(PackParams(n=n, pressure=pressure, seed=seed, **GROUP_PREPARATION), folder,
+    if prepare in PREPARATIONS:
+        folder = WORK / f"pack_n{n}_p{pressure:g}_s{seed}_{prepare}"
+        pack(PackParams(n=n, pressure=pressure, seed=seed, **PREPARATIONS[prepare]), folder,
              progress=_log if n >= 20000 else None)
         return folder
     folder = WORK / f"pack_n{n}_p{pressure:g}_s{seed}"
@@ -105,7 +109,7 @@ def run_one(n, pressure, seed, spec) -> dict:
     if out.exists():
         return json.loads(out.read_text())
     _log(f"{key}: start")
-    prepare = "group" if source == ["group"] else None
+    prepare = source[0] if source and source[0] in PREPARATIONS else None
     source = [] if prepare else source
     src = _packing(n, pressure, seed, prepare)
     folder = _inflation_folder(src, key, protocol, by, kw, *source)
@@ -123,7 +127,7 @@ def run_one(n, pressure, seed, spec) -> dict:
         {"pressure": inf["pressure_before"], "pressure_wall": None, "phi": None, "z": None}
     row = table_row(n, pressure, 0, seed, summary, k)
     rec = {"key": key, "n": n, "pressure_target": pressure, "seed": seed, "protocol": protocol,
-           **({"prepare": GROUP_PREPARATION} if prepare else {}),
+           **({"prepare": PREPARATIONS[prepare]} if prepare else {}),
            "inflation_parameters":
                json.loads((folder / "inflation.json").read_text())["inflation_parameters"],
            "rattlers_after": _rattlers(folder), "rattlers_excluded": excluded,
@@ -184,7 +188,7 @@ def report():
     if distributed_figure(search, OUT / "profiles_distributed.png"):
         lines += ["![d_r(r) of the distributed source with the fitted eigenstrain answer]"
                   "(profiles_distributed.png)", ""]
-    lines += preparation_lines(recs)
+    lines += preparation_lines(recs, _packings())
     lines += packing_lines(_packings())
     done = {r["key"] for r in recs}
     pending = [k for n, p, s, spec in _group_runs() if (k := run_key(n, p, s, *spec)) not in done]

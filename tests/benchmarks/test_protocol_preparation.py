@@ -1,38 +1,61 @@
-"""The preparation section of the protocol study pairs the group's preparation with the
-FIRE search of the same scene and protocol, and its Welch test is scipy's."""
+"""The preparation section of the protocol study sets the group's preparation, its faster
+path and the FIRE search of the same scene and protocol side by side, and its Welch
+tests are scipy's."""
 
 import numpy as np
 from scipy import stats
 
-from benchmarks.studies.protocol_preparation import preparation_lines
+from benchmarks.studies.protocol_preparation import kind, preparation_lines
 
 
 def _rec(seed, phi, group, kw=1, protocol="step-damped"):
-    rec = {"key": f"n2000_s{seed}" + ("_group" if group else ""), "n": 2000, "pressure_target": 0.4,
-           "protocol": protocol, "by": 0.25, "kn_wall_factor": kw, "pressure_after": 60.0 + seed,
+    """``group``: False (the search), "group" or "group-fast"."""
+    rec = {"key": f"n2000_s{seed}" + (f"_{group}" if group else ""), "n": 2000, "pressure_target": 0.4,
+           "seed": seed, "protocol": protocol, "by": 0.25, "kn_wall_factor": kw, "pressure_after": 60.0 + seed,
            "rattlers_after": 0.02 + 1e-3 * seed,
            "row": {"phi": phi, "z": 3.97 + 0.001 * seed, "n_rattlers": 100 + seed,
                    "kappa2_fit": 1e-3 * seed, "kappa2_dipole": 2e-3 * seed, "chi2_dof_elastic": 0.5 + 0.1 * seed}}
-    if group:
+    if group == "group":
         rec["prepare"] = {"prepare": "compress", "method": "group", "dt": 2e-3}
+    elif group == "group-fast":
+        rec["prepare"] = {"prepare": "compress", "method": "group-native", "tight_method": "fire"}
     return rec
 
 
-def test_pairs_the_preparations_and_tests_them():
+def _p(a, b):
+    return f"{stats.ttest_ind(a, b, equal_var=False)[1]:.3g}"
+
+
+def test_sets_the_three_preparations_side_by_side_and_tests_them():
     grp = [0.836, 0.8355, 0.8362]
+    fast = [0.8358, 0.8351, 0.8366, 0.8349]
     srch = [0.832, 0.8331, 0.8309]
-    recs = ([_rec(s, p, True) for s, p in enumerate(grp)] + [_rec(s, p, False) for s, p in enumerate(srch)]
-            # neither a stiffer wall nor another protocol is the search's counterpart
-            + [_rec(9, 0.9, False, kw=5), _rec(9, 0.9, False, protocol="step-fire")])
-    lines = preparation_lines(recs)
+    recs = ([_rec(s, p, "group") for s, p in enumerate(grp)] + [_rec(s, p, False) for s, p in enumerate(srch)]
+            + [_rec(s, p, "group-fast") for s, p in enumerate(fast)]
+            # neither a stiffer wall nor another protocol is a counterpart
+            + [_rec(9, 0.9, False, kw=5), _rec(9, 0.9, "group-fast", protocol="step-fire")])
+    packings = {f"pack_n2000_p0.4_s{s}{suffix}": {"force_evaluations": 1000 * (s + 1) * m, "wall_time_s": 1.0,
+                                                  "loadavg": [4.0, 4.0, 4.0]}
+                for s in range(4) for suffix, m in (("_group", 10), ("_group-fast", 2), ("", 1))}
+    lines = preparation_lines(recs, packings)
     row = next(line for line in lines if line.startswith("| phi"))
-    t, p = stats.ttest_ind(grp, srch, equal_var=False)
-    assert f"{np.mean(grp):.4g} ± {np.std(grp, ddof=1):.2g} (3)" in row
-    assert f"{np.mean(srch):.4g} ± {np.std(srch, ddof=1):.2g} (3)" in row
-    assert row.endswith(f"| {t:.2f} | {p:.3g} |")
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[1:4] == [f"{np.mean(a):.4g} ± {np.std(a, ddof=1):.2g} ({len(a)})" for a in (grp, fast, srch)]
+    assert cells[4:] == [_p(fast, grp), _p(grp, srch)]
+    cost = next(line for line in lines if line.startswith("| packing force evaluations"))
+    # the group's seeds 0-2, the fast path's 0-3, the search's 0-2
+    assert "| 1e+04–3e+04 (3) | 2e+03–8e+03 (4) | 1e+03–3e+03 (3) |" in cost
     assert any(line.startswith("N = 2000, P = 0.4, step-damped") for line in lines)
 
 
-def test_no_section_without_both_preparations():
+def test_kind_of_a_record():
+    assert [kind(_rec(0, 0.83, g)) for g in (False, "group", "group-fast")] == ["search", "group", "group-fast"]
+
+
+def test_no_section_without_two_preparations():
     assert preparation_lines([_rec(s, 0.83, False) for s in range(3)]) == []
-    assert preparation_lines([_rec(0, 0.83, True), _rec(1, 0.83, False), _rec(2, 0.83, False)]) == []
+    assert preparation_lines([_rec(0, 0.83, "group"), _rec(1, 0.83, False), _rec(2, 0.83, False)]) == []
+    # two preparations of two seeds each suffice: the third column stays empty
+    two = [_rec(s, 0.83 + 1e-3 * s, g) for s in range(2) for g in ("group", "group-fast")]
+    row = next(line for line in preparation_lines(two) if line.startswith("| phi"))
+    assert "| – |" in row

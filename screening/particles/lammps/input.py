@@ -35,6 +35,12 @@ Relaxation methods (:data:`METHODS`); every one uses the same contact law:
 ``group``
     The research group's packing dynamics: ``gran/hertz/history`` with ``γ_n = 500``,
     ``fix viscous 0.4``, time step ``1e-5``.
+``group-native``
+    The same packing dynamics as ``group`` (γ_n = 500, ``fix viscous 0.4``) on the
+    native pair ``screening/hertz``, whose normal damping is ``gran/hertz/history``'s
+    (same expression), at the time step :data:`GROUP_NATIVE_DT`.  Frictionless like
+    ``group`` (kt = 0, μ = 0 there), so no tangential history is dropped: the forces are
+    the same, only cheaper to evaluate.
 ``damped``
     The research group's inflation dynamics on the native pair: the same normal
     contact damping ``γ_n = 500`` (``pair_style screening/hertz KN 500``), ``fix viscous
@@ -54,7 +60,7 @@ import numpy as np
 
 from screening.particles.container import Container
 
-__all__ = ["D_MEAN", "DAMPED_DT", "DEFAULT_METHOD", "LARGE", "METHODS", "Method", "R_EFF_TYPICAL", "SMALL",
+__all__ = ["D_MEAN", "DAMPED_DT", "DEFAULT_METHOD", "GROUP_NATIVE_DT", "LARGE", "METHODS", "Method", "R_EFF_TYPICAL", "SMALL",
            "contact_time", "render_boundary", "render_data", "render_dynamics", "render_fire", "render_md",
            "render_pair", "render_r_c", "render_radii", "render_setup", "without_plugin"]
 
@@ -113,6 +119,11 @@ class Method:
 # 2e-3 moved the profile slightly more than changing the sample does, 3e-3 is unstable)
 DAMPED_DT = 1e-3
 
+# the time step of the group's packing dynamics on the native pair (LAMMPS time units):
+# the study's group preparation ran at 2e-3 (docs/particles.md); with viscous 0.4 the
+# damped packing is stable there and unstable at 4e-3 (measured, docs/particles.md)
+GROUP_NATIVE_DT = 2e-3
+
 # Time steps measured at the stability edge (N = 500, P ≈ 1.6, benchmarks): FIRE is
 # unstable above ~0.9 t_c, MD above ~1.2 t_c; the factors keep a margin for force
 # chains stiffer than the mean contact.
@@ -123,6 +134,8 @@ METHODS = {
     "md": Method("md", "md", "screening/hertz", "native", dt=0.8, viscous=0.034),
     "group": Method("group", "md", "gran/hertz/history", "native", dt=1e-5, viscous=0.4, gamma_n=500.0,
                     adaptive=False),
+    "group-native": Method("group-native", "md", "screening/hertz", "native", dt=GROUP_NATIVE_DT, viscous=0.4,
+                           gamma_n=500.0, adaptive=False),
     "damped": Method("damped", "md", "screening/hertz", "native", dt=DAMPED_DT, viscous=0.9, gamma_n=500.0,
                      adaptive=False),
 }

@@ -12,6 +12,11 @@ between two others, whose vanishing Hertz stiffness makes it the last and slowes
 to relax — are moved off along their net force until they touch nothing (they carry no
 load).
 
+Hand-over (``tight_method``): the search stages are relaxed by ``method``, the tight
+ones by a fresh FIRE relaxer made at the gathered positions and radii of the last
+state (as ``prepare="pressure"`` goes on after the ramp); a resumed run whose saved
+state is tight starts that relaxer at once.
+
 Resuming: the output folder holds ``run.json`` (parameters, status) and ``state.npz``
 (positions after the last finished stage plus the search history); a new call with
 the same parameters continues from there.
@@ -57,7 +62,9 @@ class _Search:
     ``x`` and ``s``: positions and radius scale of the state to relax next;
     ``history``: ``(s, P, relative force tolerance)`` of every relaxed stage;
     ``below`` / ``ramp`` (``prepare="compress"``): ``(x, s)`` of the last state below
-    the target and of the unjammed start; ``tally``: the cost of the earlier calls.
+    the target and of the unjammed start; ``tally``: the cost of the earlier calls;
+    ``handover_evaluations``: the force evaluations before the hand-over to
+    ``tight_method`` (-1: none yet).
     """
 
     x: np.ndarray
@@ -67,6 +74,7 @@ class _Search:
     below: tuple | None = None
     ramp: tuple | None = None
     tally: RunTally = field(default_factory=RunTally)
+    handover_evaluations: int = -1
 
 
 def _start(p: PackParams, status: str, out: Path, ident: dict, types, r0, x0, phi_first: float) -> _Search:
@@ -79,6 +87,8 @@ def _start(p: PackParams, status: str, out: Path, ident: dict, types, r0, x0, ph
         if p.prepare == "compress":
             st.below = (z["x_below"], float(z["s_below"]))
             st.ramp = (z["x_ramp"], float(z["s_ramp"]))
+        if p.tight_method is not None:
+            st.handover_evaluations = int(z["handover_evaluations"])
         return st
     if p.start is not None:
         if isinstance(p.start, dict):
@@ -96,9 +106,10 @@ def _first_factor(prepare: str) -> float:
     return {"compress": COMPRESS_FIRST, "search": FIRST_FACTOR}.get(prepare, 1.0)
 
 
-def _relaxer(p: PackParams, ids, types, radius, x, out: Path, progress, root: bool) -> Relaxer:
-    """A fresh LAMMPS instance holding the disks at ``x`` with radii ``radius``."""
-    rx = Relaxer(p.method_spec, Disks(ids, types, radius, x), p.container, p.omp_threads,
+def _relaxer(p: PackParams, ids, types, radius, x, out: Path, progress, root: bool, method=None) -> Relaxer:
+    """A fresh LAMMPS instance holding the disks at ``x`` with radii ``radius``
+    (``method``: a :class:`~screening.particles.lammps.input.Method`, default ``p``'s)."""
+    rx = Relaxer(method or p.method_spec, Disks(ids, types, radius, x), p.container, p.omp_threads,
                  workdir=out, progress=progress)
     if not root:
         rx.quiet()
@@ -121,6 +132,21 @@ def _controlled(rx: Relaxer, p: PackParams, st: _Search, d_mean: float, progress
         st.s = r.s
         st.history.append((r.s, r.state.pressure, tol / (d_mean * target)))
     st.x, _ = rx.gather()
+
+
+def _pressure_path(live: list, p: PackParams, st: _Search, r0, warm: bool, make, save, progress) -> None:
+    """``prepare="pressure"``: the ramped state saved (``save(rx)``) and handed to a fresh
+    relaxer (a resumed run starts where this one goes on), then :func:`_controlled`."""
+    if not warm:
+        rx = live[0]
+        st.x, rad = rx.gather()
+        st.s = float(rad[0] / r0[0])
+        save(rx)
+        st.tally.add(rx.force_evaluations, rx.iterations)
+        live[0] = make(None, st.x, st.s * r0)
+        rx.close()
+        stop_point("packing ramp")  # Ctrl-C: stop here, the ramped state saved
+    _controlled(live[0], p, st, float(2 * np.mean(r0)), progress)
 
 
 def _ramp(rx: Relaxer, p: PackParams, st: _Search, r0, phi_first: float, loose_tol: float, d_mean: float,
@@ -189,20 +215,41 @@ def _save(out: Path, ident: dict, p: PackParams, st: _Search, rx: Relaxer, wall_
     """``state.npz`` after a stage (``wall_s``: this call's wall time so far)."""
     extra = ({"x_below": st.below[0], "s_below": st.below[1], "x_ramp": st.ramp[0], "s_ramp": st.ramp[1]}
              if p.prepare == "compress" else {})
+    if p.tight_method is not None:
+        extra["handover_evaluations"] = st.handover_evaluations
     runfolder.save_state(
         out / STATE_FILE, ident, x=st.x, s=st.s, history=np.asarray(st.history, float).reshape(-1, 3),
         force_evaluations=st.tally.evaluations + rx.force_evaluations, wall_time_s=st.tally.wall_s + wall_s,
         iterations=st.tally.iterations + rx.iterations, tight=st.tight, **extra)
 
 
-def _search(rx: Relaxer, p: PackParams, st: _Search, out: Path, ident: dict, r0, max_stages: int,
-            progress, t0: float) -> None:
-    """Relax stages until the target pressure is met at the force tolerance (``t0``: the
+def _handover(live: list, p: PackParams, st: _Search, make, progress) -> None:
+    """Replace the relaxer ``live[0]`` by a fresh ``tight_method`` one at its positions
+    and radii (``make(method, x, radius)`` builds it); its work goes to the tally."""
+    rx = live[0]
+    x, radius = rx.gather()
+    st.tally.add(rx.force_evaluations, rx.iterations)
+    new = make(li.METHODS[p.tight_method], x, radius)
+    rx.close()  # after the new one exists: the caller closes live[0] whatever happens
+    live[0] = new
+    progress and progress(f"[pack] hand-over to {p.tight_method} after {st.tally.evaluations} evaluations")
+
+
+def _search(live: list, p: PackParams, st: _Search, out: Path, ident: dict, r0, max_stages: int,
+            progress, t0: float, make) -> None:
+    """Relax stages until the target pressure is met at the force tolerance (``live``:
+    a one-element list holding the relaxer, which the hand-over replaces; ``t0``: the
     call's start on :func:`time.perf_counter`, for the saved wall time)."""
     d_mean = float(2 * np.mean(r0))
     root = is_root()
     for stage in range(len(st.history), max_stages):
+        if st.tight and p.tight_method is not None and live[0].method.name != p.tight_method:
+            _handover(live, p, st, make, progress)
+        rx = live[0]
         done = _stage(rx, p, st, stage, d_mean, r0, progress)
+        if st.tight and st.handover_evaluations < 0 and p.tight_method is not None:
+            # the search stages' cost, saved with the state that the hand-over starts from
+            st.handover_evaluations = st.tally.evaluations + rx.force_evaluations
         root and _save(out, ident, p, st, rx, time.perf_counter() - t0)
         if done:
             return
@@ -234,36 +281,33 @@ def pack(params: PackParams, out, force: bool = False, progress=stderr_progress,
     # under mpiexec every rank runs this function on identical gathered data; only
     # rank 0 reports and writes
     root = is_root()
-    rx = _relaxer(p, ids, types, (st.s if warm else s0) * r0, st.x, out, progress, root)
     if not root:
         progress = None
-    else:
-        if status == "resume":
-            progress and progress(f"[pack] resuming {out} after {len(st.history)} stages")
-        write_json(out / RUN_FILE, {**meta, "status": "running"})
+    elif status == "resume":
+        progress and progress(f"[pack] resuming {out} after {len(st.history)} stages")
+
+    def make(method, x_, rad_):
+        return _relaxer(p, ids, types, rad_, x_, out, progress, root, method)
+
+    tight = st.tight and p.tight_method is not None  # resumed past the hand-over
+    live = [make(li.METHODS[p.tight_method] if tight else None, st.x, (st.s if warm else s0) * r0)]
+    root and write_json(out / RUN_FILE, {**meta, "status": "running"})
     t0 = time.perf_counter()
     d_mean = float(2 * np.mean(r0))
     try:
         if not warm:
-            _ramp(rx, p, st, r0, phi_first, max(p.force_tol, 1e-3 * p.pressure * d_mean), d_mean, progress)
+            _ramp(live[0], p, st, r0, phi_first, max(p.force_tol, 1e-3 * p.pressure * d_mean), d_mean, progress)
         if p.prepare == "pressure":
-            if not warm:  # the ramped state, saved: a resumed run starts where this one goes on
-                st.x, rad = rx.gather()
-                st.s = float(rad[0] / r0[0])
-                root and _save(out, ident, p, st, rx, time.perf_counter() - t0)
-                st.tally.add(rx.force_evaluations, rx.iterations)
-                rx.close()
-                stop_point("packing ramp")  # Ctrl-C: stop here, the ramped state saved
-                rx = _relaxer(p, ids, types, st.s * r0, st.x, out, progress, root)
-            _controlled(rx, p, st, d_mean, progress)
+            _pressure_path(live, p, st, r0, warm, make, lambda rx: root and _save(
+                out, ident, p, st, rx, time.perf_counter() - t0), progress)
         else:
-            rx.set_radii(st.s * R_SMALL, st.s * R_LARGE)
-            _search(rx, p, st, out, ident, r0, max_stages, progress, t0)
-        x, radius = rx.gather()
-        st.tally.add(rx.force_evaluations, rx.iterations)
-        engine = dict(rx.engine)
+            live[0].set_radii(st.s * R_SMALL, st.s * R_LARGE)
+            _search(live, p, st, out, ident, r0, max_stages, progress, t0, make)
+        x, radius = live[0].gather()
+        st.tally.add(live[0].force_evaluations, live[0].iterations)
+        engine = dict(live[0].engine)
     finally:
-        rx.close()
+        live[0].close()
     st.tally.wall_s += time.perf_counter() - t0
     result = _result(p, out, ident, x, radius, st, engine)
     if root:
@@ -285,6 +329,8 @@ def _result(p: PackParams, out: Path, ident: dict, x, radius, st: _Search, engin
         "start_pressure": None if p.start is None else ident["start"]["pressure"],
         # the default preparation adds no key: result files made before the option stay as they were
         **({} if p.prepare == "search" else {"prepare": p.prepare}),
+        **({} if p.tight_method is None else {"tight_method": p.tight_method,
+                                              "handover_evaluations": st.handover_evaluations}),
     }
 
 

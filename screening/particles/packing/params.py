@@ -93,6 +93,13 @@ class PackParams:
         group's way — the packing is only ever compressed: after a state above the
         target the search goes back to the last state below it (or to the unjammed
         start) and compresses by less, so the final state is reached from below.
+    tight_method : str or None
+        Relaxation method of the tight stages (those relaxed to ``force_tol`` once the
+        pressure is within half its tolerance), a FIRE key of
+        :data:`screening.particles.lammps.input.METHODS`; ``None``: ``method`` throughout.
+        A hand-over: the search stages by ``method`` (e.g. the group's damped
+        dynamics), then a fresh FIRE relaxer at the same positions takes the last
+        decades of force, which damped dynamics takes longest over (docs/particles.md).
     start : str or None
         Folder of a finished packing of the same disks (same ``n``, ``seed``,
         container and stiffnesses) at a higher pressure: the search starts from its
@@ -118,6 +125,7 @@ class PackParams:
     omp_threads: int = 1
     prepare: str = "search"
     start: str | dict | None = None
+    tight_method: str | None = None
 
     def resolved(self) -> "PackParams":
         """Validated copy with every default filled in (raises :class:`ParameterError`)."""
@@ -135,6 +143,12 @@ class PackParams:
             raise ParameterError("method", f"must be one of {sorted(li.METHODS)}, got {self.method!r}")
         if self.prepare not in PREPARE:
             raise ParameterError("prepare", f"must be one of {list(PREPARE)}, got {self.prepare!r}")
+        if self.tight_method is not None:
+            fire = sorted(k for k, m in li.METHODS.items() if m.integrator == "fire")
+            if self.tight_method not in fire:
+                raise ParameterError("tight_method", f"must be None or one of {fire}, got {self.tight_method!r}")
+            if self.prepare == "pressure":
+                raise ParameterError("tight_method", "prepare='pressure' has no tight stages; use None")
         if not (1 <= int(self.omp_threads) <= 64):
             raise ParameterError("omp_threads", f"must be in 1..64, got {self.omp_threads!r}")
         r_out = default_r_out(self.n) if self.r_out is None else require_positive("r_out", self.r_out)
@@ -191,6 +205,8 @@ class PackParams:
             d.pop("start")
         elif not isinstance(d["start"], dict):
             d["start"] = start_run(self.start)["parameters"]
+        if d["tight_method"] is None:  # as for prepare: older folders keep their identity
+            d.pop("tight_method")
         return d
 
     @property

@@ -121,3 +121,44 @@ def test_warm_start_decompresses_from_a_packing_of_the_same_disks(tmp_path):
         PackParams(n=200, pressure=8.0, seed=3, start=str(hi)).resolved()
     with pytest.raises(ParameterError, match="no finished packing"):
         PackParams(n=200, pressure=0.5, seed=3, start=str(tmp_path)).resolved()
+
+
+HANDOVER = PackParams(n=200, pressure=1.0, seed=2, prepare="compress", method="group-native", tight_method="fire")
+
+
+def _numpy_fmax(out):
+    d = load_packing(out)
+    box = Container(float(d["r_out"]), float(d["r_c"]), float(d["kn"]), float(d["kn_wall"]))
+    return np.hypot(*C.contacts(d["x"], d["radius"], box).force.T).max()
+
+
+def test_handover_to_fire_meets_the_tolerance_and_the_pressure(tmp_path):
+    msgs = []
+    res = pack(HANDOVER, tmp_path / "h", progress=msgs.append)
+    assert _numpy_fmax(tmp_path / "h") < 1e-6
+    assert abs(res["pressure"] / 1.0 - 1) <= 0.01
+    # the search stages ran the damped dynamics, the tight ones FIRE
+    assert any("hand-over to fire" in m for m in msgs)
+    assert 0 < res["handover_evaluations"] < res["force_evaluations"]
+    assert res["tight_method"] == "fire" and res["engine"]["pair"] in ("screening/hertz", "gran/hertz/history")
+    run = json.loads((tmp_path / "h" / "run.json").read_text())
+    assert run["parameters"]["tight_method"] == "fire" and run["parameters"]["method"] == "group-native"
+    # None adds nothing to the identity: folders made before the option resume
+    assert "tight_method" not in PackParams(n=200, pressure=1.0).resolved().identity()
+
+
+def test_handover_resumes_after_a_stop_past_it(tmp_path):
+    whole = pack(HANDOVER, tmp_path / "whole", progress=None)
+    out = tmp_path / "r"
+    with pytest.raises(ParameterError, match="not reached"):
+        pack(HANDOVER, out, progress=None, max_stages=whole["stages"] - 1)
+    with np.load(out / "state.npz") as z:
+        saved = {k: z[k] for k in ("tight", "handover_evaluations", "force_evaluations")}
+    # the stop came after the search stages: the resumed run starts with FIRE at once
+    assert saved["tight"] and saved["handover_evaluations"] == whole["handover_evaluations"]
+    msgs = []
+    res = pack(HANDOVER, out, progress=msgs.append)
+    assert any("resuming" in m for m in msgs) and not any("hand-over" in m for m in msgs)
+    assert res["handover_evaluations"] == whole["handover_evaluations"]
+    assert res["force_evaluations"] > saved["force_evaluations"]
+    assert _numpy_fmax(out) < 1e-6 and abs(res["pressure"] / 1.0 - 1) <= 0.01

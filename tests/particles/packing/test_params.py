@@ -35,3 +35,12 @@ def test_resolved_fills_the_container_defaults():
     assert p.container == Container(p.r_out, 5.0, 2e5, 2e5)
     assert PackParams(n=100, pressure=1.0, kn_wall=3e5).resolved().container.kn_wall == 3e5
     assert default_r_c(12.0) == 3.0
+
+
+def test_tight_method_must_be_a_fire_method_of_a_staged_preparation():
+    with pytest.raises(ParameterError, match="tight_method.*fire"):
+        PackParams(n=200, pressure=1.0, method="group-native", tight_method="md").resolved()
+    with pytest.raises(ParameterError, match="tight_method.*pressure"):
+        PackParams(n=200, pressure=1.0, prepare="pressure", tight_method="fire").resolved()
+    p = PackParams(n=200, pressure=1.0, prepare="compress", method="group-native", tight_method="fire")
+    assert p.resolved().identity()["tight_method"] == "fire"
