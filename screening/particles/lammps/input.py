@@ -120,9 +120,10 @@ class Method:
 DAMPED_DT = 1e-3
 
 # the time step of the group's packing dynamics on the native pair (LAMMPS time units):
-# the study's group preparation ran at 2e-3 (docs/particles.md); with viscous 0.4 the
-# damped packing is stable there and unstable at 4e-3 (measured, docs/particles.md)
-GROUP_NATIVE_DT = 2e-3
+# N = 2000, P = 0.4, seed 6, prepare="compress": 5e-3 loses atoms in the initial
+# compression (overlaps of a fresh ramp step), 3e-3 and 4e-3 come through; 3e-3 keeps a
+# margin (0.21 contact times at P = 0.4; the study's "group" preparation ran at 2e-3)
+GROUP_NATIVE_DT = 3e-3
 
 # Time steps measured at the stability edge (N = 500, P ≈ 1.6, benchmarks): FIRE is
 # unstable above ~0.9 t_c, MD above ~1.2 t_c; the factors keep a margin for force
