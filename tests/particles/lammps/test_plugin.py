@@ -44,7 +44,7 @@ def test_plugin_builds_and_is_cached():
 
 
 @pytest.mark.skipif(not HAVE_CXX, reason="no C++ compiler: the plugin cannot be built here")
-@pytest.mark.parametrize("method", ["fire", "md", "group"])
+@pytest.mark.parametrize("method", ["fire", "md", "group", "group-native"])
 def test_native_forces_and_energy_equal_numpy(overlapping, method):
     """At rest (no damping force) every method with a native part gives the numpy
     forces; ``group`` keeps gran/hertz/history (its γ_n damping) with the native
