@@ -60,8 +60,8 @@ import numpy as np
 
 from screening.particles.container import Container
 
-__all__ = ["D_MEAN", "DAMPED_DT", "DEFAULT_METHOD", "GROUP_NATIVE_DT", "LARGE", "METHODS", "Method", "R_EFF_TYPICAL", "SMALL",
-           "contact_time", "render_boundary", "render_data", "render_dynamics", "render_fire", "render_md",
+__all__ = ["D_MEAN", "DAMPED_DT", "DEFAULT_METHOD", "GROUP_NATIVE_DT", "LARGE", "METHODS", "Method", "R_EFF_TYPICAL",
+           "SMALL", "contact_time", "render_boundary", "render_data", "render_dynamics", "render_fire", "render_md",
            "render_pair", "render_r_c", "render_radii", "render_setup", "without_plugin"]
 
 SMALL, LARGE = 1, 2  # atom types: radius 0.45 s and 0.65 s
