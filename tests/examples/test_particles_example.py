@@ -41,3 +41,12 @@ def test_newton_finish_example(tmp_path):
     # both end states balanced to 1e-6 in one basin: FIRE's last three decades of force
     # move the disks by ~1e-3 of the displacement, the two ends agree far below that
     assert mod.main(str(tmp_path), n=300, pressure=2.0) < 1e-5
+
+
+def test_group_fast_example(tmp_path):
+    path = Path(__file__).resolve().parents[2] / "examples" / "pack_group_fast.py"
+    spec = importlib.util.spec_from_file_location("pack_group_fast", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    ratio, fmax = mod.main(str(tmp_path))
+    assert abs(ratio - 1) <= 0.01 and fmax < 1e-6
