@@ -70,7 +70,7 @@ def _cost_rows(n, p, seeds_of, kinds, packings) -> list[str]:
             v = [packings.get(f"pack_n{n}_p{p:g}_s{s}{suffix}", {}).get(key) for s in seeds_of[k]]
             v = [x[0] if key == "loadavg" else x for x in v if x is not None]
             cells.append(f"{min(v):.3g}–{max(v):.3g} ({len(v)})" if v else "–")
-        rows.append(f"| {label} | " + " | ".join(cells) + " | | |")
+        rows.append(f"| {label} | " + " | ".join(cells) + " | | | |")
     return rows
 
 
@@ -84,20 +84,21 @@ def preparation_lines(recs, packings=None) -> list[str]:
              "(gran/hertz/history, gamma_n 500, fix viscous 0.4, dt 2e-3; `PackParams(prepare=\"compress\", "
              "method=\"group\")`). The faster path: the same compression with the search stages by the same "
              "dynamics on the native pair and the tight stages (to max|F| < 1e-6) handed over to FIRE "
-             "(`method=\"group-native\", tight_method=\"fire\"`). The FIRE search is the study's default. Same "
-             "seeds' disks, each packing inflated by the same protocol. Mean ± seed sd (number of seeds); "
-             "Welch's t-test p between the faster path and the group's way, and between the group's way and "
-             "the search. Costs: range over seeds (wall times on a shared, loaded machine).", ""]
+             "(`method=\"group-native\"` at dt 3e-3, `tight_method=\"fire\"`). The FIRE search is the study's "
+             "default. Same seeds' disks, each packing inflated by the same protocol. Mean ± seed sd (number of "
+             "seeds); Welch's t-test p between each two of them. Costs: range over seeds (wall times on a shared, "
+             "loaded machine).", ""]
     for (n, p, protocol, by), by_kind in sorted(scenes.items()):
         kinds = [k for k, _, _ in PREPARATIONS]
         labels = [lab for _, lab, _ in PREPARATIONS]
         lines += [f"N = {n}, P = {p:g}, {protocol}, by {by:g}:", "",
-                  "| quantity | " + " | ".join(labels) + " | p fast–group | p group–search |",
-                  "|---|---|---|---|---|---|"]
+                  "| quantity | " + " | ".join(labels) + " | p fast–group | p group–search | p fast–search |",
+                  "|---|---|---|---|---|---|---|"]
         for label, get in QUANTITIES:
             v = {k: np.array([get(r) for r in by_kind.get(k, [])], float) for k in kinds}
             lines.append(f"| {label} | " + " | ".join(_cell(v[k]) for k in kinds) +
-                         f" | {_welch(v['group-fast'], v['group'])} | {_welch(v['group'], v['search'])} |")
+                         f" | {_welch(v['group-fast'], v['group'])} | {_welch(v['group'], v['search'])} | "
+                         f"{_welch(v['group-fast'], v['search'])} |")
         if packings:
             seeds_of = {k: sorted(r["seed"] for r in by_kind.get(k, [])) for k in kinds}
             lines += _cost_rows(n, p, seeds_of, kinds, packings)

@@ -41,7 +41,7 @@ def test_sets_the_three_preparations_side_by_side_and_tests_them():
     row = next(line for line in lines if line.startswith("| phi"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[1:4] == [f"{np.mean(a):.4g} ± {np.std(a, ddof=1):.2g} ({len(a)})" for a in (grp, fast, srch)]
-    assert cells[4:] == [_p(fast, grp), _p(grp, srch)]
+    assert cells[4:] == [_p(fast, grp), _p(grp, srch), _p(fast, srch)]
     cost = next(line for line in lines if line.startswith("| packing force evaluations"))
     # the group's seeds 0-2, the fast path's 0-3, the search's 0-2
     assert "| 1e+04–3e+04 (3) | 2e+03–8e+03 (4) | 1e+03–3e+03 (3) |" in cost
