@@ -21,6 +21,7 @@ Usage::
     python -m benchmarks.studies.protocols figures   # Fig. 1 / 2 from the work folders, then report
     python -m benchmarks.studies.protocols inflight  # the unfinished damped runs' checkpoints, then report
     python -m benchmarks.studies.protocols rest [RUN ...]  # FIRE from those checkpoints to rest, analysed
+    python -m benchmarks.studies.protocols recompress [RUN ...]  # finished damped runs back to the target P
 """
 
 from __future__ import annotations
@@ -42,6 +43,8 @@ from benchmarks.studies.protocol_inflight import analyse_inflation
 from benchmarks.studies.protocol_inflight import log as _log
 from benchmarks.studies.protocol_pooled import pooled_lines
 from benchmarks.studies.protocol_preparation import preparation_lines
+from benchmarks.studies.protocol_recompress import recompress as _recompress
+from benchmarks.studies.protocol_recompress import recompressed_lines, recompressed_record
 from benchmarks.studies.protocol_tables import (HEADER, KAPPA_PAPER, amplitude_lines, damped_lines,
                                                 inflight_lines, packing_lines, paper_delta_chi2,
                                                 profile_figure, run_table, size_series)
@@ -53,7 +56,7 @@ from screening.pipelines.sweep import table_row
 from screening.provenance import versions, write_json
 
 __all__ = ["GROUPS", "KAPPA_PAPER", "run_key", "run_one", "report", "paper_delta_chi2", "paper_figures",
-           "inflight", "rest", "main"]
+           "inflight", "rest", "recompress", "main"]
 
 OUT = record.RESULTS / "protocols"
 WORK = Path(os.environ.get("SCREENING_PROTOCOLS_WORK", "/tmp/screening-protocols"))
@@ -185,6 +188,7 @@ def report():
         lines += ["![d_r(r) of the distributed source with the fitted eigenstrain answer]"
                   "(profiles_distributed.png)", ""]
     lines += preparation_lines(recs)
+    lines += recompressed_lines(recs, recompressed_record(OUT))
     lines += packing_lines(_packings())
     done = {r["key"] for r in recs}
     pending = [k for n, p, s, spec in _group_runs() if (k := run_key(n, p, s, *spec)) not in done]
@@ -286,6 +290,11 @@ def rest(keys=None) -> Path:
     return protocol_inflight.rest(OUT, WORK, keys)
 
 
+def recompress(keys=None) -> Path:
+    """:func:`protocol_recompress.recompress` of this study's folders."""
+    return _recompress(OUT, WORK, keys)
+
+
 def _packings() -> dict:
     """The packings of the work folder with their cost, merged into ``packings.json``
     (the work folder does not outlive the machine; the packing costs belong to the
@@ -315,6 +324,10 @@ def main(argv):
         return
     if cmd == "rest":
         print(rest(set(argv[2:]) or None))
+        print(report())
+        return
+    if cmd == "recompress":
+        print(recompress(set(argv[2:]) or None))
         print(report())
         return
     if cmd == "figures":

@@ -131,3 +131,25 @@ def test_protocols_run_refuses_a_selection_that_matches_nothing():
     mod = _protocols()
     with pytest.raises(SystemExit, match="no run"):
         mod.main(["protocols.py", "run", "paper-80k-P29.35", "--seed", "2"])
+
+
+def test_recompress_brings_a_damped_state_at_rest_back_to_the_target(tmp_path, monkeypatch):
+    """``protocols.py recompress``: a finished step-damped run's end state, brought back to
+    the packing's target pressure with the wall and grown central disk fixed, balances by the
+    numpy contacts at that pressure, and its field is analysed beside the state at rest."""
+    mod = _protocols()
+    monkeypatch.setattr(mod, "WORK", tmp_path / "work")
+    monkeypatch.setattr(mod, "OUT", tmp_path / "out")
+    run = mod.run_one(300, 2.0, 4, ("step-damped", 1, 0.25))
+    assert mod.recompress().exists()
+    rec = json.loads((tmp_path / "out" / "recompressed.json").read_text())[run["key"]]
+    with np.load(tmp_path / "work" / run["key"] / "recompressed" / "inflation.npz") as s:
+        box = Container(float(s["r_out"]), float(s["r_c_after"]), KN, KN)
+        summary = C.summary(s["x_after"], s["radius_after"], box)
+        assert float(s["r_c_after"]) == pytest.approx(1.25 * float(s["r_c"]))
+    assert summary.fmax < 1e-6 and summary.pressure == pytest.approx(2.0, rel=0.01)
+    assert rec["pressure"] == pytest.approx(summary.pressure, rel=1e-9)
+    assert rec["row"]["model"] in ("elastic", "screened", "localised", "elastic_compliant", "no_fit")
+    assert "The state at rest against the same state recompressed" in mod.report().read_text()
+    mod.recompress()  # done: nothing is redone
+    assert json.loads((tmp_path / "out" / "recompressed.json").read_text())[run["key"]] == rec
