@@ -41,6 +41,8 @@ TARGETS = [
     ("task45k", "sweep low-pressure task N=45000 P=0.1: pack + 5-stage inflation", 45000, 0.1, 900.0),
     ("step80k-newton", "one-step 25% inflation N=80000 P=0.4, FIRE to max|F| 1e-3 then the Newton finish to "
      "1e-6 (step-fire, finish='newton'), from the pack80k-pressure packing", 80000, 0.4, 300.0),
+    ("step45k-newton", "one-step 25% inflation N=45000 P=0.1, FIRE to max|F| 1e-3 then the Newton finish to "
+     "1e-6 (step-fire, finish='newton'), from the measured sweep's packing", 45000, 0.1, 300.0),
 ]
 
 
@@ -147,11 +149,12 @@ def _damped_from_sweep(n, pressure):
 
 def _step_newton(n, pressure):
     """The one-step inflation finished by Newton, on a copy of the ``pack80k-pressure``
-    packing (a finished copy is reused: its recorded wall time and evaluations)."""
+    packing at N = 80 000, else of the measured sweep's packing (a finished copy is
+    reused: its recorded wall time and evaluations)."""
     from screening.particles.inflation.driver import inflate
     from screening.particles.inflation.params import InflateParams
 
-    src = WORK / f"target_pack_n{n}_p{pressure}_pressure"
+    src = WORK / f"target_pack_n{n}_p{pressure}_pressure" if n == 80000 else sweep_packing(n, pressure)[0]
     folder = WORK / f"target_step_n{n}_p{pressure}_newton"
     if not (folder / "packing.npz").exists():
         shutil.copytree(src, folder, dirs_exist_ok=True)
@@ -183,7 +186,7 @@ def section_targets(keys=None):
             measured, evals, extra = _step_from_sweep(n, pressure)
         elif key == "damped45k-sweep":
             measured, evals, extra = _damped_from_sweep(n, pressure)
-        elif key == "step80k-newton":
+        elif key in ("step80k-newton", "step45k-newton"):
             measured, evals, extra = _step_newton(n, pressure)
         elif key.startswith("pack"):
             prepare = "pressure" if key.endswith("-pressure") else "search"
