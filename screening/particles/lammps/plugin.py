@@ -6,7 +6,9 @@ rebuild.  ``screening/particles/lammps/screening_hertz.cpp`` defines
 
 * ``pair_style screening/hertz KN CUTOFF``: frictionless Hertz disks on per-atom radii,
   without the shear-history bookkeeping of ``gran/hertz/history`` (measured ~2x
-  cheaper per force evaluation, ``benchmarks/results/particles.md``);
+  cheaper per force evaluation, ``benchmarks/results/particles.md``), on several
+  OpenMP threads when the run asks for them (``omp_threads``; compiled with
+  ``-fopenmp`` where the compiler accepts it, else serial);
 * ``fix screening/annulus R_OUT R_C KN KN_WALL``: the Hertz wall and central disk,
   in C++ instead of a Python ``fix external`` callback (which cost ~30 % of an
   evaluation at N = 45 000);
@@ -120,10 +122,14 @@ def plugin() -> Plugin:
         cxx_version = subprocess.run([cxx, "--version"], capture_output=True, text=True, timeout=30).stdout
     except (OSError, subprocess.SubprocessError) as exc:
         return Plugin(None, f"{cxx} --version failed: {exc}")
+    # the wheel's liblammps carries its own OpenMP runtime: link the plugin to that one
+    # (--as-needed then drops the compiler's), so one process holds one thread pool
+    gomp = sorted((lib.parent.parent / "lammps.libs").glob("libgomp*.so*"))
+    omp = ["-fopenmp", *(["-Wl,--as-needed", str(gomp[0]), f"-Wl,-rpath,{gomp[0].parent}"] if gomp else [])]
     st = lib.stat()
     key = hashlib.sha256(b"\0".join([*(src.read_bytes() for src in SOURCES), str(lib.resolve()).encode(),
                                      str(st.st_size).encode(), str(int(st.st_mtime)).encode(),
-                                     cxx_version.encode()])).hexdigest()[:16]
+                                     cxx_version.encode(), " ".join(omp).encode()])).hexdigest()[:16]
     out = cache_dir() / f"screening_hertz-{key}.so"
     if out.exists():
         return Plugin(str(out))
@@ -133,7 +139,10 @@ def plugin() -> Plugin:
            '-DSCREENING_LAMMPS_VERSION="wheel"', f"-I{inc}", f"-I{mpi_inc}", *map(str, SOURCES),
            "-o", str(tmp), str(lib), f"-Wl,-rpath,{lib.parent}"]
     try:
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        # threads in the pair where the compiler has OpenMP (used only when asked for)
+        r = subprocess.run([*cmd, *omp], capture_output=True, text=True, timeout=300)
+        if r.returncode != 0:
+            r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     except (OSError, subprocess.SubprocessError) as exc:
         return Plugin(None, f"compiling the plugin failed: {exc}")
     if r.returncode != 0:

@@ -15,7 +15,12 @@
        gran/hertz/history:  - m_eff GAMMA_N v_n sqrt(delta R_eff),
        v_n = (v_i - v_j) . n,  m_eff = m_i m_j / (m_i + m_j) (needs comm_modify vel yes);
        the damping adds no energy (it only dissipates),
-       per-atom radii (atom_style sphere).  The cutoff is 2 max(R), taken at the
+       per-atom radii (atom_style sphere).
+       Threads: with `package omp N` (the -pk omp N of the package's omp_threads
+       parameter) and a plugin compiled with OpenMP the loop runs on N threads with
+       per-thread force buffers (the sum of a force in another order: equal to the
+       serial one to rounding, not bit for bit); otherwise, and always by default, on one.
+       The count in use is the LAMMPS variable screening_pair_threads.  The cutoff is 2 max(R), taken at the
        start of every run or minimisation, so `set ... diameter` between runs is safe
        (radii must not change during a run).
 
@@ -49,8 +54,18 @@
 #include "update.h"
 #include "utils.h"
 
+#include "input.h"
+#include "modify.h"
+#include "variable.h"
+
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <vector>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 
 extern "C" {
 typedef void *(lammpsplugin_factory1)(void *);
@@ -96,65 +111,11 @@ class PairScreeningHertz : public Pair {
   void compute(int eflag, int vflag) override
   {
     ev_init(eflag, vflag);
-    double **x = atom->x;
-    double **f = atom->f;
-    const double *radius = atom->radius;
-    const int nlocal = atom->nlocal;
-    const int newton_pair = force->newton_pair;
-    const int inum = list->inum;
-    const int *ilist = list->ilist;
-    const int *numneigh = list->numneigh;
-    int **firstneigh = list->firstneigh;
-    double **v = atom->v;
-    const double *rmass = atom->rmass;
-    const bool damped = gamma_n > 0.0;
-    double evdwl = 0.0;
-    virial_sum = 0.0;
-
-    for (int ii = 0; ii < inum; ii++) {
-      const int i = ilist[ii];
-      const double xi = x[i][0], yi = x[i][1], zi = x[i][2], radi = radius[i];
-      const int *jlist = firstneigh[i];
-      const int jnum = numneigh[i];
-      double fxi = 0.0, fyi = 0.0, fzi = 0.0;
-      for (int jj = 0; jj < jnum; jj++) {
-        const int j = jlist[jj] & NEIGHMASK;
-        const double delx = xi - x[j][0], dely = yi - x[j][1], delz = zi - x[j][2];
-        const double rsq = delx * delx + dely * dely + delz * delz;
-        const double radsum = radi + radius[j];
-        if (rsq >= radsum * radsum) continue;
-        if (rsq == 0.0) error->one(FLERR, "screening/hertz: two disks at the same position");
-        const double r = std::sqrt(rsq);
-        const double delta = radsum - r;
-        const double poly = std::sqrt(radi * radius[j] / radsum * delta);
-        const double fmag = kn * poly * delta;
-        double fpair = fmag / r;
-        if (damped) {
-          // gran/hertz/history's normal damping, same expression and sign
-          const double vnnr = (v[i][0] - v[j][0]) * delx + (v[i][1] - v[j][1]) * dely +
-              (v[i][2] - v[j][2]) * delz;
-          const double meff = rmass[i] * rmass[j] / (rmass[i] + rmass[j]);
-          fpair -= meff * gamma_n * vnnr / rsq * poly;
-        }
-        // a pair with a ghost is computed on both of its ranks without newton_pair
-        virial_sum += (newton_pair || j < nlocal) ? fmag * r : 0.5 * fmag * r;
-        fxi += delx * fpair;
-        fyi += dely * fpair;
-        fzi += delz * fpair;
-        if (newton_pair || j < nlocal) {
-          f[j][0] -= delx * fpair;
-          f[j][1] -= dely * fpair;
-          f[j][2] -= delz * fpair;
-        }
-        if (evflag) {
-          if (eflag) evdwl = 0.4 * fmag * delta;
-          ev_tally(i, j, nlocal, newton_pair, evdwl, 0.0, fpair, delx, dely, delz);
-        }
-      }
-      f[i][0] += fxi;
-      f[i][1] += fyi;
-      f[i][2] += fzi;
-    }
+    // the threaded loop tallies the global energy and the f.r virial only
+    if (nthreads > 1 && !eflag_atom && !vflag_atom && (!vflag_global || vflag_fdotr))
+      compute_threaded();
+    else
+      compute_serial();
     if (vflag_fdotr) virial_fdotr_compute();
   }
 
@@ -185,6 +146,14 @@ class PairScreeningHertz : public Pair {
     if (gamma_n > 0.0 && !comm->ghost_velocity)
       error->all(FLERR, "pair screening/hertz with GAMMA_N > 0 requires comm_modify vel yes");
     neighbor->add_request(this);
+    // threads only when asked for explicitly (package omp N, i.e. the omp_threads
+    // parameter): never by default, whatever OMP_NUM_THREADS says
+#if defined(_OPENMP)
+    nthreads = modify->get_fix_by_id("package_omp") ? comm->nthreads : 1;
+#else
+    nthreads = 1;
+#endif
+    input->variable->set(fmt::format("screening_pair_threads equal {}", nthreads));
     double rmax = 0.0, all = 0.0;
     for (int i = 0; i < atom->nlocal; i++) rmax = radius_max(rmax, atom->radius[i]);
     MPI_Allreduce(&rmax, &all, 1, MPI_DOUBLE, MPI_MAX, world);
@@ -198,12 +167,169 @@ class PairScreeningHertz : public Pair {
   {
     dim = 0;
     if (strcmp(name, "screening_virial") == 0) return (void *) &virial_sum;
+    if (strcmp(name, "screening_kn") == 0) return (void *) &kn;
     return nullptr;
   }
 
  private:
   double kn, gamma_n, cut;
   double virial_sum = 0.0;
+  int nthreads = 1;
+  std::vector<double> fthr;          // per-thread force buffers, nthreads x nall x 3
+  std::vector<double> part;          // per-thread virial and energy partial sums
+
+  // the force of the pair (i, j), fpair the factor of (x_i - x_j); false without contact
+  inline bool contact(double *const *x, const double *radius, int i, int j, double &delx, double &dely,
+                      double &delz, double &fpair, double &fmag, double &r, double &delta, bool &coincident) const
+  {
+    delx = x[i][0] - x[j][0];
+    dely = x[i][1] - x[j][1];
+    delz = x[i][2] - x[j][2];
+    const double rsq = delx * delx + dely * dely + delz * delz;
+    const double radsum = radius[i] + radius[j];
+    if (rsq >= radsum * radsum) return false;
+    if (rsq == 0.0) {
+      coincident = true;
+      return false;
+    }
+    r = std::sqrt(rsq);
+    delta = radsum - r;
+    const double poly = std::sqrt(radius[i] * radius[j] / radsum * delta);
+    fmag = kn * poly * delta;
+    fpair = fmag / r;
+    if (gamma_n > 0.0) {
+      // gran/hertz/history's normal damping, same expression and sign
+      double **v = atom->v;
+      const double *rmass = atom->rmass;
+      const double vnnr = (v[i][0] - v[j][0]) * delx + (v[i][1] - v[j][1]) * dely + (v[i][2] - v[j][2]) * delz;
+      const double meff = rmass[i] * rmass[j] / (rmass[i] + rmass[j]);
+      fpair -= meff * gamma_n * vnnr / rsq * poly;
+    }
+    return true;
+  }
+
+  void compute_serial()
+  {
+    double **f = atom->f;
+    double *const *x = atom->x;
+    const double *radius = atom->radius;
+    const int nlocal = atom->nlocal;
+    const int newton_pair = force->newton_pair;
+    double evdwl = 0.0;
+    bool coincident = false;
+    virial_sum = 0.0;
+    for (int ii = 0; ii < list->inum; ii++) {
+      const int i = list->ilist[ii];
+      const int *jlist = list->firstneigh[i];
+      const int jnum = list->numneigh[i];
+      double fxi = 0.0, fyi = 0.0, fzi = 0.0;
+      for (int jj = 0; jj < jnum; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        double delx, dely, delz, fpair, fmag, r, delta;
+        if (!contact(x, radius, i, j, delx, dely, delz, fpair, fmag, r, delta, coincident)) {
+          if (coincident) error->one(FLERR, "screening/hertz: two disks at the same position");
+          continue;
+        }
+        // a pair with a ghost is computed on both of its ranks without newton_pair
+        virial_sum += (newton_pair || j < nlocal) ? fmag * r : 0.5 * fmag * r;
+        fxi += delx * fpair;
+        fyi += dely * fpair;
+        fzi += delz * fpair;
+        if (newton_pair || j < nlocal) {
+          f[j][0] -= delx * fpair;
+          f[j][1] -= dely * fpair;
+          f[j][2] -= delz * fpair;
+        }
+        if (evflag) {
+          if (eflag_either) evdwl = 0.4 * fmag * delta;
+          ev_tally(i, j, nlocal, newton_pair, evdwl, 0.0, fpair, delx, dely, delz);
+        }
+      }
+      f[i][0] += fxi;
+      f[i][1] += fyi;
+      f[i][2] += fzi;
+    }
+  }
+
+  // the same loop on nthreads threads: each writes its own force buffer (static
+  // schedule), the buffers and the partial sums are added in thread order, so the
+  // result is deterministic for a given thread count
+  void compute_threaded()
+  {
+    double **f = atom->f;
+    double *const *x = atom->x;
+    const double *radius = atom->radius;
+    const int nlocal = atom->nlocal;
+    const int newton_pair = force->newton_pair;
+    const int nall = nlocal + (newton_pair ? atom->nghost : 0);
+    const int nt = nthreads;
+    fthr.resize((size_t) nt * nall * 3);
+    part.assign(2 * nt, 0.0);
+    int bad = 0;
+#if defined(_OPENMP)
+#pragma omp parallel num_threads(nt) reduction(| : bad)
+#endif
+    {
+#if defined(_OPENMP)
+      const int t = omp_get_thread_num();
+#else
+      const int t = 0;
+#endif
+      double *ft = fthr.data() + (size_t) t * nall * 3;
+      std::fill(ft, ft + (size_t) nall * 3, 0.0);
+      double w = 0.0, e = 0.0;
+      bool coincident = false;
+#if defined(_OPENMP)
+#pragma omp for schedule(static)
+#endif
+      for (int ii = 0; ii < list->inum; ii++) {
+        const int i = list->ilist[ii];
+        const int *jlist = list->firstneigh[i];
+        const int jnum = list->numneigh[i];
+        double fxi = 0.0, fyi = 0.0, fzi = 0.0;
+        for (int jj = 0; jj < jnum; jj++) {
+          const int j = jlist[jj] & NEIGHMASK;
+          double delx, dely, delz, fpair, fmag, r, delta;
+          if (!contact(x, radius, i, j, delx, dely, delz, fpair, fmag, r, delta, coincident)) continue;
+          const double share = (newton_pair || j < nlocal) ? 1.0 : 0.5;
+          w += share * fmag * r;
+          e += share * 0.4 * fmag * delta;
+          fxi += delx * fpair;
+          fyi += dely * fpair;
+          fzi += delz * fpair;
+          if (newton_pair || j < nlocal) {
+            ft[3 * j] -= delx * fpair;
+            ft[3 * j + 1] -= dely * fpair;
+            ft[3 * j + 2] -= delz * fpair;
+          }
+        }
+        ft[3 * i] += fxi;
+        ft[3 * i + 1] += fyi;
+        ft[3 * i + 2] += fzi;
+      }
+      part[2 * t] = w;
+      part[2 * t + 1] = e;
+      bad |= coincident ? 1 : 0;
+    }
+    if (bad) error->one(FLERR, "screening/hertz: two disks at the same position");
+#if defined(_OPENMP)
+#pragma omp parallel for num_threads(nt) schedule(static)
+#endif
+    for (int i = 0; i < nall; i++)
+      for (int t = 0; t < nt; t++) {
+        const double *ft = fthr.data() + (size_t) t * nall * 3 + 3 * i;
+        f[i][0] += ft[0];
+        f[i][1] += ft[1];
+        f[i][2] += ft[2];
+      }
+    virial_sum = 0.0;
+    double e = 0.0;
+    for (int t = 0; t < nt; t++) {
+      virial_sum += part[2 * t];
+      e += part[2 * t + 1];
+    }
+    if (eflag_global) eng_vdwl += e;
+  }
 
   static double radius_max(double a, double b) { return a > b ? a : b; }
 
@@ -294,6 +420,11 @@ class FixScreeningAnnulus : public Fix {
   {
     dim = 0;
     if (strcmp(name, "screening_virial") == 0) return (void *) &virial_sum;
+    // read by screening/pfire's preconditioner
+    if (strcmp(name, "screening_r_out") == 0) return (void *) &r_out;
+    if (strcmp(name, "screening_r_c") == 0) return (void *) &r_c;
+    if (strcmp(name, "screening_kn") == 0) return (void *) &kn;
+    if (strcmp(name, "screening_kn_wall") == 0) return (void *) &kn_wall;
     return nullptr;
   }
 

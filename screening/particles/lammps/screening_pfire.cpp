@@ -1,7 +1,7 @@
 /* LAMMPS command of screening: one FIRE minimisation over the disk positions and the
    logarithm of a common radius scale, to mechanical balance at a target pressure.
 
-   screening/pfire P_T AREA FTOL PTOL MAXEVAL S0 S_MAX TMAX MU R0_1 ... R0_NTYPES
+   screening/pfire P_T AREA FTOL PTOL MAXEVAL S0 S_MAX TMAX MU R0_1 ... R0_NTYPES [precond EVERY FLOOR SCALE]
 
    Disk radii are R_i = s R0_{type(i)}, u = ln s is one more degree of freedom.  Its
    generalised force is
@@ -25,6 +25,17 @@
    is initialised again (new cutoff, new neighbour lists), FIRE's velocities, step
    and mixing kept.
 
+   precond EVERY FLOOR SCALE: a diagonal (Jacobi) preconditioner in FIRE's metric.  Every
+   EVERY iterations (and after every re-initialisation) each disk's mass is set to
+   SCALE k_i / c, k_i its diagonal contact stiffness (sum over its disk, wall and central-disk
+   contacts of dF/ddelta = 1.5 F / delta), floored at FLOOR times the median over the
+   disks in contact (rattlers would otherwise take unbounded steps), and c the largest
+   k_i / m_i with the disks' own masses, so that at SCALE 1 the fastest local frequency,
+   and with it the stable step, stays that of the unpreconditioned run while every
+   softer disk moves faster (SCALE > 1 slows all of them).  u's mass follows (MU sum_i m_i R_i^2 with the new m_i).  The disks'
+   own masses are put back at the end.  Serial only (the stiffness of a contact with a
+   ghost disk would need a reverse communication).
+
    Results (LAMMPS variables): pfire_s (final s), pfire_status (ftol | maxeval),
    pfire_iterations, pfire_regrown (how often the cutoff was re-taken).  The force evaluations are counted by the boundary fix.
    Needs pair_style screening/hertz and exactly one fix screening/annulus.
@@ -46,6 +57,9 @@
 #include "utils.h"
 #include "variable.h"
 
+#include "neigh_list.h"
+
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -70,7 +84,12 @@ class ScreeningPFire : public Command {
     set_radii(std::log(s_max));
     lmp->init();
     setup();
+    if (every > 0) {
+      save_masses();
+      precondition();
+    }
     const char *status = iterate();
+    if (every > 0) restore_masses();
     update->whichflag = 0;
     update->firststep = update->laststep = 0;
     update->beginstep = update->endstep = 0;
@@ -87,12 +106,26 @@ class ScreeningPFire : public Command {
   std::vector<double> r0;
   double u = 0.0, vu = 0.0, fu = 0.0, mass_u = 1.0, virial = 0.0;
   Fix *boundary = nullptr;
+  // the Jacobi preconditioner: refresh interval (0: off), floor, disks' own masses by tag
+  bigint every = 0;
+  double floor_frac = 0.1, mass_scale = 1.0;
+  std::vector<double> mass0;
 
   void parse(int narg, char **arg)
   {
     const int ntypes = atom->ntypes;
-    if (narg != 9 + ntypes)
-      error->all(FLERR, "screening/pfire P_T AREA FTOL PTOL MAXEVAL S0 S_MAX TMAX MU R0_1 .. R0_{}", ntypes);
+    if (narg != 9 + ntypes && narg != 13 + ntypes)
+      error->all(FLERR, "screening/pfire P_T AREA FTOL PTOL MAXEVAL S0 S_MAX TMAX MU R0_1 .. R0_{} "
+                 "[precond EVERY FLOOR SCALE]", ntypes);
+    if (narg == 13 + ntypes) {
+      if (strcmp(arg[9 + ntypes], "precond") != 0) error->all(FLERR, "screening/pfire: unknown keyword {}", arg[9 + ntypes]);
+      every = utils::bnumeric(FLERR, arg[10 + ntypes], false, lmp);
+      floor_frac = utils::numeric(FLERR, arg[11 + ntypes], false, lmp);
+      mass_scale = utils::numeric(FLERR, arg[12 + ntypes], false, lmp);
+      if (!(every >= 1 && floor_frac > 0.0 && floor_frac <= 1.0 && mass_scale > 0.0))
+        error->all(FLERR, "screening/pfire precond: need EVERY >= 1, 0 < FLOOR <= 1, SCALE > 0");
+      if (comm->nprocs > 1) error->all(FLERR, "screening/pfire precond runs serially only");
+    }
     p_t = utils::numeric(FLERR, arg[0], false, lmp);
     area = utils::numeric(FLERR, arg[1], false, lmp);
     ftol = utils::numeric(FLERR, arg[2], false, lmp);
@@ -168,6 +201,7 @@ class ScreeningPFire : public Command {
     set_radii(std::log(s_max));
     lmp->init();
     setup(false);
+    if (every > 0) precondition();
   }
 
   void setup(bool at_rest = true)
@@ -206,6 +240,85 @@ class ScreeningPFire : public Command {
     for (int i = 0; i < atom->nlocal; i++) m += atom->rmass[i] * r0[atom->type[i]] * r0[atom->type[i]];
     MPI_Allreduce(&m, &mass_u, 1, MPI_DOUBLE, MPI_SUM, world);
     mass_u *= mu * std::exp(2.0 * u);
+  }
+
+  // the disks' own masses, by tag (atoms are re-sorted during the run)
+  void save_masses()
+  {
+    mass0.assign(atom->natoms + 1, 0.0);
+    for (int i = 0; i < atom->nlocal; i++) mass0[atom->tag[i]] = atom->rmass[i];
+  }
+
+  void restore_masses()
+  {
+    for (int i = 0; i < atom->nlocal; i++) atom->rmass[i] = mass0[atom->tag[i]];
+  }
+
+  double extracted(void *p, const char *name)
+  {
+    if (!p) error->all(FLERR, "screening/pfire precond: {} not found", name);
+    return *(double *) p;
+  }
+
+  // diagonal contact stiffness of every local disk (radii at s, neighbour list current)
+  void stiffness(std::vector<double> &k)
+  {
+    const int nlocal = atom->nlocal;
+    double **x = atom->x;
+    const double *radius = atom->radius;
+    k.assign(nlocal, 0.0);
+    int dim = 0;
+    const double kn = extracted(force->pair->extract("screening_kn", dim), "screening_kn");
+    const double r_out = extracted(boundary->extract("screening_r_out", dim), "screening_r_out");
+    const double r_c = extracted(boundary->extract("screening_r_c", dim), "screening_r_c");
+    const double kn_c = extracted(boundary->extract("screening_kn", dim), "screening_kn");
+    const double kn_w = extracted(boundary->extract("screening_kn_wall", dim), "screening_kn_wall");
+    const NeighList *list = force->pair->list;
+    for (int ii = 0; ii < list->inum; ii++) {
+      const int i = list->ilist[ii];
+      const int *jlist = list->firstneigh[i];
+      for (int jj = 0; jj < list->numneigh[i]; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1];
+        const double radsum = radius[i] + radius[j];
+        const double delta = radsum - std::sqrt(dx * dx + dy * dy);
+        if (delta <= 0.0) continue;
+        const double kc = 1.5 * kn * std::sqrt(radius[i] * radius[j] / radsum * delta);
+        k[i] += kc;
+        if (j < nlocal) k[j] += kc;
+      }
+    }
+    for (int i = 0; i < nlocal; i++) {
+      const double rad = radius[i], rho = std::sqrt(x[i][0] * x[i][0] + x[i][1] * x[i][1]);
+      const double dw = rho + rad - r_out, dc = rad + r_c - rho;
+      if (dw > 0.0) k[i] += 1.5 * kn_w * std::sqrt(rad * r_out / (r_out - rad) * dw);
+      if (dc > 0.0) k[i] += 1.5 * kn_c * std::sqrt(rad * r_c / (rad + r_c) * dc);
+    }
+  }
+
+  // masses SCALE k_i / c (see the header); no contact at all: the disks' own masses
+  void precondition()
+  {
+    const int nlocal = atom->nlocal;
+    std::vector<double> k;
+    stiffness(k);
+    std::vector<double> touching;
+    for (int i = 0; i < nlocal; i++)
+      if (k[i] > 0.0) touching.push_back(k[i]);
+    double *rmass = atom->rmass;
+    if (touching.empty()) {
+      restore_masses();
+    } else {
+      const auto mid = touching.begin() + touching.size() / 2;
+      std::nth_element(touching.begin(), mid, touching.end());
+      const double kf = floor_frac * *mid;
+      double c = 0.0;
+      for (int i = 0; i < nlocal; i++) c = std::fmax(c, std::fmax(k[i], kf) / mass0[atom->tag[i]]);
+      for (int i = 0; i < nlocal; i++) rmass[i] = mass_scale * std::fmax(k[i], kf) / c;
+    }
+    double m = 0.0;
+    for (int i = 0; i < nlocal; i++) m += rmass[i] * r0[atom->type[i]] * r0[atom->type[i]];
+    mass_u = mu * m * std::exp(2.0 * u);
   }
 
   // Min::energy_force without the energy: re-neighbour when needed, then forces
@@ -336,6 +449,7 @@ const char *ScreeningPFire::iterate()
     u += dtv * vu;
     if (u > std::log(s_max)) regrow();    // setup() evaluates the forces at u
     else energy_force();
+    if (every > 0 && niter % every == 0) precondition();
     if (converged()) return "ftol";
     if ((bigint) boundary->compute_vector(0) - evals0 >= maxeval) return "maxeval";
   }

@@ -114,7 +114,7 @@ def _controlled(rx: Relaxer, p: PackParams, st: _Search, d_mean: float, progress
         rx.set_dynamics(target if step_p is None else max(target, step_p * p.kn))
         r = relax_to_pressure(rx, st.s, target, tol, p.pressure_tol, (R_SMALL, R_LARGE),
                               max_evals=50_000_000, label=f"pack pressure-controlled P={target:.4g}",
-                              progress=progress)
+                              progress=progress, precondition=p.precondition)
         if not r.converged:
             raise ParameterError("force_tol", f"the pressure-controlled minimisation did not reach {tol:g} "
                                  f"at P = {target:g}")
@@ -285,6 +285,7 @@ def _result(p: PackParams, out: Path, ident: dict, x, radius, st: _Search, engin
         "start_pressure": None if p.start is None else ident["start"]["pressure"],
         # the default preparation adds no key: result files made before the option stay as they were
         **({} if p.prepare == "search" else {"prepare": p.prepare}),
+        **({} if p.precondition == "none" else {"precondition": p.precondition}),
     }
 
 

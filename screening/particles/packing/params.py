@@ -23,7 +23,11 @@ from screening.particles.container import Container
 from screening.particles.lammps import input as li
 from screening.particles.packing.files import finished_run
 
-__all__ = ["COMPRESS_FIRST", "FIRST_FACTOR", "PHI_START", "PREPARE", "PackParams", "RAMP_PHI", "R_LARGE",
+# FIRE's metric in prepare="pressure": the disks' own masses, or the diagonal (Jacobi)
+# preconditioner of screening/pfire (each disk's mass its diagonal contact stiffness)
+PRECONDITION = ("none", "jacobi")
+
+__all__ = ["COMPRESS_FIRST", "FIRST_FACTOR", "PHI_START", "PRECONDITION", "PREPARE", "PackParams", "RAMP_PHI", "R_LARGE",
            "R_SMALL", "SEARCH_TOL", "default_r_c", "default_r_out", "start_run"]
 
 R_SMALL, R_LARGE = 0.45, 0.65
@@ -93,6 +97,11 @@ class PackParams:
         group's way — the packing is only ever compressed: after a state above the
         target the search goes back to the last state below it (or to the unjammed
         start) and compresses by less, so the final state is reached from below.
+    precondition : {"none", "jacobi"}
+        ``prepare="pressure"`` only: FIRE's metric.  ``jacobi``: each disk's mass is
+        its diagonal contact stiffness, refreshed every few iterations
+        (:mod:`screening.particles.packing.pressure`); it changes the minimisation's
+        path, so it is part of the packing's identity (``none`` adds no key).
     start : str or None
         Folder of a finished packing of the same disks (same ``n``, ``seed``,
         container and stiffnesses) at a higher pressure: the search starts from its
@@ -118,6 +127,7 @@ class PackParams:
     omp_threads: int = 1
     prepare: str = "search"
     start: str | dict | None = None
+    precondition: str = "none"
 
     def resolved(self) -> "PackParams":
         """Validated copy with every default filled in (raises :class:`ParameterError`)."""
@@ -135,6 +145,11 @@ class PackParams:
             raise ParameterError("method", f"must be one of {sorted(li.METHODS)}, got {self.method!r}")
         if self.prepare not in PREPARE:
             raise ParameterError("prepare", f"must be one of {list(PREPARE)}, got {self.prepare!r}")
+        if self.precondition not in PRECONDITION:
+            raise ParameterError("precondition", f"must be one of {list(PRECONDITION)}, got {self.precondition!r}")
+        if self.precondition != "none" and self.prepare != "pressure":
+            raise ParameterError("precondition", f"precondition={self.precondition!r} needs prepare='pressure', "
+                                 f"got prepare={self.prepare!r}")
         if not (1 <= int(self.omp_threads) <= 64):
             raise ParameterError("omp_threads", f"must be in 1..64, got {self.omp_threads!r}")
         r_out = default_r_out(self.n) if self.r_out is None else require_positive("r_out", self.r_out)
@@ -187,6 +202,8 @@ class PackParams:
         d.pop("omp_threads")
         if d["prepare"] == "search":  # the folders made before the option hold the same runs
             d.pop("prepare")
+        if d["precondition"] == "none":  # likewise
+            d.pop("precondition")
         if d["start"] is None:
             d.pop("start")
         elif not isinstance(d["start"], dict):

@@ -35,10 +35,11 @@ from screening.particles import contacts as _contacts
 from screening.particles.contacts import ContactSummary
 from screening.particles.container import Container
 from screening.particles.engine import Relaxer
+from screening.particles.packing.params import PRECONDITION
 from screening.particles.relax import release_rattlers
 
-__all__ = ["GROWTH_MARGIN", "LEGS", "U_MASS", "PressureRelaxed", "pfire_command", "relax_to_pressure",
-           "scale_derivative"]
+__all__ = ["GROWTH_MARGIN", "LEGS", "PRECONDITION", "PRECOND_EVERY", "PRECOND_FLOOR", "PRECOND_SCALE", "U_MASS", "PressureRelaxed",
+           "pfire_command", "relax_to_pressure", "scale_derivative"]
 
 # s may grow by this factor before the command takes the pair cutoff again
 GROWTH_MARGIN = 1.02
@@ -58,6 +59,15 @@ LEGS: tuple[tuple[float, float | None, float | None], ...] = ((20.0, 1e-3, None)
 # the command's own pressure tolerance, as a fraction of the requested one: the final
 # numpy check must pass with margin
 INNER_PTOL = 0.2
+# the Jacobi masses are refreshed every this many FIRE iterations; a disk's stiffness
+# is floored at this fraction of the median (rattlers would take unbounded steps)
+PRECOND_EVERY = 20
+PRECOND_FLOOR = 0.1
+# the Jacobi masses over those that keep the fastest local frequency unchanged.  Measured
+# (N = 2000, seed 1, evaluations; plain FIRE 22.4k at P = 0.4, 6.3k at P = 20): floor 0.1
+# with scale 1 37.8k / 11.4k, scale 2 34.5k (P = 0.4), scale 4 28.8k / 9.0k; floor 1 with
+# scale 4 25.8k / 12.2k (every variant slower than plain FIRE, see docs/particles.md)
+PRECOND_SCALE = 4.0
 
 
 @dataclass(frozen=True)
@@ -83,15 +93,19 @@ class PressureRelaxed:
 
 
 def pfire_command(p_t: float, area: float, force_tol: float, ptol: float, max_evals: int, s: float,
-                  tmax: float, r0: tuple[float, float]) -> str:
-    """The ``screening/pfire`` command (see the C++ source for the arguments)."""
+                  tmax: float, r0: tuple[float, float], precondition: str = "none") -> str:
+    """The ``screening/pfire`` command (see the C++ source for the arguments);
+    ``precondition`` one of :data:`PRECONDITION`."""
+    if precondition not in PRECONDITION:
+        raise ParameterError("precondition", f"must be one of {list(PRECONDITION)}, got {precondition!r}")
+    tail = f" precond {PRECOND_EVERY} {PRECOND_FLOOR:.17g} {PRECOND_SCALE:.17g}" if precondition == "jacobi" else ""
     return (f"screening/pfire {p_t:.17g} {area:.17g} {force_tol:.17g} {ptol:.17g} {int(max_evals)} "
-            f"{s:.17g} {s * GROWTH_MARGIN:.17g} {tmax:.17g} {U_MASS:.17g} {r0[0]:.17g} {r0[1]:.17g}")
+            f"{s:.17g} {s * GROWTH_MARGIN:.17g} {tmax:.17g} {U_MASS:.17g} {r0[0]:.17g} {r0[1]:.17g}{tail}")
 
 
 def relax_to_pressure(rx: Relaxer, s: float, pressure: float, force_tol: float, pressure_tol: float,
-                      r0: tuple[float, float], max_evals: int, label: str = "", progress=None
-                      ) -> PressureRelaxed:
+                      r0: tuple[float, float], max_evals: int, label: str = "", progress=None,
+                      precondition: str = "none") -> PressureRelaxed:
     """Minimise over positions and ``ln s`` to balance at ``pressure``.
 
     Parameters
@@ -109,6 +123,8 @@ def relax_to_pressure(rx: Relaxer, s: float, pressure: float, force_tol: float, 
         ``LARGE``).
     max_evals : int
         Give up (``converged`` False) after this many force evaluations.
+    precondition : {"none", "jacobi"}
+        FIRE's metric (:data:`PRECONDITION`); ``jacobi`` runs serially only.
 
     Returns
     -------
@@ -117,6 +133,8 @@ def relax_to_pressure(rx: Relaxer, s: float, pressure: float, force_tol: float, 
     if rx.method.pair != "screening/hertz" or rx.method.boundary != "native":
         raise ParameterError("prepare", "prepare='pressure' needs the native plugin (pair screening/hertz, "
                              f"native boundary); this engine runs {rx.engine}")
+    if precondition == "jacobi" and int(rx.lmp.extract_setting("world_size")) != 1:
+        raise ParameterError("precondition", "precondition='jacobi' runs serially only (not under MPI)")
     c: Container = rx.container
     start = rx.force_evaluations
     calls = 0
@@ -127,7 +145,7 @@ def relax_to_pressure(rx: Relaxer, s: float, pressure: float, force_tol: float, 
     while True:
         left = max_evals - (rx.force_evaluations - start)
         e0 = rx.force_evaluations
-        rx._cmd([pfire_command(pressure, c.area, inner_f, inner_p, left, s, rx.method.tmax, r0)])
+        rx._cmd([pfire_command(pressure, c.area, inner_f, inner_p, left, s, rx.method.tmax, r0, precondition)])
         calls += 1
         if rx.force_evaluations - e0 <= 2:
             inner_f, inner_p = 0.5 * inner_f, 0.5 * inner_p

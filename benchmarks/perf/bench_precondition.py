@@ -1,0 +1,194 @@
+"""The Jacobi preconditioner of the pressure-controlled minimisation, and OpenMP threads
+in the native pair, measured.
+
+``python -m benchmarks.perf.bench_precondition jacobi --n 2000 5000 --pressure 0.4 20 --seeds 1 2``
+packs every (N, P, seed) with ``prepare="pressure"`` twice in the same process, FIRE's
+metric the disks' masses (``precondition="none"``) and the Jacobi masses
+(``"jacobi"``), the order alternating from seed to seed: force evaluations and wall
+time to max|F| < 1e-6 at the pressure within 1 %, the load average beside each.
+
+``python -m benchmarks.perf.bench_precondition threads --n 5000 20000 --threads 1 2 --reps 5``
+times FIRE iterations of the native engine on one dense configuration per N (random
+disks grown to φ ≈ 0.84, every disk overlapping its neighbours: the contact count of a
+packing), alternating the thread counts, and reports the wall time per force
+evaluation.
+
+Rows are appended to JSON-lines files in the work folder as they are made (a killed
+run keeps them, a rerun skips them); the report, from all rows, is
+``benchmarks/results/particles_precondition.json`` and ``.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import time
+
+import numpy as np
+
+from benchmarks import record
+from benchmarks.perf.particles_work import WORK, log
+from screening.particles.container import Container
+from screening.particles.engine import Disks, Relaxer
+from screening.particles.lammps import input as li
+from screening.particles.packing.driver import pack
+from screening.particles.packing.initial import initial_configuration
+from screening.particles.packing.params import PackParams
+
+__all__ = ["main", "measure_jacobi", "measure_threads", "report"]
+
+METRICS = ("none", "jacobi")
+# FIRE iterations per timed block of the thread benchmark
+BLOCK = 400
+
+
+def _path(mode: str):
+    return WORK / f"precondition_{mode}_rows.jsonl"
+
+
+def _rows(mode: str) -> list[dict]:
+    p = _path(mode)
+    return [json.loads(line) for line in p.read_text().splitlines() if line] if p.exists() else []
+
+
+def _append(mode: str, row: dict) -> None:
+    WORK.mkdir(parents=True, exist_ok=True)
+    log(f"{mode} {row}")
+    with open(_path(mode), "a") as fh:
+        fh.write(json.dumps(row) + "\n")
+
+
+def measure_jacobi(ns, pressures, seeds) -> None:
+    """Both metrics for every (N, P, seed) not yet measured, alternating the order."""
+    done = {(r["n"], r["target_pressure"], r["seed"], r["precondition"]) for r in _rows("jacobi")}
+    for n in ns:
+        for seed in seeds:
+            for p in pressures:
+                order = METRICS if seed % 2 else METRICS[::-1]
+                for pc in (m for m in order if (n, p, seed, m) not in done):
+                    out = WORK / f"precondition_{pc}_n{n}_p{p}_s{seed}"
+                    shutil.rmtree(out, ignore_errors=True)
+                    before = record.loadavg()
+                    t0 = time.perf_counter()
+                    r = pack(PackParams(n=n, pressure=p, seed=seed, prepare="pressure", precondition=pc), out,
+                             progress=None)
+                    _append("jacobi", {
+                        "n": n, "target_pressure": p, "seed": seed, "precondition": pc, "method": r["method"],
+                        "force_evaluations": r["force_evaluations"], "wall_time_s": time.perf_counter() - t0,
+                        "pressure": r["pressure"], "fmax": r["fmax"], "phi": r["phi"], "z": r["z"],
+                        "rattler_fraction": r["n_rattlers"] / n, **record.load_span(before)})
+                    shutil.rmtree(out, ignore_errors=True)
+
+
+def _dense(n: int):
+    """Random disks grown to φ ≈ 0.84: every disk overlaps its neighbours."""
+    p = PackParams(n=n, pressure=1.0, seed=1).resolved()
+    ids, types, r0, x, s = initial_configuration(p)
+    return Disks(ids, types, 1.45 * s * r0, x), Container(p.r_out, p.r_c, p.kn, p.kn_wall)
+
+
+def _time_block(disks: Disks, box: Container, threads: int) -> tuple[float, int]:
+    """Wall time and force evaluations of BLOCK FIRE iterations from ``disks``."""
+    rx = Relaxer(li.METHODS["fire"], disks, box, omp_threads=threads)
+    try:
+        rx.set_dynamics(1e-3 * box.kn)
+        e0, t0 = rx.force_evaluations, time.perf_counter()
+        rx.relax_block(1e-300, BLOCK, first=True)
+        return time.perf_counter() - t0, rx.force_evaluations - e0
+    finally:
+        rx.close()
+
+
+def measure_threads(ns, threads, reps) -> None:
+    """``reps`` timed blocks per (N, thread count), the thread counts alternating."""
+    for n in ns:
+        disks, box = _dense(n)
+        for rep in range(reps):
+            for t in threads:
+                before = record.loadavg()
+                wall, evals = _time_block(disks, box, t)
+                _append("threads", {"n": n, "threads": t, "rep": rep, "wall_s": wall, "force_evaluations": evals,
+                                    "ms_per_evaluation": 1e3 * wall / evals, **record.load_span(before)})
+
+
+def _load(r) -> str:
+    return f"{r['loadavg_before'][0]:.1f}-{r['loadavg_after'][0]:.1f}"
+
+
+def _jacobi_lines(rows) -> tuple[list[str], dict]:
+    cells, ratios = [], {}
+    for (n, p) in sorted({(r["n"], r["target_pressure"]) for r in rows}):
+        pairs = []
+        for seed in sorted({r["seed"] for r in rows if (r["n"], r["target_pressure"]) == (n, p)}):
+            by = {r["precondition"]: r for r in rows if (r["n"], r["target_pressure"], r["seed"]) == (n, p, seed)}
+            for pc in METRICS:
+                if pc in by:
+                    r = by[pc]
+                    cells.append([n, f"{p:g}", seed, pc, r["force_evaluations"], f"{r['wall_time_s']:.1f}",
+                                  f"{r['pressure']:.6g}", f"{r['fmax']:.2g}", f"{r['phi']:.5f}", _load(r)])
+            if len(by) == 2:
+                pairs.append((by["jacobi"]["force_evaluations"] / by["none"]["force_evaluations"],
+                              by["jacobi"]["wall_time_s"] / by["none"]["wall_time_s"]))
+        if pairs:
+            ev, wt = np.array(pairs).T
+            ratios[f"{n}/{p:g}"] = {"evaluations_ratio": ev.tolist(), "wall_ratio": wt.tolist(),
+                                    "geometric_mean_evaluations_ratio": float(np.exp(np.mean(np.log(ev)))),
+                                    "geometric_mean_wall_ratio": float(np.exp(np.mean(np.log(wt))))}
+    lines = record.table(["N", "P", "seed", "metric", "evaluations", "wall s", "P reached", "max|F|", "phi",
+                          "load"], cells)
+    lines += ["", "Jacobi over plain FIRE, per seed and geometric mean:", ""]
+    lines += record.table(["N / P", "evaluations ratio", "wall ratio", "geo. mean (evals)", "geo. mean (wall)"],
+                          [[k, " ".join(f"{v:.2f}" for v in d["evaluations_ratio"]),
+                            " ".join(f"{v:.2f}" for v in d["wall_ratio"]),
+                            f"{d['geometric_mean_evaluations_ratio']:.2f}", f"{d['geometric_mean_wall_ratio']:.2f}"]
+                           for k, d in ratios.items()])
+    return lines, ratios
+
+
+def _threads_lines(rows) -> tuple[list[str], dict]:
+    cells, stats = [], {}
+    for n in sorted({r["n"] for r in rows}):
+        for t in sorted({r["threads"] for r in rows if r["n"] == n}):
+            ms = [r["ms_per_evaluation"] for r in rows if (r["n"], r["threads"]) == (n, t)]
+            loads = [x for r in rows if (r["n"], r["threads"]) == (n, t)
+                     for x in (r["loadavg_before"][0], r["loadavg_after"][0])]
+            stats[f"{n}/{t}"] = {"ms_per_evaluation": ms, "median": float(np.median(ms)), "min": float(min(ms))}
+            cells.append([n, t, len(ms), f"{np.median(ms):.3f}", f"{min(ms):.3f}", f"{max(ms):.3f}",
+                          f"{min(loads):.1f}-{max(loads):.1f}"])
+    lines = record.table(["N", "threads", "blocks", "median ms/eval", "min", "max", "load"], cells)
+    return lines, stats
+
+
+def report() -> None:
+    jac, thr = _rows("jacobi"), _rows("threads")
+    jl, js = _jacobi_lines(jac)
+    tl, ts = _threads_lines(thr)
+    head = ["# The Jacobi preconditioner (prepare=\"pressure\") and OpenMP threads in the native pair", "",
+            "`python -m benchmarks.perf.bench_precondition jacobi|threads ...`; machine shared (2 cores, other "
+            "jobs running: the load average of each row is beside it).", "", record.machine_line(record.machine()),
+            "", "## Jacobi preconditioner: packings to max|F| < 1e-6, P within 1 %", ""]
+    lines = head + jl + ["", f"## Threads in the pair: wall time per force evaluation ({BLOCK} FIRE iterations "
+                              "per block, dense random disks at phi ~ 0.84)", ""] + tl
+    record.write_result("particles_precondition", {**record.header(), "jacobi_rows": jac, "jacobi_ratios": js,
+                                                   "thread_rows": thr, "thread_statistics": ts}, lines)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("mode", choices=["jacobi", "threads", "report"])
+    ap.add_argument("--n", type=int, nargs="+", default=[2000, 5000])
+    ap.add_argument("--pressure", type=float, nargs="+", default=[0.4, 20.0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--reps", type=int, default=5)
+    a = ap.parse_args(argv)
+    if a.mode == "jacobi":
+        measure_jacobi(a.n, a.pressure, a.seeds)
+    elif a.mode == "threads":
+        measure_threads(a.n, a.threads, a.reps)
+    report()
+
+
+if __name__ == "__main__":
+    main()
