@@ -13,6 +13,13 @@ disks grown to φ ≈ 0.84, every disk overlapping its neighbours: the contact c
 packing), alternating the thread counts, and reports the wall time per force
 evaluation.
 
+``python -m benchmarks.perf.bench_precondition spectrum --n 2000 5000 --pressure 0.4 20 --seeds 1``
+estimates what the Jacobi masses can do at all: on the finished packing (rattlers
+removed) the extreme eigenvalues of ``M⁻¹H`` (``H`` the contact Hessian of
+:mod:`screening.particles.hessian`, the rigid rotation left out) for the disks' masses
+and for the Jacobi masses; a gradient method's iterations scale as ``√κ``,
+``κ = λ_max / λ_min``.
+
 Rows are appended to JSON-lines files in the work folder as they are made (a killed
 run keeps them, a rerun skips them); the report, from all rows, is
 ``benchmarks/results/particles_precondition.json`` and ``.md``.
@@ -22,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import time
 
@@ -36,7 +44,7 @@ from screening.particles.packing.driver import pack
 from screening.particles.packing.initial import initial_configuration
 from screening.particles.packing.params import PackParams
 
-__all__ = ["main", "measure_jacobi", "measure_threads", "report"]
+__all__ = ["main", "measure_jacobi", "measure_spectrum", "measure_threads", "report"]
 
 METRICS = ("none", "jacobi")
 # FIRE iterations per timed block of the thread benchmark
@@ -100,6 +108,12 @@ def _time_block(disks: Disks, box: Container, threads: int) -> tuple[float, int]
         rx.close()
 
 
+def _policy() -> str:
+    """How idle OpenMP threads wait (``OMP_WAIT_POLICY``, read when the runtime loads:
+    set it before Python starts); libgomp's default spins a while first."""
+    return os.environ.get("OMP_WAIT_POLICY", "default").lower()
+
+
 def measure_threads(ns, threads, reps) -> None:
     """``reps`` timed blocks per (N, thread count), the thread counts alternating."""
     for n in ns:
@@ -109,7 +123,63 @@ def measure_threads(ns, threads, reps) -> None:
                 before = record.loadavg()
                 wall, evals = _time_block(disks, box, t)
                 _append("threads", {"n": n, "threads": t, "rep": rep, "wall_s": wall, "force_evaluations": evals,
-                                    "ms_per_evaluation": 1e3 * wall / evals, **record.load_span(before)})
+                                    "ms_per_evaluation": 1e3 * wall / evals, "omp_wait_policy": _policy(),
+                                    **record.load_span(before)})
+
+
+def _jacobi_masses(g, n: int, floor: float) -> np.ndarray:
+    """The command's Jacobi masses (up to a common factor): the diagonal contact
+    stiffness ``Σ φ''`` of each disk, floored at ``floor`` times the median."""
+    k = np.bincount(g.pairs[:, 0], g.d2_pair, n) + np.bincount(g.pairs[:, 1], g.d2_pair, n)
+    k += np.bincount(g.disk, g.d2_disk, n)
+    return np.maximum(k, floor * np.median(k[k > 0]))
+
+
+def _extremes(h, m2) -> tuple[float, float, float]:
+    """Largest and smallest non-rotation eigenvalue of ``D^{-1/2} H D^{-1/2}`` (``D`` the
+    mass of every dof), and the rotation's (the one next to zero, dropped)."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import eigsh
+
+    d = sp.diags(1.0 / np.sqrt(m2))
+    a = (d @ h @ d).tocsc()
+    lmax = float(eigsh(a, k=1, which="LA", return_eigenvectors=False)[0])
+    low = np.sort(eigsh(a, k=3, sigma=-1e-6 * lmax, which="LM", return_eigenvectors=False))
+    return lmax, float(low[1]), float(low[0])
+
+
+def measure_spectrum(ns, pressures, seeds, floor: float = 0.1) -> None:
+    """κ of the plain and the Jacobi metric on the packings of ``prepare="pressure"``."""
+    from screening.particles import contacts as C
+    from screening.particles import hessian as H
+    from screening.particles.packing.files import load_packing
+
+    for n in ns:
+        for p in pressures:
+            for seed in seeds:
+                out = WORK / f"precondition_spectrum_n{n}_p{p}_s{seed}"
+                pack(PackParams(n=n, pressure=p, seed=seed, prepare="pressure"), out, progress=None)
+                d = load_packing(out)
+                box = Container(float(d["r_out"]), float(d["r_c"]), float(d["kn"]), float(d["kn_wall"]))
+                keep = ~C.rattlers(n, C.contacts(d["x"], d["radius"], box))
+                g = H.contact_geometry(d["x"][keep], d["radius"][keep], box)
+                h = H.hessian(g)
+                row = {"n": n, "target_pressure": p, "seed": seed, "non_rattlers": int(keep.sum())}
+                for name, m in (("none", np.ones(int(keep.sum()))), ("jacobi", _jacobi_masses(g, int(keep.sum()),
+                                                                                               floor))):
+                    lmax, lmin, lrot = _extremes(h, np.repeat(m, 2))
+                    row[name] = {"lambda_max": lmax, "lambda_min": lmin, "lambda_rotation": lrot,
+                                 "kappa": lmax / lmin}
+                row["sqrt_kappa_ratio"] = float(np.sqrt(row["jacobi"]["kappa"] / row["none"]["kappa"]))
+                _append("spectrum", row)
+
+
+def _spectrum_lines(rows) -> list[str]:
+    cells = [[r["n"], f"{r['target_pressure']:g}", r["seed"], r["non_rattlers"], f"{r['none']['kappa']:.3g}",
+              f"{np.sqrt(r['none']['kappa']):.0f}", f"{r['jacobi']['kappa']:.3g}",
+              f"{np.sqrt(r['jacobi']['kappa']):.0f}", f"{r['sqrt_kappa_ratio']:.2f}"] for r in rows]
+    return record.table(["N", "P", "seed", "non-rattlers", "kappa (masses)", "sqrt", "kappa (Jacobi)", "sqrt",
+                         "sqrt ratio Jacobi / masses"], cells)
 
 
 def _load(r) -> str:
@@ -148,35 +218,40 @@ def _jacobi_lines(rows) -> tuple[list[str], dict]:
 
 def _threads_lines(rows) -> tuple[list[str], dict]:
     cells, stats = [], {}
-    for n in sorted({r["n"] for r in rows}):
-        for t in sorted({r["threads"] for r in rows if r["n"] == n}):
-            ms = [r["ms_per_evaluation"] for r in rows if (r["n"], r["threads"]) == (n, t)]
-            loads = [x for r in rows if (r["n"], r["threads"]) == (n, t)
-                     for x in (r["loadavg_before"][0], r["loadavg_after"][0])]
-            stats[f"{n}/{t}"] = {"ms_per_evaluation": ms, "median": float(np.median(ms)), "min": float(min(ms))}
-            cells.append([n, t, len(ms), f"{np.median(ms):.3f}", f"{min(ms):.3f}", f"{max(ms):.3f}",
-                          f"{min(loads):.1f}-{max(loads):.1f}"])
-    lines = record.table(["N", "threads", "blocks", "median ms/eval", "min", "max", "load"], cells)
+    keys = sorted({(r.get("omp_wait_policy", "default"), r["n"], r["threads"]) for r in rows})
+    for pol, n, t in keys:
+        sel = [r for r in rows if (r.get("omp_wait_policy", "default"), r["n"], r["threads"]) == (pol, n, t)]
+        ms = [r["ms_per_evaluation"] for r in sel]
+        loads = [x for r in sel for x in (r["loadavg_before"][0], r["loadavg_after"][0])]
+        stats[f"{pol}/{n}/{t}"] = {"ms_per_evaluation": ms, "median": float(np.median(ms)), "min": float(min(ms))}
+        cells.append([pol, n, t, len(ms), f"{np.median(ms):.3f}", f"{min(ms):.3f}", f"{max(ms):.3f}",
+                      f"{min(loads):.1f}-{max(loads):.1f}"])
+    lines = record.table(["OMP_WAIT_POLICY", "N", "threads", "blocks", "median ms/eval", "min", "max", "load"],
+                         cells)
     return lines, stats
 
 
 def report() -> None:
-    jac, thr = _rows("jacobi"), _rows("threads")
+    jac, thr, spec = _rows("jacobi"), _rows("threads"), _rows("spectrum")
     jl, js = _jacobi_lines(jac)
     tl, ts = _threads_lines(thr)
     head = ["# The Jacobi preconditioner (prepare=\"pressure\") and OpenMP threads in the native pair", "",
             "`python -m benchmarks.perf.bench_precondition jacobi|threads ...`; machine shared (2 cores, other "
             "jobs running: the load average of each row is beside it).", "", record.machine_line(record.machine()),
             "", "## Jacobi preconditioner: packings to max|F| < 1e-6, P within 1 %", ""]
-    lines = head + jl + ["", f"## Threads in the pair: wall time per force evaluation ({BLOCK} FIRE iterations "
+    lines = head + jl + ["", "## What a diagonal can do: the condition number of the final basin", "",
+                         "Extreme eigenvalues of M^-1 H on the finished packing (rattlers removed, the rigid "
+                         "rotation left out); FIRE's iterations scale as sqrt(kappa).", ""] + _spectrum_lines(spec)
+    lines += ["", f"## Threads in the pair: wall time per force evaluation ({BLOCK} FIRE iterations "
                               "per block, dense random disks at phi ~ 0.84)", ""] + tl
     record.write_result("particles_precondition", {**record.header(), "jacobi_rows": jac, "jacobi_ratios": js,
-                                                   "thread_rows": thr, "thread_statistics": ts}, lines)
+                                                   "thread_rows": thr, "thread_statistics": ts,
+                                                   "spectrum_rows": spec}, lines)
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("mode", choices=["jacobi", "threads", "report"])
+    ap.add_argument("mode", choices=["jacobi", "threads", "spectrum", "report"])
     ap.add_argument("--n", type=int, nargs="+", default=[2000, 5000])
     ap.add_argument("--pressure", type=float, nargs="+", default=[0.4, 20.0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
@@ -187,6 +262,8 @@ def main(argv=None) -> None:
         measure_jacobi(a.n, a.pressure, a.seeds)
     elif a.mode == "threads":
         measure_threads(a.n, a.threads, a.reps)
+    elif a.mode == "spectrum":
+        measure_spectrum(a.n, a.pressure, a.seeds)
     report()
 
 

@@ -22,6 +22,16 @@ def test_pressure_controlled_example(tmp_path):
     assert abs(ratio - 1) < 0.01 and fmax < 1e-6
 
 
+def test_preconditioned_example(tmp_path):
+    path = Path(__file__).resolve().parents[2] / "examples" / "pack_preconditioned.py"
+    spec = importlib.util.spec_from_file_location("pack_preconditioned", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    ratio, fmax = mod.main(str(tmp_path), n=300)
+    assert abs(ratio - 1) < 0.01 and fmax < 1e-6
+    assert (tmp_path / "jacobi" / "packing.npz").exists()
+
+
 def test_distributed_source_example(tmp_path):
     path = Path(__file__).resolve().parents[2] / "examples" / "distributed_source.py"
     spec = importlib.util.spec_from_file_location("distributed_source", path)

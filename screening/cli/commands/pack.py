@@ -27,6 +27,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="how the target pressure is reached: search (default, staged search on the "
                              "radius scale), compress (only ever compressed), pressure (one FIRE "
                              "minimisation over positions and the radius scale; native plugin)")
+    parser.add_argument("--precondition", default="none", choices=["none", "jacobi"],
+                        help="--prepare pressure only: FIRE's metric, the disks' masses (none, default) or "
+                             "the Jacobi masses (each disk's diagonal contact stiffness; measured slower, "
+                             "docs/particles.md)")
     parser.add_argument("--force-tol", type=finite_float, default=1e-6,
                         help="max |net contact force| per disk (default 1e-6)")
     parser.add_argument("--pressure-tol", type=finite_float, default=0.01,
@@ -68,11 +72,11 @@ def run(args) -> dict:
     p = PackParams(n=args.n, pressure=args.pressure, seed=args.seed, r_out=args.r_out, r_c=args.r_c,
                    kn=args.kn, kn_wall=args.kn_wall, method=args.method, force_tol=args.force_tol,
                    pressure_tol=args.pressure_tol, dt=args.dt, omp_threads=args.omp_threads,
-                   prepare=args.prepare)
+                   prepare=args.prepare, precondition=args.precondition)
     r = pack(p, args.out, force=args.force, progress=None if args.quiet else stderr_progress)
     keys = ["n", "pressure", "pressure_wall", "fmax", "phi", "z", "force_evaluations", "wall_time_s", "dir",
             "pressure_centre", "n_rattlers", "radius_scale", "r_out", "r_c", "method", "engine", "seed",
-            "reused", "prepare"]
+            "reused", "prepare", "precondition"]
     return {k: r[k] for k in keys if k in r}
 
 

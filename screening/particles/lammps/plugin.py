@@ -41,8 +41,10 @@ from screening.particles.lammps.runtime import mpich_file
 __all__ = ["SOURCE", "SOURCES", "Plugin", "cache_dir", "plugin"]
 
 SOURCE = Path(__file__).with_name("screening_hertz.cpp")
-# compiled into the same library: the pressure-controlled FIRE command screening/pfire
-SOURCES = (SOURCE, Path(__file__).with_name("screening_pfire.cpp"))
+# compiled into one library: the pair, the boundary fix screening/annulus, the
+# pressure-controlled FIRE command screening/pfire and its Jacobi preconditioner
+SOURCES = tuple(Path(__file__).with_name(f) for f in ("screening_hertz.cpp", "screening_annulus.cpp",
+                                                      "screening_pfire.cpp", "screening_jacobi.cpp"))
 
 
 @dataclass(frozen=True)

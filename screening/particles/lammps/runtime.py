@@ -85,7 +85,16 @@ def mpiexec() -> str:
 
 
 def lammps_module():
-    """The ``lammps`` Python module, importable once ``libmpi.so.12`` is loaded."""
+    """The ``lammps`` Python module, importable once ``libmpi.so.12`` is loaded.
+
+    Idle OpenMP threads sleep instead of spinning (``OMP_WAIT_POLICY=passive`` unless
+    set already; the wheel's OpenMP runtime reads it once, when LAMMPS loads): with
+    ``omp_threads = 2`` on a loaded 2-core machine spinning threads made a force
+    evaluation 8-40x slower, sleeping ones ~5 % faster than one thread
+    (``benchmarks/results/particles_precondition.md``).  With one thread (the
+    default) no thread is started and the setting changes nothing.
+    """
+    os.environ.setdefault("OMP_WAIT_POLICY", "passive")
     _load_libmpi()
     import lammps
 

@@ -25,16 +25,12 @@
    is initialised again (new cutoff, new neighbour lists), FIRE's velocities, step
    and mixing kept.
 
-   precond EVERY FLOOR SCALE: a diagonal (Jacobi) preconditioner in FIRE's metric.  Every
-   EVERY iterations (and after every re-initialisation) each disk's mass is set to
-   SCALE k_i / c, k_i its diagonal contact stiffness (sum over its disk, wall and central-disk
-   contacts of dF/ddelta = 1.5 F / delta), floored at FLOOR times the median over the
-   disks in contact (rattlers would otherwise take unbounded steps), and c the largest
-   k_i / m_i with the disks' own masses, so that at SCALE 1 the fastest local frequency,
-   and with it the stable step, stays that of the unpreconditioned run while every
-   softer disk moves faster (SCALE > 1 slows all of them).  u's mass follows (MU sum_i m_i R_i^2 with the new m_i).  The disks'
-   own masses are put back at the end.  Serial only (the stiffness of a contact with a
-   ghost disk would need a reverse communication).
+   precond EVERY FLOOR SCALE: a diagonal (Jacobi) preconditioner in FIRE's metric:
+   every EVERY iterations (and after every re-initialisation) each disk's mass becomes
+   SCALE k_i / c, k_i its diagonal contact stiffness floored at FLOOR times the median,
+   c the largest k_i / m_i with its own mass (screening_jacobi.cpp): at SCALE 1 the
+   fastest local frequency, and the stable step, stay those of the plain run.  u's mass
+   follows; the own masses are put back at the end.  Serial only.
 
    Results (LAMMPS variables): pfire_s (final s), pfire_status (ftol | maxeval),
    pfire_iterations, pfire_regrown (how often the cutoff was re-taken).  The force evaluations are counted by the boundary fix.
@@ -57,15 +53,16 @@
 #include "utils.h"
 #include "variable.h"
 
-#include "neigh_list.h"
-
-#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
 
 using namespace LAMMPS_NS;
+
+// the Jacobi masses of the preconditioner (screening_jacobi.cpp)
+void screening_jacobi_masses(LAMMPS *lmp, Fix *boundary, const std::vector<double> &mass0, double floor_frac,
+                             double mass_scale);
 
 namespace {
 
@@ -254,70 +251,12 @@ class ScreeningPFire : public Command {
     for (int i = 0; i < atom->nlocal; i++) atom->rmass[i] = mass0[atom->tag[i]];
   }
 
-  double extracted(void *p, const char *name)
-  {
-    if (!p) error->all(FLERR, "screening/pfire precond: {} not found", name);
-    return *(double *) p;
-  }
-
-  // diagonal contact stiffness of every local disk (radii at s, neighbour list current)
-  void stiffness(std::vector<double> &k)
-  {
-    const int nlocal = atom->nlocal;
-    double **x = atom->x;
-    const double *radius = atom->radius;
-    k.assign(nlocal, 0.0);
-    int dim = 0;
-    const double kn = extracted(force->pair->extract("screening_kn", dim), "screening_kn");
-    const double r_out = extracted(boundary->extract("screening_r_out", dim), "screening_r_out");
-    const double r_c = extracted(boundary->extract("screening_r_c", dim), "screening_r_c");
-    const double kn_c = extracted(boundary->extract("screening_kn", dim), "screening_kn");
-    const double kn_w = extracted(boundary->extract("screening_kn_wall", dim), "screening_kn_wall");
-    const NeighList *list = force->pair->list;
-    for (int ii = 0; ii < list->inum; ii++) {
-      const int i = list->ilist[ii];
-      const int *jlist = list->firstneigh[i];
-      for (int jj = 0; jj < list->numneigh[i]; jj++) {
-        const int j = jlist[jj] & NEIGHMASK;
-        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1];
-        const double radsum = radius[i] + radius[j];
-        const double delta = radsum - std::sqrt(dx * dx + dy * dy);
-        if (delta <= 0.0) continue;
-        const double kc = 1.5 * kn * std::sqrt(radius[i] * radius[j] / radsum * delta);
-        k[i] += kc;
-        if (j < nlocal) k[j] += kc;
-      }
-    }
-    for (int i = 0; i < nlocal; i++) {
-      const double rad = radius[i], rho = std::sqrt(x[i][0] * x[i][0] + x[i][1] * x[i][1]);
-      const double dw = rho + rad - r_out, dc = rad + r_c - rho;
-      if (dw > 0.0) k[i] += 1.5 * kn_w * std::sqrt(rad * r_out / (r_out - rad) * dw);
-      if (dc > 0.0) k[i] += 1.5 * kn_c * std::sqrt(rad * r_c / (rad + r_c) * dc);
-    }
-  }
-
-  // masses SCALE k_i / c (see the header); no contact at all: the disks' own masses
+  // masses SCALE k_i / c (see the header), in screening_jacobi.cpp; u's mass follows
   void precondition()
   {
-    const int nlocal = atom->nlocal;
-    std::vector<double> k;
-    stiffness(k);
-    std::vector<double> touching;
-    for (int i = 0; i < nlocal; i++)
-      if (k[i] > 0.0) touching.push_back(k[i]);
-    double *rmass = atom->rmass;
-    if (touching.empty()) {
-      restore_masses();
-    } else {
-      const auto mid = touching.begin() + touching.size() / 2;
-      std::nth_element(touching.begin(), mid, touching.end());
-      const double kf = floor_frac * *mid;
-      double c = 0.0;
-      for (int i = 0; i < nlocal; i++) c = std::fmax(c, std::fmax(k[i], kf) / mass0[atom->tag[i]]);
-      for (int i = 0; i < nlocal; i++) rmass[i] = mass_scale * std::fmax(k[i], kf) / c;
-    }
+    screening_jacobi_masses(lmp, boundary, mass0, floor_frac, mass_scale);
     double m = 0.0;
-    for (int i = 0; i < nlocal; i++) m += rmass[i] * r0[atom->type[i]] * r0[atom->type[i]];
+    for (int i = 0; i < atom->nlocal; i++) m += atom->rmass[i] * r0[atom->type[i]] * r0[atom->type[i]];
     mass_u = mu * m * std::exp(2.0 * u);
   }
 

@@ -103,6 +103,15 @@ def pfire_command(p_t: float, area: float, force_tol: float, ptol: float, max_ev
             f"{s:.17g} {s * GROWTH_MARGIN:.17g} {tmax:.17g} {U_MASS:.17g} {r0[0]:.17g} {r0[1]:.17g}{tail}")
 
 
+def _check_engine(rx: Relaxer, precondition: str) -> None:
+    """Refuse, before any work, what the command cannot run."""
+    if rx.method.pair != "screening/hertz" or rx.method.boundary != "native":
+        raise ParameterError("prepare", "prepare='pressure' needs the native plugin (pair screening/hertz, "
+                             f"native boundary); this engine runs {rx.engine}")
+    if precondition == "jacobi" and int(rx.lmp.extract_setting("world_size")) != 1:
+        raise ParameterError("precondition", "precondition='jacobi' runs serially only (not under MPI)")
+
+
 def relax_to_pressure(rx: Relaxer, s: float, pressure: float, force_tol: float, pressure_tol: float,
                       r0: tuple[float, float], max_evals: int, label: str = "", progress=None,
                       precondition: str = "none") -> PressureRelaxed:
@@ -130,11 +139,7 @@ def relax_to_pressure(rx: Relaxer, s: float, pressure: float, force_tol: float, 
     -------
     PressureRelaxed
     """
-    if rx.method.pair != "screening/hertz" or rx.method.boundary != "native":
-        raise ParameterError("prepare", "prepare='pressure' needs the native plugin (pair screening/hertz, "
-                             f"native boundary); this engine runs {rx.engine}")
-    if precondition == "jacobi" and int(rx.lmp.extract_setting("world_size")) != 1:
-        raise ParameterError("precondition", "precondition='jacobi' runs serially only (not under MPI)")
+    _check_engine(rx, precondition)
     c: Container = rx.container
     start = rx.force_evaluations
     calls = 0
