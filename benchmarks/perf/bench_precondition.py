@@ -207,12 +207,27 @@ def _jacobi_lines(rows) -> tuple[list[str], dict]:
                                     "geometric_mean_wall_ratio": float(np.exp(np.mean(np.log(wt))))}
     lines = record.table(["N", "P", "seed", "metric", "evaluations", "wall s", "P reached", "max|F|", "phi",
                           "load"], cells)
+    allr = np.array([v for d in ratios.values() for v in d["evaluations_ratio"]])
+    if len(allr) >= 3:
+        from scipy import stats
+
+        lr = np.log(allr)
+        half = stats.t.ppf(0.975, len(lr) - 1) * np.std(lr, ddof=1) / np.sqrt(len(lr))
+        ratios["all"] = {"pairs": len(lr), "jacobi_fewer": int(np.sum(allr < 1)),
+                         "geometric_mean_evaluations_ratio": float(np.exp(lr.mean())),
+                         "ci95": [float(np.exp(lr.mean() - half)), float(np.exp(lr.mean() + half))],
+                         "wilcoxon_p": float(stats.wilcoxon(lr).pvalue)}
+        a = ratios.pop("all")
+        lines += ["", (f"All {a['pairs']} pairs: Jacobi took fewer evaluations in {a['jacobi_fewer']}; geometric mean "
+                       f"ratio {a['geometric_mean_evaluations_ratio']:.2f} (95 % t-interval {a['ci95'][0]:.2f}-"
+                       f"{a['ci95'][1]:.2f}), Wilcoxon signed-rank p = {a['wilcoxon_p']:.3g}.")]
+        ratios["all"] = a
     lines += ["", "Jacobi over plain FIRE, per seed and geometric mean:", ""]
     lines += record.table(["N / P", "evaluations ratio", "wall ratio", "geo. mean (evals)", "geo. mean (wall)"],
                           [[k, " ".join(f"{v:.2f}" for v in d["evaluations_ratio"]),
                             " ".join(f"{v:.2f}" for v in d["wall_ratio"]),
                             f"{d['geometric_mean_evaluations_ratio']:.2f}", f"{d['geometric_mean_wall_ratio']:.2f}"]
-                           for k, d in ratios.items()])
+                           for k, d in ratios.items() if k != "all"])
     return lines, ratios
 
 
@@ -224,7 +239,7 @@ def _threads_lines(rows) -> tuple[list[str], dict]:
         ms = [r["ms_per_evaluation"] for r in sel]
         loads = [x for r in sel for x in (r["loadavg_before"][0], r["loadavg_after"][0])]
         stats[f"{pol}/{n}/{t}"] = {"ms_per_evaluation": ms, "median": float(np.median(ms)), "min": float(min(ms))}
-        cells.append([pol, n, t, len(ms), f"{np.median(ms):.3f}", f"{min(ms):.3f}", f"{max(ms):.3f}",
+        cells.append(["unset (libgomp spins)" if pol == "default" else pol, n, t, len(ms), f"{np.median(ms):.3f}", f"{min(ms):.3f}", f"{max(ms):.3f}",
                       f"{min(loads):.1f}-{max(loads):.1f}"])
     lines = record.table(["OMP_WAIT_POLICY", "N", "threads", "blocks", "median ms/eval", "min", "max", "load"],
                          cells)

@@ -55,6 +55,24 @@ def test_threaded_forces_equal_one_thread(overlapping, threads):
     assert np.abs(ft - c.force).max() < 1e-12 * np.abs(c.force).max()
 
 
+def test_threaded_forces_on_a_packing(tmp_path):
+    """On a balanced packing the net forces are residuals (< 1e-6) of contact forces
+    ~P d: the threaded sums agree to 1e-14 of the largest contact force."""
+    from screening.particles.packing.driver import pack
+    from screening.particles.packing.files import load_packing
+
+    pack(PackParams(n=500, pressure=1.0, seed=3, prepare="pressure"), tmp_path / "p", progress=None)
+    d = load_packing(tmp_path / "p")
+    disks = Disks(d["ids"], d["types"], d["radius"], d["x"])
+    box = Container(float(d["r_out"]), float(d["r_c"]), float(d["kn"]), float(d["kn_wall"]))
+    f1, e1, p1 = _evaluate(disks, box, 1)
+    f2, e2, p2 = _evaluate(disks, box, 2)
+    c = C.contacts(d["x"], d["radius"], box)
+    assert np.abs(f1).max() < 1e-6
+    assert np.abs(f2 - f1).max() <= 1e-14 * c.f_pair.max()
+    assert e2 == pytest.approx(e1, rel=1e-14) and p2 == pytest.approx(p1, rel=1e-14)
+
+
 def test_threaded_contact_virial_drives_pfire_alike(overlapping):
     """The pair's contact virial (what screening/pfire balances) is the same on two
     threads: a few pressure-controlled FIRE iterations end at the same scale and
