@@ -242,7 +242,9 @@ class ScreeningPFire : public Command {
   // the disks' own masses, by tag (atoms are re-sorted during the run)
   void save_masses()
   {
-    mass0.assign(atom->natoms + 1, 0.0);
+    tagint top = 0;    // ids need not be contiguous
+    for (int i = 0; i < atom->nlocal; i++) top = atom->tag[i] > top ? atom->tag[i] : top;
+    mass0.assign(top + 1, 0.0);
     for (int i = 0; i < atom->nlocal; i++) mass0[atom->tag[i]] = atom->rmass[i];
   }
 
