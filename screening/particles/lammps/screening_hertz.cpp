@@ -20,9 +20,9 @@
        parameter) and a plugin compiled with OpenMP the loop runs on N threads with
        per-thread force buffers (the sum of a force in another order: equal to the
        serial one to rounding, not bit for bit); otherwise, and always by default, on one.
-       The count in use is the LAMMPS variable screening_pair_threads.  The cutoff is 2 max(R), taken at the
-       start of every run or minimisation, so `set ... diameter` between runs is safe
-       (radii must not change during a run).
+       The count in use is the LAMMPS variable screening_pair_threads.
+       The cutoff is 2 max(R), taken at the start of every run or minimisation, so
+       `set ... diameter` between runs is safe (radii must not change during a run).
 
    fix ID group screening/annulus R_OUT R_C KN KN_WALL
        Wall (concave circle of radius R_OUT about the origin):
