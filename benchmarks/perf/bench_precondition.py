@@ -108,9 +108,14 @@ def _time_block(disks: Disks, box: Container, threads: int) -> tuple[float, int]
         rx.close()
 
 
+# whether OMP_WAIT_POLICY came from the caller's environment or, unset there, from
+# the package (screening.particles.lammps.runtime sets "passive" when LAMMPS loads)
+_POLICY_SOURCE = "environment" if "OMP_WAIT_POLICY" in os.environ else "package"
+
+
 def _policy() -> str:
-    """How idle OpenMP threads wait (``OMP_WAIT_POLICY``, read when the runtime loads:
-    set it before Python starts); libgomp's default spins a while first."""
+    """How idle OpenMP threads wait (``OMP_WAIT_POLICY``, read when the runtime loads);
+    libgomp's own default spins a while first."""
     return os.environ.get("OMP_WAIT_POLICY", "default").lower()
 
 
@@ -124,6 +129,7 @@ def measure_threads(ns, threads, reps) -> None:
                 wall, evals = _time_block(disks, box, t)
                 _append("threads", {"n": n, "threads": t, "rep": rep, "wall_s": wall, "force_evaluations": evals,
                                     "ms_per_evaluation": 1e3 * wall / evals, "omp_wait_policy": _policy(),
+                                    "omp_wait_policy_source": _POLICY_SOURCE,
                                     **record.load_span(before)})
 
 
@@ -233,13 +239,16 @@ def _jacobi_lines(rows) -> tuple[list[str], dict]:
 
 def _threads_lines(rows) -> tuple[list[str], dict]:
     cells, stats = [], {}
-    keys = sorted({(r.get("omp_wait_policy", "default"), r["n"], r["threads"]) for r in rows})
+    def key(r):
+        return f"{r.get('omp_wait_policy', 'default')} ({r.get('omp_wait_policy_source', 'environment')})"
+
+    keys = sorted({(key(r), r["n"], r["threads"]) for r in rows})
     for pol, n, t in keys:
-        sel = [r for r in rows if (r.get("omp_wait_policy", "default"), r["n"], r["threads"]) == (pol, n, t)]
+        sel = [r for r in rows if (key(r), r["n"], r["threads"]) == (pol, n, t)]
         ms = [r["ms_per_evaluation"] for r in sel]
         loads = [x for r in sel for x in (r["loadavg_before"][0], r["loadavg_after"][0])]
         stats[f"{pol}/{n}/{t}"] = {"ms_per_evaluation": ms, "median": float(np.median(ms)), "min": float(min(ms))}
-        cells.append(["unset (libgomp spins)" if pol == "default" else pol, n, t, len(ms), f"{np.median(ms):.3f}", f"{min(ms):.3f}", f"{max(ms):.3f}",
+        cells.append(["unset (libgomp spins)" if pol.startswith("default") else pol, n, t, len(ms), f"{np.median(ms):.3f}", f"{min(ms):.3f}", f"{max(ms):.3f}",
                       f"{min(loads):.1f}-{max(loads):.1f}"])
     lines = record.table(["OMP_WAIT_POLICY", "N", "threads", "blocks", "median ms/eval", "min", "max", "load"],
                          cells)

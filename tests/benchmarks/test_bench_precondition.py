@@ -14,7 +14,7 @@ def test_thread_rows_and_ratios(tmp_path, monkeypatch):
     assert [r["threads"] for r in rows] == [1, 2]
     assert all(r["force_evaluations"] >= 20 and r["ms_per_evaluation"] > 0 for r in rows)
     lines, stats = bp._threads_lines(rows)
-    assert set(stats) == {f"{rows[0]['omp_wait_policy']}/300/1", f"{rows[0]['omp_wait_policy']}/300/2"}
+    assert len(stats) == 2 and all(k.endswith(("/300/1", "/300/2")) for k in stats)
 
 
 def test_jacobi_ratios_pair_the_seeds():
