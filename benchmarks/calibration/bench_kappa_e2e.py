@@ -21,9 +21,12 @@ verdicts, and z = (κ²_combined − κ²_true)/σ (two-sided 1σ coverage, sd(z
 ``KappaOptions(resolution=False, graded=False, fe_check=False)`` without scans (none of
 them changes the verdict, the p or κ²).
 
-Resumable: each finished seed is appended to ``benchmarks/results/kappa_e2e_raw_r2/CELL.jsonl``
-(the rule with each replicate's own κ family and the scale-mixed p; the earlier rule's
-seeds stay in ``kappa_e2e_raw/``); a rerun skips the seeds it has.  Cells named on the
+Resumable: each finished seed is appended to ``benchmarks/results/kappa_e2e_raw_r3/CELL.jsonl``;
+a rerun skips the seeds it has.  Round 3 (``raw_r3``) runs the current rule on FRESH seeds
+(``FRESH`` + i, a range never used while the rule was tuned), so it is an independent
+test; ``raw_r2`` holds the same rule on the seeds the small-cluster correction was
+measured on (disks 100 000 + i, real 0 + i), ``raw`` the earlier rule.  The report takes
+each cell from ``raw_r3`` where that has rows, else from ``raw_r2``, and names which.  Cells named on the
 command line run in the order given.  ``python -m benchmarks.calibration.bench_kappa_e2e run
 [CELL ...]`` computes, ``... report`` writes ``benchmarks/results/kappa_calibration_e2e.{json,md}``
 from the raw files.  Run it as ``nice -n 19 python -m benchmarks.calibration.bench_kappa_e2e run``.
@@ -48,8 +51,14 @@ from screening.continuum.theory import RadialSolution
 __all__ = ["Cell", "CELLS", "field", "run_cell", "summary", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
-RAW = ROOT / "benchmarks" / "results" / "kappa_e2e_raw_r2"
-REAL = ROOT / "screening" / "data" / "large_N45000_P50.npz"
+RAW_R2 = ROOT / "benchmarks" / "results" / "kappa_e2e_raw_r2"
+RAW = ROOT / "benchmarks" / "results" / "kappa_e2e_raw_r3"
+#: first seed of round 3, for both kinds: above every seed used in tuning (r2: 0-499 and
+#: 100 000-100 499; the earlier independent check: 300 000-300 499)
+FRESH = 400_000
+DATA = ROOT / "screening" / "data"
+#: the shipped runs a ``real`` cell can draw its noise from (``Cell.run``)
+REAL_RUNS = {"P50": "large_N45000_P50.npz", "P0.1": "large_N45000_P0.1.npz"}
 D0 = 1.25
 SECTORS = 16
 OPTIONS = dict(resolution=False, graded=False, fe_check=False, exclude_layers=(), node_offsets=())
@@ -57,24 +66,32 @@ OPTIONS = dict(resolution=False, graded=False, fe_check=False, exclude_layers=()
 
 @dataclass(frozen=True)
 class Cell:
-    """One calibration cell: ``kind`` "disks" or "real", size, white noise [d0], κ r_out."""
+    """One calibration cell: ``kind`` "disks" or "real", size, white noise [d0], κ r_out,
+    seeds; for ``real`` the shipped run (a key of ``REAL_RUNS``) its noise comes from and
+    how many adjacent sectors are drawn as one block."""
 
     kind: str
     n: int
     noise: float
     kappa_r_out: float
     seeds: int
+    run: str = "P50"
+    block: int = 1
 
     @property
     def name(self):
-        return f"{self.kind}_n{self.n}_noise{self.noise:g}_kr{self.kappa_r_out:g}"
+        tail = f"_{self.run}" if self.kind == "real" and self.run != "P50" else ""
+        tail += f"_b{self.block}" if self.kind == "real" and self.block != 1 else ""
+        return f"{self.kind}_n{self.n}_noise{self.noise:g}_kr{self.kappa_r_out:g}{tail}"
 
 
 CELLS = (Cell("disks", 20000, 0.4, 0.0, 500), Cell("disks", 5000, 0.4, 0.0, 500),
-         Cell("real", 45000, 0.0, 0.0, 500), Cell("disks", 20000, 0.4, 2.0, 200),
-         Cell("real", 45000, 0.0, 2.0, 100), Cell("disks", 20000, 0.1, 0.0, 500),
+         Cell("real", 45000, 0.0, 0.0, 1000), Cell("disks", 20000, 0.4, 2.0, 500),
+         Cell("real", 45000, 0.0, 2.0, 500), Cell("disks", 20000, 0.1, 0.0, 500),
          Cell("disks", 5000, 0.1, 0.0, 500), Cell("disks", 5000, 0.6, 0.0, 500),
-         Cell("disks", 20000, 0.6, 0.0, 500), Cell("disks", 80000, 0.4, 0.0, 500))
+         Cell("disks", 20000, 0.6, 0.0, 500), Cell("disks", 80000, 0.4, 0.0, 1000),
+         Cell("real", 45000, 0.0, 0.0, 500, "P0.1"), Cell("real", 45000, 0.0, 0.0, 500, block=2),
+         Cell("real", 45000, 0.0, 0.0, 500, "P0.1", block=2))
 
 
 def _exact(r_in, r_out, kappa_r_out, r):
@@ -94,10 +111,10 @@ def _disks(cell, seed):
 
 
 @functools.cache
-def _real_noise():
+def _real_noise(run="P50"):
     """The shipped run's positions, its displacement less its angular mean (radial and
     azimuthal, fine bins linearly interpolated), its radii and sector of each particle."""
-    z = np.load(REAL)
+    z = np.load(DATA / REAL_RUNS[run])
     x, d = z["x_before"], z["d"]
     r_in, r_out = float(z["r_in"]), float(z["r_out"])
     r = np.hypot(*x.T)
@@ -120,13 +137,16 @@ def _rotate(v, a):
 
 
 def _real(cell, seed):
-    x, noise, r, sector, r_in, r_out = _real_noise()
+    x, noise, r, sector, r_in, r_out = _real_noise(cell.run)
     rng = np.random.default_rng(seed)
-    src = rng.integers(0, SECTORS, SECTORS)
+    # blocks of ``cell.block`` adjacent sectors move together, so the noise's correlation
+    # between neighbouring sectors (measured: 0.29 at lag 1 of 16) survives inside a block
+    blocks = SECTORS // cell.block
+    src = rng.integers(0, blocks, blocks)
     xs, ns = [], []
     for target, j in enumerate(src):
-        sel = sector == j
-        a = (target - j) * 2 * np.pi / SECTORS
+        sel = sector // cell.block == j
+        a = (target - j) * 2 * np.pi / blocks
         xs.append(_rotate(x[sel], a))
         ns.append(_rotate(noise[sel], a))
     xs, ns = np.concatenate(xs), np.concatenate(ns)
@@ -175,9 +195,22 @@ def run_cell(cell):
         for seed in range(cell.seeds):
             if seed in have:
                 continue
-            f.write(json.dumps(_one(cell, 100_000 + seed if cell.kind == "disks" else seed)
-                               | {"seed": seed}) + "\n")
+            f.write(json.dumps(_one(cell, FRESH + seed) | {"seed": seed,
+                                                           "seed_used": FRESH + seed}) + "\n")
             f.flush()
+
+
+def _cell_summary(cell):
+    """The summary of ``cell`` from round 3's fresh seeds, else round 2's; None if neither
+    has 10 rows."""
+    for raw in (RAW, RAW_R2):
+        rows = list(_done(raw / f"{cell.name}.jsonl").values())
+        if len(rows) >= 10:
+            used = [r.get("seed_used", r["seed"] + (100_000 if cell.kind == "disks" else 0))
+                    for r in rows]
+            return summary(cell, rows) | {"raw": raw.name,
+                                          "seed_range": f"{min(used)}-{max(used)}"}
+    return None
 
 
 def _band(n, p, level=0.99):
@@ -202,13 +235,26 @@ def summary(cell, rows):
         out[f"dipole_reject_{a}"] = int(np.sum(np.array([r["dipole_p"] for r in rows]) < a))
     for name, key in (("combined", "kappa2"), ("fit", "fit_kappa2"), ("dipole", "dipole_kappa2")):
         v = np.array([(r[key], r[f"{key}_err"], r["kappa2_true"]) for r in rows], float)
-        z = (v[:, 0] - v[:, 2]) / v[:, 1]
-        z = z[np.isfinite(z)]
-        out[name] = {"inside": int(np.sum(np.abs(z) <= 1)), "above": int(np.sum(z > 1)),
-                     "below": int(np.sum(z < -1)), "z_std": float(np.std(z, ddof=1)),
-                     "z_mean": float(np.mean(z))}
+        out[name] = _coverage(v[:, 0] - v[:, 2], v[:, 1])
     out["band_inside"], out["band_tail"] = _band(n, 0.6827), _band(n, 0.1587)
     return out
+
+
+def _coverage(dev, err):
+    """Coverage of κ² ± err about the truth, and what separates a biased κ² from an error
+    that moves with the estimate: the mean deviation and its standard error, the spread
+    of the deviation against the rms error, and their correlation."""
+    ok = np.isfinite(dev / err)
+    dev, err = dev[ok], err[ok]
+    z, m = dev / err, len(dev)
+    return {"inside": int(np.sum(np.abs(z) <= 1)), "above": int(np.sum(z > 1)),
+            "below": int(np.sum(z < -1)), "z_std": float(np.std(z, ddof=1)),
+            # sd of a sample sd of m normal values: sd / sqrt(2 (m - 1))
+            "z_std_se": float(np.std(z, ddof=1) / np.sqrt(2 * (m - 1))),
+            "z_mean": float(np.mean(z)), "dev_mean": float(np.mean(dev)),
+            "dev_mean_se": float(np.std(dev, ddof=1) / np.sqrt(m)),
+            "dev_sd": float(np.std(dev, ddof=1)), "err_rms": float(np.sqrt(np.mean(err**2))),
+            "corr_dev_err": float(np.corrcoef(dev, err)[0, 1])}
 
 
 def _ok(lo_hi, v):
@@ -246,7 +292,7 @@ def tables(res) -> list[str]:
         if c["kappa_r_out"]:
             lines.append(f"| {c['cell']} | {c['seeds']} | {c['verdicts']['screened']} | {c['reject_0.01']} |")
     lines += ["", "### Two-sided coverage of the 1σ interval of κ²", "",
-              "| cell | seeds | estimate | inside | above | below | band inside / tail | sd(z) | mean z |",
+              "| cell | seeds | estimate | inside | above | below | band inside / tail | sd(z) ± SE | mean z |",
               "|---|---|---|---|---|---|---|---|---|"]
     for c in res["cells"]:
         for name in ("combined", "fit", "dipole"):
@@ -256,12 +302,32 @@ def tables(res) -> list[str]:
             lines.append(f"| {c['cell']} | {c['seeds']} | {name} | {e['inside']} "
                          f"{_ok(c['band_inside'], e['inside'])} | {e['above']} {_ok(tail, e['above'])} | "
                          f"{e['below']} {_ok(c['band_tail'], e['below'])} | {c['band_inside']} / "
-                         f"{c['band_tail']} | {e['z_std']:.2f} {sd_ok} | {e['z_mean']:+.2f} |")
+                         f"{c['band_tail']} | {e['z_std']:.3f} ± {e['z_std_se']:.3f} {sd_ok} | "
+                         f"{e['z_mean']:+.2f} |")
     rescaled = [c["cell"] for c in res["cells"] if c.get("rescaled")]
     if rescaled:
         lines += ["", "Cells computed before `error_scale` and converted (errors × √(15/13), exact: "
                       "checked equal to a rerun on seeds 0–2; p unchanged): " + ", ".join(rescaled) + "."]
-    return lines + ["", f"Seeds per cell as listed; machine: {record.machine_line(res['machine'])}."]
+    return lines + _deviation_table(res) + [
+        "", "Seeds: " + "; ".join(f"{c['cell']} {c['raw']} {c['seed_range']}" for c in res["cells"]),
+        "", f"Machine: {record.machine_line(res['machine'])}."]
+
+
+def _deviation_table(res) -> list[str]:
+    """Bias of κ² itself against an error that moves with it (the skewed real noise)."""
+    lines = ["", "### κ² deviation against its error", "",
+             "sd(z) ± SE: the standard error of a sample sd (sd / √(2(m − 1))); the 0.95–1.05 "
+             "window is ±1.6 SE at 500 seeds.  mean Δ / SE: κ² − κ²_true over its standard "
+             "error (a bias of κ² shows here, not in mean z); sd Δ / rms err: 1 when the error "
+             "is right on average; corr: between Δ and the error (a negative one gives mean "
+             "z > 0 with an unbiased κ²).", "",
+             "| cell | estimate | mean Δ / SE | sd Δ / rms err | corr(Δ, err) |", "|---|---|---|---|---|"]
+    for c in res["cells"]:
+        for name in ("combined", "fit", "dipole"):
+            e = c[name]
+            lines.append(f"| {c['cell']} | {name} | {e['dev_mean'] / e['dev_mean_se']:+.1f} | "
+                         f"{e['dev_sd'] / e['err_rms']:.3f} | {e['corr_dev_err']:+.2f} |")
+    return lines
 
 
 def main(argv):
@@ -277,10 +343,9 @@ def main(argv):
             run_cell(c)
             print(c.name, f"{time.perf_counter() - t:.0f} s", flush=True)
         return
-    done = [(c, list(_done(RAW / f"{c.name}.jsonl").values())) for c in cells]
     res = {**record.header(), "options": {k: list(v) if isinstance(v, tuple) else v
                                           for k, v in OPTIONS.items()},
-           "cells": [summary(c, rows) for c, rows in done if len(rows) >= 10]}
+           "cells": [s for s in map(_cell_summary, cells) if s]}
     record.write_result("kappa_calibration_e2e", res, report(res))
     record.replace_block(ROOT / "docs" / "kappa.md", "e2e-calibration", "\n".join(tables(res)))
 

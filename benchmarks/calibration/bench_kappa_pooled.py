@@ -19,6 +19,7 @@ the Hartung–Knapp maximum in the error; the earlier rule's groups stay in
 from __future__ import annotations
 
 import json
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -126,11 +127,26 @@ def summary(cell, rows):
         out[f"reject_{lvl}"] = int(np.sum(a["p"] < lvl))
         out[f"reject_within_{lvl}"] = int(np.sum(a["p_within"] < lvl))
         out[f"het_{lvl}"] = int(np.sum(a["p_het"] < lvl))
-    for name, e in (("err", a["err"]), ("err_within", a["err_within"])):
+    for name, e in (("err", a["err"]), ("err_within", a["err_within"]), ("err_hk", a["err_hk"])):
         z = (a["kappa2"] - a["kappa2_true"]) / e
         out[f"z_{name}"] = {"inside": int(np.sum(np.abs(z) <= 1)), "sd": float(np.std(z, ddof=1)),
                             "mean": float(np.mean(z))}
+    out["hk_score"] = _hk_score(a["kappa2"] - a["kappa2_true"], a["err_hk"], cell.samples)
     return out
+
+
+def _hk_score(dev, err_hk, k):
+    """The Hartung–Knapp pivot dev / σ_HK is t with k − 1 degrees of freedom, whose sd is
+    √((k−1)/(k−3)) (infinite for k ≤ 3), so sd(dev / err_hk) cannot be 1 and at k = 3 has no
+    limit.  Its normal score Φ⁻¹(F_t(dev / σ_HK)) is standard normal when the pivot is
+    right: that sd (± its standard error) is the calibration of the t-interval."""
+    from scipy import stats
+    t1 = stats.t.ppf(stats.norm.cdf(1.0), k - 1)  # err_hk = t1 σ_HK
+    score = stats.norm.ppf(stats.t.cdf(dev / (err_hk / t1), k - 1))
+    score = score[np.isfinite(score)]
+    sd = float(np.std(score, ddof=1))
+    return {"sd": sd, "sd_se": sd / np.sqrt(2 * (len(score) - 1)), "mean": float(np.mean(score)),
+            "pivot_sd_expected": float(np.sqrt((k - 1) / (k - 3)) / t1) if k > 3 else math.inf}
 
 
 def report(res):
@@ -145,16 +161,22 @@ def tables(res) -> list[str]:
     lines = [f"Samples: binned synthetic N = {N} (exact Eq. 1 / Eq. 2 bin means plus the measured "
              "per-disk noise), κ²_i = K + τ ε_i; `shift` is added to the last sample's κ².  "
              "Rejections: the pooled rule's p < α (widened null; within-only in brackets); "
-             "heterogeneity: Cochran's Q p < α; z = (κ²_pooled − K)/σ.", "",
+             "heterogeneity: Cochran's Q p < α; z = (κ²_pooled − K)/σ.  err: the reported error, "
+             "the larger of DerSimonian–Laird and Hartung–Knapp; HK: the t-scaled Hartung–Knapp "
+             "half-width alone; HK score: sd ± SE of the normal score of the HK t pivot (1 when "
+             "the t-interval is right; sd z of the pivot itself is √((k−1)/(k−3))/t, infinite "
+             "at k = 3).", "",
              "| cell | groups | rule p < 0.01 | p < 0.05 | band 0.01 / 0.05 | Q p < 0.01 | Q p < 0.05 "
-             "| inside 1σ (err) | sd z (err) | inside 1σ (within) | sd z (within) | band inside | "
-             "mean err / single err |", "|" + "---|" * 13]
+             "| inside 1σ (err) | sd z (err) | inside 1σ (within) | sd z (within) | inside 1σ (HK) "
+             "| HK score sd | band inside | mean err / single err |", "|" + "---|" * 15]
     for c in res["cells"]:
         lines.append(
             f"| {c['cell']} | {c['groups_done']} | {c['reject_0.01']} ({c['reject_within_0.01']}) | "
             f"{c['reject_0.05']} ({c['reject_within_0.05']}) | {c['band_0.01']} / {c['band_0.05']} | "
             f"{c['het_0.01']} | {c['het_0.05']} | {c['z_err']['inside']} | {c['z_err']['sd']:.2f} | "
-            f"{c['z_err_within']['inside']} | {c['z_err_within']['sd']:.2f} | {c['band_inside']} | "
+            f"{c['z_err_within']['inside']} | {c['z_err_within']['sd']:.2f} | "
+            f"{c['z_err_hk']['inside']} | {c['hk_score']['sd']:.2f} ± {c['hk_score']['sd_se']:.2f} | "
+            f"{c['band_inside']} | "
             f"{c['mean_err'] / c['mean_single_err']:.3f} |")
     return lines
 

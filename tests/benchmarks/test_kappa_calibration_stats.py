@@ -1,0 +1,78 @@
+"""The calibration benchmarks' statistics against closed forms: the coverage summary of
+κ² ± err (bench_kappa_e2e) and the Hartung–Knapp normal score (bench_kappa_pooled)."""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from benchmarks.calibration import bench_kappa_e2e as e2e
+from benchmarks.calibration import bench_kappa_pooled as pooled
+
+
+def test_coverage_of_a_right_error_is_standard_normal():
+    rng = np.random.default_rng(1)
+    err = rng.uniform(0.5, 2.0, 20000)
+    c = e2e._coverage(err * rng.standard_normal(err.size), err)
+    assert c["z_std"] == pytest.approx(1.0, abs=4 * c["z_std_se"])
+    assert c["inside"] / err.size == pytest.approx(0.6827, abs=0.01)
+    assert abs(c["corr_dev_err"]) < 0.03
+    assert c["dev_sd"] / c["err_rms"] == pytest.approx(1.0, abs=0.03)
+
+
+def test_sd_standard_error_matches_the_spread_of_sample_sds():
+    rng = np.random.default_rng(2)
+    errs = [rng.uniform(0.5, 2.0, 500) for _ in range(400)]
+    sds = [e2e._coverage(e * rng.standard_normal(500), e) for e in errs]
+    spread = np.std([c["z_std"] for c in sds], ddof=1)
+    assert np.mean([c["z_std_se"] for c in sds]) == pytest.approx(spread, rel=0.15)
+
+
+def test_an_error_that_moves_with_the_estimate_gives_mean_z_with_no_bias():
+    # a skewed population: a rare large negative deviation comes with a large error, as
+    # the real noise's outlier sector does; κ² itself is unbiased
+    rng = np.random.default_rng(3)
+    big = rng.random(20000) < 0.3
+    dev = np.where(big, -2.0, 2.0 * 0.3 / 0.7) + 0.3 * rng.standard_normal(20000)
+    err = np.where(big, 3.0, 1.0)
+    c = e2e._coverage(dev, err)
+    assert abs(c["dev_mean"]) < 4 * c["dev_mean_se"]
+    assert c["z_mean"] > 0.3
+    assert c["corr_dev_err"] < -0.8
+
+
+@pytest.mark.parametrize("k", [3, 6])
+def test_hk_score_is_standard_normal_for_the_exact_t_pivot(k):
+    # k samples with known errors and no heterogeneity: the weighted mean over the
+    # Hartung-Knapp sigma is exactly t with k - 1 degrees of freedom
+    rng = np.random.default_rng(10 + k)
+    m = 4000
+    s = rng.uniform(0.5, 2.0, (m, k))
+    y = s * rng.standard_normal((m, k))
+    w = 1 / s**2
+    mean = np.sum(w * y, 1) / np.sum(w, 1)
+    sig_hk = np.sqrt(np.sum(w * (y - mean[:, None]) ** 2, 1) / ((k - 1) * np.sum(w, 1)))
+    t1 = stats.t.ppf(stats.norm.cdf(1.0), k - 1)
+    score = pooled._hk_score(mean, t1 * sig_hk, k)
+    assert score["sd"] == pytest.approx(1.0, abs=4 * score["sd_se"])
+    assert abs(score["mean"]) < 0.06
+    inside = np.mean(np.abs(mean / (t1 * sig_hk)) <= 1)
+    assert inside == pytest.approx(0.6827, abs=0.025)
+    if k > 3:  # the t pivot's own sd, √((k−1)/(k−3)) / t1, exceeds 1 by construction
+        assert score["pivot_sd_expected"] == pytest.approx(np.sqrt(5 / 3) / t1)
+        assert np.std(mean / (t1 * sig_hk)) == pytest.approx(score["pivot_sd_expected"], rel=0.08)
+    else:
+        assert score["pivot_sd_expected"] == np.inf
+
+
+def test_block_resample_moves_adjacent_sectors_together():
+    cell = e2e.Cell("real", 45000, 0.0, 0.0, 1, block=2)
+    x, d, r_in, r_out = e2e.field(cell, 7)
+    th = np.arctan2(x[:, 1], x[:, 0]) % (2 * np.pi)
+    target = np.minimum((th / (2 * np.pi / e2e.SECTORS)).astype(int), e2e.SECTORS - 1)
+    counts = np.bincount(target, minlength=e2e.SECTORS)
+    _, _, _, sector, _, _ = e2e._real_noise("P50")
+    source = np.bincount(sector, minlength=e2e.SECTORS)
+    pairs = {(source[2 * j], source[2 * j + 1]) for j in range(e2e.SECTORS // 2)}
+    # every target pair of sectors is one source pair, rotated whole
+    for t in range(e2e.SECTORS // 2):
+        assert (counts[2 * t], counts[2 * t + 1]) in pairs
