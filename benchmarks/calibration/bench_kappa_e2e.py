@@ -68,7 +68,7 @@ OPTIONS = dict(resolution=False, graded=False, fe_check=False, exclude_layers=()
 class Cell:
     """One calibration cell: ``kind`` "disks" or "real", size, white noise [d0], κ r_out,
     seeds; for ``real`` the shipped run (a key of ``REAL_RUNS``) its noise comes from and
-    how many adjacent sectors are drawn as one block."""
+    how many adjacent sectors are drawn as one block; the rule's angular sectors."""
 
     kind: str
     n: int
@@ -77,11 +77,13 @@ class Cell:
     seeds: int
     run: str = "P50"
     block: int = 1
+    sectors: int = 16
 
     @property
     def name(self):
         tail = f"_{self.run}" if self.kind == "real" and self.run != "P50" else ""
         tail += f"_b{self.block}" if self.kind == "real" and self.block != 1 else ""
+        tail += f"_s{self.sectors}" if self.sectors != 16 else ""
         return f"{self.kind}_n{self.n}_noise{self.noise:g}_kr{self.kappa_r_out:g}{tail}"
 
 
@@ -91,7 +93,8 @@ CELLS = (Cell("disks", 20000, 0.4, 0.0, 500), Cell("disks", 5000, 0.4, 0.0, 500)
          Cell("disks", 5000, 0.1, 0.0, 500), Cell("disks", 5000, 0.6, 0.0, 500),
          Cell("disks", 20000, 0.6, 0.0, 500), Cell("disks", 80000, 0.4, 0.0, 1000),
          Cell("real", 45000, 0.0, 0.0, 500, "P0.1"), Cell("real", 45000, 0.0, 0.0, 500, block=2),
-         Cell("real", 45000, 0.0, 0.0, 500, "P0.1", block=2))
+         Cell("real", 45000, 0.0, 0.0, 500, "P0.1", block=2),
+         Cell("real", 45000, 0.0, 0.0, 500, block=2, sectors=8))
 
 
 def _exact(r_in, r_out, kappa_r_out, r):
@@ -164,7 +167,7 @@ def _one(cell, seed):
     x, d, r_in, r_out = field(cell, seed)
     t = time.perf_counter()
     res = estimate_kappa(x, d, r_in=r_in, r_out=r_out,
-                         options=KappaOptions(seed=seed, **OPTIONS))
+                         options=KappaOptions(seed=seed, sectors=cell.sectors, **OPTIONS))
     k2 = (cell.kappa_r_out / r_out) ** 2
     return {"seed": seed, "p": res.fit.p_value, "model": res.model, "dipole_p": res.dipole.p_value,
             "kappa2": res.combined.kappa2, "kappa2_err": res.combined.kappa2_err,
@@ -201,16 +204,14 @@ def run_cell(cell):
 
 
 def _cell_summary(cell):
-    """The summary of ``cell`` from round 3's fresh seeds, else round 2's; None if neither
-    has 10 rows."""
-    for raw in (RAW, RAW_R2):
-        rows = list(_done(raw / f"{cell.name}.jsonl").values())
-        if len(rows) >= 10:
-            used = [r.get("seed_used", r["seed"] + (100_000 if cell.kind == "disks" else 0))
-                    for r in rows]
-            return summary(cell, rows) | {"raw": raw.name,
-                                          "seed_range": f"{min(used)}-{max(used)}"}
-    return None
+    """The summary of ``cell`` from round 3's fresh seeds once they are complete, else
+    from whichever round has more; None if neither has 10 rows."""
+    got = [(raw, list(_done(raw / f"{cell.name}.jsonl").values())) for raw in (RAW, RAW_R2)]
+    raw, rows = got[0] if len(got[0][1]) >= cell.seeds else max(got, key=lambda g: len(g[1]))
+    if len(rows) < 10:
+        return None
+    used = [r.get("seed_used", r["seed"] + (100_000 if cell.kind == "disks" else 0)) for r in rows]
+    return summary(cell, rows) | {"raw": raw.name, "seed_range": f"{min(used)}-{max(used)}"}
 
 
 def _band(n, p, level=0.99):
