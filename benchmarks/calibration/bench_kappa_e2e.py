@@ -94,7 +94,8 @@ CELLS = (Cell("disks", 20000, 0.4, 0.0, 500), Cell("disks", 5000, 0.4, 0.0, 500)
          Cell("disks", 20000, 0.6, 0.0, 500), Cell("disks", 80000, 0.4, 0.0, 1000),
          Cell("real", 45000, 0.0, 0.0, 500, "P0.1"), Cell("real", 45000, 0.0, 0.0, 500, block=2),
          Cell("real", 45000, 0.0, 0.0, 500, "P0.1", block=2),
-         Cell("real", 45000, 0.0, 0.0, 500, block=2, sectors=8))
+         Cell("real", 45000, 0.0, 0.0, 500, block=2, sectors=8),
+         Cell("real", 45000, 0.0, 0.0, 300, block=4), Cell("real", 45000, 0.0, 0.0, 300, block=4, sectors=8))
 
 
 def _exact(r_in, r_out, kappa_r_out, r):
@@ -319,9 +320,10 @@ def _deviation_table(res) -> list[str]:
     lines = ["", "### κ² deviation against its error", "",
              "sd(z) ± SE: the standard error of a sample sd (sd / √(2(m − 1))); the 0.95–1.05 "
              "window is ±1.6 SE at 500 seeds.  mean Δ / SE: κ² − κ²_true over its standard "
-             "error (a bias of κ² shows here, not in mean z); sd Δ / rms err: 1 when the error "
-             "is right on average; corr: between Δ and the error (a negative one gives mean "
-             "z > 0 with an unbiased κ²).", "",
+             "error (a bias of κ² shows here, not in mean z); sd Δ / rms err: √((ν − 2)/ν) "
+             "when the error is right on average (the errors carry the t factor √(ν/(ν − 2)), "
+             "ν = S − 1: 0.93 at 16 sectors, 0.85 at 8); corr: between Δ and the error (a "
+             "negative one gives mean z > 0 with an unbiased κ²).", "",
              "| cell | estimate | mean Δ / SE | sd Δ / rms err | corr(Δ, err) |", "|---|---|---|---|---|"]
     for c in res["cells"]:
         for name in ("combined", "fit", "dipole"):
