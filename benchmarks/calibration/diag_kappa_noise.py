@@ -33,11 +33,15 @@ DISK_SEEDS = (500_001, 500_002, 500_003)  # none used by any calibration cell
 
 
 def sector_kappa2(run):
-    """Signed κ² of each of the 16 sectors of shipped run ``run`` (exact Eq. 1 + its noise)."""
-    x, noise, *_, r_in, r_out = e2e._real_noise(run)
-    x, noise = x.astype(float), noise.astype(float)
-    rr = np.hypot(*x.T)
-    d = e2e._exact(r_in, r_out, 0.0, rr)[:, None] * x / rr[:, None] + noise
+    """Signed κ² of each of the 16 sectors of shipped run ``run`` (exact Eq. 1 + its noise)
+    or, for an int ``run``, of that seed of white-noise disks (N = 45 000, 0.4 d0)."""
+    if isinstance(run, int):
+        x, d, r_in, r_out = e2e.field(e2e.Cell("disks", 45000, 0.4, 0.0, 1), run)
+    else:
+        x, noise, *_, r_in, r_out = e2e._real_noise(run)
+        x, noise = x.astype(float), noise.astype(float)
+        rr = np.hypot(*x.T)
+        d = e2e._exact(r_in, r_out, 0.0, rr)[:, None] * x / rr[:, None] + noise
     res = estimate_kappa(x, d, r_in=r_in, r_out=r_out, options=KappaOptions(seed=1, **e2e.OPTIONS))
     return np.array([row.kappa2 for row in res.sectors.rows])
 
@@ -86,7 +90,7 @@ def report(res) -> str:
     lines = ["# The real non-affine noise against the κ rule's sector bootstrap", "",
              f"Machine: {record.machine_line(res['machine'])}.  Command: `python -m "
              "benchmarks.calibration.diag_kappa_noise`.", "", "## Per-sector κ² (16 sectors, exact Eq. 1 + the run's noise)", "",
-             "| run | sector κ² [1e-4] | sd [1e-4] | skewness | most extreme / sd |", "|---|---|---|---|---|"]
+             "| run (or disks seed) | sector κ² [1e-4] | sd [1e-4] | skewness | most extreme / sd |", "|---|---|---|---|---|"]
     for run, s in res["sectors"].items():
         k = np.array(s["kappa2"])
         lines.append(f"| {run} | {' '.join(f'{v * 1e4:.1f}' for v in k)} | {s['sd'] * 1e4:.2f} | "
@@ -102,11 +106,12 @@ def report(res) -> str:
 
 def main(argv):
     res = {**record.header(), "sectors": {}, "correlation": {}}
-    for run in e2e.REAL_RUNS:
+    for run in (*e2e.REAL_RUNS, *DISK_SEEDS):
         k = sector_kappa2(run)
-        res["sectors"][run] = {"kappa2": k.tolist(), "sd": float(np.std(k, ddof=1)), "skew": _skew(k),
+        res["sectors"][str(run)] = {"kappa2": k.tolist(), "sd": float(np.std(k, ddof=1)), "skew": _skew(k),
                                "extreme_over_sd": float((k[np.argmax(np.abs(k - k.mean()))] - k.mean())
                                                         / np.std(k, ddof=1))}
+    for run in e2e.REAL_RUNS:
         res["correlation"][f"real {run}"] = {str(s): v for s, v in _real_corr(run).items()}
     for seed in DISK_SEEDS:
         res["correlation"][f"disks N 45000 noise 0.4 seed {seed}"] = {
