@@ -95,7 +95,7 @@ CELLS = (Cell("disks", 20000, 0.4, 0.0, 500), Cell("disks", 5000, 0.4, 0.0, 500)
          Cell("real", 45000, 0.0, 0.0, 500, "P0.1"), Cell("real", 45000, 0.0, 0.0, 500, block=2),
          Cell("real", 45000, 0.0, 0.0, 500, "P0.1", block=2),
          Cell("real", 45000, 0.0, 0.0, 500, block=2, sectors=8),
-         Cell("real", 45000, 0.0, 0.0, 300, block=4), Cell("real", 45000, 0.0, 0.0, 300, block=4, sectors=8))
+         Cell("real", 45000, 0.0, 0.0, 300, block=4, sectors=8))
 
 
 def _exact(r_in, r_out, kappa_r_out, r):

@@ -11,7 +11,10 @@ against n (1/√n when the samples agree); the Q test's power against one shifte
 
 Resumable (``benchmarks/results/kappa_pooled_raw_r2/CELL.jsonl``: the current rule, with
 the Hartung–Knapp maximum in the error; the earlier rule's groups stay in
-``kappa_pooled_raw/``).  Cells named on the command line run in the order given.
+``kappa_pooled_raw/``).  ``run-fresh`` computes ``FRESH_GROUPS`` groups of each named
+cell on fresh group numbers (``FRESH_G`` + i, never used while the error rule was
+chosen) into ``kappa_pooled_raw_r3/``, reported in a table of their own.  Cells named on
+the command line run in the order given.
 ``nice -n 19 python -m benchmarks.calibration.bench_kappa_pooled run`` then ``... report``
 → ``benchmarks/results/kappa_pooled.{json,md}``.
 """
@@ -35,6 +38,9 @@ __all__ = ["Cell", "CELLS", "group", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
 RAW = ROOT / "benchmarks" / "results" / "kappa_pooled_raw_r2"
+RAW_FRESH = ROOT / "benchmarks" / "results" / "kappa_pooled_raw_r3"
+FRESH_G = 10_000  # group numbers of the fresh round: above every group of raw_r2
+FRESH_GROUPS = 300
 N = 20000
 R_IN, R_OUT = scene_for(N)
 FINE, GROUP = default_binning(R_IN, R_OUT, 1.01)
@@ -85,8 +91,8 @@ def _row(cell, g):
             "single_err": float(np.mean([s.kappa2_err for s in res.samples]))}
 
 
-def _rows(cell):
-    path = RAW / f"{cell.name}.jsonl"
+def _rows(cell, raw=RAW):
+    path = raw / f"{cell.name}.jsonl"
     out = {}
     if path.exists():
         for line in path.read_text().splitlines():
@@ -98,12 +104,14 @@ def _rows(cell):
     return out
 
 
-def run(cells):
-    RAW.mkdir(parents=True, exist_ok=True)
+def run(cells, fresh=False):
+    raw = RAW_FRESH if fresh else RAW
+    raw.mkdir(parents=True, exist_ok=True)
     for cell in cells:
-        have = _rows(cell)
-        with (RAW / f"{cell.name}.jsonl").open("a") as f:
-            for g in range(cell.groups):
+        have = _rows(cell, raw)
+        todo = range(FRESH_G, FRESH_G + FRESH_GROUPS) if fresh else range(cell.groups)
+        with (raw / f"{cell.name}.jsonl").open("a") as f:
+            for g in todo:
                 if g not in have:
                     f.write(json.dumps(_row(cell, g)) + "\n")
                     f.flush()
@@ -153,11 +161,13 @@ def report(res):
     lines = ["# Pooled analysis over samples: calibration on synthetic groups", "",
              f"Machine: {record.machine_line(res['machine'])}.  Command: `nice -n 19 python -m "
              "benchmarks.calibration.bench_kappa_pooled run` then `... report`.", ""]
-    return "\n".join(lines + tables(res)) + "\n"
+    fresh = ["", "### Fresh groups (group numbers from FRESH_G, `kappa_pooled_raw_r3/`)", ""]
+    return "\n".join(lines + tables(res) + (fresh + tables(res, "fresh")[2:]
+                                            if res.get("fresh") else [])) + "\n"
 
 
-def tables(res) -> list[str]:
-    """The calibration table (the report's body and the docs' block)."""
+def tables(res, key="cells") -> list[str]:
+    """The calibration table of ``res[key]`` (the report's body and the docs' block)."""
     lines = [f"Samples: binned synthetic N = {N} (exact Eq. 1 / Eq. 2 bin means plus the measured "
              "per-disk noise), κ²_i = K + τ ε_i; `shift` is added to the last sample's κ².  "
              "Rejections: the pooled rule's p < α (widened null; within-only in brackets); "
@@ -169,7 +179,7 @@ def tables(res) -> list[str]:
              "| cell | groups | rule p < 0.01 | p < 0.05 | band 0.01 / 0.05 | Q p < 0.01 | Q p < 0.05 "
              "| inside 1σ (err) | sd z (err) | inside 1σ (within) | sd z (within) | inside 1σ (HK) "
              "| HK score sd | band inside | mean err / single err |", "|" + "---|" * 15]
-    for c in res["cells"]:
+    for c in res[key]:
         lines.append(
             f"| {c['cell']} | {c['groups_done']} | {c['reject_0.01']} ({c['reject_within_0.01']}) | "
             f"{c['reject_0.05']} ({c['reject_within_0.05']}) | {c['band_0.01']} / {c['band_0.05']} | "
@@ -188,13 +198,17 @@ def main(argv):
     if unknown:
         raise SystemExit(f"unknown cells {unknown}; known: {sorted(by_name)}")
     cells = [by_name[n] for n in names] if names else list(CELLS)
-    if cmd == "run":
-        run(cells)
+    if cmd in ("run", "run-fresh"):
+        run(cells, fresh=cmd == "run-fresh")
         return
     res = {**record.header(), "cells": [summary(c, list(_rows(c).values())) for c in cells
-                                        if len(_rows(c)) >= 5]}
+                                        if len(_rows(c)) >= 5],
+           "fresh": [summary(c, list(_rows(c, RAW_FRESH).values())) for c in cells
+                     if len(_rows(c, RAW_FRESH)) >= 5]}
     record.write_result("kappa_pooled", res, report(res))
-    record.replace_block(ROOT / "docs" / "kappa.md", "pooled-calibration", "\n".join(tables(res)))
+    block = tables(res) + (["", "Fresh groups (`kappa_pooled_raw_r3/`):", ""] + tables(res, "fresh")[2:]
+                           if res["fresh"] else [])
+    record.replace_block(ROOT / "docs" / "kappa.md", "pooled-calibration", "\n".join(block))
 
 
 if __name__ == "__main__":
