@@ -270,8 +270,10 @@ def report(res):
              "Each seed: particles → `estimate_kappa` (fitted centre, rotation removed, default "
              "binning, fit and dipole, the rule with 200 null-world sector-bootstrap replicates).  "
              "`disks`: random disks with the exact field plus white noise (× d0 = 1.25 per "
-             "component); `real`: the shipped N = 45 000, P = 50 run with its angular mean replaced "
-             "by the exact field, sectors resampled.  ✓: inside the 99 % binomial band.", ""]
+             "component); `real`: the shipped N = 45 000, P = 50 run (`_P0.1`: the P = 0.1 one) "
+             "with its angular mean replaced by the exact field, sectors resampled (`_b2`, `_b4`: "
+             "blocks of 2 or 4 adjacent sectors drawn together; `_s8`: the rule with 8 sectors; "
+             "diagnosis cells).  ✓: inside the 99 % binomial band.", ""]
     return "\n".join(lines + tables(res)) + "\n"
 
 
