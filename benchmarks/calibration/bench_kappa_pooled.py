@@ -11,7 +11,10 @@ against n (1/√n when the samples agree); the Q test's power against one shifte
 
 Resumable (``benchmarks/results/kappa_pooled_raw_r2/CELL.jsonl``: the current rule, with
 the Hartung–Knapp maximum in the error; the earlier rule's groups stay in
-``kappa_pooled_raw/``).  Cells named on the command line run in the order given.
+``kappa_pooled_raw/``).  ``run-fresh`` computes ``FRESH_GROUPS`` groups of each named
+cell on fresh group numbers (``FRESH_G`` + i, never used while the error rule was
+chosen) into ``kappa_pooled_raw_r3/``, reported in a table of their own.  Cells named on
+the command line run in the order given.
 ``nice -n 19 python -m benchmarks.calibration.bench_kappa_pooled run`` then ``... report``
 → ``benchmarks/results/kappa_pooled.{json,md}``.
 """
@@ -19,6 +22,7 @@ the Hartung–Knapp maximum in the error; the earlier rule's groups stay in
 from __future__ import annotations
 
 import json
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +38,9 @@ __all__ = ["Cell", "CELLS", "group", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
 RAW = ROOT / "benchmarks" / "results" / "kappa_pooled_raw_r2"
+RAW_FRESH = ROOT / "benchmarks" / "results" / "kappa_pooled_raw_r3"
+FRESH_G = 10_000  # group numbers of the fresh round: above every group of raw_r2
+FRESH_GROUPS = 300
 N = 20000
 R_IN, R_OUT = scene_for(N)
 FINE, GROUP = default_binning(R_IN, R_OUT, 1.01)
@@ -84,8 +91,8 @@ def _row(cell, g):
             "single_err": float(np.mean([s.kappa2_err for s in res.samples]))}
 
 
-def _rows(cell):
-    path = RAW / f"{cell.name}.jsonl"
+def _rows(cell, raw=RAW):
+    path = raw / f"{cell.name}.jsonl"
     out = {}
     if path.exists():
         for line in path.read_text().splitlines():
@@ -97,12 +104,14 @@ def _rows(cell):
     return out
 
 
-def run(cells):
-    RAW.mkdir(parents=True, exist_ok=True)
+def run(cells, fresh=False):
+    raw = RAW_FRESH if fresh else RAW
+    raw.mkdir(parents=True, exist_ok=True)
     for cell in cells:
-        have = _rows(cell)
-        with (RAW / f"{cell.name}.jsonl").open("a") as f:
-            for g in range(cell.groups):
+        have = _rows(cell, raw)
+        todo = range(FRESH_G, FRESH_G + FRESH_GROUPS) if fresh else range(cell.groups)
+        with (raw / f"{cell.name}.jsonl").open("a") as f:
+            for g in todo:
                 if g not in have:
                     f.write(json.dumps(_row(cell, g)) + "\n")
                     f.flush()
@@ -126,35 +135,58 @@ def summary(cell, rows):
         out[f"reject_{lvl}"] = int(np.sum(a["p"] < lvl))
         out[f"reject_within_{lvl}"] = int(np.sum(a["p_within"] < lvl))
         out[f"het_{lvl}"] = int(np.sum(a["p_het"] < lvl))
-    for name, e in (("err", a["err"]), ("err_within", a["err_within"])):
+    for name, e in (("err", a["err"]), ("err_within", a["err_within"]), ("err_hk", a["err_hk"])):
         z = (a["kappa2"] - a["kappa2_true"]) / e
         out[f"z_{name}"] = {"inside": int(np.sum(np.abs(z) <= 1)), "sd": float(np.std(z, ddof=1)),
                             "mean": float(np.mean(z))}
+    out["hk_score"] = _hk_score(a["kappa2"] - a["kappa2_true"], a["err_hk"], cell.samples)
     return out
+
+
+def _hk_score(dev, err_hk, k):
+    """The Hartung–Knapp pivot dev / σ_HK is t with k − 1 degrees of freedom, whose sd is
+    √((k−1)/(k−3)) (infinite for k ≤ 3), so sd(dev / err_hk) cannot be 1 and at k = 3 has no
+    limit.  Its normal score Φ⁻¹(F_t(dev / σ_HK)) is standard normal when the pivot is
+    right: that sd (± its standard error) is the calibration of the t-interval."""
+    from scipy import stats
+    t1 = stats.t.ppf(stats.norm.cdf(1.0), k - 1)  # err_hk = t1 σ_HK
+    score = stats.norm.ppf(stats.t.cdf(dev / (err_hk / t1), k - 1))
+    score = score[np.isfinite(score)]
+    sd = float(np.std(score, ddof=1))
+    return {"sd": sd, "sd_se": sd / np.sqrt(2 * (len(score) - 1)), "mean": float(np.mean(score)),
+            "pivot_sd_expected": float(np.sqrt((k - 1) / (k - 3)) / t1) if k > 3 else math.inf}
 
 
 def report(res):
     lines = ["# Pooled analysis over samples: calibration on synthetic groups", "",
              f"Machine: {record.machine_line(res['machine'])}.  Command: `nice -n 19 python -m "
              "benchmarks.calibration.bench_kappa_pooled run` then `... report`.", ""]
-    return "\n".join(lines + tables(res)) + "\n"
+    fresh = ["", "### Fresh groups (group numbers from FRESH_G, `kappa_pooled_raw_r3/`)", ""]
+    return "\n".join(lines + tables(res) + (fresh + tables(res, "fresh")[2:]
+                                            if res.get("fresh") else [])) + "\n"
 
 
-def tables(res) -> list[str]:
-    """The calibration table (the report's body and the docs' block)."""
+def tables(res, key="cells") -> list[str]:
+    """The calibration table of ``res[key]`` (the report's body and the docs' block)."""
     lines = [f"Samples: binned synthetic N = {N} (exact Eq. 1 / Eq. 2 bin means plus the measured "
              "per-disk noise), κ²_i = K + τ ε_i; `shift` is added to the last sample's κ².  "
              "Rejections: the pooled rule's p < α (widened null; within-only in brackets); "
-             "heterogeneity: Cochran's Q p < α; z = (κ²_pooled − K)/σ.", "",
+             "heterogeneity: Cochran's Q p < α; z = (κ²_pooled − K)/σ.  err: the reported error, "
+             "the larger of DerSimonian–Laird and Hartung–Knapp; HK: the t-scaled Hartung–Knapp "
+             "half-width alone; HK score: sd ± SE of the normal score of the HK t pivot (1 when "
+             "the t-interval is right; sd z of the pivot itself is √((k−1)/(k−3))/t, infinite "
+             "at k = 3).", "",
              "| cell | groups | rule p < 0.01 | p < 0.05 | band 0.01 / 0.05 | Q p < 0.01 | Q p < 0.05 "
-             "| inside 1σ (err) | sd z (err) | inside 1σ (within) | sd z (within) | band inside | "
-             "mean err / single err |", "|" + "---|" * 13]
-    for c in res["cells"]:
+             "| inside 1σ (err) | sd z (err) | inside 1σ (within) | sd z (within) | inside 1σ (HK) "
+             "| HK score sd | band inside | mean err / single err |", "|" + "---|" * 15]
+    for c in res[key]:
         lines.append(
             f"| {c['cell']} | {c['groups_done']} | {c['reject_0.01']} ({c['reject_within_0.01']}) | "
             f"{c['reject_0.05']} ({c['reject_within_0.05']}) | {c['band_0.01']} / {c['band_0.05']} | "
             f"{c['het_0.01']} | {c['het_0.05']} | {c['z_err']['inside']} | {c['z_err']['sd']:.2f} | "
-            f"{c['z_err_within']['inside']} | {c['z_err_within']['sd']:.2f} | {c['band_inside']} | "
+            f"{c['z_err_within']['inside']} | {c['z_err_within']['sd']:.2f} | "
+            f"{c['z_err_hk']['inside']} | {c['hk_score']['sd']:.2f} ± {c['hk_score']['sd_se']:.2f} | "
+            f"{c['band_inside']} | "
             f"{c['mean_err'] / c['mean_single_err']:.3f} |")
     return lines
 
@@ -166,13 +198,17 @@ def main(argv):
     if unknown:
         raise SystemExit(f"unknown cells {unknown}; known: {sorted(by_name)}")
     cells = [by_name[n] for n in names] if names else list(CELLS)
-    if cmd == "run":
-        run(cells)
+    if cmd in ("run", "run-fresh"):
+        run(cells, fresh=cmd == "run-fresh")
         return
     res = {**record.header(), "cells": [summary(c, list(_rows(c).values())) for c in cells
-                                        if len(_rows(c)) >= 5]}
+                                        if len(_rows(c)) >= 5],
+           "fresh": [summary(c, list(_rows(c, RAW_FRESH).values())) for c in cells
+                     if len(_rows(c, RAW_FRESH)) >= 5]}
     record.write_result("kappa_pooled", res, report(res))
-    record.replace_block(ROOT / "docs" / "kappa.md", "pooled-calibration", "\n".join(tables(res)))
+    block = tables(res) + (["", "Fresh groups (`kappa_pooled_raw_r3/`):", ""] + tables(res, "fresh")[2:]
+                           if res["fresh"] else [])
+    record.replace_block(ROOT / "docs" / "kappa.md", "pooled-calibration", "\n".join(block))
 
 
 if __name__ == "__main__":
