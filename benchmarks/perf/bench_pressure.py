@@ -89,27 +89,58 @@ def _scaling_lines(rows) -> tuple[list[str], dict]:
     return lines, fits
 
 
-def _committed_old_lines(rows) -> tuple[list[str], dict]:
-    """The old path at N = 20 000-80 000 from ``benchmarks/results/protocols/packings.json``
-    (another run, load ~2), and the exponent of its evaluations against N together with
-    this run's smaller N (evaluation counts do not depend on the load; wall times do)."""
+def _all_sizes(rows) -> list[dict]:
+    """Every (N, P, preparation) measured once: this run's rows, then the committed
+    large-N packings of other runs that this run did not repeat (the protocol study's
+    FIRE searches, ``packings.json``; the N = 80 000 targets, ``particles_targets.json``),
+    each with where it came from."""
+    out = [{**r, "source": "this run"} for r in rows]
+    seen = {(r["n"], r["target_pressure"], r["prepare"], r["seed"]) for r in rows}
     path = record.RESULTS / "protocols" / "packings.json"
-    if not path.exists():
-        return [], {}
-    old = [r for r in json.loads(path.read_text()).values() if isinstance(r, dict) and r.get("n")]
-    cells = [[r["n"], f"{r['target_pressure']:g}", r["seed"], r["force_evaluations"], f"{r['wall_time_s']:.0f}",
-              f"{r['loadavg'][0]:.1f}"] for r in sorted(old, key=lambda r: (r["target_pressure"], r["n"], r["seed"]))]
-    fits = {}
+    old = json.loads(path.read_text()) if path.exists() else {}
+    for name, r in old.items():
+        # the FIRE searches only: the group's preparations are keyed "..._group", "..._group-fast"
+        if isinstance(r, dict) and r.get("n") and not name.endswith(("_group", "_group-fast")):
+            key = (r["n"], r["target_pressure"], "search", r["seed"])
+            if key not in seen and r["target_pressure"] in (0.4, 20.0):
+                seen.add(key)
+                out.append({**r, "prepare": "search", "source": "protocols/packings.json"})
+    path = record.RESULTS / "particles_targets.json"
+    for r in json.loads(path.read_text()) if path.exists() else []:
+        if r["key"] in ("pack80k", "pack80k-pressure"):
+            prep = r.get("prepare", "search")
+            key = (r["n"], r["pressure"], prep, 1)
+            if key not in seen:
+                seen.add(key)
+                out.append({"n": r["n"], "target_pressure": r["pressure"], "seed": 1, "prepare": prep,
+                            "force_evaluations": r["force_evaluations"], "wall_time_s": r["measured_s"],
+                            "loadavg": r.get("loadavg_before"), "source": "particles_targets.json"})
+    return out
+
+
+def _all_sizes_lines(rows) -> tuple[list[str], dict]:
+    """The table of evaluations and wall time against N for both paths at P = 0.4 and 20,
+    with the exponent of evaluations against N fitted over all sizes."""
+    every = [r for r in _all_sizes(rows) if r["target_pressure"] in (0.4, 20.0)]
+    cells, fits = [], {}
     for p in (0.4, 20.0):
-        sel = [(r["n"], r["force_evaluations"]) for r in old if r["target_pressure"] == p]
-        sel += [(r["n"], r["force_evaluations"]) for r in rows if r["target_pressure"] == p and r["prepare"] == "search"]
-        if len({n for n, _ in sel}) >= 2:
-            fits[f"{p:g}/search, with protocols/packings.json"] = _fit_exponent(*zip(*sel))
-    lines = ["", ("Old path (`prepare=search`) at large N from `benchmarks/results/protocols/packings.json` "
-                  "(another run, machine load ~2; not re-measured here):"), ""]
-    lines += record.table(["N", "P", "seed", "evaluations", "wall s", "load"], cells)
-    lines += ["", "Exponent of the old path's evaluations against N, this run's rows and those together:", ""]
-    lines += record.table(["P / prepare", "exponent"], [[k, f"{v:.2f}"] for k, v in fits.items()])
+        for prep in PREPARES:
+            sel = sorted((r for r in every if r["target_pressure"] == p and r["prepare"] == prep),
+                         key=lambda r: (r["n"], r["seed"]))
+            for n in sorted({r["n"] for r in sel}):
+                at = [r for r in sel if r["n"] == n]
+                ev = [r["force_evaluations"] for r in at]
+                cells.append([f"{p:g}", prep, n, len(at), f"{np.mean(ev):.0f}", f"{min(ev)}-{max(ev)}",
+                              f"{np.mean([r['wall_time_s'] for r in at]):.0f}",
+                              ", ".join(sorted({r["source"] for r in at}))])
+            fits[f"{p:g}/{prep}"] = _fit_exponent([r["n"] for r in sel], [r["force_evaluations"] for r in sel])
+    lines = ["", "All sizes, both paths (seed means; rows of other runs where this run did not repeat "
+             "them; wall times from different loads are not comparable across sources):", ""]
+    lines += record.table(["P", "prepare", "N", "seeds", "evaluations (mean)", "range", "wall s (mean)",
+                           "source"], cells)
+    lines += ["", "Exponent of evaluations against N over 2000-80 000 (all seeds; the sqrt(N) floor is 0.5):", ""]
+    lines += record.table(["P / prepare", "exponent"],
+                          [[k, "n/a" if v is None else f"{v:.2f}"] for k, v in fits.items()])
     return lines, fits
 
 
@@ -154,9 +185,9 @@ def report(mode: str) -> None:
     lines, stats = (_scaling_lines if mode == "scaling" else _ensemble_lines)(rows)
     loads = [r["loadavg_before"][0] for r in rows] + [r["loadavg_after"][0] for r in rows]
     if mode == "scaling":
-        more, fits = _committed_old_lines(rows)
-        lines += more
-        stats = {"exponents": stats, "exponents_with_committed_old": fits}
+        every, all_fits = _all_sizes_lines(rows)
+        lines += every
+        stats = {"exponents": stats, "exponents_all_sizes": all_fits}
     data = {"rows": rows, "statistics": stats}
     if mode in ("ensemble", "response"):
         resp = response.rows()
