@@ -1,7 +1,7 @@
 /* LAMMPS command of screening: one FIRE minimisation over the disk positions and the
    logarithm of a common radius scale, to mechanical balance at a target pressure.
 
-   screening/pfire P_T AREA FTOL PTOL MAXEVAL S0 S_MAX TMAX MU R0_1 ... R0_NTYPES
+   screening/pfire P_T AREA FTOL PTOL MAXEVAL S0 S_MAX TMAX MU R0_1 ... R0_NTYPES [precond EVERY FLOOR SCALE]
 
    Disk radii are R_i = s R0_{type(i)}, u = ln s is one more degree of freedom.  Its
    generalised force is
@@ -24,6 +24,13 @@
    s grows; when s reaches S_MAX, S_MAX grows by the same factor S_MAX / S0 and LAMMPS
    is initialised again (new cutoff, new neighbour lists), FIRE's velocities, step
    and mixing kept.
+
+   precond EVERY FLOOR SCALE: a diagonal (Jacobi) preconditioner in FIRE's metric:
+   every EVERY iterations (and after every re-initialisation) each disk's mass becomes
+   SCALE k_i / c, k_i its diagonal contact stiffness floored at FLOOR times the median,
+   c the largest k_i / m_i with its own mass (screening_jacobi.cpp): at SCALE 1 the
+   fastest local frequency, and the stable step, stay those of the plain run.  u's mass
+   follows; the own masses are put back at the end.  Serial only.
 
    Results (LAMMPS variables): pfire_s (final s), pfire_status (ftol | maxeval),
    pfire_iterations, pfire_regrown (how often the cutoff was re-taken).  The force evaluations are counted by the boundary fix.
@@ -53,6 +60,10 @@
 
 using namespace LAMMPS_NS;
 
+// the Jacobi masses of the preconditioner (screening_jacobi.cpp)
+void screening_jacobi_masses(LAMMPS *lmp, Fix *boundary, const std::vector<double> &mass0, double floor_frac,
+                             double mass_scale);
+
 namespace {
 
 class ScreeningPFire : public Command {
@@ -70,7 +81,12 @@ class ScreeningPFire : public Command {
     set_radii(std::log(s_max));
     lmp->init();
     setup();
+    if (every > 0) {
+      save_masses();
+      precondition();
+    }
     const char *status = iterate();
+    if (every > 0) restore_masses();
     update->whichflag = 0;
     update->firststep = update->laststep = 0;
     update->beginstep = update->endstep = 0;
@@ -87,12 +103,26 @@ class ScreeningPFire : public Command {
   std::vector<double> r0;
   double u = 0.0, vu = 0.0, fu = 0.0, mass_u = 1.0, virial = 0.0;
   Fix *boundary = nullptr;
+  // the Jacobi preconditioner: refresh interval (0: off), floor, disks' own masses by tag
+  bigint every = 0;
+  double floor_frac = 0.1, mass_scale = 1.0;
+  std::vector<double> mass0;
 
   void parse(int narg, char **arg)
   {
     const int ntypes = atom->ntypes;
-    if (narg != 9 + ntypes)
-      error->all(FLERR, "screening/pfire P_T AREA FTOL PTOL MAXEVAL S0 S_MAX TMAX MU R0_1 .. R0_{}", ntypes);
+    if (narg != 9 + ntypes && narg != 13 + ntypes)
+      error->all(FLERR, "screening/pfire P_T AREA FTOL PTOL MAXEVAL S0 S_MAX TMAX MU R0_1 .. R0_{} "
+                 "[precond EVERY FLOOR SCALE]", ntypes);
+    if (narg == 13 + ntypes) {
+      if (strcmp(arg[9 + ntypes], "precond") != 0) error->all(FLERR, "screening/pfire: unknown keyword {}", arg[9 + ntypes]);
+      every = utils::bnumeric(FLERR, arg[10 + ntypes], false, lmp);
+      floor_frac = utils::numeric(FLERR, arg[11 + ntypes], false, lmp);
+      mass_scale = utils::numeric(FLERR, arg[12 + ntypes], false, lmp);
+      if (!(every >= 1 && floor_frac > 0.0 && floor_frac <= 1.0 && mass_scale > 0.0))
+        error->all(FLERR, "screening/pfire precond: need EVERY >= 1, 0 < FLOOR <= 1, SCALE > 0");
+      if (comm->nprocs > 1) error->all(FLERR, "screening/pfire precond runs serially only");
+    }
     p_t = utils::numeric(FLERR, arg[0], false, lmp);
     area = utils::numeric(FLERR, arg[1], false, lmp);
     ftol = utils::numeric(FLERR, arg[2], false, lmp);
@@ -168,6 +198,7 @@ class ScreeningPFire : public Command {
     set_radii(std::log(s_max));
     lmp->init();
     setup(false);
+    if (every > 0) precondition();
   }
 
   void setup(bool at_rest = true)
@@ -206,6 +237,29 @@ class ScreeningPFire : public Command {
     for (int i = 0; i < atom->nlocal; i++) m += atom->rmass[i] * r0[atom->type[i]] * r0[atom->type[i]];
     MPI_Allreduce(&m, &mass_u, 1, MPI_DOUBLE, MPI_SUM, world);
     mass_u *= mu * std::exp(2.0 * u);
+  }
+
+  // the disks' own masses, by tag (atoms are re-sorted during the run)
+  void save_masses()
+  {
+    tagint top = 0;    // ids need not be contiguous
+    for (int i = 0; i < atom->nlocal; i++) top = atom->tag[i] > top ? atom->tag[i] : top;
+    mass0.assign(top + 1, 0.0);
+    for (int i = 0; i < atom->nlocal; i++) mass0[atom->tag[i]] = atom->rmass[i];
+  }
+
+  void restore_masses()
+  {
+    for (int i = 0; i < atom->nlocal; i++) atom->rmass[i] = mass0[atom->tag[i]];
+  }
+
+  // masses SCALE k_i / c (see the header), in screening_jacobi.cpp; u's mass follows
+  void precondition()
+  {
+    screening_jacobi_masses(lmp, boundary, mass0, floor_frac, mass_scale);
+    double m = 0.0;
+    for (int i = 0; i < atom->nlocal; i++) m += atom->rmass[i] * r0[atom->type[i]] * r0[atom->type[i]];
+    mass_u = mu * m * std::exp(2.0 * u);
   }
 
   // Min::energy_force without the energy: re-neighbour when needed, then forces
@@ -336,6 +390,7 @@ const char *ScreeningPFire::iterate()
     u += dtv * vu;
     if (u > std::log(s_max)) regrow();    // setup() evaluates the forces at u
     else energy_force();
+    if (every > 0 && niter % every == 0) precondition();
     if (converged()) return "ftol";
     if ((bigint) boundary->compute_vector(0) - evals0 >= maxeval) return "maxeval";
   }
