@@ -119,8 +119,10 @@ def _policy() -> str:
     return os.environ.get("OMP_WAIT_POLICY", "default").lower()
 
 
-def measure_threads(ns, threads, reps) -> None:
-    """``reps`` timed blocks per (N, thread count), the thread counts alternating."""
+def measure_threads(ns, threads, reps, note: str = "") -> None:
+    """``reps`` timed blocks per (N, thread count), the thread counts alternating;
+    ``note`` (e.g. that the machine's other jobs were paused) is kept with each row and
+    its rows are reported apart."""
     for n in ns:
         disks, box = _dense(n)
         for rep in range(reps):
@@ -130,7 +132,7 @@ def measure_threads(ns, threads, reps) -> None:
                 _append("threads", {"n": n, "threads": t, "rep": rep, "wall_s": wall, "force_evaluations": evals,
                                     "ms_per_evaluation": 1e3 * wall / evals, "omp_wait_policy": _policy(),
                                     "omp_wait_policy_source": _POLICY_SOURCE,
-                                    **record.load_span(before)})
+                                    **({"note": note} if note else {}), **record.load_span(before)})
 
 
 def _jacobi_masses(g, n: int, floor: float) -> np.ndarray:
@@ -240,7 +242,8 @@ def _jacobi_lines(rows) -> tuple[list[str], dict]:
 def _threads_lines(rows) -> tuple[list[str], dict]:
     cells, stats = [], {}
     def key(r):
-        return f"{r.get('omp_wait_policy', 'default')} ({r.get('omp_wait_policy_source', 'environment')})"
+        note = f", {r['note']}" if r.get("note") else ""
+        return f"{r.get('omp_wait_policy', 'default')} ({r.get('omp_wait_policy_source', 'environment')}{note})"
 
     keys = sorted({(key(r), r["n"], r["threads"]) for r in rows})
     for pol, n, t in keys:
@@ -281,11 +284,12 @@ def main(argv=None) -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--note", default="", help="threads: a remark kept with the rows, e.g. 'other jobs paused'")
     a = ap.parse_args(argv)
     if a.mode == "jacobi":
         measure_jacobi(a.n, a.pressure, a.seeds)
     elif a.mode == "threads":
-        measure_threads(a.n, a.threads, a.reps)
+        measure_threads(a.n, a.threads, a.reps, a.note)
     elif a.mode == "spectrum":
         measure_spectrum(a.n, a.pressure, a.seeds)
     report()
