@@ -3,8 +3,9 @@
 The group's damped dynamics after the inflation let a packing near jamming creep
 towards unjamming: at rest its pressure can lie decades below the target.  Is the
 response it shows that of the inflation, or of the lost pressure?  :func:`recompress`
-takes each finished ``step-damped`` run's state at rest and brings it back to the
-packing's target pressure by the pressure-controlled minimisation (positions and one
+takes each finished ``step-damped`` run's state at rest — or, for a run still creeping,
+the FIRE rest of its last in-flight snapshot (:func:`protocol_inflight.rest`) — and
+brings it back to the packing's target pressure by the pressure-controlled minimisation (positions and one
 common radius scale, :func:`screening.particles.packing.pressure.relax_to_pressure`),
 wall and grown central disk fixed, and analyses the displacement from the packing to
 that state with the study's estimator, into ``recompressed.json`` of the study's
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks import record
-from benchmarks.studies.protocol_inflight import analyse_inflation, log
+from benchmarks.studies.protocol_inflight import analyse_inflation, inflight_record, log
 from benchmarks.studies.protocol_tables import paper_delta_chi2
 from screening.particles.contacts import summary
 from screening.particles.engine import Relaxer
@@ -44,14 +45,16 @@ def recompressed_record(out: Path) -> dict:
     return json.loads(path.read_text()) if path.exists() else {}
 
 
-def recompress_state(folder: Path, pressure: float, max_evals: int = 5_000_000) -> dict:
-    """The finished inflation in ``folder`` brought from its end state to ``pressure``
-    (virial, force/length) by the pressure-controlled minimisation at the packing's force
-    tolerance: ``x`` and ``radius`` of the new state, its numpy summary, the radius
-    factor over the packing's radii and the cost."""
+def recompress_state(folder: Path, pressure: float, state: Path | None = None,
+                     max_evals: int = 5_000_000) -> dict:
+    """The inflation of the packing in ``folder`` (its ``inflation.npz``, or that in the
+    folder ``state``) brought from its end state to ``pressure`` (virial, force/length)
+    by the pressure-controlled minimisation at the packing's force tolerance: ``x`` and
+    ``radius`` of the new state, its numpy summary, the radius factor over the
+    packing's radii and the cost."""
     pp = finished_packing(folder, "folder")[1]
     source = Source.load(folder, pp)
-    z = load_inflation(folder)
+    z = load_inflation(state or folder)
     radius = source.arrays["radius"]
     container = source.container(float(z["r_c_after"]), float(z["kn_wall"]))
     s0 = float(radius[source.arrays["types"] == SMALL][0] / R_SMALL)
@@ -73,7 +76,8 @@ def recompress_state(folder: Path, pressure: float, max_evals: int = 5_000_000) 
 
 
 def _analysed(folder: Path, state: dict, seed: int, key: str) -> dict:
-    """The κ analysis of the displacement from the packing to ``state``."""
+    """The κ analysis of the displacement from the packing to ``state``, recompressed
+    from the inflation in ``folder``, into ``folder/recompressed``."""
     z = load_inflation(folder)
     out = folder / "recompressed"
     out.mkdir(exist_ok=True)
@@ -92,21 +96,44 @@ def _analysed(folder: Path, state: dict, seed: int, key: str) -> dict:
     return rec
 
 
-def recompress(out: Path, work: Path, keys=None) -> Path:
-    """Recompress every finished central-disk ``step-damped`` run with a folder under
-    ``work`` (or the runs ``keys``) not yet in ``recompressed.json``, one at a time, each
-    written as soon as it is done."""
+def _candidates(out: Path, work: Path) -> list[tuple[str, Path, dict]]:
+    """(key, folder of the state at rest, run-like record) of every central-disk
+    ``step-damped`` run with its folder under ``work``: the finished runs, and the FIRE
+    rests of the in-flight snapshots of those still creeping (key ``…@rest<step>``)."""
+    found = []
     for path in sorted((out / "runs").glob("*_step-damped_*.json")):
         run = json.loads(path.read_text())
-        key, folder = run["key"], work / run["key"]
-        if ((keys and key not in keys) or run.get("by") is None or key in recompressed_record(out)
-                or not (folder / "inflation.npz").exists()):
+        if run.get("by") is not None and (work / run["key"] / "inflation.npz").exists():
+            found.append((run["key"], work / run["key"], run))
+    for key, entries in sorted(inflight_record(out).items()):
+        e = entries[-1]
+        folder = work / key / "snapshot_rest"
+        if "rest" in e and (folder / "inflation.npz").exists():
+            with np.load(folder / "inflation.npz") as z:
+                if int(z["step"]) != e["step"]:  # an older rest than the record's
+                    continue
+            n, p, seed = (int(key.split("_")[0][1:]), float(key.split("_")[1][1:]), int(key.split("_")[2][1:]))
+            found.append((f"{key}@rest{e['step']}", folder,
+                          {"key": key, "n": n, "pressure_target": p, "seed": seed,
+                           "pressure_after": e["rest"]["pressure"], "row": e["rest"]["row"]}))
+    return found
+
+
+def recompress(out: Path, work: Path, keys=None) -> Path:
+    """Recompress every state at rest of :func:`_candidates` (or those of the runs
+    ``keys``) not yet in ``recompressed.json``, one at a time, each written as soon as it
+    is done."""
+    for key, state_folder, run in _candidates(out, work):
+        folder = work / run["key"]
+        if (keys and run["key"] not in keys) or key in recompressed_record(out):
             continue
         log(f"{key}: recompressing the state at rest (P {run['pressure_after']:.3g}) "
             f"to {run['pressure_target']:g}")
-        state = recompress_state(folder, float(run["pressure_target"]))
+        state = recompress_state(folder, float(run["pressure_target"]), state_folder)
         s = state["summary"]
-        rec = {**_analysed(folder, state, int(run["seed"]), key), "pressure": s.pressure, "fmax": s.fmax,
+        rec = {**_analysed(state_folder, state, int(run["seed"]), key), "run": run["key"],
+               "pressure_at_rest": run["pressure_after"], "row_at_rest": run["row"],
+               "pressure": s.pressure, "fmax": s.fmax,
                "rattlers": s.n_rattlers / len(state["radius"]), "radius_factor": state["scale"],
                "force_evaluations": state["force_evaluations"], "wall_time_s": state["wall_time_s"],
                "machine": record.machine(), "versions": versions()}
@@ -124,29 +151,30 @@ def _kappa(row, m) -> str:
 
 
 def recompressed_lines(recs, done: dict) -> list[str]:
-    """The report's section: each recompressed run beside its state at rest."""
-    runs = {r["key"]: r for r in recs}
-    cells = []
+    """The report's section: each recompressed state beside its state at rest (``recs``,
+    the study's run records, give N)."""
+    n_of = {r["key"]: r["n"] for r in recs}
+    cells, fits = [], []
     for key, c in sorted(done.items()):
-        r = runs.get(key)
-        if r is None:
-            continue
-        cells.append([r["n"], r["seed"], f"{r['pressure_after']:.2g} → {c['pressure']:.3g}",
-                      f"{c['radius_factor'] - 1:+.2e}", _kappa(r["row"], "fit"), _kappa(c["row"], "fit"),
-                      _kappa(r["row"], "dipole"), _kappa(c["row"], "dipole"), r["row"]["model"], c["row"]["model"],
+        at_rest = c["row_at_rest"]
+        n = n_of.get(c["run"], c["run"].split("_")[0][1:])
+        cells.append([n, key.split("_")[2][1:], "in flight, FIRE rest" if "@rest" in key else "finished",
+                      f"{c['pressure_at_rest']:.2g} → {c['pressure']:.3g}",
+                      f"{c['radius_factor'] - 1:+.2e}", _kappa(at_rest, "fit"), _kappa(c["row"], "fit"),
+                      _kappa(at_rest, "dipole"), _kappa(c["row"], "dipole"), at_rest["model"], c["row"]["model"],
                       c["force_evaluations"]])
+        fits.append(c["row"]["kappa2_fit"] - at_rest["kappa2_fit"])
     if not cells:
         return []
-    fits = np.array([[runs[k]["row"]["kappa2_fit"], c["row"]["kappa2_fit"]] for k, c in sorted(done.items())
-                     if k in runs])
     lines = ["## The state at rest against the same state recompressed", "",
-             "`python -m benchmarks.studies.protocols recompress`: each finished step-damped run's state at "
-             "rest brought back to the packing's target pressure by the pressure-controlled minimisation "
-             "(positions and one common radius scale; wall and grown central disk fixed), the displacement "
-             "from the packing analysed by the same estimator.", ""]
-    lines += record.table(["N", "seed", "P at rest → recompressed", "radius factor − 1", "κ² fit at rest",
-                           "κ² fit recompressed", "κ² dipole at rest", "κ² dipole recompressed",
+             "`python -m benchmarks.studies.protocols recompress`: each step-damped run's state at rest (its "
+             "end, or the FIRE rest of the last snapshot of a run still creeping) brought back to the "
+             "packing's target pressure by the pressure-controlled minimisation (positions and one common "
+             "radius scale; wall and grown central disk fixed), the displacement from the packing analysed by "
+             "the same estimator.", ""]
+    lines += record.table(["N", "seed", "state at rest", "P at rest → recompressed", "radius factor − 1",
+                           "κ² fit at rest", "κ² fit recompressed", "κ² dipole at rest", "κ² dipole recompressed",
                            "verdict at rest", "recompressed", "evaluations"], cells)
-    lines += ["", f"Mean change of κ² by the fit, recompressed − at rest: {np.mean(fits[:, 1] - fits[:, 0]):.2e} "
-              f"over {len(fits)} run(s).", ""]
+    lines += ["", f"Mean change of κ² by the fit, recompressed − at rest: {np.mean(fits):.2e} over "
+              f"{len(fits)} state(s).", ""]
     return lines

@@ -125,6 +125,15 @@ def test_inflight_snapshot_and_its_fire_rest_are_analysed(packing, tmp_path, mon
         c = C.contacts(s["x_after"], s["radius"], Container(float(s["r_out"]), float(s["r_c_after"]), KN, KN))
     assert np.hypot(*c.force.T).max() < 1e-6
     assert "The fields of the unfinished damped runs" in mod.report().read_text()
+    # the FIRE rest of a run still creeping is recompressed too, under its own key
+    rec = json.loads(mod.recompress().read_text())[f"{folder.name}@rest{entry['step']}"]
+    with np.load(folder / "snapshot_rest" / "inflation.npz") as r:
+        x_before = r["x_before"]
+    with np.load(folder / "snapshot_rest" / "recompressed" / "inflation.npz") as s:
+        assert np.array_equal(s["x_before"], x_before)  # the displacement from the packing
+        c = C.summary(s["x_after"], s["radius_after"], Container(float(s["r_out"]), float(s["r_c_after"]), KN, KN))
+    assert c.fmax < 1e-6 and c.pressure == pytest.approx(2.0, rel=0.01)
+    assert rec["pressure_at_rest"] == pytest.approx(rest["pressure"]) and rec["row_at_rest"] == rest["row"]
 
 
 def test_protocols_run_refuses_a_selection_that_matches_nothing():
