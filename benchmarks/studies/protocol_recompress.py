@@ -112,9 +112,9 @@ def _candidates(out: Path, work: Path) -> list[tuple[str, Path, dict]]:
             with np.load(folder / "inflation.npz") as z:
                 if int(z["step"]) != e["step"]:  # an older rest than the record's
                     continue
-            n, p, seed = (int(key.split("_")[0][1:]), float(key.split("_")[1][1:]), int(key.split("_")[2][1:]))
+            pk = json.loads((work / key / "packing.json").read_text())
             found.append((f"{key}@rest{e['step']}", folder,
-                          {"key": key, "n": n, "pressure_target": p, "seed": seed,
+                          {"key": key, "n": pk["n"], "pressure_target": pk["target_pressure"], "seed": pk["seed"],
                            "pressure_after": e["rest"]["pressure"], "row": e["rest"]["row"]}))
     return found
 
@@ -131,7 +131,8 @@ def recompress(out: Path, work: Path, keys=None) -> Path:
             f"to {run['pressure_target']:g}")
         state = recompress_state(folder, float(run["pressure_target"]), state_folder)
         s = state["summary"]
-        rec = {**_analysed(state_folder, state, int(run["seed"]), key), "run": run["key"],
+        rec = {**_analysed(state_folder, state, int(run["seed"]), key), "run": run["key"], "n": run["n"],
+               "seed": run["seed"],
                "pressure_at_rest": run["pressure_after"], "row_at_rest": run["row"],
                "pressure": s.pressure, "fmax": s.fmax,
                "rattlers": s.n_rattlers / len(state["radius"]), "radius_factor": state["scale"],
@@ -150,15 +151,12 @@ def _kappa(row, m) -> str:
     return f"({row[f'kappa2_{m}'] * 1e4:.1f} ± {row[f'kappa2_{m}_err'] * 1e4:.1f})e-4"
 
 
-def recompressed_lines(recs, done: dict) -> list[str]:
-    """The report's section: each recompressed state beside its state at rest (``recs``,
-    the study's run records, give N)."""
-    n_of = {r["key"]: r["n"] for r in recs}
+def recompressed_lines(done: dict) -> list[str]:
+    """The report's section: each recompressed state beside its state at rest."""
     cells, fits = [], []
     for key, c in sorted(done.items()):
         at_rest = c["row_at_rest"]
-        n = n_of.get(c["run"], c["run"].split("_")[0][1:])
-        cells.append([n, key.split("_")[2][1:], "in flight, FIRE rest" if "@rest" in key else "finished",
+        cells.append([c["n"], c["seed"], "in flight, FIRE rest" if "@rest" in key else "finished",
                       f"{c['pressure_at_rest']:.2g} → {c['pressure']:.3g}",
                       f"{c['radius_factor'] - 1:+.2e}", _kappa(at_rest, "fit"), _kappa(c["row"], "fit"),
                       _kappa(at_rest, "dipole"), _kappa(c["row"], "dipole"), at_rest["model"], c["row"]["model"],

@@ -192,7 +192,7 @@ def report():
         lines += ["![d_r(r) of the distributed source with the fitted eigenstrain answer]"
                   "(profiles_distributed.png)", ""]
     lines += preparation_lines(recs, _packings())
-    lines += recompressed_lines(recs, recompressed_record(OUT))
+    lines += recompressed_lines(recompressed_record(OUT))
     lines += packing_lines(_packings())
     done = {r["key"] for r in recs}
     pending = [k for n, p, s, spec in _group_runs() if (k := run_key(n, p, s, *spec)) not in done]
