@@ -1,7 +1,7 @@
 """The Jacobi preconditioner of the pressure-controlled minimisation
 (``PackParams(precondition="jacobi")``): balanced at the target in numpy, a different
 path from plain FIRE, the disks' masses put back, recorded, refused where it does not
-apply, and resumed bit-identical."""
+apply (resumed bit-identical: tests/particles/packing/test_pressure.py)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ import pytest
 
 from screening.errors import ParameterError
 from screening.particles import contacts as C
-from screening.particles import stop
 from screening.particles.container import Container
 from screening.particles.engine import Disks, Relaxer
 from screening.particles.lammps import input as li
@@ -88,18 +87,3 @@ def test_identity_keeps_old_runs_and_separates_jacobi():
     plain = PackParams(n=100, pressure=1.0, prepare="pressure").resolved().identity()
     jac = PackParams(n=100, pressure=1.0, prepare="pressure", precondition="jacobi").resolved().identity()
     assert "precondition" not in plain and jac["precondition"] == "jacobi"
-
-
-def test_jacobi_stopped_after_the_ramp_resumes_bit_identical(tmp_path):
-    p = PackParams(n=150, pressure=5.0, seed=2, prepare="pressure", precondition="jacobi")
-    whole = pack(p, tmp_path / "whole", progress=None)
-    stop._request().set()
-    try:
-        with pytest.raises(stop.Stopped):
-            pack(p, tmp_path / "cut", progress=None)
-    finally:
-        stop._request().clear()
-    again = pack(p, tmp_path / "cut", progress=None)
-    a, b = load_packing(tmp_path / "whole"), load_packing(tmp_path / "cut")
-    assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["radius"], b["radius"])
-    assert again["force_evaluations"] == whole["force_evaluations"]

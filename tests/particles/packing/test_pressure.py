@@ -111,8 +111,9 @@ def test_rotated_and_perturbed_packing_relaxes_back(controlled):
     assert np.sqrt(np.mean(np.sum((x - x_rot)[keep] ** 2, axis=1))) < 2e-4
 
 
-def test_stopped_after_the_ramp_resumes_bit_identical(tmp_path):
-    p = PackParams(n=150, pressure=5.0, seed=2, prepare="pressure")
+@pytest.mark.parametrize("precondition", ["none", "jacobi"])
+def test_stopped_after_the_ramp_resumes_bit_identical(tmp_path, precondition):
+    p = PackParams(n=150, pressure=5.0, seed=2, prepare="pressure", precondition=precondition)
     whole = pack(p, tmp_path / "whole", progress=None)
     stop._request().set()
     try:
