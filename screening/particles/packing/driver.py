@@ -15,7 +15,9 @@ load).
 Hand-over (``tight_method``): the search stages are relaxed by ``method``, the tight
 ones by a fresh FIRE relaxer made at the gathered positions and radii of the last
 state (as ``prepare="pressure"`` goes on after the ramp); a resumed run whose saved
-state is tight starts that relaxer at once.
+state is tight starts that relaxer at once.  A tight stage whose pressure leaves the
+band hands back: the search goes on by ``method`` at the search tolerance until it is
+close again.
 
 Resuming: the output folder holds ``run.json`` (parameters, status) and ``state.npz``
 (positions after the last finished stage plus the search history); a new call with
@@ -200,6 +202,10 @@ def _stage(rx: Relaxer, p: PackParams, st: _Search, stage: int, d_mean: float, r
         if abs(err) <= 0.5 * p.pressure_tol and not st.tight:
             st.tight = True  # close: tighten at the same scale
         else:
+            if st.tight and p.tight_method is not None:
+                # a tight stage left the band: search again by ``method`` at the search
+                # tolerance (a re-quench from the ramp at the tight one never ends)
+                st.tight = False
             st.s = next_scale(st.history, p, r0, p.container.area)
             if compress and err >= 0:
                 # never decompress: compress again, by less, from a state below
@@ -223,16 +229,16 @@ def _save(out: Path, ident: dict, p: PackParams, st: _Search, rx: Relaxer, wall_
         iterations=st.tally.iterations + rx.iterations, tight=st.tight, **extra)
 
 
-def _handover(live: list, p: PackParams, st: _Search, make, progress) -> None:
-    """Replace the relaxer ``live[0]`` by a fresh ``tight_method`` one at its positions
-    and radii (``make(method, x, radius)`` builds it); its work goes to the tally."""
+def _handover(live: list, method: li.Method, st: _Search, make, progress) -> None:
+    """Replace the relaxer ``live[0]`` by a fresh one of ``method`` at its positions and
+    radii (``make(method, x, radius)`` builds it); its work goes to the tally."""
     rx = live[0]
     x, radius = rx.gather()
     st.tally.add(rx.force_evaluations, rx.iterations)
-    new = make(li.METHODS[p.tight_method], x, radius)
+    new = make(method, x, radius)
     rx.close()  # after the new one exists: the caller closes live[0] whatever happens
     live[0] = new
-    progress and progress(f"[pack] hand-over to {p.tight_method} after {st.tally.evaluations} evaluations")
+    progress and progress(f"[pack] hand-over to {method.name} after {st.tally.evaluations} evaluations")
 
 
 def _search(live: list, p: PackParams, st: _Search, out: Path, ident: dict, r0, max_stages: int,
@@ -243,8 +249,11 @@ def _search(live: list, p: PackParams, st: _Search, out: Path, ident: dict, r0, 
     d_mean = float(2 * np.mean(r0))
     root = is_root()
     for stage in range(len(st.history), max_stages):
-        if st.tight and p.tight_method is not None and live[0].method.name != p.tight_method:
-            _handover(live, p, st, make, progress)
+        if p.tight_method is not None:
+            # tight stages by ``tight_method``; a tight stage that left the band hands back
+            want = li.METHODS[p.tight_method] if st.tight else p.method_spec
+            if live[0].method.name != want.name:
+                _handover(live, want, st, make, progress)
         rx = live[0]
         done = _stage(rx, p, st, stage, d_mean, r0, progress)
         if st.tight and st.handover_evaluations < 0 and p.tight_method is not None:

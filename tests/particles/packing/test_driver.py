@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -145,6 +146,24 @@ def test_handover_to_fire_meets_the_tolerance_and_the_pressure(tmp_path):
     assert run["parameters"]["tight_method"] == "fire" and run["parameters"]["method"] == "group-native"
     # None adds nothing to the identity: folders made before the option resume
     assert "tight_method" not in PackParams(n=200, pressure=1.0).resolved().identity()
+
+
+def test_a_tight_stage_that_leaves_the_band_hands_back_to_the_search_method(tmp_path):
+    # a band so narrow that FIRE's tight relaxation moves the pressure out of it
+    p = dataclasses.replace(HANDOVER, seed=4, pressure_tol=3e-5)
+    msgs = []
+    res = pack(p, tmp_path / "b", progress=msgs.append)
+    hand = [m.split(" after ")[0].split()[-1] for m in msgs if "hand-over to" in m]
+    assert hand[:3] == ["fire", "group-native", "fire"]
+    hist = load_packing(tmp_path / "b")["history"]
+    tight = hist[:, 2] < 1e-5
+    left = np.flatnonzero(tight[:-1] & (np.abs(hist[:-1, 1] - 1.0) > 3e-5))
+    assert left.size >= 1
+    # the stage after it is a search stage again (the search tolerance, not the tight one)
+    assert not tight[left[0] + 1]
+    assert _numpy_fmax(tmp_path / "b") < 1e-6 and abs(res["pressure"] - 1.0) <= 3e-5
+    first = int(msgs[[i for i, m in enumerate(msgs) if "hand-over to fire" in m][0]].split()[-2])
+    assert res["handover_evaluations"] == first
 
 
 def test_handover_resumes_after_a_stop_past_it(tmp_path):
