@@ -109,7 +109,7 @@ def _t_test(values):
 def _group(key, runs) -> dict:
     rows = [r["row"] for r in runs]
     out = {"n": key[0], "pressure_target": key[1], "protocol": key[2], "kn_wall_factor": key[3],
-           "by": key[4], "seeds": [r["seed"] for r in runs],
+           "by": key[4], "r_out": runs[0]["r_out"], "seeds": [r["seed"] for r in runs],
            "fields": sorted({r.get("field", "at rest") for r in runs})}
     for name in ("kappa2_fit", "kappa2_dipole", "alpha_graded"):
         pv = pool_rows(rows, name)
@@ -140,9 +140,8 @@ def _p(v):
     return "—" if v is None else f"{v:.2g}"
 
 
-def pooled_lines(recs, flight) -> list[str]:
-    """The report's section: every group of seeds pooled."""
-    groups = pooled_groups(recs, flight)
+def pooled_lines(groups) -> list[str]:
+    """The report's section: every group of seeds pooled (``groups``: :func:`pooled_groups`)."""
     if not groups:
         return []
     lines = ["## Seeds pooled (issue 26)", "",

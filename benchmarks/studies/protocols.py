@@ -41,13 +41,14 @@ from benchmarks.studies.protocol_distributed import distributed_figure, distribu
 from benchmarks.studies.protocol_groups import FIGURES, GROUPS, NOTES, run_key
 from benchmarks.studies.protocol_inflight import analyse_inflation
 from benchmarks.studies.protocol_inflight import log as _log
-from benchmarks.studies.protocol_pooled import pooled_lines
+from benchmarks.studies.protocol_pooled import pooled_groups, pooled_lines
 from benchmarks.studies.protocol_preparation import preparation_lines
 from benchmarks.studies.protocol_recompress import recompress as _recompress
 from benchmarks.studies.protocol_recompress import recompressed_lines, recompressed_record
 from benchmarks.studies.protocol_tables import (HEADER, KAPPA_PAPER, amplitude_lines, damped_lines,
                                                 inflight_lines, packing_lines, paper_delta_chi2,
                                                 profile_figure, run_table, size_series)
+from benchmarks.studies.protocol_trend import trend_lines
 from screening.particles.inflation.driver import inflate
 from screening.particles.inflation.params import InflateParams
 from screening.particles.packing.driver import pack
@@ -185,7 +186,9 @@ def report():
     lines += amplitude_lines(search + _rested_runs({r["key"] for r in recs}))
     lines += damped_lines(search, lambda n, seed: (flight.get(run_key(n, 0.4, seed, "step-damped", 1, 0.25))
                                                    or [{}])[-1])
-    lines += pooled_lines(search, flight)
+    groups = pooled_groups(search, flight)
+    lines += pooled_lines(groups)
+    lines += trend_lines(groups)
     lines += inflight_lines(recs, flight)
     lines += distributed_lines(search)
     if distributed_figure(search, OUT / "profiles_distributed.png"):
