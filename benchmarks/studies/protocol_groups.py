@@ -44,6 +44,10 @@ None is the distributed source (``growth="distributed"``) instead of the central
 ``trend-20k-P0.4``
     N = 20 000, P = 0.4, seeds 4-11: step-damped, for the damped protocol's size trend
     (with the seeds 1-3 of ``size-20k-P0.4``).
+``trend-45k-P0.4``
+    N = 45 000, P = 0.4, seeds 4-6: step-damped, for the size trend (with the seeds 1-3
+    of ``ablation-45k-P0.4``).  Like those, stopped in the creep and finished by FIRE
+    (``rest``).
 ``amplitude-20k-P0.4-damped``
     N = 20 000, P = 0.4, seeds 4-6: step-damped at 5 % (the 25 % runs are in
     ``trend-20k-P0.4``).
@@ -63,6 +67,9 @@ None is the distributed source (``growth="distributed"``) instead of the central
 ``preparation-20k-P0.4``
     N = 20 000, P = 0.4, seeds 4-6 by the faster path, step-damped; their FIRE-search
     counterparts are seeds 4-6 of ``trend-20k-P0.4``.
+``preparation-80k-P0.4``
+    The paper's scene (N = 80 000, P = 0.4), seed 1 by the faster path, step-damped; its
+    FIRE-search counterpart is seed 1 of ``paper-80k-P0.4``.
 """
 
 from __future__ import annotations
@@ -89,6 +96,7 @@ GROUPS = {
                            for protocol in ("step-fire", "step-damped")],
     "size-20k-P0.4": [(20000, 0.4, seed, p) for seed in (1, 2, 3) for p in [ALL[1], ALL[2], ALL[0]]],
     "trend-20k-P0.4": [(20000, 0.4, seed, ALL[2]) for seed in range(4, 12)],
+    "trend-45k-P0.4": [(45000, 0.4, seed, ALL[2]) for seed in (4, 5, 6)],
     "amplitude-20k-P0.4-damped": [(20000, 0.4, seed, ("step-damped", 1, 0.05)) for seed in (4, 5, 6)],
     "distributed-2k-P0.4": [(2000, 0.4, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
     "distributed-2k-P29.35": [(2000, 29.35, seed, p) for seed in (1, 2, 3) for p in (DISTRIBUTED, ALL[2])],
@@ -97,6 +105,7 @@ GROUPS = {
     "preparation-2k-P0.4": [(2000, 0.4, seed, p) for seed in range(1, 7) for p in ((*ALL[2], "group"), ALL[2])],
     "preparation-fast-2k-P0.4": [(2000, 0.4, seed, (*ALL[2], "group-fast")) for seed in range(1, 7)],
     "preparation-20k-P0.4": [(20000, 0.4, seed, (*ALL[2], "group-fast")) for seed in (4, 5, 6)],
+    "preparation-80k-P0.4": [(80000, 0.4, 1, (*ALL[2], "group-fast"))],
 }
 
 
