@@ -7,7 +7,9 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats
 
-__all__ = ["PREPARATIONS", "QUANTITIES", "kind", "preparation_lines"]
+from screening.pipelines.sweep import pool_rows
+
+__all__ = ["POOLED", "PREPARATIONS", "QUANTITIES", "kind", "preparation_lines"]
 
 #: (label, value of a run record) compared between the preparations
 QUANTITIES = (
@@ -19,7 +21,10 @@ QUANTITIES = (
     ("kappa2 fit", lambda r: r["row"]["kappa2_fit"]),
     ("kappa2 dipole", lambda r: r["row"]["kappa2_dipole"]),
     ("chi2/dof Eq. 1", lambda r: r["row"]["chi2_dof_elastic"]),
+    ("two-zone r_p", lambda r: r["row"].get("r_p_two_zone")),
 )
+#: (label, row key) pooled over the seeds of each preparation (random effects)
+POOLED = (("kappa2 fit pooled", "kappa2_fit"), ("kappa2 dipole pooled", "kappa2_dipole"))
 #: the preparations in column order: (kind, column label, suffix of the packing folder)
 PREPARATIONS = (("group", "group's preparation", "_group"), ("group-fast", "faster path", "_group-fast"),
                 ("search", "FIRE search", ""))
@@ -46,6 +51,11 @@ def _scenes(recs):
         k = (r["n"], r["pressure_target"], r["protocol"], r["by"])
         if k in out and r["kn_wall_factor"] == 1 and not r["key"].endswith("_bench"):
             out[k].setdefault(kind(r), []).append(r)
+    for by_kind in out.values():
+        # the search's packings of the same seeds only: a paired ensemble, not the study's all
+        seeds = {r["seed"] for k, rs in by_kind.items() if k != "search" for r in rs}
+        if "search" in by_kind:
+            by_kind["search"] = [r for r in by_kind["search"] if r["seed"] in seeds]
     return out
 
 
@@ -57,6 +67,11 @@ def _welch(a, b) -> str:
 
 def _cell(a) -> str:
     return f"{a.mean():.4g} ± {a.std(ddof=1):.2g} ({len(a)})" if len(a) >= 2 else "–"
+
+
+def _pooled_cell(recs, key) -> str:
+    pv = pool_rows([r["row"] for r in recs], key) if len(recs) >= 2 else None
+    return "–" if pv is None else f"{pv.value:.3g} ± {pv.err:.2g} (Q p {pv.p_heterogeneity:.2g})"
 
 
 def _cost_rows(n, p, seeds_of, kinds, packings) -> list[str]:
@@ -85,8 +100,10 @@ def preparation_lines(recs, packings=None) -> list[str]:
              "method=\"group\")`). The faster path: the same compression with the search stages by the same "
              "dynamics on the native pair and the tight stages (to max|F| < 1e-6) handed over to FIRE "
              "(`method=\"group-native\"` at dt 3e-3, `tight_method=\"fire\"`). The FIRE search is the study's "
-             "default. Same seeds' disks, each packing inflated by the same protocol. Mean ± seed sd (number of "
-             "seeds); Welch's t-test p between each two of them. Costs: range over seeds (wall times on a shared, "
+             "default. Same seeds' disks (the search's column: the seeds the other columns have), each packing "
+             "inflated by the same protocol. Mean ± seed sd (number of seeds); Welch's t-test p between each "
+             "two of them; pooled: the random-effects pool of the per-run bootstrap values with Cochran's Q p "
+             "(`screening.pipelines.sweep.pool_rows`). Costs: range over seeds (wall times on a shared, "
              "loaded machine).", ""]
     for (n, p, protocol, by), by_kind in sorted(scenes.items()):
         kinds = [k for k, _, _ in PREPARATIONS]
@@ -95,10 +112,13 @@ def preparation_lines(recs, packings=None) -> list[str]:
                   "| quantity | " + " | ".join(labels) + " | p fast–group | p group–search | p fast–search |",
                   "|---|---|---|---|---|---|---|"]
         for label, get in QUANTITIES:
-            v = {k: np.array([get(r) for r in by_kind.get(k, [])], float) for k in kinds}
+            v = {k: np.array([x for r in by_kind.get(k, []) if (x := get(r)) is not None], float) for k in kinds}
             lines.append(f"| {label} | " + " | ".join(_cell(v[k]) for k in kinds) +
                          f" | {_welch(v['group-fast'], v['group'])} | {_welch(v['group'], v['search'])} | "
                          f"{_welch(v['group-fast'], v['search'])} |")
+        for label, key in POOLED:
+            lines.append(f"| {label} | " + " | ".join(_pooled_cell(by_kind.get(k, []), key) for k in kinds)
+                         + " | | | |")
         if packings:
             seeds_of = {k: sorted(r["seed"] for r in by_kind.get(k, [])) for k in kinds}
             lines += _cost_rows(n, p, seeds_of, kinds, packings)

@@ -6,6 +6,7 @@ import numpy as np
 from scipy import stats
 
 from benchmarks.studies.protocol_preparation import kind, preparation_lines
+from screening.analysis.kappa import pool_values
 
 
 def _rec(seed, phi, group, kw=1, protocol="step-damped"):
@@ -14,7 +15,8 @@ def _rec(seed, phi, group, kw=1, protocol="step-damped"):
            "seed": seed, "protocol": protocol, "by": 0.25, "kn_wall_factor": kw, "pressure_after": 60.0 + seed,
            "rattlers_after": 0.02 + 1e-3 * seed,
            "row": {"phi": phi, "z": 3.97 + 0.001 * seed, "n_rattlers": 100 + seed,
-                   "kappa2_fit": 1e-3 * seed, "kappa2_dipole": 2e-3 * seed, "chi2_dof_elastic": 0.5 + 0.1 * seed}}
+                   "kappa2_fit": 1e-3 * seed, "kappa2_fit_err": 1e-3, "kappa2_dipole": 2e-3 * seed,
+                   "kappa2_dipole_err": 2e-3, "chi2_dof_elastic": 0.5 + 0.1 * seed, "r_p_two_zone": 20.0 + seed}}
     if group == "group":
         rec["prepare"] = {"prepare": "compress", "method": "group", "dt": 2e-3}
     elif group == "group-fast":
@@ -59,3 +61,16 @@ def test_no_section_without_two_preparations():
     two = [_rec(s, 0.83 + 1e-3 * s, g) for s in range(2) for g in ("group", "group-fast")]
     row = next(line for line in preparation_lines(two) if line.startswith("| phi"))
     assert "| – |" in row
+
+
+def test_the_search_column_takes_the_same_seeds_and_kappa2_is_pooled_per_preparation():
+    fast = [_rec(s, 0.8351 + 1e-4 * s, "group-fast") for s in (4, 5, 6)]
+    srch = [_rec(s, 0.8320 + 1e-4 * s, False) for s in (4, 5, 6, 7, 8)]  # seeds 7, 8: no counterpart
+    lines = preparation_lines(fast + srch)
+    cells = [c.strip() for c in next(ln for ln in lines if ln.startswith("| phi")).strip("|").split("|")]
+    assert cells[3].endswith("(3)") and cells[3].startswith(f"{np.mean([0.8324, 0.8325, 0.8326]):.4g}")
+    rp = [c.strip() for c in next(ln for ln in lines if ln.startswith("| two-zone r_p")).strip("|").split("|")]
+    assert rp[2] == f"{25.0:.4g} ± {1.0:.2g} (3)"
+    pooled = [c.strip() for c in next(ln for ln in lines if ln.startswith("| kappa2 fit pooled")).strip("|").split("|")]
+    pv = pool_values([4e-3, 5e-3, 6e-3], [1e-3] * 3)
+    assert pooled[1] == "–" and pooled[2] == pooled[3] == f"{pv.value:.3g} ± {pv.err:.2g} (Q p {pv.p_heterogeneity:.2g})"
