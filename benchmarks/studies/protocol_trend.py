@@ -21,7 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, stats
 
-__all__ = ["Law", "Trend", "size_trend", "size_trends", "trend_lines"]
+__all__ = ["KAPPA2_PAPER", "Law", "Trend", "bound_lines", "size_trend", "size_trends", "trend_lines"]
+
+KAPPA2_PAPER = 0.023 ** 2  # the paper's κ² below its P_c
 
 
 @dataclass(frozen=True)
@@ -112,10 +114,14 @@ def size_trend(protocol: str, estimator: str, r_out, kappa2, err, n=(), seeds=()
                  tuple(np.asarray(seeds)[order]) if len(seeds) else (), tuple(y), tuple(e), r_ref, tuple(laws))
 
 
+def _scene(groups, pressure: float, by: float) -> list[dict]:
+    return [g for g in groups if g["pressure_target"] == pressure and g["by"] == by and g["kn_wall_factor"] == 1]
+
+
 def size_trends(groups, pressure: float = 0.4, by: float = 0.25) -> list[Trend]:
     """A :class:`Trend` per (protocol, estimator) with at least two sizes among the
     pooled ``groups`` at ``pressure``, amplitude ``by`` and kn_wall = kn."""
-    sel = [g for g in groups if g["pressure_target"] == pressure and g["by"] == by and g["kn_wall_factor"] == 1]
+    sel = _scene(groups, pressure, by)
     out = []
     for protocol in sorted({g["protocol"] for g in sel}):
         gs = sorted((g for g in sel if g["protocol"] == protocol), key=lambda g: g["r_out"])
@@ -159,4 +165,38 @@ def trend_lines(groups) -> list[str]:
         power = _law_text(t.law("power")) if len(t.r_out) >= 3 else "—"
         lines.append(f"| {t.protocol} | {t.estimator.split('_')[1]} | {sizes} | {k2} | {kr} | "
                      f"{_law_text(t.law('constant'))} | {_law_text(t.law('1/r_out^2'))} | {power} |")
+    return lines + [""]
+
+
+def _bound(d) -> str:
+    if d is None:
+        return "—"
+    hi = d["value"] + 1.96 * d["err"]
+    return f"{math.sqrt(hi):.3g}" if hi > 0 else "0"
+
+
+def _paper_at(d) -> str:
+    return "—" if d is None else f"{(KAPPA2_PAPER - d['value']) / d['err']:+.1f}"
+
+
+def bound_lines(groups, pressure: float = 0.4, by: float = 0.25) -> list[str]:
+    """The report's table of what each size and protocol allows for κ: the pooled κ²
+    (fit, dipole), the 95 % upper bound on κ, and how many errors the paper's κ² lies
+    above the pooled value."""
+    sel = sorted(_scene(groups, pressure, by), key=lambda g: (g["n"], g["protocol"]))
+    if not sel:
+        return []
+    lines = [f"## What each size and protocol allows for kappa (P = {pressure:g}, {100 * by:g} %)", "",
+             "The pooled kappa2 of the section 'Seeds pooled' per size and protocol; kappa bound: the square "
+             "root of the 95 % upper bound (value + 1.96 error; 0 where that is negative); paper at: "
+             "(0.023^2 - value) / error, how many errors the paper's kappa2 lies above the value (negative: "
+             "below it).", "",
+             "| N | r_out | protocol | seeds | kappa2 fit | kappa2 dipole | kappa bound (fit) | kappa bound "
+             "(dipole) | paper at (fit) | paper at (dipole) |", "|" + "---|" * 10]
+    for g in sel:
+        f, d = g["kappa2_fit"], g["kappa2_dipole"]
+        field = "" if g["fields"] == ["at rest"] else f" ({', '.join(g['fields'])})"
+        pm = [("—" if v is None else f"{v['value']:.2g} ± {v['err']:.2g}") for v in (f, d)]
+        lines.append(f"| {g['n']} | {g['r_out']:.1f} | {g['protocol']}{field} | {len(g['seeds'])} | {pm[0]} | "
+                     f"{pm[1]} | {_bound(f)} | {_bound(d)} | {_paper_at(f)} | {_paper_at(d)} |")
     return lines + [""]

@@ -48,7 +48,7 @@ from benchmarks.studies.protocol_recompress import recompressed_lines, recompres
 from benchmarks.studies.protocol_tables import (HEADER, KAPPA_PAPER, amplitude_lines, damped_lines,
                                                 inflight_lines, packing_lines, paper_delta_chi2,
                                                 profile_figure, run_table, size_series)
-from benchmarks.studies.protocol_trend import trend_lines
+from benchmarks.studies.protocol_trend import bound_lines, trend_lines
 from screening.particles.inflation.driver import inflate
 from screening.particles.inflation.params import InflateParams
 from screening.particles.packing.driver import pack
@@ -188,6 +188,7 @@ def report():
                                                    or [{}])[-1])
     groups = pooled_groups(search, flight)
     lines += pooled_lines(groups)
+    lines += bound_lines(groups)
     lines += trend_lines(groups)
     lines += inflight_lines(recs, flight)
     lines += distributed_lines(search)

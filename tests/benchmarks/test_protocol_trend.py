@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from benchmarks.studies.protocol_trend import size_trend, size_trends, trend_lines
+from benchmarks.studies.protocol_trend import KAPPA2_PAPER, bound_lines, size_trend, size_trends, trend_lines
 
 R = np.array([42.5, 85.5, 128.5, 171.5])
 
@@ -52,7 +52,7 @@ def test_the_constant_law_p_is_uniform_under_a_constant_truth():
 def _group(n, r_out, protocol, value, err, by=0.25, kw=1, p=0.4):
     d = {"value": value, "err": err}
     return {"n": n, "r_out": r_out, "protocol": protocol, "pressure_target": p, "by": by, "kn_wall_factor": kw,
-            "seeds": [1, 2, 3], "kappa2_fit": d, "kappa2_dipole": None}
+            "seeds": [1, 2, 3], "kappa2_fit": d, "kappa2_dipole": None, "fields": ["at rest"]}
 
 
 def test_size_trends_take_the_groups_of_one_scene_only():
@@ -71,3 +71,14 @@ def test_bad_input_is_refused():
         size_trend("x", "kappa2_fit", [85.5], [1e-4], [1e-4])
     with pytest.raises(ValueError, match="positive errors"):
         size_trend("x", "kappa2_fit", [85.5, 128.5], [1e-4, 1e-4], [1e-4, 0.0])
+
+
+def test_bound_lines_give_the_95_percent_bound_and_the_paper_distance():
+    groups = [_group(20000, 85.5, "step-damped", 6e-4, 2e-4), _group(80000, 171.5, "step-fire", -1e-4, 3e-5),
+              _group(80000, 171.5, "step-fire", 1.0, 1.0, by=0.05)]
+    rows = [ln for ln in bound_lines(groups) if ln.startswith("| 20000") or ln.startswith("| 80000")]
+    assert len(rows) == 2
+    c = [x.strip() for x in rows[0].strip("|").split("|")]
+    assert c[6] == f"{math.sqrt(6e-4 + 1.96 * 2e-4):.3g}" and c[8] == f"{(KAPPA2_PAPER - 6e-4) / 2e-4:+.1f}"
+    c = [x.strip() for x in rows[1].strip("|").split("|")]
+    assert c[6] == "0" and c[7] == "—" and c[8] == f"{(KAPPA2_PAPER + 1e-4) / 3e-5:+.1f}"
