@@ -48,7 +48,7 @@ from screening.particles.packing.initial import initial_configuration
 from screening.particles.packing.params import (COMPRESS_FIRST, FIRST_FACTOR, R_LARGE, R_SMALL, RAMP_PHI,
                                                 SEARCH_TOL, PackParams)
 from screening.particles.packing.pressure import relax_to_pressure
-from screening.particles.packing.search import first_phi, next_scale, phi_of_scale
+from screening.particles.packing.search import compress_scale, first_phi, next_scale, phi_of_scale
 from screening.particles.relax import relax, stderr_progress
 from screening.particles.stop import stop_point
 from screening.particles.tally import RunTally
@@ -209,7 +209,8 @@ def _stage(rx: Relaxer, p: PackParams, st: _Search, stage: int, d_mean: float, r
             st.s = next_scale(st.history, p, r0, p.container.area)
             if compress and err >= 0:
                 # never decompress: compress again, by less, from a state below
-                x_from, _ = st.below if st.s > st.below[1] else st.ramp
+                st.s, from_below = compress_scale(st.s, st.below[1], st.history[-1][0])
+                x_from, _ = st.below if from_below else st.ramp
                 rx.scatter_x(x_from)
                 rx.zero_velocity()
                 st.x = x_from

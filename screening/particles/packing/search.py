@@ -17,7 +17,8 @@ import numpy as np
 
 from screening.errors import ParameterError
 
-__all__ = ["HERTZ_A_PER_KN", "PHI_J_GUESS", "first_phi", "next_scale", "phi_j_estimate", "phi_of_scale"]
+__all__ = ["HERTZ_A_PER_KN", "PHI_J_GUESS", "compress_scale", "first_phi", "next_scale", "phi_j_estimate",
+           "phi_of_scale"]
 
 PHI_J_GUESS = 0.84  # φ_J of the 50:50, 1:1.44 mixture (docs/physics.md), bulk
 HERTZ_A_PER_KN = 0.2  # P ≈ 0.2 kn (φ − φ_J)^{3/2}, measured on N = 500 (kn = 2e5: A ≈ 4e4)
@@ -108,3 +109,21 @@ def next_scale(history, p, r0, area):
         raise ParameterError("pressure", f"the search left the physical range of φ (got {phi_new:.4f}); "
                              f"pressure {target} cannot be reached in this container")
     return math.sqrt(phi_new / phi_of_scale(1.0, r0, area))
+
+
+def compress_scale(s_next: float, s_below: float, s_over: float) -> tuple[float, bool]:
+    """``prepare="compress"`` after a state over the target at scale ``s_over``: the
+    scale to relax next, and whether to compress from the last state below the target
+    (at ``s_below``; else from the unjammed ramp).
+
+    The search's ``s_next`` is kept where it compresses the state below.  Where it does
+    not but that state lies below ``s_over``, the bracket is bisected instead: a
+    return to the ramp would quench a new packing from scratch, with its own jamming
+    point.  Only where nothing compresses the state below (``s_over <= s_below``: the
+    state over the target came from elsewhere) does the ramp remain.
+    """
+    if s_next > s_below:
+        return s_next, True
+    if s_below < s_over:
+        return 0.5 * (s_below + s_over), True
+    return s_next, False

@@ -7,7 +7,7 @@ import pytest
 
 from screening.particles.container import container_area
 from screening.particles.packing.params import R_LARGE, R_SMALL, PackParams
-from screening.particles.packing.search import first_phi, next_scale, phi_j_estimate, phi_of_scale
+from screening.particles.packing.search import compress_scale, first_phi, next_scale, phi_j_estimate, phi_of_scale
 
 
 def test_pressure_search_on_a_model_packing():
@@ -36,3 +36,14 @@ def test_first_phi_follows_the_hertz_scaling():
     assert d8 / d1 == pytest.approx(4.0, rel=1e-12)
     assert phi_j_estimate(50.0, 5.0) < phi_j_estimate(500.0, 5.0) < 0.8422  # walls loosen the packing
     assert phi_of_scale(2.0, np.array([1.0]), math.pi) == pytest.approx(4.0)
+
+
+def test_compress_bisects_the_bracket_instead_of_going_back_to_the_ramp():
+    # N = 20 000, seed 5: below at 0.996685 (P 0.389), over at 0.996701 (P 0.423); the
+    # search proposed 0.996675, which would have re-quenched from the ramp
+    assert compress_scale(0.996675, 0.996685, 0.996701) == (pytest.approx(0.996693), True)
+    # a proposal that compresses the state below is kept
+    assert compress_scale(0.996690, 0.996685, 0.996701) == (0.996690, True)
+    # over at or below the state below (another packing): only the ramp is below both
+    assert compress_scale(0.996500, 0.996685, 0.996675) == (0.996500, False)
+    assert compress_scale(0.996500, 0.996685, 0.996685) == (0.996500, False)
