@@ -204,7 +204,7 @@ def _stage(rx: Relaxer, p: PackParams, st: _Search, stage: int, d_mean: float, r
         else:
             if st.tight and p.tight_method is not None:
                 # a tight stage left the band: search again by ``method`` at the search
-                # tolerance (a re-quench from the ramp at the tight one never ends)
+                # tolerance, so that ``tight_method`` only ever takes the last decades of force
                 st.tight = False
             st.s = next_scale(st.history, p, r0, p.container.area)
             if compress and err >= 0:
