@@ -13,7 +13,10 @@ Resumable (``benchmarks/results/kappa_pooled_raw_r2/CELL.jsonl``: the current ru
 the Hartung–Knapp maximum in the error; the earlier rule's groups stay in
 ``kappa_pooled_raw/``).  ``run-fresh`` computes ``FRESH_GROUPS`` groups of each named
 cell on fresh group numbers (``FRESH_G`` + i, never used while the error rule was
-chosen) into ``kappa_pooled_raw_r3/``, reported in a table of their own.  Cells named on
+chosen) into ``kappa_pooled_raw_r4/`` (round 4: the Hartung–Knapp error alone and the
+verdict's scale mixed over its n − 1 degrees of freedom; round 3's groups, the rule with
+the larger of the two errors, stay in ``kappa_pooled_raw_r3/``), reported in a table of
+their own.  Cells named on
 the command line run in the order given.
 ``nice -n 19 python -m benchmarks.calibration.bench_kappa_pooled run`` then ``... report``
 → ``benchmarks/results/kappa_pooled.{json,md}``.
@@ -38,8 +41,10 @@ __all__ = ["Cell", "CELLS", "group", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
 RAW = ROOT / "benchmarks" / "results" / "kappa_pooled_raw_r2"
-RAW_FRESH = ROOT / "benchmarks" / "results" / "kappa_pooled_raw_r3"
-FRESH_G = 10_000  # group numbers of the fresh round: above every group of raw_r2
+RAW_FRESH = ROOT / "benchmarks" / "results" / "kappa_pooled_raw_r4"
+#: group numbers of the fresh round: above every group used before (raw_r2: 0-199;
+#: raw_r3, the rule with the larger of DerSimonian-Laird and Hartung-Knapp: 10 000-10 299)
+FRESH_G = 20_000
 FRESH_GROUPS = 300
 N = 20000
 R_IN, R_OUT = scene_for(N)
@@ -161,7 +166,7 @@ def report(res):
     lines = ["# Pooled analysis over samples: calibration on synthetic groups", "",
              f"Machine: {record.machine_line(res['machine'])}.  Command: `nice -n 19 python -m "
              "benchmarks.calibration.bench_kappa_pooled run` then `... report`.", ""]
-    fresh = ["", "### Fresh groups (group numbers from FRESH_G, `kappa_pooled_raw_r3/`)", ""]
+    fresh = ["", "### Fresh groups (group numbers from FRESH_G, `kappa_pooled_raw_r4/`)", ""]
     return "\n".join(lines + tables(res) + (fresh + tables(res, "fresh")[2:]
                                             if res.get("fresh") else [])) + "\n"
 
@@ -172,7 +177,7 @@ def tables(res, key="cells") -> list[str]:
              "per-disk noise), κ²_i = K + τ ε_i; `shift` is added to the last sample's κ².  "
              "Rejections: the pooled rule's p < α (widened null; within-only in brackets); "
              "heterogeneity: Cochran's Q p < α; z = (κ²_pooled − K)/σ.  err: the reported error, "
-             "the larger of DerSimonian–Laird and Hartung–Knapp; HK: the t-scaled Hartung–Knapp "
+             "in the first table (round 2) the larger of DerSimonian–Laird and Hartung–Knapp, in the fresh one (round 4) Hartung–Knapp alone; HK: the t-scaled Hartung–Knapp "
              "half-width alone; HK score: sd ± SE of the normal score of the HK t pivot (1 when "
              "the t-interval is right; sd z of the pivot itself is √((k−1)/(k−3))/t, infinite "
              "at k = 3).", "",
@@ -206,7 +211,7 @@ def main(argv):
            "fresh": [summary(c, list(_rows(c, RAW_FRESH).values())) for c in cells
                      if len(_rows(c, RAW_FRESH)) >= 5]}
     record.write_result("kappa_pooled", res, report(res))
-    block = tables(res) + (["", "Fresh groups (`kappa_pooled_raw_r3/`):", ""] + tables(res, "fresh")[2:]
+    block = tables(res) + (["", "Fresh groups (`kappa_pooled_raw_r4/`, the current rule):", ""] + tables(res, "fresh")[2:]
                            if res["fresh"] else [])
     record.replace_block(ROOT / "docs" / "kappa.md", "pooled-calibration", "\n".join(block))
 

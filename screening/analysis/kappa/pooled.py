@@ -36,6 +36,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy import stats
 
 from screening.analysis.kappa.binned import binned_analysis
 from screening.analysis.kappa.bootstrap import stratified_draws
@@ -175,12 +176,13 @@ def _stack(parts):
     return [np.concatenate([p[j] for p in parts], axis=0) for j in range(len(parts[0]))]
 
 
-def _verdict(main, f, alpha):
-    """(model, p): the rule with T / f² against the null-world T*, on the pooled fits."""
+def _verdict(main, f, alpha, dof):
+    """(model, p): the rule with T / f² against the null-world T*, on the pooled fits,
+    the scale mixed over ``dof`` (:func:`~screening.analysis.kappa.selection.bootstrap_p`)."""
     res, dec = main.result, main.decision
     if res.options.method == "dipole":
         return res.model, res.p_value  # the dipole rule is not widened (documented)
-    p = bootstrap_p(dec.statistic / f**2, dec.null, dec.dof)
+    p = bootstrap_p(dec.statistic / f**2, dec.null, dof)
     if res.model == "no_fit":
         return "no_fit", p
     model = "elastic"
@@ -249,14 +251,16 @@ def _pooled_result(main, own, labels, o) -> PooledKappaResult:
         k, e = (np.array([getattr(r.fit, a) for r in own], float) for a in ("kappa2", "kappa2_err"))
         ok = np.isfinite(k) & np.isfinite(e) & (e > 0)
     het = pool_values(k[ok], e[ok])
-    w = 1 / e[ok] ** 2
-    c2 = float(np.sum((w / w.sum()) ** 2))
     within = comb.kappa2_err
-    err = math.sqrt(within**2 + het.tau2 * c2)
-    if math.isfinite(het.err_hk):
-        err = max(err, het.err_hk)
-    f = err / within if within > 0 else 1.0
-    model, p = _verdict(main, f, o.alpha)
+    err, f, dof = within, 1.0, main.decision.dof
+    if math.isfinite(het.err_hk) and within > 0:
+        # the samples' own spread: the Hartung-Knapp t-interval as the error, and for the
+        # verdict the replicates' noise widened to σ_HK (its 1σ, without the t factor),
+        # whose scale carries n - 1 degrees of freedom beside the bootstrap's own
+        err = het.err_hk
+        f = het.err_hk / float(stats.t.ppf(stats.norm.cdf(1.0), het.dof)) / within
+        dof = 1.0 / (1.0 / het.dof + (1.0 / dof if dof else 0.0))
+    model, p = _verdict(main, f, o.alpha, dof)
     kappa2 = comb.kappa2
     screened = model == "screened" and kappa2 is not None and kappa2 > 0
     warnings = tuple(w_ for r in own for w_ in r.warnings)

@@ -15,14 +15,16 @@ plastic history) has to enter the error of the pooled value.
 * **Pooled value** with random-effects weights :math:`w^*_i = 1/(\sigma_i^2 +
   \hat\tau^2)`: :math:`\hat k = \sum w^* k / \sum w^*`, error :math:`(\sum w^*)^{-1/2}`;
   with :math:`\hat\tau^2 = 0` it is the inverse-variance mean.
-* **The pooled error** ``err`` is the larger of the DerSimonian–Laird error ``err_dl``
-  and the Hartung–Knapp error below (the rule the calibration of pooled samples
-  supports; either alone is short in some regime).
 * **Hartung–Knapp error** (``err_hk``): the spread of the :math:`k_i` themselves about
   :math:`\hat k`, :math:`\sigma^2_{HK} = \sum w^*_i (k_i - \hat k)^2 / ((n-1)\sum
   w^*_i)`, times the t quantile :math:`t_{n-1}(0.8413)` so that ±err_hk is a 68.27 %
-  interval (the pivot is :math:`t_{n-1}`): with few samples τ̂² is often 0 or small by
-  chance, and the DerSimonian–Laird error alone is then short.
+  interval (the pivot is :math:`t_{n-1}`).
+* **The pooled error** ``err`` is the Hartung–Knapp one (the DerSimonian–Laird error
+  for a single sample).  Measured on synthetic groups of three samples (300 fresh
+  groups per cell, docs/kappa.md): the t-interval covered 213, 196 and 195 of 300
+  (band [184, 225]) with and without a between-sample spread; the DerSimonian–Laird
+  error alone is short where the samples scatter (τ̂² is often 0 or small by chance
+  with few samples), and the larger of the two over-covered where they agree (227).
 
 The size of the Q test and the coverage of the error were measured on synthetic
 samples (docs/kappa.md, "Pooled samples").
@@ -48,8 +50,8 @@ class PooledValue:
     Attributes
     ----------
     value, err : float
-        Random-effects pooled value and its 1σ error (the unit of the inputs): the
-        larger of ``err_dl`` and ``err_hk`` (``err_dl`` for one sample).
+        Random-effects pooled value and its 1σ error (the unit of the inputs):
+        ``err_hk`` (``err_dl`` for one sample).
     err_dl : float
         The DerSimonian–Laird error :math:`(\sum w^*_i)^{-1/2}`.
     err_within : float
@@ -135,7 +137,7 @@ def pool_values(values, errors) -> PooledValue:
         hk2 = float(np.sum(ws * (k - value) ** 2) / ((n - 1) * np.sum(ws)))
         err_hk = float(stats.t.ppf(stats.norm.cdf(1.0), n - 1)) * math.sqrt(hk2)
     err_dl = float(np.sum(ws) ** -0.5)
-    return PooledValue(value=value, err=max(err_dl, err_hk) if n > 1 else err_dl, err_dl=err_dl,
+    return PooledValue(value=value, err=err_hk if n > 1 else err_dl, err_dl=err_dl,
                        err_within=float(np.sum(w) ** -0.5), err_hk=err_hk,
                        mean_fixed=float(np.sum(w * k) / np.sum(w)), tau2=float(tau2), q=q,
                        dof=n - 1, p_heterogeneity=p,

@@ -79,7 +79,7 @@ def format_pooled(res: dict) -> str:
              f"; 95 % upper bound {k(res['kappa2_upper_95'])}"]
     verdict = f"verdict: {res['model']} (p = {k(res['p_value'])}"
     verdict += (f"; {k(res['p_value_within'])} with the within-sample noise only)"
-                if res["null_inflation"] > 1 else ")")
+                if res["null_inflation"] != 1 else ")")
     if res["model"] == "screened":
         verdict += f", kappa = {k(res['kappa'], '.4g')} ± {k(res['kappa_err'], '.2g')}"
     if res.get("inconclusive"):
