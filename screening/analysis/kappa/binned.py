@@ -19,6 +19,7 @@ import numpy as np
 
 from screening.analysis import coarse
 from screening.errors import ParameterError, require_annulus
+from screening.analysis.kappa.angular import SectorBlock, block_draws, check_block, choose_block
 from screening.analysis.kappa.blocks import Combined, DipoleBlock, FitBlock, SceneBlock
 from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale, profiles_many,
                                                 scale_dof, sector_draws, signed_err)
@@ -33,6 +34,7 @@ from screening.analysis.kappa.pressure import pressure_arg
 from screening.analysis.kappa.resolution import resolution
 from screening.analysis.kappa.result import KappaResult
 from screening.analysis.kappa.sectors import sector_table
+from screening.analysis.kappa.studentized import bootstrap_t
 from screening.analysis.kappa.selection import (NO_FIT_P, RULE, Decision, decide_dipole, goodness,
                                                 null_world, smallest_p)
 
@@ -122,7 +124,7 @@ def check_counts(prof, fine_prof, bins, r_min, r_max, fine):
                                                   f"{len(fine) - 1} dipole bins are empty")
 
 
-def _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale):
+def _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale, block):
     """The graded and two-zone block (None with ``graded=False``)."""
     if not o.graded:
         return None
@@ -136,12 +138,12 @@ def _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale):
             note, pr = f"graded_pressure not fitted: {exc}", None
     Y, E = reps
     block = graded_block(gfit, prof.d_r, profile_errors(prof), fitter.eq1, Y, E, d0_fit,
-                         int(o.sectors), o.alpha, scale)
+                         int(o.sectors), o.alpha, scale, block)
     return replace(block, pressure_profile=None if pr is None else {"r": pr[0], "pressure": pr[1]},
                    note=note, range=[float(edges[0]), float(edges[-1])])
 
 
-def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale, dof):
+def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale, dof, block):
     """The dipole block on the valid draws; its null world is the Eq. 1 fit on the fine
     bins.  Returns the block and the replicates' aggregate κ²."""
     S = int(o.sectors)
@@ -153,7 +155,7 @@ def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale, dof
     dip_N, dip_P = sliding.fluxes(fprof.d_r)
     G, _ = profiles_many(valid, *fine_sums)
     boot_dip = windows.kappa2_many(G)
-    null_dip = windows.kappa2_many(null_world(G, fprof.d_r[None, :], mu0_fine[None, :], S))
+    null_dip = windows.kappa2_many(null_world(G, fprof.d_r[None, :], mu0_fine[None, :], S, block))
     boot_slide = sliding.fluxes_many(G)[0]
     if progress:
         progress(len(valid), len(valid))
@@ -184,13 +186,13 @@ def _combined(o, fit_k2, fit_err, dip, boot_fit, boot_dip, n_valid, scale):
     return Combined(**comb)
 
 
-def _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2):
+def _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2, block):
     """The verdict: the rule's model (the dipole's with ``method="dipole"``), ``no_fit``
     where its null-world goodness p is below NO_FIT_P, and its κ², κ."""
     fit_method = o.method != "dipole"
     chosen, p_value = (dec.model, dec.p_value) if fit_method else (dip.model, dip.p_value)
     gof = goodness_null_world(fits, chosen if fit_method else "elastic", fitter, prof, *reps,
-                              d0_fit, int(o.sectors))
+                              d0_fit, int(o.sectors), block)
     model = "no_fit" if (np.isfinite(gof) and gof < NO_FIT_P and fit_method) else chosen
     if model in KAPPA_MODELS:
         kappa2 = comb.kappa2
@@ -205,7 +207,7 @@ def _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2):
     return _Verdict(model, chosen, p_value, gof, kappa2, kappa)
 
 
-def _fit_block(o, dec, fits, fam, fit_err, gof, edges):
+def _fit_block(o, dec, fits, fam, fit_err, gof, edges, blk):
     fit_k2 = fits[fam].kappa2
     return FitBlock(
         model=dec.model, kappa2=fit_k2, kappa=kappa_of(fit_k2), kappa2_err=fit_err,
@@ -219,7 +221,33 @@ def _fit_block(o, dec, fits, fam, fit_err, gof, edges):
         goodness_p={m: goodness(f) for m, f in fits.items()},  # plain chi2, independent bins
         goodness_p_null_world=gof, amplitude={m: f.amplitude for m, f in fits.items()},
         elastic_compliant_coefficients=list(fits["elastic_compliant"].coefficients),
-        range=[float(edges[0]), float(edges[-1])], bins=len(edges) - 1, d0=o.d0_mode)
+        range=[float(edges[0]), float(edges[-1])], bins=len(edges) - 1, d0=o.d0_mode,
+        sector_block=blk)
+
+
+def _intervals(valid, boot_fit, fit_k2, boot_dip, dip, comb):
+    """The studentised intervals (:mod:`~screening.analysis.kappa.studentized`) of the
+    fit's, the dipole's and the combined κ² on the verdict's draws."""
+    w = comb.weights
+    both = np.asarray(boot_fit, float) * w[0] + np.asarray(boot_dip, float) * w[1]
+    return (bootstrap_t(valid, boot_fit, fit_k2),
+            replace(dip, interval=bootstrap_t(valid, boot_dip, dip.kappa2)),
+            replace(comb, interval=bootstrap_t(valid, both, comb.kappa2)))
+
+
+def _draws(o, fine, fine_sums, S):
+    """The rule's bootstrap draws and how the sectors are resampled
+    (:mod:`~screening.analysis.kappa.angular`): the i.i.d. draws, or, where the
+    sectors' influence on the dipole κ² is correlated between neighbours (``"auto"``)
+    or a block is given, circular blocks on the same seed."""
+    base = sector_draws(S, int(o.bootstrap), o.seed)
+    ok = base[Replicates(base, {"fine": (fine, fine_sums)}, {"fine": 1}).valid]
+    k2 = DipoleWindows.multiscale(fine).kappa2_many(profiles_many(ok, *fine_sums)[0])
+    blk = choose_block(ok, k2, S)  # the correlation is reported with a given block too
+    if o.sector_block != "auto":
+        L = check_block(o.sector_block, S)
+        blk = replace(blk, block=L, blocks=S // L, rule="given")
+    return (base if blk.block == 1 else block_draws(S, blk.block, int(o.bootstrap), o.seed)), blk
 
 
 def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitter, progress,
@@ -240,30 +268,35 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     check_counts(prof, fprof, len(edges) - 1, edges[0], edges[-1], fine)
     fitter = fitter or ProfileFitter(edges, r_in, r_out)
     pooled = draws is not None
-    draws = sector_draws(S, int(o.bootstrap), o.seed) if draws is None else np.asarray(draws)
+    # a pooled analysis resamples i.i.d. sectors within each sample (its own draws)
+    draws, blk = (np.asarray(draws), SectorBlock(block=1, blocks=S, rule="pooled")) if pooled \
+        else _draws(o, fine, fine_sums, S)
+    L = blk.block
     valid = draws[Replicates(draws, {"fit": (edges, sums), "fine": (fine, fine_sums)},
                              {"fit": 2, "fine": 1}).valid]
-    fits, dec, boot, reps = fit_rule(prof, sums, fitter, d0_fit, valid, S, o.alpha)
+    fits, dec, boot, reps = fit_rule(prof, sums, fitter, d0_fit, valid, S, o.alpha, L)
     strata = len(sums[0]) // S  # the samples of a pooled analysis
-    scale, dof = error_scale(S, strata), scale_dof(S, strata)
-    graded = _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale)
-    dip, boot_dip = _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale, dof)
+    scale, dof = error_scale(S, strata, L), scale_dof(S, strata, L)
+    graded = _graded(o, edges, prof, fitter, reps, d0_fit, r_in, r_out, pressure, scale, L)
+    dip, boot_dip = _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale, dof, L)
 
     fam = kappa_family(fits, dec.model)
     # the replicates' own better κ family, as the data's fit_k2 (cluster bootstrap, S sectors)
     fit_err = scale * signed_err(boot["signed"])
     fit_k2 = fits[fam].kappa2
     comb = _combined(o, fit_k2, fit_err, dip, boot["signed"], boot_dip, len(valid), scale)
-    v = _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2)
+    fit_iv, dip, comb = _intervals(valid, boot["signed"], fit_k2, boot_dip, dip, comb)
+    v = _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2, L)
     res_block = resolution(fits, fitter, prof, reps, d0_fit, S, o.alpha, comb.kappa2,
                            comb.kappa2_err, v.model, o.kappa_of_interest,
-                           dec.dof) if o.resolution else None
+                           dec.dof, L) if o.resolution else None
     best = v.chosen if v.chosen in MODELS else "elastic"
     result = KappaResult(
         model=v.model, kappa=v.kappa, kappa2=v.kappa2, kappa2_err=comb.kappa2_err,
         kappa_err=kappa_err(v.kappa2, comb.kappa2_err) if v.model == "screened" else None,
         p_value=v.p_value, best_model=best, goodness_p=v.goodness_p,
-        fit=_fit_block(o, dec, fits, fam, fit_err, v.goodness_p, edges), dipole=dip,
+        fit=replace(_fit_block(o, dec, fits, fam, fit_err, v.goodness_p, edges, blk),
+                    interval=fit_iv), dipole=dip,
         combined=comb,
         sectors=None if pooled else sector_table(edges, sums, fitter, fits, best, d0_fit, S),
         graded=graded, profile=prof,

@@ -86,6 +86,10 @@ class FitBlock(Block):
     range: list
     bins: int
     d0: str
+    #: how the sectors were resampled (:class:`~screening.analysis.kappa.angular.SectorBlock`)
+    sector_block: object = None
+    #: the studentised 1σ interval (:class:`~screening.analysis.kappa.studentized.SkewInterval`)
+    interval: object = optional()
 
 
 @dataclass(frozen=True)
@@ -108,6 +112,8 @@ class DipoleBlock(Block):
     displacement_flux: object
     dipole_flux_err: object
     method: str = DIPOLE_METHOD
+    #: the studentised 1σ interval (:class:`~screening.analysis.kappa.studentized.SkewInterval`)
+    interval: object = optional()
 
 
 @dataclass(frozen=True)
@@ -121,6 +127,8 @@ class Combined(Block):
     correlation: float
     replicates: int
     rule: str = COMBINE_RULE
+    #: the studentised 1σ interval (:class:`~screening.analysis.kappa.studentized.SkewInterval`)
+    interval: object = optional()
 
 
 @dataclass(frozen=True)

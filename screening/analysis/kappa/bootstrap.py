@@ -43,18 +43,20 @@ from screening.analysis import coarse
 __all__ = ["scale_dof", "error_scale", "sector_draws", "stratified_draws", "Replicates", "profiles_many", "combine", "signed_err"]
 
 
-def scale_dof(sectors, strata=1):
-    """ν = strata (S − 1): the degrees of freedom of a sector bootstrap's variance with
-    S = ``sectors`` clusters per stratum (the errors' t factor, the rule's scale mixing)."""
-    return int(strata) * (int(sectors) - 1)
+def scale_dof(sectors, strata=1, block=1):
+    """ν = strata (b − 1), b = S/L: the degrees of freedom of a sector bootstrap's
+    variance with S = ``sectors`` sectors per stratum drawn in circular blocks of
+    L = ``block`` (:mod:`~screening.analysis.kappa.angular`; L = 1: i.i.d. sectors,
+    b = S) (the errors' t factor, the rule's scale mixing)."""
+    return int(strata) * (int(sectors) // int(block) - 1)
 
 
-def error_scale(sectors, strata=1):
-    """Factor on a bootstrap spread of S = ``sectors`` clusters (per stratum, ``strata``
-    strata resampled within each) that makes it a 1σ error: √(S/(S−1)) √(ν/(ν−2)),
-    ν = :func:`scale_dof` (see the module docstring)."""
-    nu = scale_dof(sectors, strata)
-    return math.sqrt(sectors / (sectors - 1)) * math.sqrt(nu / (nu - 2))
+def error_scale(sectors, strata=1, block=1):
+    """Factor on a bootstrap spread of S = ``sectors`` sectors in blocks of L = ``block``
+    (per stratum, ``strata`` strata resampled within each) that makes it a 1σ error:
+    √(b/(b−1)) √(ν/(ν−2)), b = S/L, ν = :func:`scale_dof` (see the module docstring)."""
+    nu, b = scale_dof(sectors, strata, block), int(sectors) // int(block)
+    return math.sqrt(b / (b - 1)) * math.sqrt(nu / (nu - 2))
 
 
 def sector_draws(sectors, replicates, seed):

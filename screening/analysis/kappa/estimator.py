@@ -307,7 +307,7 @@ def _estimate_one(positions, displacements, r_in, r_out, centre, d0, mask, o, pr
     _check_binning(o, binning, c)
     main = binned_analysis(binning.edges, binning.sums, binning.fine, binning.fine_sums,
                            r_in, r_out, d0, o, None, progress, pressure)
-    scan_main = (main.profile, main.fitter, main.draws)
+    scan_main = (main.profile, main.fitter, main.draws, main.result.fit.sector_block.block)
     scans = dict(range_scan=tuple(range_scan(a.polar, binning, scan_main, d0_fit, o, s)),
                  node_scan=tuple(node_scan(binning, scan_main, d0_fit, o, s)))
     res = main.result

@@ -57,8 +57,9 @@ def signed_kappa2(boot):
     return np.where(c_s <= c_l, k_s, k_l)
 
 
-def fit_rule(prof, sums, fitter, d0_fit, draws, sectors, alpha):
-    """Fit the data, then the replicates and their null-world twins on ``draws``.
+def fit_rule(prof, sums, fitter, d0_fit, draws, sectors, alpha, block=1):
+    """Fit the data, then the replicates and their null-world twins on ``draws`` (drawn
+    in circular blocks of ``block`` sectors: the small-cluster factors count S/block).
 
     Returns
     -------
@@ -76,7 +77,7 @@ def fit_rule(prof, sums, fitter, d0_fit, draws, sectors, alpha):
     Y, E = profiles_many(draws, *sums)
     E = floor_errors(Y, E)
     boot = fitter.fit_many(Y, E, d0_fit)
-    Z = null_world(Y, prof.d_r[None, :], mu0[None, :], sectors)
+    Z = null_world(Y, prof.d_r[None, :], mu0[None, :], sectors, block)
     nf = fitter.fit_many(Z, E, d0_fit)
     null = [{m: max(nf["elastic"][0][i] - nf[m][0][i], 0.0) for m in ALTERNATIVES}
             for i in range(len(draws))]
@@ -84,14 +85,14 @@ def fit_rule(prof, sums, fitter, d0_fit, draws, sectors, alpha):
     # with S - 1 degrees of freedom in the bootstrap's covariance: ν = 2 (S - 1), as
     # measured (2/CV² of the mean T* over data sets: 25-32 on white noise, 18.5 on the
     # real noise; docs/kappa.md)
-    dof = LR_DOF_DIRECTIONS * scale_dof(sectors, len(sums[0]) // sectors)
+    dof = LR_DOF_DIRECTIONS * scale_dof(sectors, len(sums[0]) // sectors, block)
     reps = {m: boot[m][1] for m in KAPPA_MODELS} | {"signed": signed_kappa2(boot)}
     return fits, decide(fits, null, alpha, dof), reps, (Y, E)
 
 
-def goodness_null_world(fits, model, fitter, prof, Y, E, d0_fit, sectors):
+def goodness_null_world(fits, model, fitter, prof, Y, E, d0_fit, sectors, block=1):
     """Null-world goodness of fit of ``model`` (replicates built on its own curve)."""
-    Z = null_world(Y, prof.d_r[None, :], fitter.curve(fits[model])[None, :], sectors)
+    Z = null_world(Y, prof.d_r[None, :], fitter.curve(fits[model])[None, :], sectors, block)
     return goodness_bootstrap(fits[model].chi2, fitter.fit_many(Z, E, d0_fit)[model][0])
 
 

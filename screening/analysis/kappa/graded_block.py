@@ -121,7 +121,7 @@ class GradedBlock(Block):
         return {**out, **plain(rest.pop("fits")), **rest}
 
 
-def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha, scale=None):
+def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha, scale=None, block=1):
     r"""Fits of the graded and two-zone models and their test against Eq. 1.
 
     Parameters
@@ -141,6 +141,8 @@ def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha, scale=None):
     scale : float, optional
         Factor on the replicates' spread (default
         :func:`~screening.analysis.kappa.bootstrap.error_scale` of ``sectors``).
+    block : int
+        Sectors per block of the replicates' draws (:mod:`~screening.analysis.kappa.angular`).
 
     Returns
     -------
@@ -155,10 +157,10 @@ def graded_block(gfitter, y, err, eq1, Y, E, d0, sectors, alpha, scale=None):
         c_e, a_e = _chi2_rows(eq1[None, :], y, 1.0 / err**2, d0)
         mu0 = float(a_e[0]) * eq1
         boot = gfitter.fit_many(Y, E, d0)
-        Z = null_world(Y, y[None, :], mu0[None, :], sectors)
+        Z = null_world(Y, y[None, :], mu0[None, :], sectors, block)
         null_e = chi2_fixed_shapes(eq1[None, :], Z, E, d0)[:, 0]
         null = gfitter.fit_many(Z, E, d0)
-    scale = error_scale(sectors) if scale is None else scale
+    scale = error_scale(sectors, block=block) if scale is None else scale
     tests = {}
     for m, f in fits.items():
         t = float(c_e[0]) - f.chi2

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from screening.errors import ParameterError, require_finite, require_positive
+from screening.analysis.kappa.angular import check_block
 from screening.analysis.kappa.graded import nu_of
 from screening.analysis.kappa.selection import min_replicates
 
@@ -43,6 +44,11 @@ class KappaOptions:
         Sliding windows for the local dipole ratio against r (Fig. 4).
     sectors, bootstrap, seed : int
         Angular sectors, bootstrap replicates (at least ``2/alpha``), random seed.
+    sector_block : "auto" or int
+        Adjacent sectors per block of the circular block bootstrap
+        (:mod:`~screening.analysis.kappa.angular`): "auto" chooses it from the correlation
+        between neighbouring sectors in the data (1, i.i.d. sectors, where there is none);
+        an integer must divide ``sectors`` and leave at least 4 blocks.
     alpha : float
         Significance level of the rule (:mod:`~screening.analysis.kappa.selection`).
     fe_check : bool
@@ -80,6 +86,7 @@ class KappaOptions:
     sectors: int = 16
     bootstrap: int = 200
     seed: int = 0
+    sector_block: int | str = "auto"
     alpha: float = 0.01
     fe_check: bool = True
     cg_width_layers: float = 2.7
@@ -101,6 +108,8 @@ class KappaOptions:
             raise ParameterError("bins", f"must be an integer >= 4, got {self.bins!r}")
         if int(self.sectors) != self.sectors or self.sectors < 4:
             raise ParameterError("sectors", f"must be an integer >= 4, got {self.sectors}")
+        if self.sector_block != "auto":
+            check_block(self.sector_block, int(self.sectors))
         if not 0 < self.alpha < 1:
             raise ParameterError("alpha", f"must be in (0, 1), got {self.alpha}")
         need = min_replicates(self.alpha)

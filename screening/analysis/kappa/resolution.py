@@ -89,9 +89,9 @@ def power_at(kappa, ctx):
     return float(np.mean(t > t_crit))
 
 
-def _context(fits, fitter, prof, Y, E, d0_fit, sectors, alpha, dof):
+def _context(fits, fitter, prof, Y, E, d0_fit, sectors, alpha, dof, block=1):
     mu0 = fitter.curve(fits["elastic"])
-    Z = null_world(Y, prof.d_r[None, :], mu0[None, :], sectors)
+    Z = null_world(Y, prof.d_r[None, :], mu0[None, :], sectors, block)
     t_crit = critical_statistic(_max_stat(fitter.fit_many(Z, E, d0_fit)), alpha, dof)
     return fitter, Z, E, d0_fit, float(fits["elastic"].amplitude), t_crit
 
@@ -115,7 +115,7 @@ def _detectable(ctx, r_out, grid=16, steps=8):
 
 
 def resolution(fits, fitter, prof, reps, d0_fit, sectors, alpha, kappa2, kappa2_err, model,
-               kappa_of_interest, dof=None) -> Resolution:
+               kappa_of_interest, dof=None, block=1) -> Resolution:
     """The :class:`Resolution` of a run (module docstring).
 
     Parameters
@@ -135,10 +135,12 @@ def resolution(fits, fitter, prof, reps, d0_fit, sectors, alpha, kappa2, kappa2_
     dof : int, optional
         ν of the rule's scale mixing (the verdict's ``Decision.dof``; default 2 (S − 1),
         :func:`~screening.analysis.kappa.fitting.fit_rule`).
+    block : int
+        Sectors per block of the verdict's draws (:mod:`~screening.analysis.kappa.angular`).
     """
     Y, E = reps
     ctx = _context(fits, fitter, prof, Y, E, d0_fit, sectors, alpha,
-                   2 * (sectors - 1) if dof is None else dof)
+                   2 * (sectors - 1) if dof is None else dof, block)
     k_det = _detectable(ctx, fitter.r_out) if len(Y) else None
     upper = kappa2 + Z_95 * kappa2_err if math.isfinite(kappa2_err) else math.nan
     return Resolution(

@@ -17,16 +17,18 @@ from screening.analysis.kappa.models import KAPPA_MODELS, ProfileFitter
 __all__ = ["scan_entry", "range_scan", "node_scan"]
 
 
-def scan_entry(prof, sums, fitter, d0_fit, draws, options, **where) -> ScanEntry:
-    """The rule on the profile ``prof`` (sums ``sums``) with ``fitter``; ``where`` names
-    the change (``r_min``/``exclude_layers`` or ``r_out``/``offset_layers``)."""
+def scan_entry(prof, sums, fitter, d0_fit, draws, options, block=1, **where) -> ScanEntry:
+    """The rule on the profile ``prof`` (sums ``sums``) with ``fitter`` on ``draws`` (in
+    blocks of ``block`` sectors); ``where`` names the change (``r_min``/``exclude_layers``
+    or ``r_out``/``offset_layers``)."""
     S = int(options.sectors)
-    fits, dec, _, (Y, E) = fit_rule(prof, sums, fitter, d0_fit, draws, S, options.alpha)
+    fits, dec, _, (Y, E) = fit_rule(prof, sums, fitter, d0_fit, draws, S, options.alpha, block)
     fam = kappa_family(fits, dec.model)
     return ScanEntry(**where, model=dec.model, score=dec.p_value, p_value=dec.p_value,
                      kappa2=fits[dec.model].kappa2 if dec.model in KAPPA_MODELS else 0.0,
                      kappa2_best_family=fits[fam].kappa2, kappa_model=fam,
-                     goodness_p=goodness_null_world(fits, dec.model, fitter, prof, Y, E, d0_fit, S),
+                     goodness_p=goodness_null_world(fits, dec.model, fitter, prof, Y, E, d0_fit, S,
+                                                    block),
                      chi2_dof={m: f.chi2_dof for m, f in fits.items()})
 
 
@@ -39,8 +41,8 @@ def range_scan(polar, binning, main, d0_fit, options, spacing):
         The analysed particles about the centre [length], [rad], [length], [length].
     binning : Binning
         The main analysis' bins (:mod:`~screening.analysis.kappa.estimator`).
-    main : (prof, fitter, draws)
-        Its profile, fitter and valid bootstrap draws.
+    main : (prof, fitter, draws, block)
+        Its profile, fitter, valid bootstrap draws and their sectors per block.
     d0_fit : float or None
     options : KappaOptions
     spacing : float
@@ -51,7 +53,7 @@ def range_scan(polar, binning, main, d0_fit, options, spacing):
     list of ScanEntry
     """
     r, theta, d_r, d_t = polar
-    prof, fitter, draws = main
+    prof, fitter, draws, block = main
     r_min, r_max, bins = binning.r_min, binning.r_max, binning.bins
     out = []
     for extra in options.exclude_layers:
@@ -67,7 +69,7 @@ def range_scan(polar, binning, main, d0_fit, options, spacing):
             p2 = coarse.profile_from_sums(e2, *sums2)
             f2 = ProfileFitter(e2, binning.r_in, binning.r_out)
         ok = Replicates(draws, {"f": (e2, sums2)}, {"f": 2}).valid
-        out.append(scan_entry(p2, sums2, f2, d0_fit, draws[ok], options, r_min=lo,
+        out.append(scan_entry(p2, sums2, f2, d0_fit, draws[ok], options, block, r_min=lo,
                               exclude_layers=extra))
     return out
 
@@ -75,12 +77,12 @@ def range_scan(polar, binning, main, d0_fit, options, spacing):
 def node_scan(binning, main, d0_fit, options, spacing):
     """Entries with the node r_out moved by each of ``node_offsets`` spacings (arguments
     as :func:`range_scan`)."""
-    prof, _, draws = main
+    prof, _, draws, block = main
     out = []
     for off in options.node_offsets:
         node = binning.r_out + off * spacing
         if node < binning.r_max or node <= binning.r_in:
             continue
         out.append(scan_entry(prof, binning.sums, ProfileFitter(binning.edges, binning.r_in, node),
-                              d0_fit, draws, options, r_out=node, offset_layers=off))
+                              d0_fit, draws, options, block, r_out=node, offset_layers=off))
     return out

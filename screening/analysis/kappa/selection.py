@@ -172,9 +172,11 @@ def critical_statistic(null_values, alpha, dof, order=2):
     return hi
 
 
-def null_world(y_rep, y, mu0, sectors):
-    """Null-world replicate :math:`\\mu_0 + \\sqrt{S/(S-1)}(y^* - y)`."""
-    return mu0 + math.sqrt(sectors / (sectors - 1)) * (np.asarray(y_rep) - np.asarray(y))
+def null_world(y_rep, y, mu0, sectors, block=1):
+    """Null-world replicate :math:`\\mu_0 + \\sqrt{b/(b-1)}(y^* - y)`, b = S/L blocks of
+    L = ``block`` sectors (b = S for i.i.d. sectors: :mod:`~screening.analysis.kappa.angular`)."""
+    b = int(sectors) // int(block)
+    return mu0 + math.sqrt(b / (b - 1)) * (np.asarray(y_rep) - np.asarray(y))
 
 
 def decide(fits, null_stats, alpha, dof=None):

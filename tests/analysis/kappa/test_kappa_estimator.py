@@ -225,3 +225,35 @@ def test_bad_arrays():
         K.estimate_kappa(x, (xa - x)[:-1], **RADII)
     with pytest.raises(ParameterError, match="positions"):
         K.estimate_kappa(x[:, :1], xa - x, **RADII)
+
+
+# --- neighbouring sectors correlated: circular blocks ---------------------------------------
+
+def _neighbour_correlated(seed, amplitude=0.1):
+    """Elastic data plus a radial offset per sector that is a circular moving average
+    over 4 adjacent sectors (lag-1 correlation 0.75 between neighbours)."""
+    rng = np.random.default_rng(seed)
+    x, xa = inflation(0.0, seed=seed)
+    r = np.hypot(x[:, 0], x[:, 1])
+    sector = ((np.arctan2(x[:, 1], x[:, 0]) + np.pi) / (2 * np.pi) * 16).astype(int) % 16
+    e = rng.standard_normal(16)
+    amp = amplitude * sum(np.roll(e, k) for k in range(4)) / 2
+    bump = amp[sector] * np.sin(np.pi * (r - 5) / 167) ** 2 * (1 - (r - 5) / 167)
+    return x, xa + (bump / r)[:, None] * x
+
+
+def test_white_sectors_keep_the_iid_bootstrap_and_correlated_ones_get_blocks():
+    """White noise: the block chosen is 1 and the result is the i.i.d. rule's, bit for
+    bit.  Neighbour-correlated sector noise: blocks of 2, and a κ² error larger than the
+    i.i.d. rule's (which treats the 16 sectors as independent)."""
+    opts = K.KappaOptions(bootstrap=200, exclude_layers=(), node_offsets=(), fe_check=False,
+                          resolution=False, graded=False)
+    x, xa = inflation(0.0, seed=3)
+    auto, iid = run(x, xa, opts), run(x, xa, K.KappaOptions(**{**opts.__dict__, "sector_block": 1}))
+    assert auto.fit.sector_block.block == 1 and auto.fit.sector_block.rule == "auto"
+    assert auto.fit.p_value == iid.fit.p_value and auto.kappa2_err == iid.kappa2_err
+    x, xa = _neighbour_correlated(5)
+    auto, iid = run(x, xa, opts), run(x, xa, K.KappaOptions(**{**opts.__dict__, "sector_block": 1}))
+    assert auto.fit.sector_block.lag1_correlation > 0.4
+    assert auto.fit.sector_block.block == 2 and iid.fit.sector_block.block == 1
+    assert auto.fit.kappa2_err > 1.15 * iid.fit.kappa2_err
