@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks import record
+from benchmarks.calibration.kappa_e2e_tables import report, tables
 from screening.analysis.kappa import KappaOptions, estimate_kappa
 from screening.analysis.kappa.synthetic import scene_for
 from screening.continuum.theory import RadialSolution
@@ -51,11 +52,14 @@ from screening.continuum.theory import RadialSolution
 __all__ = ["Cell", "CELLS", "field", "run_cell", "summary", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
-RAW_R2 = ROOT / "benchmarks" / "results" / "kappa_e2e_raw_r2"
-RAW = ROOT / "benchmarks" / "results" / "kappa_e2e_raw_r3"
-#: first seed of round 3, for both kinds: above every seed used in tuning (r2: 0-499 and
-#: 100 000-100 499; the earlier independent check: 300 000-300 499)
-FRESH = 400_000
+RESULTS = ROOT / "benchmarks" / "results"
+RAW_R2, RAW_R3 = RESULTS / "kappa_e2e_raw_r2", RESULTS / "kappa_e2e_raw_r3"
+RAW = RESULTS / "kappa_e2e_raw_r4"
+#: round 4's diagnosis cells (rule candidates on subsets), not in the report
+RAW_DIAG = RESULTS / "kappa_e2e_diag_r4"
+#: first seed of round 4, for both kinds: above every seed used before (r2: 0-499 and
+#: 100 000-100 499; the earlier independent check: 300 000-300 499; r3: 400 000-400 999)
+FRESH = 500_000
 DATA = ROOT / "screening" / "data"
 #: the shipped runs a ``real`` cell can draw its noise from (``Cell.run``)
 REAL_RUNS = {"P50": "large_N45000_P50.npz", "P0.1": "large_N45000_P0.1.npz"}
@@ -67,8 +71,11 @@ OPTIONS = dict(resolution=False, graded=False, fe_check=False, exclude_layers=()
 @dataclass(frozen=True)
 class Cell:
     """One calibration cell: ``kind`` "disks" or "real", size, white noise [d0], κ r_out,
-    seeds; for ``real`` the shipped run (a key of ``REAL_RUNS``) its noise comes from and
-    how many adjacent sectors are drawn as one block; the rule's angular sectors."""
+    seeds; for ``real`` the shipped run (a key of ``REAL_RUNS``) its noise comes from, how
+    many adjacent sectors are drawn as one block and whether the blocks are circular
+    (any of the 16 sectors may start one, wrapping past 2π) or aligned (round 3's
+    ``_b2``: only blocks starting at a multiple of ``block``); the rule's angular
+    sectors, and its sector block (None: the rule's default, "auto")."""
 
     kind: str
     n: int
@@ -78,24 +85,41 @@ class Cell:
     run: str = "P50"
     block: int = 1
     sectors: int = 16
+    circular: bool = False
+    rule_block: int | str | None = None
 
     @property
     def name(self):
         tail = f"_{self.run}" if self.kind == "real" and self.run != "P50" else ""
-        tail += f"_b{self.block}" if self.kind == "real" and self.block != 1 else ""
+        if self.kind == "real" and self.block != 1:
+            tail += f"_{'c' if self.circular else ''}b{self.block}"
         tail += f"_s{self.sectors}" if self.sectors != 16 else ""
+        tail += f"_L{self.rule_block}" if self.rule_block is not None else ""
         return f"{self.kind}_n{self.n}_noise{self.noise:g}_kr{self.kappa_r_out:g}{tail}"
 
 
-CELLS = (Cell("disks", 20000, 0.4, 0.0, 500), Cell("disks", 5000, 0.4, 0.0, 500),
-         Cell("real", 45000, 0.0, 0.0, 1000), Cell("disks", 20000, 0.4, 2.0, 500),
-         Cell("real", 45000, 0.0, 2.0, 500), Cell("disks", 20000, 0.1, 0.0, 500),
+def _cb2(kr, seeds, run="P50", **kw):
+    """A real-noise cell of round 4: circular blocks of 2 adjacent sectors."""
+    return Cell("real", 45000, 0.0, kr, seeds, run, block=2, circular=True, **kw)
+
+
+#: round 4's cells first (the rule with its sector block from the data), then the
+#: earlier ones (their rows are round 3's or round 2's rule unless rerun into ``raw_r4``)
+CELLS = (_cb2(0.0, 500), _cb2(0.0, 500, "P0.1"), _cb2(2.0, 500), _cb2(2.0, 500, "P0.1"),
+         Cell("disks", 20000, 0.4, 0.0, 500), Cell("disks", 5000, 0.4, 0.0, 500),
+         Cell("disks", 20000, 0.4, 2.0, 500), Cell("disks", 80000, 0.4, 0.0, 1000),
+         Cell("real", 45000, 0.0, 0.0, 1000), Cell("real", 45000, 0.0, 2.0, 500),
+         Cell("disks", 20000, 0.1, 0.0, 500),
          Cell("disks", 5000, 0.1, 0.0, 500), Cell("disks", 5000, 0.6, 0.0, 500),
-         Cell("disks", 20000, 0.6, 0.0, 500), Cell("disks", 80000, 0.4, 0.0, 1000),
+         Cell("disks", 20000, 0.6, 0.0, 500),
          Cell("real", 45000, 0.0, 0.0, 500, "P0.1"), Cell("real", 45000, 0.0, 0.0, 500, block=2),
          Cell("real", 45000, 0.0, 0.0, 500, "P0.1", block=2),
          Cell("real", 45000, 0.0, 0.0, 500, block=2, sectors=8),
          Cell("real", 45000, 0.0, 0.0, 300, block=4, sectors=8))
+#: diagnosis cells (``diag``: into ``kappa_e2e_diag_r4``, not in the report): the
+#: round-4 real cells with the old rule (sector block 1) and with block 2 fixed
+DIAG_CELLS = tuple(_cb2(kr, 500, run, rule_block=L) for kr in (0.0, 2.0)
+                   for run in ("P50", "P0.1") for L in (1, 2, "auto"))
 
 
 def _exact(r_in, r_out, kappa_r_out, r):
@@ -144,13 +168,15 @@ def _real(cell, seed):
     x, noise, r, sector, r_in, r_out = _real_noise(cell.run)
     rng = np.random.default_rng(seed)
     # blocks of ``cell.block`` adjacent sectors move together, so the noise's correlation
-    # between neighbouring sectors (measured: 0.29 at lag 1 of 16) survives inside a block
-    blocks = SECTORS // cell.block
-    src = rng.integers(0, blocks, blocks)
+    # between neighbouring sectors survives inside a block (measured: +0.45 at lag 1 of 16
+    # for the per-sector κ²); i.i.d. sectors (block 1) destroy it
+    blocks, L = SECTORS // cell.block, cell.block
+    src = rng.integers(0, SECTORS if cell.circular else blocks, blocks)
     xs, ns = [], []
     for target, j in enumerate(src):
-        sel = sector // cell.block == j
-        a = (target - j) * 2 * np.pi / blocks
+        first = j if cell.circular else j * L
+        sel = np.isin(sector, (first + np.arange(L)) % SECTORS)
+        a = (target * L - first) * 2 * np.pi / SECTORS
         xs.append(_rotate(x[sel], a))
         ns.append(_rotate(noise[sel], a))
     xs, ns = np.concatenate(xs), np.concatenate(ns)
@@ -167,10 +193,17 @@ def field(cell, seed):
 def _one(cell, seed):
     x, d, r_in, r_out = field(cell, seed)
     t = time.perf_counter()
+    rule = {} if cell.rule_block is None else {"sector_block": cell.rule_block}
     res = estimate_kappa(x, d, r_in=r_in, r_out=r_out,
-                         options=KappaOptions(seed=seed, sectors=cell.sectors, **OPTIONS))
+                         options=KappaOptions(seed=seed, sectors=cell.sectors, **OPTIONS, **rule))
     k2 = (cell.kappa_r_out / r_out) ** 2
-    return {"seed": seed, "p": res.fit.p_value, "model": res.model, "dipole_p": res.dipole.p_value,
+    blk = res.fit.sector_block
+    iv = {f"{k}_lower": getattr(b_, "interval").lower for k, b_ in
+          (("kappa2", res.combined), ("fit_kappa2", res.fit), ("dipole_kappa2", res.dipole))} | \
+        {f"{k}_upper": getattr(b_, "interval").upper for k, b_ in
+         (("kappa2", res.combined), ("fit_kappa2", res.fit), ("dipole_kappa2", res.dipole))}
+    return iv | {"seed": seed, "p": res.fit.p_value, "block": blk.block,
+            "lag1": blk.lag1_correlation, "model": res.model, "dipole_p": res.dipole.p_value,
             "kappa2": res.combined.kappa2, "kappa2_err": res.combined.kappa2_err,
             "fit_kappa2": res.fit.kappa2, "fit_kappa2_err": res.fit.kappa2_err,
             "dipole_kappa2": res.dipole.kappa2, "dipole_kappa2_err": res.dipole.kappa2_err,
@@ -190,13 +223,14 @@ def _done(path):
     return out
 
 
-def run_cell(cell):
-    """Compute the missing seeds of ``cell``, appending each to its raw file."""
-    RAW.mkdir(parents=True, exist_ok=True)
-    path = RAW / f"{cell.name}.jsonl"
+def run_cell(cell, raw=RAW, seeds=None):
+    """Compute the missing seeds of ``cell`` (its first ``seeds``, default all) into
+    ``raw``, appending each to its raw file."""
+    raw.mkdir(parents=True, exist_ok=True)
+    path = raw / f"{cell.name}.jsonl"
     have = _done(path)
     with path.open("a") as f:
-        for seed in range(cell.seeds):
+        for seed in range(cell.seeds if seeds is None else seeds):
             if seed in have:
                 continue
             f.write(json.dumps(_one(cell, FRESH + seed) | {"seed": seed,
@@ -207,8 +241,9 @@ def run_cell(cell):
 def _cell_summary(cell):
     """The summary of ``cell`` from round 3's fresh seeds once they are complete, else
     from whichever round has more; None if neither has 10 rows."""
-    got = [(raw, list(_done(raw / f"{cell.name}.jsonl").values())) for raw in (RAW, RAW_R2)]
-    raw, rows = got[0] if len(got[0][1]) >= cell.seeds else max(got, key=lambda g: len(g[1]))
+    got = [(raw, list(_done(raw / f"{cell.name}.jsonl").values())) for raw in (RAW, RAW_R3, RAW_R2)]
+    full = [g for g in got if len(g[1]) >= cell.seeds]
+    raw, rows = full[0] if full else max(got, key=lambda g: len(g[1]))
     if len(rows) < 10:
         return None
     used = [r.get("seed_used", r["seed"] + (100_000 if cell.kind == "disks" else 0)) for r in rows]
@@ -238,7 +273,15 @@ def summary(cell, rows):
     for name, key in (("combined", "kappa2"), ("fit", "fit_kappa2"), ("dipole", "dipole_kappa2")):
         v = np.array([(r[key], r[f"{key}_err"], r["kappa2_true"]) for r in rows], float)
         out[name] = _coverage(v[:, 0] - v[:, 2], v[:, 1])
+        if all(f"{key}_lower" in r for r in rows):
+            # the studentised interval: the lower error where κ² lies above the truth
+            lu = np.array([(r[f"{key}_lower"], r[f"{key}_upper"]) for r in rows], float)
+            dev = v[:, 0] - v[:, 2]
+            out[f"{name}_t"] = _coverage(dev, np.where(dev > 0, lu[:, 0], lu[:, 1]))
     out["band_inside"], out["band_tail"] = _band(n, 0.6827), _band(n, 0.1587)
+    if all("block" in r for r in rows):
+        out["block2"] = int(sum(r["block"] == 2 for r in rows))
+        out["lag1_mean"] = float(np.nanmean([r["lag1"] for r in rows]))
     return out
 
 
@@ -259,84 +302,31 @@ def _coverage(dev, err):
             "corr_dev_err": float(np.corrcoef(dev, err)[0, 1])}
 
 
-def _ok(lo_hi, v):
-    return "✓" if lo_hi[0] <= v <= lo_hi[1] else "✗"
-
-
-def report(res):
-    lines = ["# End-to-end calibration of the κ rule (particle data, public API)", "",
-             f"Machine: {record.machine_line(res['machine'])}.  Command: `nice -n 19 python -m "
-             "benchmarks.calibration.bench_kappa_e2e run` then `... report`.", "",
-             "Each seed: particles → `estimate_kappa` (fitted centre, rotation removed, default "
-             "binning, fit and dipole, the rule with 200 null-world sector-bootstrap replicates).  "
-             "`disks`: random disks with the exact field plus white noise (× d0 = 1.25 per "
-             "component); `real`: the shipped N = 45 000, P = 50 run (`_P0.1`: the P = 0.1 one) "
-             "with its angular mean replaced by the exact field, sectors resampled (`_b2`, `_b4`: "
-             "blocks of 2 or 4 adjacent sectors drawn together; `_s8`: the rule with 8 sectors; "
-             "diagnosis cells).  ✓: inside the 99 % binomial band.", ""]
-    return "\n".join(lines + tables(res)) + "\n"
-
-
-def tables(res) -> list[str]:
-    """The size and coverage tables (the report's body and the docs' block)."""
-    lines = ["### Size of the rule (κ = 0: exact Eq. 1)", "",
-             "| cell | seeds | p < 0.01 | band | p < 0.05 | band | dipole p < 0.01 / 0.05 | "
-             "no_fit | s/analysis |", "|---|---|---|---|---|---|---|---|---|"]
-    for c in res["cells"]:
-        if c["kappa_r_out"]:
-            continue
-        r1, r5 = c["reject_0.01"], c["reject_0.05"]
-        lines.append(f"| {c['cell']} | {c['seeds']} | {r1} {_ok(c['band_0.01'], r1)}"
-                     f" | {c['band_0.01']} | {r5} {_ok(c['band_0.05'], r5)} | "
-                     f"{c['band_0.05']} | {c['dipole_reject_0.01']} / {c['dipole_reject_0.05']} | "
-                     f"{c['verdicts']['no_fit']} | {c['s_per_analysis']:.2f} |")
-    lines += ["", "### Power (κ > 0: exact Eq. 2)", "", "| cell | seeds | verdict screened | p < 0.01 |",
-              "|---|---|---|---|"]
-    for c in res["cells"]:
-        if c["kappa_r_out"]:
-            lines.append(f"| {c['cell']} | {c['seeds']} | {c['verdicts']['screened']} | {c['reject_0.01']} |")
-    lines += ["", "### Two-sided coverage of the 1σ interval of κ²", "",
-              "| cell | seeds | estimate | inside | above | below | band inside / tail | sd(z) ± SE | mean z |",
-              "|---|---|---|---|---|---|---|---|---|"]
-    for c in res["cells"]:
-        for name in ("combined", "fit", "dipole"):
-            e = c[name]
-            sd_ok = "✓" if 0.95 <= e["z_std"] <= 1.05 else "✗"
-            tail = c["band_tail"]
-            lines.append(f"| {c['cell']} | {c['seeds']} | {name} | {e['inside']} "
-                         f"{_ok(c['band_inside'], e['inside'])} | {e['above']} {_ok(tail, e['above'])} | "
-                         f"{e['below']} {_ok(c['band_tail'], e['below'])} | {c['band_inside']} / "
-                         f"{c['band_tail']} | {e['z_std']:.3f} ± {e['z_std_se']:.3f} {sd_ok} | "
-                         f"{e['z_mean']:+.2f} |")
-    rescaled = [c["cell"] for c in res["cells"] if c.get("rescaled")]
-    if rescaled:
-        lines += ["", "Cells computed before `error_scale` and converted (errors × √(15/13), exact: "
-                      "checked equal to a rerun on seeds 0–2; p unchanged): " + ", ".join(rescaled) + "."]
-    return lines + _deviation_table(res) + [
-        "", "Seeds: " + "; ".join(f"{c['cell']} {c['raw']} {c['seed_range']}" for c in res["cells"]),
-        "", f"Machine: {record.machine_line(res['machine'])}."]
-
-
-def _deviation_table(res) -> list[str]:
-    """Bias of κ² itself against an error that moves with it (the skewed real noise)."""
-    lines = ["", "### κ² deviation against its error", "",
-             "sd(z) ± SE: the standard error of a sample sd (sd / √(2(m − 1))); the 0.95–1.05 "
-             "window is ±1.6 SE at 500 seeds.  mean Δ / SE: κ² − κ²_true over its standard "
-             "error (a bias of κ² shows here, not in mean z); sd Δ / rms err: √((ν − 2)/ν) "
-             "when the error is right on average (the errors carry the t factor √(ν/(ν − 2)), "
-             "ν = S − 1: 0.93 at 16 sectors, 0.85 at 8); corr: between Δ and the error (a "
-             "negative one gives mean z > 0 with an unbiased κ²).", "",
-             "| cell | estimate | mean Δ / SE | sd Δ / rms err | corr(Δ, err) |", "|---|---|---|---|---|"]
-    for c in res["cells"]:
-        for name in ("combined", "fit", "dipole"):
-            e = c[name]
-            lines.append(f"| {c['cell']} | {name} | {e['dev_mean'] / e['dev_mean_se']:+.1f} | "
-                         f"{e['dev_sd'] / e['err_rms']:.3f} | {e['corr_dev_err']:+.2f} |")
-    return lines
+def _diag(seeds, names):
+    """``diag SEEDS [CELL ...]``: the first SEEDS seeds of diagnosis cells into
+    ``RAW_DIAG``, then one line per cell (size, sd(z), the blocks chosen)."""
+    by_name = {c.name: c for c in DIAG_CELLS}
+    unknown = [n for n in names if n not in by_name]
+    if unknown:
+        raise SystemExit(f"unknown diagnosis cells {unknown}; known: {sorted(by_name)}")
+    for c in [by_name[n] for n in names] or DIAG_CELLS:
+        run_cell(c, RAW_DIAG, seeds)
+        rows = [r for r in _done(RAW_DIAG / f"{c.name}.jsonl").values() if r["seed"] < seeds]
+        s = summary(c, rows)
+        print(c.name, f"n={s['seeds']} p<0.01 {s['reject_0.01']} {s['band_0.01']} p<0.05 "
+              f"{s['reject_0.05']} {s['band_0.05']} dip {s['dipole_reject_0.01']}/"
+              f"{s['dipole_reject_0.05']} screened {s['verdicts']['screened']} | sd(z) " +
+              " ".join(f"{k} {s[k]['z_std']:.3f}±{s[k]['z_std_se']:.3f} in {s[k]['inside']} "
+                       f"up {s[k]['above']} lo {s[k]['below']}" for k in
+                       ("combined", "fit", "dipole", "combined_t", "fit_t", "dipole_t") if k in s)
+              + f" | block 2 in {s.get('block2')}, lag1 mean {s.get('lag1_mean', np.nan):+.2f} "
+                f"| load {record.loadavg()}", flush=True)
 
 
 def main(argv):
     cmd, names = (argv[0] if argv else "run"), argv[1:]
+    if cmd == "diag":
+        return _diag(int(names[0]), names[1:])
     by_name = {c.name: c for c in CELLS}
     unknown = [n for n in names if n not in by_name]
     if unknown:
