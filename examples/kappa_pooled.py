@@ -1,11 +1,14 @@
 """Several samples of one scene, one verdict: `estimate_kappa(Samples(...))`.
 
-Three synthetic inflations of the same scene (N = 20 000 random disks each, r_in = 5,
+Four synthetic inflations of the same scene (N = 20 000 random disks each, r_in = 5,
 r_out = 86; κ r_out = 2, i.e. κ = 0.0233, the screened Eq. 2 field plus non-affine
 noise of the size measured in real runs) are analysed one by one and together.  The
-pooled κ² has about 1/√3 of a single sample's error; Cochran's Q says whether the
-samples agree; with a fourth sample whose κ² is shifted, they do not, and the
-between-sample spread enters the pooled error.  With your own runs, build one `Sample`
+pooled κ² has about half a single sample's within-sample error; its reported error is
+the samples' own spread (a t-interval with n − 1 = 3 degrees of freedom), and so is the
+pooled verdict's test: with only three samples a t with 2 degrees of freedom needs
+|t| > 9.9 at α = 0.01, so take four or more where the verdict matters.  Cochran's Q
+says whether the samples agree; with a fifth sample whose κ² is shifted, they do not,
+and the between-sample spread enters the pooled error.  With your own runs, build one `Sample`
 per run (positions, displacements, optional mask and centre), or from the shell:
 `screening kappa --pool run1.npz run2.npz run3.npz`.
 """
@@ -43,11 +46,11 @@ def show(res):
 def main():
     k2 = (2.0 / R_OUT) ** 2
     opts = KappaOptions(fe_check=False, resolution=False)
-    agree = estimate_kappa(Samples([sample(k2, s) for s in (1, 2, 3)]), r_in=R_IN, r_out=R_OUT,
-                           options=opts)
+    agree = estimate_kappa(Samples([sample(k2, s) for s in (1, 2, 3, 4)]), r_in=R_IN,
+                           r_out=R_OUT, options=opts)
     print(f"true kappa^2 = {k2:.3g}")
     show(agree)
-    shifted = Samples([sample(k2, s) for s in (1, 2, 3)] + [sample(k2 + 6e-4, 4)])
+    shifted = Samples([sample(k2, s) for s in (1, 2, 3, 4)] + [sample(k2 + 6e-4, 5)])
     disagree = estimate_kappa(shifted, r_in=R_IN, r_out=R_OUT, options=opts)
     show(disagree)
     return agree, disagree

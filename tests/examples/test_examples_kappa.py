@@ -20,7 +20,7 @@ def test_kappa_lammps_dump_example_reads_the_dump_and_recovers_kappa(capsys, mon
     assert res.resolution.kappa_detectable < 0.023 and not res.resolution.inconclusive
 
 
-def test_kappa_pooled_example_pools_three_samples_and_flags_a_shifted_fourth(capsys):
+def test_kappa_pooled_example_pools_four_samples_and_flags_a_shifted_fifth(capsys):
     agree, disagree = load("kappa_pooled").main()
     k2 = (2.0 / 86.0) ** 2
     assert agree.model == "screened" and abs(agree.kappa2 - k2) < 3 * agree.kappa2_err
