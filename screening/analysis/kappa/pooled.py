@@ -12,19 +12,25 @@ own (its verdict, κ² ± σ from its own sector bootstrap), and all together:
 2. **Do the samples agree?**  Cochran's Q of the per-sample combined κ² about their
    inverse-variance mean, against χ²_{n−1}, and the between-sample variance τ²
    (:func:`~screening.analysis.kappa.pooling.pool_values`).
-3. **Error with the sample-to-sample spread**: the larger of
-   :math:`\sqrt{\sigma^2_{within} + \hat\tau^2 \sum_i c_i^2}` (:math:`c_i` the samples'
-   inverse-variance weights; the between-sample scatter as far as τ̂² shows it) and the
-   Hartung–Knapp error of the per-sample κ² as a 68.27 % half-width
+3. **Error with the sample-to-sample spread**: the Hartung–Knapp error of the
+   per-sample κ² as a 68.27 % half-width
    (:attr:`~screening.analysis.kappa.pooling.PooledValue.err_hk`, t with n − 1 degrees
-   of freedom).  With τ̂² alone the error was short where the samples scatter: three
-   samples with τ = 1e-4 (about twice their own errors), 100 groups: 60 % inside ±1σ,
-   89 % inside ±2σ; with the maximum 70 % and 92 % (docs/kappa.md).
+   of freedom): their own spread about the pooled value.  Measured on 300 fresh groups
+   per cell it covers inside its band with and without a between-sample spread (three
+   samples: 219 and 202 of 300, band [184, 225]); the larger of it and the
+   DerSimonian–Laird error (the previous rule) over-covered where the samples agree
+   (227), the DerSimonian–Laird error alone is short where they scatter.
 4. **One verdict**: the rule's statistic T of the pooled profile against its
-   null-world replicates; with τ² > 0 the replicates' noise is widened by
-   :math:`f = \sigma/\sigma_{within}` (T is quadratic in the noise, so T/f² is compared
-   with the replicates' T*): a common deviation from Eq. 1 must stand out of the
-   sample-to-sample scatter, not only out of each sample's noise.
+   null-world replicates, their noise widened by :math:`f = \sigma_{HK}/\sigma_{within}`
+   (σ_HK the Hartung–Knapp 1σ without the t factor; T is quadratic in the noise, so
+   T/f² is compared with the replicates' T*) and the scale of that comparison mixed
+   over the n − 1 degrees of freedom of the samples' spread
+   (:func:`~screening.analysis.kappa.selection.bootstrap_p`, 1/ν = 1/(n − 1) + 1/ν_within):
+   a t test on the samples' scatter, so a common deviation from Eq. 1 must stand out of
+   the sample-to-sample spread.  Measured: three samples with τ = 1e-4 and κ = 0, size
+   0 and 8 of 300 (bands [0, 8], [6, 25]; the previous verdict, f from the larger error
+   and the bootstrap's ν only: 10 and 26); three agreeing samples at κ r_out = 2 are
+   screened in 228 of 300 at α = 0.01 (a t₂ needs |t| > 9.9).
 
 The size of the rule and of the Q test and the coverage of the error are measured on
 synthetic samples in ``tests/analysis/kappa/test_kappa_pooled.py`` and docs/kappa.md.
@@ -52,12 +58,11 @@ from screening.provenance import _jsonable
 __all__ = ["SampleSummary", "PooledKappaResult", "analyse_pooled", "POOLED_RULE"]
 
 POOLED_RULE = ("samples pooled: per-sector sums side by side, stratified sector bootstrap "
-               "(each sample's sectors resampled within it); the rule's T of the pooled profile "
-               "against its null-world replicates, T / f^2 with f = err / err_within; "
-               "err^2 = err_within^2 + tau2 sum c_i^2 (tau2: DerSimonian-Laird from the "
-               "per-sample kappa2, c_i their inverse-variance weights), or the Hartung-Knapp "
-               "error t_(n-1)(0.8413) sigma_HK if larger; heterogeneity: Cochran's "
-               "Q of the per-sample kappa2 against chi2_(n-1)")
+               "(each sample's sectors resampled within it); err: the Hartung-Knapp error "
+               "t_(n-1)(0.8413) sigma_HK of the per-sample kappa2; the rule's T of the pooled "
+               "profile against its null-world replicates, T / f^2 with f = sigma_HK / "
+               "err_within, the scale mixed over nu, 1/nu = 1/(n-1) + 1/nu_within; "
+               "heterogeneity: Cochran's Q of the per-sample kappa2 against chi2_(n-1)")
 
 
 @dataclass(frozen=True)

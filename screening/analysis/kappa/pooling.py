@@ -19,12 +19,16 @@ plastic history) has to enter the error of the pooled value.
   :math:`\hat k`, :math:`\sigma^2_{HK} = \sum w^*_i (k_i - \hat k)^2 / ((n-1)\sum
   w^*_i)`, times the t quantile :math:`t_{n-1}(0.8413)` so that ±err_hk is a 68.27 %
   interval (the pivot is :math:`t_{n-1}`).
-* **The pooled error** ``err`` is the Hartung–Knapp one (the DerSimonian–Laird error
-  for a single sample).  Measured on synthetic groups of three samples (300 fresh
-  groups per cell, docs/kappa.md): the t-interval covered 213, 196 and 195 of 300
-  (band [184, 225]) with and without a between-sample spread; the DerSimonian–Laird
-  error alone is short where the samples scatter (τ̂² is often 0 or small by chance
-  with few samples), and the larger of the two over-covered where they agree (227).
+* **Errors.**  ``err_hk`` is the error whose coverage holds: measured on synthetic
+  groups of three samples (300 fresh groups per cell, docs/kappa.md) the t-interval
+  covered 213, 196 and 195 of 300 (band [184, 225]) with and without a between-sample
+  spread, and it is the reported error of a pooled analysis
+  (:mod:`~screening.analysis.kappa.pooled`).  The DerSimonian–Laird error alone is short
+  where the samples scatter (τ̂² is often 0 or small by chance with few samples).
+  ``err`` is the larger of the two (``err_dl`` for one sample), which over-covers where
+  the samples agree (227) but never falls below the within-sample error (``err_hk``
+  is 0 for identical values): the per-pressure pools of a sweep and the protocol
+  study's seed pools report it, as before.
 
 The size of the Q test and the coverage of the error were measured on synthetic
 samples (docs/kappa.md, "Pooled samples").
@@ -50,8 +54,9 @@ class PooledValue:
     Attributes
     ----------
     value, err : float
-        Random-effects pooled value and its 1σ error (the unit of the inputs):
-        ``err_hk`` (``err_dl`` for one sample).
+        Random-effects pooled value and its 1σ error (the unit of the inputs): the
+        larger of ``err_dl`` and ``err_hk`` (``err_dl`` for one sample; see the module
+        docstring for which one covers).
     err_dl : float
         The DerSimonian–Laird error :math:`(\sum w^*_i)^{-1/2}`.
     err_within : float
@@ -137,7 +142,7 @@ def pool_values(values, errors) -> PooledValue:
         hk2 = float(np.sum(ws * (k - value) ** 2) / ((n - 1) * np.sum(ws)))
         err_hk = float(stats.t.ppf(stats.norm.cdf(1.0), n - 1)) * math.sqrt(hk2)
     err_dl = float(np.sum(ws) ** -0.5)
-    return PooledValue(value=value, err=err_hk if n > 1 else err_dl, err_dl=err_dl,
+    return PooledValue(value=value, err=max(err_dl, err_hk) if n > 1 else err_dl, err_dl=err_dl,
                        err_within=float(np.sum(w) ** -0.5), err_hk=err_hk,
                        mean_fixed=float(np.sum(w * k) / np.sum(w)), tau2=float(tau2), q=q,
                        dof=n - 1, p_heterogeneity=p,

@@ -49,7 +49,7 @@ def test_pool_values_matches_the_closed_forms():
     assert same.tau2 == 0 and same.value == 3.0 and same.err_dl == pytest.approx((1 + 0.25) ** -0.5)
     hk = np.sqrt(np.sum(ws * (k - p.value) ** 2) / (2 * np.sum(ws)))
     assert p.err_hk == pytest.approx(stats.t.ppf(0.841344746, 2) * hk, rel=1e-8)
-    assert p.err == p.err_hk and same.err == same.err_hk
+    assert p.err == max(p.err_dl, p.err_hk) and same.err == max(same.err_dl, same.err_hk)
     one = pool_values([1.0], [1.0])
     assert np.isnan(one.err_hk) and one.err == one.err_dl == 1.0
 
@@ -57,9 +57,9 @@ def test_pool_values_matches_the_closed_forms():
 def test_the_hartung_knapp_error_covers_where_tau2_alone_is_short():
     """Three samples whose true values scatter by τ = 2σ: the DerSimonian–Laird error
     alone covers the truth in well under 68.3 % of 4000 groups (τ̂² is often small by
-    chance); the reported error, the t-scaled Hartung–Knapp one, covers it inside the
-    99.9 % binomial band of 68.3 %, with the scatter and without it (τ = 0), where the
-    larger of the two over-covers."""
+    chance); the t-scaled Hartung–Knapp error (a pooled analysis' reported error)
+    covers it inside the 99.9 % binomial band of 68.3 %, with the scatter and without it
+    (τ = 0), where the larger of the two (``err``) over-covers."""
     rng = np.random.default_rng(5)
     n, groups, s = 3, 4000, np.array([1.0, 1.2, 0.8])
     lo, hi = stats.binom.interval(0.999, groups, 0.6827)
@@ -69,8 +69,8 @@ def test_the_hartung_knapp_error_covers_where_tau2_alone_is_short():
             k = tau * rng.standard_normal(n) + s * rng.standard_normal(n)
             p = pool_values(k, s)
             inside_dl += abs(p.value) <= p.err_dl
-            inside += abs(p.value) <= p.err
-            inside_max += abs(p.value) <= max(p.err_dl, p.err_hk)
+            inside += abs(p.value) <= p.err_hk
+            inside_max += abs(p.value) <= p.err
         assert lo <= inside <= hi, (tau, inside, lo, hi)
         if tau:
             assert inside_dl < lo, (inside_dl, lo)
