@@ -138,7 +138,7 @@ def format_text(res: dict) -> str:
         f"dipole: kappa^2 = {dip['kappa2']:.4g} ± {dip['kappa2_err']:.2g} ({dip['model']}, "
         f"p = {dip['p_value']:.3g})",
         f"combined: kappa^2 = {res['combined']['kappa2']:.4g} ± "
-        f"{res['combined']['kappa2_err']:.2g}" + skew_interval(res['combined']),
+        f"{res['combined']['kappa2_err']:.2g}",
         sector_block_line(fit),
     ]
     lines += graded_lines(res.get("graded") or {})
@@ -162,14 +162,6 @@ def format_text(res: dict) -> str:
                      f"{k(row['residual_chi2_per_bin'], '.3g')}, "
                      f"{k(row['residual_relative'], '.2f')}")
     return "\n".join(lines)
-
-
-def skew_interval(block: dict) -> str:
-    """The studentised 1σ interval of a block, as ``; studentised -lower / +upper`` ("" without)."""
-    iv = block.get("interval")
-    if not iv or iv["lower"] is None or iv["upper"] is None:
-        return ""
-    return f"; studentised 1-sigma: -{iv['lower']:.2g} / +{iv['upper']:.2g}"
 
 
 def sector_block_line(fit: dict) -> str:
