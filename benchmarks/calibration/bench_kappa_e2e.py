@@ -11,25 +11,34 @@ Cells
   measured density, :func:`~screening.analysis.kappa.synthetic.scene_for`), the exact
   Eq. 1 field (or Eq. 2 for a coverage cell) with d0 = 1.25, plus white noise
   ``noise`` × d0 per component.
-* ``real``: the shipped N = 45 000, P = 50 run (its own non-affine noise): the angular
-  mean of d_r and d_θ (fine radial bins, interpolated) is replaced by the exact Eq. 1
-  (or Eq. 2) field; each resample assembles the 16 angular sectors from sectors of the
-  run drawn with replacement and rotated into place.
+* ``real``: a shipped N = 45 000 run (P = 50, or ``_P0.1``; its own non-affine noise):
+  the angular mean of d_r and d_θ (fine radial bins, interpolated) is replaced by the
+  exact Eq. 1 (or Eq. 2) field; each resample assembles the 16 angular sectors from
+  sectors of the run drawn with replacement and rotated into place — one by one (no
+  suffix: optimistic, it removes the covariance between neighbouring sectors), in
+  aligned blocks of 2 or 4 (``_b2``, ``_b4``, round 3), or in **circular** blocks of 2
+  (``_cb2``: a block may start at any sector and wrap past 2π; round 4's real cells).
 
 Measured per cell: the rule's p (rejection at α = 0.01 and 0.05 from the same p), the
-verdicts, and z = (κ²_combined − κ²_true)/σ (two-sided 1σ coverage, sd(z)).  Options:
+verdicts, and z = (κ² − κ²_true)/σ for the combined, fit and dipole κ² (two-sided 1σ
+coverage, sd(z)), with the symmetric error and (round 4) the studentised interval;
+the sector block the rule chose and the correlation it chose it from.  Options:
 ``KappaOptions(resolution=False, graded=False, fe_check=False)`` without scans (none of
 them changes the verdict, the p or κ²).
 
-Resumable: each finished seed is appended to ``benchmarks/results/kappa_e2e_raw_r3/CELL.jsonl``;
-a rerun skips the seeds it has.  Round 3 (``raw_r3``) runs the current rule on FRESH seeds
-(``FRESH`` + i, a range never used while the rule was tuned), so it is an independent
-test; ``raw_r2`` holds the same rule on the seeds the small-cluster correction was
-measured on (disks 100 000 + i, real 0 + i), ``raw`` the earlier rule.  The report takes
-each cell from ``raw_r3`` where that has rows, else from ``raw_r2``, and names which.  Cells named on the
+Resumable: each finished seed is appended to ``benchmarks/results/kappa_e2e_raw_r4/CELL.jsonl``;
+a rerun skips the seeds it has.  Round 4 (``raw_r4``) runs the current rule (sector
+blocks from the data, :mod:`screening.analysis.kappa.angular`) on FRESH seeds
+500 000 + i, above every seed used before; round 3 (``raw_r3``, 400 000 + i) and round 2
+(``raw_r2``: disks 100 000 + i, real 0 + i) hold the previous rule (i.i.d. sectors),
+``raw`` the one before.  The report takes each cell from the newest round that has all
+its seeds, else from the round with the most rows, and names it.  Cells named on the
 command line run in the order given.  ``python -m benchmarks.calibration.bench_kappa_e2e run
 [CELL ...]`` computes, ``... report`` writes ``benchmarks/results/kappa_calibration_e2e.{json,md}``
-from the raw files.  Run it as ``nice -n 19 python -m benchmarks.calibration.bench_kappa_e2e run``.
+from the raw files and the tables into docs/kappa.md; ``... diag SEEDS [CELL ...]`` runs
+the first SEEDS seeds of diagnosis cells (:data:`DIAG_CELLS`: the round-4 real cells with
+the rule's block forced to 1, 2 or left "auto") into ``kappa_e2e_diag_r4/``.  Run it as
+``nice -n 19 python -m benchmarks.calibration.bench_kappa_e2e run``.
 """
 
 from __future__ import annotations
