@@ -12,19 +12,25 @@ own (its verdict, κ² ± σ from its own sector bootstrap), and all together:
 2. **Do the samples agree?**  Cochran's Q of the per-sample combined κ² about their
    inverse-variance mean, against χ²_{n−1}, and the between-sample variance τ²
    (:func:`~screening.analysis.kappa.pooling.pool_values`).
-3. **Error with the sample-to-sample spread**: the larger of
-   :math:`\sqrt{\sigma^2_{within} + \hat\tau^2 \sum_i c_i^2}` (:math:`c_i` the samples'
-   inverse-variance weights; the between-sample scatter as far as τ̂² shows it) and the
-   Hartung–Knapp error of the per-sample κ² as a 68.27 % half-width
+3. **Error with the sample-to-sample spread**: the Hartung–Knapp error of the
+   per-sample κ² as a 68.27 % half-width
    (:attr:`~screening.analysis.kappa.pooling.PooledValue.err_hk`, t with n − 1 degrees
-   of freedom).  With τ̂² alone the error was short where the samples scatter: three
-   samples with τ = 1e-4 (about twice their own errors), 100 groups: 60 % inside ±1σ,
-   89 % inside ±2σ; with the maximum 70 % and 92 % (docs/kappa.md).
+   of freedom): their own spread about the pooled value.  Measured on 300 fresh groups
+   per cell it covers inside its band with and without a between-sample spread (three
+   samples: 219 and 202 of 300, band [184, 225]); the larger of it and the
+   DerSimonian–Laird error (the previous rule) over-covered where the samples agree
+   (227), the DerSimonian–Laird error alone is short where they scatter.
 4. **One verdict**: the rule's statistic T of the pooled profile against its
-   null-world replicates; with τ² > 0 the replicates' noise is widened by
-   :math:`f = \sigma/\sigma_{within}` (T is quadratic in the noise, so T/f² is compared
-   with the replicates' T*): a common deviation from Eq. 1 must stand out of the
-   sample-to-sample scatter, not only out of each sample's noise.
+   null-world replicates, their noise widened by :math:`f = \sigma_{HK}/\sigma_{within}`
+   (σ_HK the Hartung–Knapp 1σ without the t factor; T is quadratic in the noise, so
+   T/f² is compared with the replicates' T*) and the scale of that comparison mixed
+   over the n − 1 degrees of freedom of the samples' spread
+   (:func:`~screening.analysis.kappa.selection.bootstrap_p`, 1/ν = 1/(n − 1) + 1/ν_within):
+   a t test on the samples' scatter, so a common deviation from Eq. 1 must stand out of
+   the sample-to-sample spread.  Measured: three samples with τ = 1e-4 and κ = 0, size
+   0 and 8 of 300 (bands [0, 8], [6, 25]; the previous verdict, f from the larger error
+   and the bootstrap's ν only: 10 and 26); three agreeing samples at κ r_out = 2 are
+   screened in 228 of 300 at α = 0.01 (a t₂ needs |t| > 9.9).
 
 The size of the rule and of the Q test and the coverage of the error are measured on
 synthetic samples in ``tests/analysis/kappa/test_kappa_pooled.py`` and docs/kappa.md.
@@ -36,6 +42,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy import stats
 
 from screening.analysis.kappa.binned import binned_analysis
 from screening.analysis.kappa.bootstrap import stratified_draws
@@ -51,12 +58,11 @@ from screening.provenance import _jsonable
 __all__ = ["SampleSummary", "PooledKappaResult", "analyse_pooled", "POOLED_RULE"]
 
 POOLED_RULE = ("samples pooled: per-sector sums side by side, stratified sector bootstrap "
-               "(each sample's sectors resampled within it); the rule's T of the pooled profile "
-               "against its null-world replicates, T / f^2 with f = err / err_within; "
-               "err^2 = err_within^2 + tau2 sum c_i^2 (tau2: DerSimonian-Laird from the "
-               "per-sample kappa2, c_i their inverse-variance weights), or the Hartung-Knapp "
-               "error t_(n-1)(0.8413) sigma_HK if larger; heterogeneity: Cochran's "
-               "Q of the per-sample kappa2 against chi2_(n-1)")
+               "(each sample's sectors resampled within it); err: the Hartung-Knapp error "
+               "t_(n-1)(0.8413) sigma_HK of the per-sample kappa2; the rule's T of the pooled "
+               "profile against its null-world replicates, T / f^2 with f = sigma_HK / "
+               "err_within, the scale mixed over nu, 1/nu = 1/(n-1) + 1/nu_within; "
+               "heterogeneity: Cochran's Q of the per-sample kappa2 against chi2_(n-1)")
 
 
 @dataclass(frozen=True)
@@ -175,12 +181,13 @@ def _stack(parts):
     return [np.concatenate([p[j] for p in parts], axis=0) for j in range(len(parts[0]))]
 
 
-def _verdict(main, f, alpha):
-    """(model, p): the rule with T / f² against the null-world T*, on the pooled fits."""
+def _verdict(main, f, alpha, dof):
+    """(model, p): the rule with T / f² against the null-world T*, on the pooled fits,
+    the scale mixed over ``dof`` (:func:`~screening.analysis.kappa.selection.bootstrap_p`)."""
     res, dec = main.result, main.decision
     if res.options.method == "dipole":
         return res.model, res.p_value  # the dipole rule is not widened (documented)
-    p = bootstrap_p(dec.statistic / f**2, dec.null, dec.dof)
+    p = bootstrap_p(dec.statistic / f**2, dec.null, dof)
     if res.model == "no_fit":
         return "no_fit", p
     model = "elastic"
@@ -249,14 +256,16 @@ def _pooled_result(main, own, labels, o) -> PooledKappaResult:
         k, e = (np.array([getattr(r.fit, a) for r in own], float) for a in ("kappa2", "kappa2_err"))
         ok = np.isfinite(k) & np.isfinite(e) & (e > 0)
     het = pool_values(k[ok], e[ok])
-    w = 1 / e[ok] ** 2
-    c2 = float(np.sum((w / w.sum()) ** 2))
     within = comb.kappa2_err
-    err = math.sqrt(within**2 + het.tau2 * c2)
-    if math.isfinite(het.err_hk):
-        err = max(err, het.err_hk)
-    f = err / within if within > 0 else 1.0
-    model, p = _verdict(main, f, o.alpha)
+    err, f, dof = within, 1.0, main.decision.dof
+    if math.isfinite(het.err_hk) and within > 0:
+        # the samples' own spread: the Hartung-Knapp t-interval as the error, and for the
+        # verdict the replicates' noise widened to σ_HK (its 1σ, without the t factor),
+        # whose scale carries n - 1 degrees of freedom beside the bootstrap's own
+        err = het.err_hk
+        f = het.err_hk / float(stats.t.ppf(stats.norm.cdf(1.0), het.dof)) / within
+        dof = 1.0 / (1.0 / het.dof + (1.0 / dof if dof else 0.0))
+    model, p = _verdict(main, f, o.alpha, dof)
     kappa2 = comb.kappa2
     screened = model == "screened" and kappa2 is not None and kappa2 > 0
     warnings = tuple(w_ for r in own for w_ in r.warnings)

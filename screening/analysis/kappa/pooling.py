@@ -15,14 +15,20 @@ plastic history) has to enter the error of the pooled value.
 * **Pooled value** with random-effects weights :math:`w^*_i = 1/(\sigma_i^2 +
   \hat\tau^2)`: :math:`\hat k = \sum w^* k / \sum w^*`, error :math:`(\sum w^*)^{-1/2}`;
   with :math:`\hat\tau^2 = 0` it is the inverse-variance mean.
-* **The pooled error** ``err`` is the larger of the DerSimonian–Laird error ``err_dl``
-  and the Hartung–Knapp error below (the rule the calibration of pooled samples
-  supports; either alone is short in some regime).
 * **Hartung–Knapp error** (``err_hk``): the spread of the :math:`k_i` themselves about
   :math:`\hat k`, :math:`\sigma^2_{HK} = \sum w^*_i (k_i - \hat k)^2 / ((n-1)\sum
   w^*_i)`, times the t quantile :math:`t_{n-1}(0.8413)` so that ±err_hk is a 68.27 %
-  interval (the pivot is :math:`t_{n-1}`): with few samples τ̂² is often 0 or small by
-  chance, and the DerSimonian–Laird error alone is then short.
+  interval (the pivot is :math:`t_{n-1}`).
+* **Errors.**  ``err_hk`` is the error whose coverage holds: measured on synthetic
+  groups of three samples (300 fresh groups per cell, docs/kappa.md) the t-interval
+  covered 213, 196 and 195 of 300 (band [184, 225]) with and without a between-sample
+  spread, and it is the reported error of a pooled analysis
+  (:mod:`~screening.analysis.kappa.pooled`).  The DerSimonian–Laird error alone is short
+  where the samples scatter (τ̂² is often 0 or small by chance with few samples).
+  ``err`` is the larger of the two (``err_dl`` for one sample), which over-covers where
+  the samples agree (227) but never falls below the within-sample error (``err_hk``
+  is 0 for identical values): the per-pressure pools of a sweep and the protocol
+  study's seed pools report it, as before.
 
 The size of the Q test and the coverage of the error were measured on synthetic
 samples (docs/kappa.md, "Pooled samples").
@@ -49,7 +55,8 @@ class PooledValue:
     ----------
     value, err : float
         Random-effects pooled value and its 1σ error (the unit of the inputs): the
-        larger of ``err_dl`` and ``err_hk`` (``err_dl`` for one sample).
+        larger of ``err_dl`` and ``err_hk`` (``err_dl`` for one sample; see the module
+        docstring for which one covers).
     err_dl : float
         The DerSimonian–Laird error :math:`(\sum w^*_i)^{-1/2}`.
     err_within : float

@@ -139,6 +139,7 @@ def format_text(res: dict) -> str:
         f"p = {dip['p_value']:.3g})",
         f"combined: kappa^2 = {res['combined']['kappa2']:.4g} ± "
         f"{res['combined']['kappa2_err']:.2g}",
+        sector_block_line(fit),
     ]
     lines += graded_lines(res.get("graded") or {})
     fe = res.get("fe_check")
@@ -161,6 +162,18 @@ def format_text(res: dict) -> str:
                      f"{k(row['residual_chi2_per_bin'], '.3g')}, "
                      f"{k(row['residual_relative'], '.2f')}")
     return "\n".join(lines)
+
+
+def sector_block_line(fit: dict) -> str:
+    """How the sectors were resampled: i.i.d., or in blocks of neighbours, and why."""
+    b = fit.get("sector_block") or {}
+    if not b:
+        return "sectors: resampled one by one"
+    rho = b.get("lag1_correlation")
+    why = "" if rho is None else f" (neighbours' lag-1 correlation {rho:+.2f}, {b['rule']})"
+    if b["block"] == 1:
+        return "sectors: resampled one by one" + why
+    return f"sectors: resampled in {b['blocks']} circular blocks of {b['block']}" + why
 
 
 def headline(res: dict) -> list:
