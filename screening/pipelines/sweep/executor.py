@@ -81,10 +81,15 @@ class Executor:
         if kind == "local":
             if workers in (None, 1):
                 return None
+            import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
 
-            # the workers share the terminal's Ctrl-C: each stops at its next checkpoint
-            return ProcessPoolExecutor(max_workers=workers, initializer=install)
+            # spawned, not forked: a fork of a process that has already run LAMMPS
+            # inherits its initialised MPI library, and the child can hang in its first
+            # LAMMPS command (seen in the test run).  The workers share the terminal's
+            # Ctrl-C: each stops at its next checkpoint.
+            return ProcessPoolExecutor(max_workers=workers, initializer=install,
+                                       mp_context=multiprocessing.get_context("spawn"))
         if kind == "dask":
             from dask.distributed import Client, LocalCluster
 
