@@ -26,19 +26,26 @@ the sector block the rule chose and the correlation it chose it from.  Options:
 ``KappaOptions(resolution=False, graded=False, fe_check=False)`` without scans (none of
 them changes the verdict, the p or κ²).
 
-Resumable: each finished seed is appended to ``benchmarks/results/kappa_e2e_raw_r4/CELL.jsonl``;
-a rerun skips the seeds it has.  Round 4 (``raw_r4``) runs the current rule (sector
-blocks from the data, :mod:`screening.analysis.kappa.angular`) on FRESH seeds
-500 000 + i, above every seed used before; round 3 (``raw_r3``, 400 000 + i) and round 2
-(``raw_r2``: disks 100 000 + i, real 0 + i) hold the previous rule (i.i.d. sectors),
-``raw`` the one before.  The report takes each cell from the newest round that has all
+Resumable: each finished seed is appended to ``benchmarks/results/kappa_e2e_raw_r5/CELL.jsonl``;
+a rerun skips the seeds it has.  Round 5 (``raw_r5``) runs the current rule (the
+combination's weights from the parametric world, :mod:`screening.analysis.kappa.bootstrap`)
+on FRESH seeds 600 000 + i, above every seed used before; round 4 (``raw_r4``,
+500 000 + i) holds the rule with sector blocks from the data and the bootstrap's
+weights (:mod:`screening.analysis.kappa.angular`); round 3 (``raw_r3``, 400 000 + i) and
+round 2 (``raw_r2``: disks 100 000 + i, real 0 + i) the one before (i.i.d. sectors),
+``raw`` the first.  The report takes each cell from the newest round that has all
 its seeds, else from the round with the most rows, and names it.  Cells named on the
 command line run in the order given.  ``python -m benchmarks.calibration.bench_kappa_e2e run
 [CELL ...]`` computes, ``... report`` writes ``benchmarks/results/kappa_calibration_e2e.{json,md}``
 from the raw files and the tables into docs/kappa.md; ``... diag SEEDS [CELL ...]`` runs
-the first SEEDS seeds of diagnosis cells (:data:`DIAG_CELLS`: the round-4 real cells with
-the rule's block forced to 1, 2 or left "auto") into ``kappa_e2e_diag_r4/``.  Run it as
-``nice -n 19 python -m benchmarks.calibration.bench_kappa_e2e run``.
+the first SEEDS seeds of diagnosis cells (:data:`DIAG_CELLS`: round 4's four real cells
+and white noise 0.4 d0, on round 4's seeds 500 000 + i) with the current rule into
+``kappa_e2e_diag_r5/`` and prints each beside round 4's rows of the same seeds (a
+paired comparison; round 4's own diagnosis cells, the rule's block forced to 1, 2 or
+"auto", are in ``kappa_e2e_diag_r4/``).  For the real cells the report also splits the
+resamples by whether they drew the run's most influential sector
+(:func:`extreme_split`).  Run it as ``nice -n 19 python -m
+benchmarks.calibration.bench_kappa_e2e run``.
 """
 
 from __future__ import annotations
@@ -58,17 +65,25 @@ from screening.analysis.kappa import KappaOptions, estimate_kappa
 from screening.analysis.kappa.synthetic import scene_for
 from screening.continuum.theory import RadialSolution
 
-__all__ = ["Cell", "CELLS", "field", "run_cell", "summary", "main"]
+__all__ = ["Cell", "CELLS", "field", "run_cell", "summary", "source_sectors", "extreme_split", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "benchmarks" / "results"
 RAW_R2, RAW_R3 = RESULTS / "kappa_e2e_raw_r2", RESULTS / "kappa_e2e_raw_r3"
-RAW = RESULTS / "kappa_e2e_raw_r4"
+RAW_R4 = RESULTS / "kappa_e2e_raw_r4"
+#: round 5 (the combination's weights from the parametric world): fresh seeds 600 000 + i
+RAW = RESULTS / "kappa_e2e_raw_r5"
 #: round 4's diagnosis cells (rule candidates on subsets), not in the report
-RAW_DIAG = RESULTS / "kappa_e2e_diag_r4"
-#: first seed of round 4, for both kinds: above every seed used before (r2: 0-499 and
-#: 100 000-100 499; the earlier independent check: 300 000-300 499; r3: 400 000-400 999)
-FRESH = 500_000
+RAW_DIAG_R4 = RESULTS / "kappa_e2e_diag_r4"
+#: round 5's diagnosis subsets: the current rule on round 4's seeds (500 000 + i), so
+#: each row pairs with round 4's row of the same seed
+RAW_DIAG = RESULTS / "kappa_e2e_diag_r5"
+#: first seed of round 4 (above every seed used before: r2: 0-499 and 100 000-100 499;
+#: the earlier independent check: 300 000-300 499; r3: 400 000-400 999), and of round 5
+FRESH_R4, FRESH = 500_000, 600_000
+#: the first seed of each round's raw folder
+FIRST_SEED = {"kappa_e2e_raw_r4": FRESH_R4, "kappa_e2e_raw_r5": FRESH,
+              "kappa_e2e_diag_r4": FRESH_R4, "kappa_e2e_diag_r5": FRESH_R4}
 DATA = ROOT / "screening" / "data"
 #: the shipped runs a ``real`` cell can draw its noise from (``Cell.run``)
 REAL_RUNS = {"P50": "large_N45000_P50.npz", "P0.1": "large_N45000_P0.1.npz"}
@@ -125,10 +140,13 @@ CELLS = (_cb2(0.0, 500), _cb2(0.0, 500, "P0.1"), _cb2(2.0, 500), _cb2(2.0, 500, 
          Cell("real", 45000, 0.0, 0.0, 500, "P0.1", block=2),
          Cell("real", 45000, 0.0, 0.0, 500, block=2, sectors=8),
          Cell("real", 45000, 0.0, 0.0, 300, block=4, sectors=8))
-#: diagnosis cells (``diag``: into ``kappa_e2e_diag_r4``, not in the report): the
+#: round 4's diagnosis cells (in ``kappa_e2e_diag_r4``, not in the report): the
 #: round-4 real cells with the old rule (sector block 1) and with block 2 fixed
-DIAG_CELLS = tuple(_cb2(kr, 500, run, rule_block=L) for kr in (0.0, 2.0)
-                   for run in ("P50", "P0.1") for L in (1, 2, "auto"))
+DIAG_CELLS_R4 = tuple(_cb2(kr, 500, run, rule_block=L) for kr in (0.0, 2.0)
+                      for run in ("P50", "P0.1") for L in (1, 2, "auto"))
+#: round 5's diagnosis cells (``diag``: into ``kappa_e2e_diag_r5`` on round 4's seeds):
+#: the four real cells and white noise 0.4 d0 at N = 5 000 / 20 000, the current rule
+DIAG_CELLS = CELLS[:7]
 
 
 def _exact(r_in, r_out, kappa_r_out, r):
@@ -234,23 +252,25 @@ def _done(path):
 
 def run_cell(cell, raw=RAW, seeds=None):
     """Compute the missing seeds of ``cell`` (its first ``seeds``, default all) into
-    ``raw``, appending each to its raw file."""
+    ``raw``, appending each to its raw file; seed i is ``FIRST_SEED[raw.name] + i``."""
     raw.mkdir(parents=True, exist_ok=True)
     path = raw / f"{cell.name}.jsonl"
     have = _done(path)
+    first = FIRST_SEED[raw.name]
     with path.open("a") as f:
         for seed in range(cell.seeds if seeds is None else seeds):
             if seed in have:
                 continue
-            f.write(json.dumps(_one(cell, FRESH + seed) | {"seed": seed,
-                                                           "seed_used": FRESH + seed}) + "\n")
+            f.write(json.dumps(_one(cell, first + seed) | {"seed": seed,
+                                                           "seed_used": first + seed}) + "\n")
             f.flush()
 
 
 def _cell_summary(cell):
-    """The summary of ``cell`` from round 3's fresh seeds once they are complete, else
-    from whichever round has more; None if neither has 10 rows."""
-    got = [(raw, list(_done(raw / f"{cell.name}.jsonl").values())) for raw in (RAW, RAW_R3, RAW_R2)]
+    """The summary of ``cell`` from the newest round whose seeds are complete, else
+    from whichever round has most; None if none has 10 rows."""
+    got = [(raw, list(_done(raw / f"{cell.name}.jsonl").values()))
+           for raw in (RAW, RAW_R4, RAW_R3, RAW_R2)]
     full = [g for g in got if len(g[1]) >= cell.seeds]
     raw, rows = full[0] if full else max(got, key=lambda g: len(g[1]))
     if len(rows) < 10:
@@ -291,6 +311,44 @@ def summary(cell, rows):
     if all("block" in r for r in rows):
         out["block2"] = int(sum(r["block"] == 2 for r in rows))
         out["lag1_mean"] = float(np.nanmean([r["lag1"] for r in rows]))
+    if cell.kind == "real" and len(rows) >= 50:
+        out["extreme"] = extreme_split(cell, rows)
+    return out
+
+
+def source_sectors(cell, seed):
+    """(SECTORS,) how often each sector of the shipped run went into the resample of
+    ``seed`` (the draw of :func:`_real`, repeated)."""
+    blocks, L = SECTORS // cell.block, cell.block
+    src = np.random.default_rng(seed).integers(0, SECTORS if cell.circular else blocks, blocks)
+    out = np.zeros(SECTORS, int)
+    for j in src:
+        first = j if cell.circular else j * L
+        out[(first + np.arange(L)) % SECTORS] += 1
+    return out
+
+
+def extreme_split(cell, rows):
+    """The run's most influential sector and the coverage with and without it: each
+    source sector's influence on the combined κ² − κ²_true, least squares over the rows
+    on how often it was drawn (:func:`source_sectors`); the sector of the most negative
+    influence (in sd of the others'); then the z of every estimate in the resamples
+    that did not draw it and in those that did.  A rule that sees only its sample
+    cannot tell a resample without that sector from a clean run."""
+    C = np.array([source_sectors(cell, r.get("seed_used", r["seed"])) for r in rows], float)
+    dev = np.array([r["kappa2"] - r["kappa2_true"] for r in rows])
+    beta = np.linalg.lstsq(C - C.mean(0), dev - dev.mean(), rcond=None)[0]
+    s = int(np.argmin(beta))
+    rest = np.delete(beta, s)
+    out = {"sector": s, "influence_sd": float((beta[s] - np.median(rest)) / np.std(rest))}
+    without = C[:, s] == 0
+    for name, key in (("combined", "kappa2"), ("fit", "fit_kappa2"), ("dipole", "dipole_kappa2")):
+        z = np.array([(r[key] - r["kappa2_true"]) / r[f"{key}_err"] for r in rows])
+        for part, m in (("without", without), ("with", ~without)):
+            zz = z[m & np.isfinite(z)]
+            out[f"{name}_{part}"] = {"n": int(len(zz)), "z_mean": float(np.mean(zz)),
+                                     "z_std": float(np.std(zz, ddof=1)),
+                                     "above": int(np.sum(zz > 1)), "below": int(np.sum(zz < -1))}
     return out
 
 
@@ -320,16 +378,23 @@ def _diag(seeds, names):
         raise SystemExit(f"unknown diagnosis cells {unknown}; known: {sorted(by_name)}")
     for c in [by_name[n] for n in names] or DIAG_CELLS:
         run_cell(c, RAW_DIAG, seeds)
-        rows = [r for r in _done(RAW_DIAG / f"{c.name}.jsonl").values() if r["seed"] < seeds]
-        s = summary(c, rows)
-        print(c.name, f"n={s['seeds']} p<0.01 {s['reject_0.01']} {s['band_0.01']} p<0.05 "
-              f"{s['reject_0.05']} {s['band_0.05']} dip {s['dipole_reject_0.01']}/"
-              f"{s['dipole_reject_0.05']} screened {s['verdicts']['screened']} | sd(z) " +
-              " ".join(f"{k} {s[k]['z_std']:.3f}±{s[k]['z_std_se']:.3f} in {s[k]['inside']} "
-                       f"up {s[k]['above']} lo {s[k]['below']}" for k in
-                       ("combined", "fit", "dipole", "combined_t", "fit_t", "dipole_t") if k in s)
-              + f" | block 2 in {s.get('block2')}, lag1 mean {s.get('lag1_mean', np.nan):+.2f} "
-                f"| load {record.loadavg()}", flush=True)
+        for raw in (RAW_DIAG, RAW_R4):  # round 4's rows of the same seeds: a paired comparison
+            rows = [r for r in _done(raw / f"{c.name}.jsonl").values() if r["seed"] < seeds]
+            if len(rows) >= 10:
+                _diag_line(c, rows, raw.name)
+
+
+def _diag_line(c, rows, label):
+    """One line of :func:`_diag`: size, sd(z), inside / above / below, blocks chosen."""
+    s = summary(c, rows)
+    print(label, c.name, f"n={s['seeds']} p<0.01 {s['reject_0.01']} {s['band_0.01']} p<0.05 "
+          f"{s['reject_0.05']} {s['band_0.05']} dip {s['dipole_reject_0.01']}/"
+          f"{s['dipole_reject_0.05']} screened {s['verdicts']['screened']} | sd(z) " +
+          " ".join(f"{k} {s[k]['z_std']:.3f}±{s[k]['z_std_se']:.3f} in {s[k]['inside']} "
+                   f"up {s[k]['above']} lo {s[k]['below']}" for k in
+                   ("combined", "fit", "dipole", "combined_t", "fit_t", "dipole_t") if k in s)
+          + f" | block 2 in {s.get('block2')}, lag1 mean {s.get('lag1_mean', np.nan):+.2f} "
+            f"| load {record.loadavg()}", flush=True)
 
 
 def main(argv):

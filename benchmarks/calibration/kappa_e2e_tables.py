@@ -77,7 +77,7 @@ def tables(res) -> list[str]:
     if rescaled:
         lines += ["", "Cells computed before `error_scale` and converted (errors × √(15/13), exact: "
                       "checked equal to a rerun on seeds 0–2; p unchanged): " + ", ".join(rescaled) + "."]
-    return lines + _deviation_table(res) + [
+    return lines + _deviation_table(res) + _extreme_table(res) + [
         "", "Seeds: " + "; ".join(f"{c['cell']} {c['raw']} {c['seed_range']}" for c in res["cells"]),
         "", f"Machine: {record.machine_line(res['machine'])}."]
 
@@ -97,4 +97,28 @@ def _deviation_table(res) -> list[str]:
             e = c[name]
             lines.append(f"| {c['cell']} | {name} | {e['dev_mean'] / e['dev_mean_se']:+.1f} | "
                          f"{e['dev_sd'] / e['err_rms']:.3f} | {e['corr_dev_err']:+.2f} |")
+    return lines
+
+
+def _extreme_table(res) -> list[str]:
+    """Coverage in the resamples that drew the run's most influential sector and in
+    those that did not (real cells)."""
+    cells = [c for c in res["cells"] if "extreme" in c]
+    if not cells:
+        return []
+    lines = ["", "### The run's extreme sector: resamples without it and with it", "",
+             "The source sector of the shipped run with the most negative influence on κ² "
+             "(least squares of κ² − κ²_true over the cell's resamples on how often each "
+             "sector was drawn; in sd of the other sectors' influences).  A resample that drew "
+             "no block holding it looks like a clean run to the rule.", "",
+             "| cell | sector (influence) | estimate | without: n | mean z | sd z | above / below "
+             "| with: n | mean z | sd z | above / below |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c in cells:
+        x = c["extreme"]
+        for name in ("combined", "fit", "dipole"):
+            a, b = x[f"{name}_without"], x[f"{name}_with"]
+            lines.append(f"| {c['cell']} | {x['sector']} ({x['influence_sd']:+.1f} sd) | {name} | "
+                         f"{a['n']} | {a['z_mean']:+.2f} | {a['z_std']:.2f} | {a['above']} / "
+                         f"{a['below']} | {b['n']} | {b['z_mean']:+.2f} | {b['z_std']:.2f} | "
+                         f"{b['above']} / {b['below']} |")
     return lines

@@ -76,3 +76,32 @@ def test_block_resample_moves_adjacent_sectors_together():
     # every target pair of sectors is one source pair, rotated whole
     for t in range(e2e.SECTORS // 2):
         assert (counts[2 * t], counts[2 * t + 1]) in pairs
+
+
+def test_source_sectors_repeat_the_circular_block_draw():
+    """The sectors of the shipped run that went into a resample (the extreme-sector
+    split of the report) are those the field was built from: particle counts agree."""
+    cell = e2e._cb2(0.0, 1)
+    x, _, _, _ = e2e.field(cell, 11)
+    _, _, _, sector, _, _ = e2e._real_noise("P50")
+    source = np.bincount(sector, minlength=e2e.SECTORS)
+    drawn = e2e.source_sectors(cell, 11)
+    assert drawn.sum() == e2e.SECTORS
+    assert len(x) == int(drawn @ source)
+    assert not np.array_equal(drawn, e2e.source_sectors(cell, 12))
+
+
+def test_extreme_split_finds_the_sector_that_moves_the_estimate():
+    """Rows whose deviation is set by one source sector's draw count: the split names
+    that sector and puts the resamples without it above, those with it below."""
+    cell = e2e._cb2(0.0, 1)
+    rows = []
+    for seed in range(200):
+        c = e2e.source_sectors(cell, seed)
+        dev = 1.0 - 3.0 * c[5] + 0.01 * (seed % 7)
+        rows.append({"seed": seed, "seed_used": seed, "kappa2_true": 0.0}
+                    | {k: dev for k in ("kappa2", "fit_kappa2", "dipole_kappa2")}
+                    | {f"{k}_err": 1.0 for k in ("kappa2", "fit_kappa2", "dipole_kappa2")})
+    x = e2e.extreme_split(cell, rows)
+    assert x["sector"] == 5 and x["influence_sd"] < -5
+    assert x["combined_without"]["z_mean"] > 0.9 and x["combined_with"]["z_mean"] < -1.5

@@ -21,11 +21,13 @@ from screening.analysis import coarse
 from screening.errors import ParameterError, require_annulus
 from screening.analysis.kappa.angular import SectorBlock, block_draws, check_block, choose_block
 from screening.analysis.kappa.blocks import Combined, DipoleBlock, FitBlock, SceneBlock
-from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale, profiles_many,
-                                                scale_dof, sector_draws, signed_err)
+from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale,
+                                                parametric_weights, profiles_many, scale_dof,
+                                                sector_draws, signed_err)
 from screening.analysis.kappa.dipole import DipoleWindows
 from screening.analysis.kappa.fitting import (d0_of, fit_rule, goodness_null_world, kappa_err,
-                                              kappa_family, kappa_of, profile_errors)
+                                              kappa_family, kappa_of, profile_errors,
+                                              signed_kappa2)
 from screening.analysis.kappa.graded import GradedFitter
 from screening.analysis.kappa.graded_block import graded_block
 from screening.analysis.kappa.models import KAPPA_MODELS, MODELS, Bins, ProfileFitter
@@ -172,11 +174,36 @@ def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale, dof
     return block, boot_dip
 
 
-def _combined(o, fit_k2, fit_err, dip, boot_fit, boot_dip, n_valid, scale):
-    """Fit and dipole combined per replicate ("both"), or the one the method names."""
+def parametric_variances(o, prof, fprof, fitter, d0_fit):
+    """(var fit κ², var dipole κ²) in the parametric world: the data's fit and dipole
+    profiles plus independent normal noise of each bin's own (independent-particle)
+    error, ``options.bootstrap`` draws on a seed of its own; the fit's replicates take
+    their better κ family as the data's does.  They set the combination's weights
+    (:func:`~screening.analysis.kappa.bootstrap.parametric_weights`): unlike the sector
+    bootstrap's spreads they do not depend on which sectors the sample happened to
+    draw (module docstring of :mod:`~screening.analysis.kappa.bootstrap`)."""
+    B = int(o.bootstrap)
+    rng = np.random.default_rng([int(o.seed), PARAMETRIC_STREAM])
+    e_fit = profile_errors(prof)
+    Y = prof.d_r[None, :] + e_fit[None, :] * rng.standard_normal((B, len(e_fit)))
+    var_fit = float(np.var(signed_kappa2(fitter.fit_many(Y, np.broadcast_to(e_fit, Y.shape),
+                                                          d0_fit)), ddof=1))
+    e_dip = np.nan_to_num(fprof.d_r_err, nan=0.0)
+    G = fprof.d_r[None, :] + e_dip[None, :] * rng.standard_normal((B, len(e_dip)))
+    k2 = DipoleWindows.multiscale(fprof.edges).kappa2_many(G)
+    return var_fit, float(np.var(k2[np.isfinite(k2)], ddof=1))
+
+
+#: the random stream of the parametric world (its seed is ``[options.seed, this]``)
+PARAMETRIC_STREAM = 26
+
+
+def _combined(o, fit_k2, fit_err, dip, boot_fit, boot_dip, n_valid, scale, weights=None):
+    """Fit and dipole combined per replicate ("both"), or the one the method names;
+    ``weights`` (fit, dipole) fixed, default the replicates' inverse variances."""
     S = int(o.sectors)
     if o.method == "both":
-        comb = combine(fit_k2, dip.kappa2, boot_fit, boot_dip, scale)
+        comb = combine(fit_k2, dip.kappa2, boot_fit, boot_dip, scale, weights)
     elif o.method == "fit":
         comb = {"kappa2": fit_k2, "kappa2_err": fit_err, "weights": [1.0, 0.0],
                 "correlation": math.nan, "replicates": n_valid}
@@ -284,7 +311,10 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     # the replicates' own better κ family, as the data's fit_k2 (cluster bootstrap, S sectors)
     fit_err = scale * signed_err(boot["signed"])
     fit_k2 = fits[fam].kappa2
-    comb = _combined(o, fit_k2, fit_err, dip, boot["signed"], boot_dip, len(valid), scale)
+    weights = parametric_weights(*parametric_variances(o, prof, fprof, fitter, d0_fit)) \
+        if o.method == "both" else None
+    comb = _combined(o, fit_k2, fit_err, dip, boot["signed"], boot_dip, len(valid), scale,
+                     weights)
     fit_iv, dip, comb = _intervals(valid, boot["signed"], fit_k2, boot_dip, dip, comb)
     v = _verdict(o, dec, dip, comb, fits, fitter, prof, reps, d0_fit, fit_k2, L)
     res_block = resolution(fits, fitter, prof, reps, d0_fit, S, o.alpha, comb.kappa2,

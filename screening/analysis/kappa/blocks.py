@@ -16,7 +16,9 @@ __all__ = ["Block", "optional", "plain", "FitBlock", "DipoleBlock", "Combined", 
 
 _OMIT_NONE = {"omit_none": True}
 
-COMBINE_RULE = ("inverse-variance mean of the signed kappa2 of fit and dipole; error from "
+COMBINE_RULE = ("inverse-variance mean of the signed kappa2 of fit and dipole, the variances "
+                "from a parametric world (the profiles plus independent normal noise of each "
+                "bin's own error); error from "
                 "the combined values of the shared replicates, times sqrt(S/(S-1)) sqrt(nu/(nu-2)), "
                 "nu = S - 1")
 DIPOLE_METHOD = ("weak-form ratio of window-weighted dipole and displacement fluxes; "

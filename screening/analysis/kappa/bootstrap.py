@@ -12,7 +12,23 @@ both, so the replicates of the two estimators line up.
 of the two estimators, :math:`w_i \propto 1/\sigma_i^2`.  The combined value of each
 replicate is :math:`w\cdot(\kappa^{2*}_{fit}, \kappa^{2*}_{dip})` and the error is the
 standard deviation of those values, which keeps the correlation of two estimates made
-from the same particles (about 0.7 here).  The full-covariance (BLUE) weights were
+from the same particles (about 0.7 here).
+
+**Weights from the parametric world** (round 5, :func:`parametric_weights`).  The
+variances :math:`\sigma_i^2` behind the weights are those of the two estimators in a
+parametric world — the data's fit and dipole profiles plus independent normal noise
+of each bin's own independent-particle error
+(:func:`~screening.analysis.kappa.binned.parametric_variances`) — not the sector
+bootstrap's spreads.  With the bootstrap's spreads the weights followed the sample:
+on real non-affine noise (whose per-sector κ² has a long lower tail, skewness about
+−2.5) a sample that drew no extreme sector has a small dipole spread, so it leaned on
+the dipole exactly when the dipole overshoots most (round 4, `_cb2` cells:
+corr(w_fit, Δκ²) −0.40 and −0.49 at P = 50), and the combined sd(z) (1.32–1.34) came
+out worse than either estimate's (fit 1.01–1.06, dipole 1.22–1.25).  The
+parametric world's variances depend on the bins' scatter only, not on which sectors a
+sample holds; on white noise they are the bootstrap's (median weight of the fit 0.82–0.86
+either way).  Any fixed weights leave the combined κ² unbiased; its error is still
+the spread of the combined replicates.  Measured: docs/kappa.md (round 5).  The full-covariance (BLUE) weights were
 measured to be optimistic with 16 sectors: on binned synthetic data (N = 45 000,
 κ r_out = 2, 150 seeds) the standardised error of the BLUE combination had a standard
 deviation of 1.17, of the inverse-variance one 1.09 (fit alone 1.10, dipole 0.99).
@@ -40,7 +56,7 @@ import numpy as np
 
 from screening.analysis import coarse
 
-__all__ = ["scale_dof", "error_scale", "sector_draws", "stratified_draws", "Replicates", "profiles_many", "combine", "signed_err"]
+__all__ = ["scale_dof", "error_scale", "sector_draws", "stratified_draws", "Replicates", "profiles_many", "parametric_weights", "combine", "signed_err"]
 
 
 def scale_dof(sectors, strata=1, block=1):
@@ -130,7 +146,17 @@ def signed_err(values):
     return float(np.std(v, ddof=1)) if len(v) > 1 else math.nan
 
 
-def combine(value_fit, value_dip, reps_fit, reps_dip, scale=1.0):
+def parametric_weights(var_fit, var_dip):
+    """Inverse-variance weights (fit, dipole) from the two estimators' variances in the
+    parametric world (:func:`~screening.analysis.kappa.binned.parametric_variances`; see
+    the module docstring); (0.5, 0.5) where either is not a positive number."""
+    v = np.array([var_fit, var_dip], float)
+    if not np.all(np.isfinite(v) & (v > 0)):
+        return np.array([0.5, 0.5])
+    return (1 / v) / np.sum(1 / v)
+
+
+def combine(value_fit, value_dip, reps_fit, reps_dip, scale=1.0, weights=None):
     """Inverse-variance combination of two estimates, its error from their paired replicates.
 
     Parameters
@@ -141,6 +167,9 @@ def combine(value_fit, value_dip, reps_fit, reps_dip, scale=1.0):
         Their values on the same replicates.
     scale : float
         Factor on the bootstrap spread (√(S/(S−1)) for S sectors).
+    weights : (2,) sequence, optional
+        Fixed weights (fit, dipole), e.g. :func:`parametric_weights`; default the
+        inverse variances of the replicates themselves.
 
     Returns
     -------
@@ -156,7 +185,10 @@ def combine(value_fit, value_dip, reps_fit, reps_dip, scale=1.0):
                 "correlation": math.nan, "replicates": int(len(a))}
     cov = np.cov(np.stack([a, b]))
     sd = np.sqrt(np.diag(cov))
-    w = np.array([0.5, 0.5]) if not np.all(sd > 0) else (1 / sd**2) / np.sum(1 / sd**2)
+    if weights is not None:
+        w = np.asarray(weights, float)
+    else:
+        w = np.array([0.5, 0.5]) if not np.all(sd > 0) else (1 / sd**2) / np.sum(1 / sd**2)
     comb = float(w[0] * value_fit + w[1] * value_dip)
     err = float(scale * np.std(w[0] * a + w[1] * b, ddof=1))
     corr = float(cov[0, 1] / (sd[0] * sd[1])) if np.all(sd > 0) else math.nan

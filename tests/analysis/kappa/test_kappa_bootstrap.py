@@ -6,8 +6,8 @@ import pytest
 from scipy import stats
 
 from screening.analysis import coarse
-from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale, profiles_many,
-                                                sector_draws)
+from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale,
+                                                parametric_weights, profiles_many, sector_draws)
 from screening.analysis.kappa.fitting import fit_rule, signed_kappa2
 from screening.analysis.kappa.synthetic import binned_sums
 
@@ -112,3 +112,67 @@ def test_the_fit_error_is_the_spread_of_the_signed_estimator():
     big = (3.0 / scene.r_out) ** 2
     _, _, reps, _ = _replicates(scene, big, 12)
     np.testing.assert_array_equal(reps["signed"], reps["screened"])
+
+
+def test_parametric_weights_are_the_inverse_variances():
+    assert parametric_weights(1.0, 4.0) == pytest.approx([0.8, 0.2])
+    np.testing.assert_array_equal(parametric_weights(np.nan, 1.0), [0.5, 0.5])
+    np.testing.assert_array_equal(parametric_weights(0.0, 1.0), [0.5, 0.5])
+
+
+def test_fixed_weights_are_kept_and_the_error_is_their_replicates_spread():
+    """Given weights are used as they are (not the replicates' inverse variances), and
+    the error is the spread of the combined replicates with those weights."""
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=2000), 2 * rng.normal(size=2000)
+    c = combine(1.0, 6.0, a, b, scale=1.5, weights=[0.5, 0.5])
+    assert c["weights"] == [0.5, 0.5] and c["kappa2"] == pytest.approx(3.5)
+    assert c["kappa2_err"] == pytest.approx(1.5 * np.std(0.5 * a + 0.5 * b, ddof=1), rel=1e-12)
+    assert combine(1.0, 6.0, a, b)["weights"] == pytest.approx([0.8, 0.2], abs=0.03)
+
+
+def _sector_outlier(scene, seed, factor):
+    """Binned κ = 0 data of ``scene`` whose sector 0 has its deviation from the mean
+    profile multiplied by ``factor`` in every fine bin (its within-bin scatter kept), the
+    fit bins summed from the fine ones: an extreme sector."""
+    e, _, fs = binned_sums(0.0, scene.n, scene.r_in, scene.r_out, scene.fine, scene.group,
+                           seed=seed)
+    n, sr, s1, s2, t1, t2 = (np.array(v, float) for v in fs)
+    mean = s1.sum(0) / n.sum(0)
+    new1 = s1.copy()
+    new1[0] = n[0] * (mean + factor * (s1[0] / n[0] - mean))
+    new2 = s2.copy()
+    new2[0] = s2[0] + (new1[0] ** 2 - s1[0] ** 2) / n[0]
+    fine = [n, sr, new1, new2, t1, t2]
+    g = scene.group
+    fit = [v.reshape(v.shape[0], -1, g).sum(axis=2) for v in fine]
+    return e, fit, fine
+
+
+def test_the_combination_weights_do_not_follow_the_sectors_drawn():
+    """White noise: the parametric weights agree with the replicates' inverse variances
+    (the world they come from is the right one there); one sector made extreme moves
+    the replicates' weights but hardly the parametric ones, which do not depend on
+    which sectors a sample holds."""
+    from screening.analysis.kappa import KappaOptions, analyse_binned
+    from screening.analysis.kappa.binned import parametric_variances
+    from screening.analysis.kappa.models import ProfileFitter
+
+    scene = Binned(20000)
+    o = KappaOptions(fe_check=False, graded=False, resolution=False, seed=3)
+    moved = []
+    for factor in (1.0, 8.0):
+        e, s, fs = _sector_outlier(scene, 41, factor)
+        res = analyse_binned(e, s, scene.fine, fs, r_in=scene.r_in, r_out=scene.r_out,
+                             options=o, fitter=scene.fitter)
+        boot_w = 1 / res.fit.kappa2_err**2 / (1 / res.fit.kappa2_err**2
+                                              + 1 / res.dipole.kappa2_err**2)
+        prof = coarse.profile_from_sums(e, *s)
+        fprof = coarse.profile_from_sums(scene.fine, *fs)
+        vf, vd = parametric_variances(o, prof, fprof, ProfileFitter(e, scene.r_in, scene.r_out),
+                                      None)
+        assert res.combined.weights[0] == pytest.approx(vd / (vf + vd), rel=1e-9)
+        moved.append((boot_w, res.combined.weights[0]))
+    (b1, p1), (b8, p8) = moved
+    assert b1 == pytest.approx(p1, abs=0.08)  # white noise: the same weights
+    assert abs(b8 - b1) > 3 * abs(p8 - p1), moved
