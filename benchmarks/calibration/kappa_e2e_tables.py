@@ -35,9 +35,12 @@ def report(res):
              "with its angular mean replaced by the exact field, sectors resampled (`_b2`, `_b4`: "
              "blocks of 2 or 4 adjacent sectors drawn together; `_s8`: the rule with 8 sectors; "
              "diagnosis cells; `_cb2`: circular blocks of 2, any sector may start one, the cells "
-             "of round 4).  Rows from `kappa_e2e_raw_r4/` are the current rule (sector blocks "
-             "from the data, studentised intervals `(t)`); rows from `raw_r3`/`raw_r2` are the "
-             "previous rule (i.i.d. sectors; see the seed list).  ✓: inside the 99 % binomial band.", ""]
+             "of rounds 4 and 5).  Rows from `kappa_e2e_raw_r5/` are the current rule (sector "
+             "blocks from the data, the combination's weights from the parametric world, "
+             "studentised intervals `(t)`); rows from `raw_r4` are round 4's rule (the same "
+             "with the bootstrap's weights: fit, dipole and p are unchanged, the combined "
+             "κ² and error differ); rows from `raw_r3`/`raw_r2` are the rule before (i.i.d. "
+             "sectors; see the seed list).  ✓: inside the 99 % binomial band.", ""]
     return "\n".join(lines + tables(res)) + "\n"
 
 
