@@ -27,8 +27,16 @@ corr(w_fit, Δκ²) −0.40 and −0.49 at P = 50), and the combined sd(z) (1.32
 out worse than either estimate's (fit 1.01–1.06, dipole 1.22–1.25).  The
 parametric world's variances depend on the bins' scatter only, not on which sectors a
 sample holds; on white noise they are the bootstrap's (median weight of the fit 0.82–0.86
-either way).  Any fixed weights leave the combined κ² unbiased; its error is still
-the spread of the combined replicates.  Measured: docs/kappa.md (round 5).  The full-covariance (BLUE) weights were
+either way; on the real noise 0.84–0.88, where the bootstrap's were 0.69–0.79 and
+spread twice as wide).  Any fixed weights leave the combined κ² unbiased; its error
+is still the spread of the combined replicates.  Chosen on round 4's seeds
+500 000–500 199 (``python -m benchmarks.calibration.bench_kappa_e2e diag 200``, paired
+with round 4's rows): combined sd(z) 1.385 → 1.132 and 1.379 → 1.086 (P = 50, κ = 0
+and κ r_out = 2), 1.203 → 1.171 and 1.178 → 1.149 (P = 0.1), white noise 0.4 d0
+1.052 → 1.000, 0.980 → 0.945, 1.062 → 1.007; the fit, the dipole and every p
+unchanged bit for bit.  Checked on fresh seeds 600 000–600 499: combined sd(z)
+1.133 / 1.093 (P = 50), 1.138 / 1.095 (P = 0.1), white noise 0.965–0.985 (docs/kappa.md,
+round 5, with what still fails and why).  The full-covariance (BLUE) weights were
 measured to be optimistic with 16 sectors: on binned synthetic data (N = 45 000,
 κ r_out = 2, 150 seeds) the standardised error of the BLUE combination had a standard
 deviation of 1.17, of the inverse-variance one 1.09 (fit alone 1.10, dipole 0.99).
