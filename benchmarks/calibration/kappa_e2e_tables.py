@@ -35,9 +35,12 @@ def report(res):
              "with its angular mean replaced by the exact field, sectors resampled (`_b2`, `_b4`: "
              "blocks of 2 or 4 adjacent sectors drawn together; `_s8`: the rule with 8 sectors; "
              "diagnosis cells; `_cb2`: circular blocks of 2, any sector may start one, the cells "
-             "of round 4).  Rows from `kappa_e2e_raw_r4/` are the current rule (sector blocks "
-             "from the data, studentised intervals `(t)`); rows from `raw_r3`/`raw_r2` are the "
-             "previous rule (i.i.d. sectors; see the seed list).  ✓: inside the 99 % binomial band.", ""]
+             "of rounds 4 and 5).  Rows from `kappa_e2e_raw_r5/` are the current rule (sector "
+             "blocks from the data, the combination's weights from the parametric world, "
+             "studentised intervals `(t)`); rows from `raw_r4` are round 4's rule (the same "
+             "with the bootstrap's weights: fit, dipole and p are unchanged, the combined "
+             "κ² and error differ); rows from `raw_r3`/`raw_r2` are the rule before (i.i.d. "
+             "sectors; see the seed list).  ✓: inside the 99 % binomial band.", ""]
     return "\n".join(lines + tables(res)) + "\n"
 
 
@@ -77,7 +80,7 @@ def tables(res) -> list[str]:
     if rescaled:
         lines += ["", "Cells computed before `error_scale` and converted (errors × √(15/13), exact: "
                       "checked equal to a rerun on seeds 0–2; p unchanged): " + ", ".join(rescaled) + "."]
-    return lines + _deviation_table(res) + [
+    return lines + _deviation_table(res) + _extreme_table(res) + [
         "", "Seeds: " + "; ".join(f"{c['cell']} {c['raw']} {c['seed_range']}" for c in res["cells"]),
         "", f"Machine: {record.machine_line(res['machine'])}."]
 
@@ -97,4 +100,28 @@ def _deviation_table(res) -> list[str]:
             e = c[name]
             lines.append(f"| {c['cell']} | {name} | {e['dev_mean'] / e['dev_mean_se']:+.1f} | "
                          f"{e['dev_sd'] / e['err_rms']:.3f} | {e['corr_dev_err']:+.2f} |")
+    return lines
+
+
+def _extreme_table(res) -> list[str]:
+    """Coverage in the resamples that drew the run's most influential sector and in
+    those that did not (real cells)."""
+    cells = [c for c in res["cells"] if "extreme" in c]
+    if not cells:
+        return []
+    lines = ["", "### The run's extreme sector: resamples without it and with it", "",
+             "The source sector of the shipped run with the most negative influence on κ² "
+             "(least squares of κ² − κ²_true over the cell's resamples on how often each "
+             "sector was drawn; in sd of the other sectors' influences).  A resample that drew "
+             "no block holding it looks like a clean run to the rule.", "",
+             "| cell | sector (influence) | estimate | without: n | mean z | sd z | above / below "
+             "| with: n | mean z | sd z | above / below |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c in cells:
+        x = c["extreme"]
+        for name in ("combined", "fit", "dipole"):
+            a, b = x[f"{name}_without"], x[f"{name}_with"]
+            lines.append(f"| {c['cell']} | {x['sector']} ({x['influence_sd']:+.1f} sd) | {name} | "
+                         f"{a['n']} | {a['z_mean']:+.2f} | {a['z_std']:.2f} | {a['above']} / "
+                         f"{a['below']} | {b['n']} | {b['z_mean']:+.2f} | {b['z_std']:.2f} | "
+                         f"{b['above']} / {b['below']} |")
     return lines
