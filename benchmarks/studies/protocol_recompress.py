@@ -153,15 +153,16 @@ def _kappa(row, m) -> str:
 
 def recompressed_lines(done: dict) -> list[str]:
     """The report's section: each recompressed state beside its state at rest."""
-    cells, fits = [], []
+    cells, fits, amplitudes = [], [], []
     for key, c in sorted(done.items()):
         at_rest = c["row_at_rest"]
-        cells.append([c["n"], c["seed"], "in flight, FIRE rest" if "@rest" in key else "finished",
+        cells.append([c["run"], "in flight, FIRE rest" if "@rest" in key else "finished",
                       f"{c['pressure_at_rest']:.2g} → {c['pressure']:.3g}",
                       f"{c['radius_factor'] - 1:+.2e}", _kappa(at_rest, "fit"), _kappa(c["row"], "fit"),
                       _kappa(at_rest, "dipole"), _kappa(c["row"], "dipole"), at_rest["model"], c["row"]["model"],
                       c["force_evaluations"]])
         fits.append(c["row"]["kappa2_fit"] - at_rest["kappa2_fit"])
+        amplitudes.append(c["run"].rsplit("_by", 1)[-1])  # the run key ends in the amplitude
     if not cells:
         return []
     lines = ["## The state at rest against the same state recompressed", "",
@@ -170,9 +171,11 @@ def recompressed_lines(done: dict) -> list[str]:
              "packing's target pressure by the pressure-controlled minimisation (positions and one common "
              "radius scale; wall and grown central disk fixed), the displacement from the packing analysed by "
              "the same estimator.", ""]
-    lines += record.table(["N", "seed", "state at rest", "P at rest → recompressed", "radius factor − 1",
+    lines += record.table(["run", "state at rest", "P at rest → recompressed", "radius factor − 1",
                            "κ² fit at rest", "κ² fit recompressed", "κ² dipole at rest", "κ² dipole recompressed",
                            "verdict at rest", "recompressed", "evaluations"], cells)
-    lines += ["", f"Mean change of κ² by the fit, recompressed − at rest: {np.mean(fits):.2e} over "
-              f"{len(fits)} state(s).", ""]
+    fits, amplitudes = np.array(fits), np.array(amplitudes)
+    means = [f"{np.mean(fits[amplitudes == a]):.2e} over {np.sum(amplitudes == a)} state(s) at by = {a}"
+             for a in sorted(set(amplitudes))]
+    lines += ["", "Mean change of κ² by the fit, recompressed − at rest: " + "; ".join(means) + ".", ""]
     return lines
