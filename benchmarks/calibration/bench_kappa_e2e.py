@@ -44,7 +44,7 @@ and white noise 0.4 d0, on round 4's seeds 500 000 + i) with the current rule in
 paired comparison; round 4's own diagnosis cells, the rule's block forced to 1, 2 or
 "auto", are in ``kappa_e2e_diag_r4/``).  For the real cells the report also splits the
 resamples by whether they drew the run's most influential sector
-(:func:`extreme_split`).  Run it as ``nice -n 19 python -m
+(:func:`~benchmarks.calibration.kappa_e2e_stats.extreme_split`).  Run it as ``nice -n 19 python -m
 benchmarks.calibration.bench_kappa_e2e run``.
 """
 
@@ -61,6 +61,7 @@ import numpy as np
 
 from benchmarks import record
 from benchmarks.calibration.kappa_e2e_tables import report, tables
+from benchmarks.calibration.kappa_e2e_stats import SECTORS, coverage, extreme_split, source_sectors
 from screening.analysis.kappa import KappaOptions, estimate_kappa
 from screening.analysis.kappa.synthetic import scene_for
 from screening.continuum.theory import RadialSolution
@@ -88,7 +89,6 @@ DATA = ROOT / "screening" / "data"
 #: the shipped runs a ``real`` cell can draw its noise from (``Cell.run``)
 REAL_RUNS = {"P50": "large_N45000_P50.npz", "P0.1": "large_N45000_P0.1.npz"}
 D0 = 1.25
-SECTORS = 16
 OPTIONS = dict(resolution=False, graded=False, fe_check=False, exclude_layers=(), node_offsets=())
 
 
@@ -301,12 +301,12 @@ def summary(cell, rows):
         out[f"dipole_reject_{a}"] = int(np.sum(np.array([r["dipole_p"] for r in rows]) < a))
     for name, key in (("combined", "kappa2"), ("fit", "fit_kappa2"), ("dipole", "dipole_kappa2")):
         v = np.array([(r[key], r[f"{key}_err"], r["kappa2_true"]) for r in rows], float)
-        out[name] = _coverage(v[:, 0] - v[:, 2], v[:, 1])
+        out[name] = coverage(v[:, 0] - v[:, 2], v[:, 1])
         if all(f"{key}_lower" in r for r in rows):
             # the studentised interval: the lower error where κ² lies above the truth
             lu = np.array([(r[f"{key}_lower"], r[f"{key}_upper"]) for r in rows], float)
             dev = v[:, 0] - v[:, 2]
-            out[f"{name}_t"] = _coverage(dev, np.where(dev > 0, lu[:, 0], lu[:, 1]))
+            out[f"{name}_t"] = coverage(dev, np.where(dev > 0, lu[:, 0], lu[:, 1]))
     out["band_inside"], out["band_tail"] = _band(n, 0.6827), _band(n, 0.1587)
     if all("block" in r for r in rows):
         out["block2"] = int(sum(r["block"] == 2 for r in rows))
@@ -314,59 +314,6 @@ def summary(cell, rows):
     if cell.kind == "real" and len(rows) >= 50:
         out["extreme"] = extreme_split(cell, rows)
     return out
-
-
-def source_sectors(cell, seed):
-    """(SECTORS,) how often each sector of the shipped run went into the resample of
-    ``seed`` (the draw of :func:`_real`, repeated)."""
-    blocks, L = SECTORS // cell.block, cell.block
-    src = np.random.default_rng(seed).integers(0, SECTORS if cell.circular else blocks, blocks)
-    out = np.zeros(SECTORS, int)
-    for j in src:
-        first = j if cell.circular else j * L
-        out[(first + np.arange(L)) % SECTORS] += 1
-    return out
-
-
-def extreme_split(cell, rows):
-    """The run's most influential sector and the coverage with and without it: each
-    source sector's influence on the combined κ² − κ²_true, least squares over the rows
-    on how often it was drawn (:func:`source_sectors`); the sector of the most negative
-    influence (in sd of the others'); then the z of every estimate in the resamples
-    that did not draw it and in those that did.  A rule that sees only its sample
-    cannot tell a resample without that sector from a clean run."""
-    C = np.array([source_sectors(cell, r.get("seed_used", r["seed"])) for r in rows], float)
-    dev = np.array([r["kappa2"] - r["kappa2_true"] for r in rows])
-    beta = np.linalg.lstsq(C - C.mean(0), dev - dev.mean(), rcond=None)[0]
-    s = int(np.argmin(beta))
-    rest = np.delete(beta, s)
-    out = {"sector": s, "influence_sd": float((beta[s] - np.median(rest)) / np.std(rest))}
-    without = C[:, s] == 0
-    for name, key in (("combined", "kappa2"), ("fit", "fit_kappa2"), ("dipole", "dipole_kappa2")):
-        z = np.array([(r[key] - r["kappa2_true"]) / r[f"{key}_err"] for r in rows])
-        for part, m in (("without", without), ("with", ~without)):
-            zz = z[m & np.isfinite(z)]
-            out[f"{name}_{part}"] = {"n": int(len(zz)), "z_mean": float(np.mean(zz)),
-                                     "z_std": float(np.std(zz, ddof=1)),
-                                     "above": int(np.sum(zz > 1)), "below": int(np.sum(zz < -1))}
-    return out
-
-
-def _coverage(dev, err):
-    """Coverage of κ² ± err about the truth, and what separates a biased κ² from an error
-    that moves with the estimate: the mean deviation and its standard error, the spread
-    of the deviation against the rms error, and their correlation."""
-    ok = np.isfinite(dev / err)
-    dev, err = dev[ok], err[ok]
-    z, m = dev / err, len(dev)
-    return {"inside": int(np.sum(np.abs(z) <= 1)), "above": int(np.sum(z > 1)),
-            "below": int(np.sum(z < -1)), "z_std": float(np.std(z, ddof=1)),
-            # sd of a sample sd of m normal values: sd / sqrt(2 (m - 1))
-            "z_std_se": float(np.std(z, ddof=1) / np.sqrt(2 * (m - 1))),
-            "z_mean": float(np.mean(z)), "dev_mean": float(np.mean(dev)),
-            "dev_mean_se": float(np.std(dev, ddof=1) / np.sqrt(m)),
-            "dev_sd": float(np.std(dev, ddof=1)), "err_rms": float(np.sqrt(np.mean(err**2))),
-            "corr_dev_err": float(np.corrcoef(dev, err)[0, 1])}
 
 
 def _diag(seeds, names):

@@ -12,7 +12,7 @@ from benchmarks.calibration import bench_kappa_pooled as pooled
 def test_coverage_of_a_right_error_is_standard_normal():
     rng = np.random.default_rng(1)
     err = rng.uniform(0.5, 2.0, 20000)
-    c = e2e._coverage(err * rng.standard_normal(err.size), err)
+    c = e2e.coverage(err * rng.standard_normal(err.size), err)
     assert c["z_std"] == pytest.approx(1.0, abs=4 * c["z_std_se"])
     assert c["inside"] / err.size == pytest.approx(0.6827, abs=0.01)
     assert abs(c["corr_dev_err"]) < 0.03
@@ -22,7 +22,7 @@ def test_coverage_of_a_right_error_is_standard_normal():
 def test_sd_standard_error_matches_the_spread_of_sample_sds():
     rng = np.random.default_rng(2)
     errs = [rng.uniform(0.5, 2.0, 500) for _ in range(400)]
-    sds = [e2e._coverage(e * rng.standard_normal(500), e) for e in errs]
+    sds = [e2e.coverage(e * rng.standard_normal(500), e) for e in errs]
     spread = np.std([c["z_std"] for c in sds], ddof=1)
     assert np.mean([c["z_std_se"] for c in sds]) == pytest.approx(spread, rel=0.15)
 
@@ -34,7 +34,7 @@ def test_an_error_that_moves_with_the_estimate_gives_mean_z_with_no_bias():
     big = rng.random(20000) < 0.3
     dev = np.where(big, -2.0, 2.0 * 0.3 / 0.7) + 0.3 * rng.standard_normal(20000)
     err = np.where(big, 3.0, 1.0)
-    c = e2e._coverage(dev, err)
+    c = e2e.coverage(dev, err)
     assert abs(c["dev_mean"]) < 4 * c["dev_mean_se"]
     assert c["z_mean"] > 0.3
     assert c["corr_dev_err"] < -0.8
