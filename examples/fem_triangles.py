@@ -7,8 +7,8 @@ every node of each boundary triangle is placed by the exact blending of the circ
 into it (``screening.fem.mesh.curve``).  P_p is solved on it (elastic, the hole
 displaced radially by d0 = 1) and compared with the package's own off-centre solve at
 tol 1e-8 (Q8 on the Möbius grid, exact geometry): the error falls by ~10x per order.
-Beside it, the same mesh with only the boundary-edge nodes on the circles (the curving
-before issue 29) stalls near 3e-5.  Returns ``{p: (blended error, edge-only error)}``.
+Beside it, the same mesh with only the boundary-edge nodes on the circles (the curving of
+earlier versions) stalls near 3e-5.  Returns ``{p: (blended error, edge-only error)}``.
 
 Run: ``python examples/fem_triangles.py``.
 """

@@ -2,9 +2,9 @@ r"""Elastic null models with moduli that vary with r: graded and two-zone.
 
 The κ² < 0 form describes profiles that decay faster than Eq. 1.  Before reading that as
 dipole screening, two *elastic* explanations must be ruled out: moduli that vary with
-the local pressure (a graded medium, issue 15), and a core near the inflated disk with
+the local pressure (a graded medium), and a core near the inflated disk with
 its own effective modulus (plastic quadrupoles confined to the perturbation's size,
-Tarjus, Ozawa & Biroli; issue 13).  All three models here are classical elasticity,
+Tarjus, Ozawa & Biroli).  All three models here are classical elasticity,
 :math:`\nabla\cdot\sigma = 0`, with the scene's boundary conditions (d = d0 at r_in,
 d = 0 at the node r_out, as Eq. 1 in :mod:`~screening.analysis.kappa.models`).
 

@@ -20,7 +20,7 @@ from screening.provenance import _jsonable
 
 __all__ = ["KappaResult", "PROFILE_KEYS"]
 
-# fields whose keys follow the fixed layout (added with issue 26)
+# fields added after the first JSON layout; their keys follow the fixed layout
 ADDED = ("warnings", "resolution")
 
 # key order of the profile in the JSON (RadialProfile has edges first)
