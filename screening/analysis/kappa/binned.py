@@ -22,8 +22,8 @@ from screening.errors import ParameterError, require_annulus
 from screening.analysis.kappa.angular import SectorBlock, block_draws, check_block, choose_block
 from screening.analysis.kappa.blocks import Combined, DipoleBlock, FitBlock, SceneBlock
 from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale,
-                                                parametric_weights, profiles_many, scale_dof,
-                                                sector_draws, signed_err)
+                                                inverse_variance_weights, profiles_many,
+                                                scale_dof, sector_draws, signed_err)
 from screening.analysis.kappa.dipole import DipoleWindows
 from screening.analysis.kappa.fitting import (d0_of, fit_rule, goodness_null_world, kappa_err,
                                               kappa_family, kappa_of, profile_errors,
@@ -174,14 +174,18 @@ def _dipole(o, fine, fine_sums, fprof, fitter, fits, valid, progress, scale, dof
     return block, boot_dip
 
 
+#: the random stream of the parametric world (its seed is ``[options.seed, this]``)
+PARAMETRIC_STREAM = 26
+
+
 def parametric_variances(o, prof, fprof, fitter, d0_fit):
     """(var fit κ², var dipole κ²) in the parametric world: the data's fit and dipole
     profiles plus independent normal noise of each bin's own (independent-particle)
     error, ``options.bootstrap`` draws on a seed of its own; the fit's replicates take
     their better κ family as the data's does.  They set the combination's weights
-    (:func:`~screening.analysis.kappa.bootstrap.parametric_weights`): unlike the sector
-    bootstrap's spreads they do not depend on which sectors the sample happened to
-    draw (module docstring of :mod:`~screening.analysis.kappa.bootstrap`)."""
+    (:func:`~screening.analysis.kappa.bootstrap.inverse_variance_weights`): unlike the
+    sector bootstrap's spreads they do not depend on which sectors the sample happened
+    to draw (module docstring of :mod:`~screening.analysis.kappa.bootstrap`)."""
     B = int(o.bootstrap)
     rng = np.random.default_rng([int(o.seed), PARAMETRIC_STREAM])
     e_fit = profile_errors(prof)
@@ -193,9 +197,6 @@ def parametric_variances(o, prof, fprof, fitter, d0_fit):
     k2 = DipoleWindows.multiscale(fprof.edges).kappa2_many(G)
     return var_fit, float(np.var(k2[np.isfinite(k2)], ddof=1))
 
-
-#: the random stream of the parametric world (its seed is ``[options.seed, this]``)
-PARAMETRIC_STREAM = 26
 
 
 def _combined(o, fit_k2, fit_err, dip, boot_fit, boot_dip, n_valid, scale, weights=None):
@@ -311,8 +312,8 @@ def binned_analysis(edges, sums, fine, fine_sums, r_in, r_out, d0, options, fitt
     # the replicates' own better κ family, as the data's fit_k2 (cluster bootstrap, S sectors)
     fit_err = scale * signed_err(boot["signed"])
     fit_k2 = fits[fam].kappa2
-    weights = parametric_weights(*parametric_variances(o, prof, fprof, fitter, d0_fit)) \
-        if o.method == "both" else None
+    weights = (inverse_variance_weights(*parametric_variances(o, prof, fprof, fitter, d0_fit))
+               if o.method == "both" else None)
     comb = _combined(o, fit_k2, fit_err, dip, boot["signed"], boot_dip, len(valid), scale,
                      weights)
     fit_iv, dip, comb = _intervals(valid, boot["signed"], fit_k2, boot_dip, dip, comb)

@@ -14,7 +14,7 @@ replicate is :math:`w\cdot(\kappa^{2*}_{fit}, \kappa^{2*}_{dip})` and the error 
 standard deviation of those values, which keeps the correlation of two estimates made
 from the same particles (about 0.7 here).
 
-**Weights from the parametric world** (round 5, :func:`parametric_weights`).  The
+**Weights from the parametric world** (round 5, :func:`inverse_variance_weights`).  The
 variances :math:`\sigma_i^2` behind the weights are those of the two estimators in a
 parametric world — the data's fit and dipole profiles plus independent normal noise
 of each bin's own independent-particle error
@@ -64,7 +64,7 @@ import numpy as np
 
 from screening.analysis import coarse
 
-__all__ = ["scale_dof", "error_scale", "sector_draws", "stratified_draws", "Replicates", "profiles_many", "parametric_weights", "combine", "signed_err"]
+__all__ = ["scale_dof", "error_scale", "sector_draws", "stratified_draws", "Replicates", "profiles_many", "inverse_variance_weights", "combine", "signed_err"]
 
 
 def scale_dof(sectors, strata=1, block=1):
@@ -154,10 +154,11 @@ def signed_err(values):
     return float(np.std(v, ddof=1)) if len(v) > 1 else math.nan
 
 
-def parametric_weights(var_fit, var_dip):
-    """Inverse-variance weights (fit, dipole) from the two estimators' variances in the
-    parametric world (:func:`~screening.analysis.kappa.binned.parametric_variances`; see
-    the module docstring); (0.5, 0.5) where either is not a positive number."""
+def inverse_variance_weights(var_fit, var_dip):
+    """Inverse-variance weights (fit, dipole) from the two estimators' variances: those
+    of the parametric world (:func:`~screening.analysis.kappa.binned.parametric_variances`;
+    see the module docstring) or of the replicates; (0.5, 0.5) where either is not a
+    positive number."""
     v = np.array([var_fit, var_dip], float)
     if not np.all(np.isfinite(v) & (v > 0)):
         return np.array([0.5, 0.5])
@@ -176,7 +177,7 @@ def combine(value_fit, value_dip, reps_fit, reps_dip, scale=1.0, weights=None):
     scale : float
         Factor on the bootstrap spread (√(S/(S−1)) for S sectors).
     weights : (2,) sequence, optional
-        Fixed weights (fit, dipole), e.g. :func:`parametric_weights`; default the
+        Fixed weights (fit, dipole), e.g. :func:`inverse_variance_weights`; default the
         inverse variances of the replicates themselves.
 
     Returns
@@ -193,10 +194,7 @@ def combine(value_fit, value_dip, reps_fit, reps_dip, scale=1.0, weights=None):
                 "correlation": math.nan, "replicates": int(len(a))}
     cov = np.cov(np.stack([a, b]))
     sd = np.sqrt(np.diag(cov))
-    if weights is not None:
-        w = np.asarray(weights, float)
-    else:
-        w = np.array([0.5, 0.5]) if not np.all(sd > 0) else (1 / sd**2) / np.sum(1 / sd**2)
+    w = inverse_variance_weights(*sd**2) if weights is None else np.asarray(weights, float)
     comb = float(w[0] * value_fit + w[1] * value_dip)
     err = float(scale * np.std(w[0] * a + w[1] * b, ddof=1))
     corr = float(cov[0, 1] / (sd[0] * sd[1])) if np.all(sd > 0) else math.nan

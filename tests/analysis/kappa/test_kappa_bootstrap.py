@@ -7,7 +7,7 @@ from scipy import stats
 
 from screening.analysis import coarse
 from screening.analysis.kappa.bootstrap import (Replicates, combine, error_scale,
-                                                parametric_weights, profiles_many, sector_draws)
+                                                inverse_variance_weights, profiles_many, sector_draws)
 from screening.analysis.kappa.fitting import fit_rule, signed_kappa2
 from screening.analysis.kappa.synthetic import binned_sums
 
@@ -114,10 +114,10 @@ def test_the_fit_error_is_the_spread_of_the_signed_estimator():
     np.testing.assert_array_equal(reps["signed"], reps["screened"])
 
 
-def test_parametric_weights_are_the_inverse_variances():
-    assert parametric_weights(1.0, 4.0) == pytest.approx([0.8, 0.2])
-    np.testing.assert_array_equal(parametric_weights(np.nan, 1.0), [0.5, 0.5])
-    np.testing.assert_array_equal(parametric_weights(0.0, 1.0), [0.5, 0.5])
+def test_inverse_variance_weights():
+    assert inverse_variance_weights(1.0, 4.0) == pytest.approx([0.8, 0.2])
+    np.testing.assert_array_equal(inverse_variance_weights(np.nan, 1.0), [0.5, 0.5])
+    np.testing.assert_array_equal(inverse_variance_weights(0.0, 1.0), [0.5, 0.5])
 
 
 def test_fixed_weights_are_kept_and_the_error_is_their_replicates_spread():
