@@ -21,9 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, stats
 
+from benchmarks.studies.protocol_tables import KAPPA_PAPER
+
 __all__ = ["KAPPA2_PAPER", "Law", "Trend", "bound_lines", "size_trend", "size_trends", "trend_lines"]
 
-KAPPA2_PAPER = 0.023 ** 2  # the paper's κ² below its P_c
+KAPPA2_PAPER = KAPPA_PAPER ** 2  # the paper's κ² below its P_c
 
 
 @dataclass(frozen=True)
