@@ -17,7 +17,7 @@ from typing import Any, Iterable, Sequence
 from screening import provenance
 
 __all__ = ["ROOT", "RESULTS", "loadavg", "load_span", "machine", "header", "machine_line", "table",
-           "write_markdown", "write_result", "replace_block", "child_env"]
+           "write_markdown", "write_result", "replace_block", "child_env", "binomial_band"]
 
 #: the repository root (the folder that holds ``screening/`` and ``benchmarks/``)
 ROOT = Path(__file__).resolve().parents[1]
@@ -102,3 +102,12 @@ def child_env(**extra: str) -> dict[str, str]:
     path = os.environ.get("PYTHONPATH")
     return dict(os.environ, **extra,
                 PYTHONPATH=str(ROOT) + (os.pathsep + path if path else ""))
+
+
+def binomial_band(n: int, p: float, level: float = 0.99) -> list[int]:
+    """[lo, hi]: the central ``level`` interval of a Binomial(n, p) count, the band a
+    calibration count (rejections, ±1σ coverage) must lie in."""
+    from scipy import stats  # not at import: most benchmarks never need it
+
+    lo, hi = stats.binom.interval(level, n, p)
+    return [int(lo), int(hi)]

@@ -30,13 +30,12 @@ on one core).
 import time
 
 import numpy as np
-from scipy import stats
 
 from benchmarks import record
 from screening.analysis.kappa import KappaOptions, ProfileFitter, analyse_binned
 from screening.analysis.kappa.synthetic import binned_sums, default_binning, scene_for
 
-__all__ = ["Scene", "band", "false_positives", "power", "coverage", "main", "report"]
+__all__ = ["Scene", "false_positives", "power", "coverage", "main", "report"]
 
 SPACING = 1.01
 SIZES = (20000, 45000, 80000)
@@ -62,9 +61,6 @@ class Scene:
                               fitter=self.fitter)
 
 
-def band(n, p, level=0.99):
-    lo, hi = stats.binom.interval(level, n, p)
-    return [int(lo), int(hi)]
 
 
 def false_positives(scene, seeds):
@@ -79,7 +75,7 @@ def false_positives(scene, seeds):
            "fit_p_below_0.05": int(np.sum(p_fit < 0.05)),
            "dipole_p_below_0.01": int(np.sum(p_dip < 0.01)),
            "dipole_p_below_0.05": int(np.sum(p_dip < 0.05)),
-           "band_0.01": band(seeds, 0.01), "band_0.05": band(seeds, 0.05)}
+           "band_0.01": record.binomial_band(seeds, 0.01), "band_0.05": record.binomial_band(seeds, 0.05)}
     # the verdict "elastic" fails either by p < alpha or by no_fit (chi2 p < 1e-3)
     out["rejections_0.01"] = int(np.sum(p_fit < 0.01))
     return out
@@ -109,8 +105,8 @@ def coverage(scene, kr, seeds):
         out[name] = {"inside": int(np.sum(np.abs(z) <= 1)), "above": int(np.sum(z > 1)),
                      "below": int(np.sum(z < -1)), "z_std": float(np.std(z, ddof=1)),
                      "z_mean": float(np.mean(z))}
-    out["band_inside"] = band(seeds, 0.6827)
-    out["band_tail"] = band(seeds, 0.1587)
+    out["band_inside"] = record.binomial_band(seeds, 0.6827)
+    out["band_tail"] = record.binomial_band(seeds, 0.1587)
     return out
 
 

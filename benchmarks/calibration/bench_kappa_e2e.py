@@ -279,10 +279,6 @@ def _cell_summary(cell):
     return summary(cell, rows) | {"raw": raw.name, "seed_range": f"{min(used)}-{max(used)}"}
 
 
-def _band(n, p, level=0.99):
-    from scipy import stats
-    lo, hi = stats.binom.interval(level, n, p)
-    return [int(lo), int(hi)]
 
 
 def summary(cell, rows):
@@ -297,7 +293,7 @@ def summary(cell, rows):
                         ("elastic", "elastic_compliant", "screened", "localised", "no_fit")}}
     for a in (0.01, 0.05):
         out[f"reject_{a}"] = int(np.sum(p < a))
-        out[f"band_{a}"] = _band(n, a)
+        out[f"band_{a}"] = record.binomial_band(n, a)
         out[f"dipole_reject_{a}"] = int(np.sum(np.array([r["dipole_p"] for r in rows]) < a))
     for name, key in (("combined", "kappa2"), ("fit", "fit_kappa2"), ("dipole", "dipole_kappa2")):
         v = np.array([(r[key], r[f"{key}_err"], r["kappa2_true"]) for r in rows], float)
@@ -307,7 +303,7 @@ def summary(cell, rows):
             lu = np.array([(r[f"{key}_lower"], r[f"{key}_upper"]) for r in rows], float)
             dev = v[:, 0] - v[:, 2]
             out[f"{name}_t"] = coverage(dev, np.where(dev > 0, lu[:, 0], lu[:, 1]))
-    out["band_inside"], out["band_tail"] = _band(n, 0.6827), _band(n, 0.1587)
+    out["band_inside"], out["band_tail"] = record.binomial_band(n, 0.6827), record.binomial_band(n, 0.1587)
     if all("block" in r for r in rows):
         out["block2"] = int(sum(r["block"] == 2 for r in rows))
         out["lag1_mean"] = float(np.nanmean([r["lag1"] for r in rows]))

@@ -123,17 +123,13 @@ def run(cells, fresh=False):
         print(cell.name, "done", flush=True)
 
 
-def _band(n, p, level=0.99):
-    from scipy import stats
-    lo, hi = stats.binom.interval(level, n, p)
-    return [int(lo), int(hi)]
 
 
 def summary(cell, rows):
     a = {k: np.array([r[k] for r in rows], float) for k in rows[0] if k != "model"}
     out = {"cell": cell.name, **cell.__dict__, "groups_done": len(rows),
-           "band_0.01": _band(len(rows), 0.01), "band_0.05": _band(len(rows), 0.05),
-           "band_inside": _band(len(rows), 0.6827),
+           "band_0.01": record.binomial_band(len(rows), 0.01), "band_0.05": record.binomial_band(len(rows), 0.05),
+           "band_inside": record.binomial_band(len(rows), 0.6827),
            "mean_err": float(np.mean(a["err"])), "mean_err_within": float(np.mean(a["err_within"])),
            "mean_single_err": float(np.mean(a["single_err"]))}
     for lvl in (0.01, 0.05):

@@ -71,3 +71,15 @@ def test_child_env_keeps_an_existing_pythonpath(monkeypatch, old):
         monkeypatch.setenv("PYTHONPATH", old)
     parts = record.child_env()["PYTHONPATH"].split(os.pathsep)
     assert parts == [str(record.ROOT)] + ([old] if old else [])
+
+
+def test_binomial_band_holds_its_level():
+    from scipy import stats
+
+    from benchmarks.record import binomial_band
+
+    for n, p in ((500, 0.01), (500, 0.05), (1000, 0.6827), (300, 0.1587)):
+        lo, hi = binomial_band(n, p)
+        inside = stats.binom.cdf(hi, n, p) - stats.binom.cdf(lo - 1, n, p)
+        assert inside >= 0.99
+    assert binomial_band(500, 0.05) == [13, 38]
