@@ -23,7 +23,10 @@ from screening.particles.contacts import ContactSummary
 from screening.particles.engine import Relaxer
 from screening.particles.lammps import input as li
 
-__all__ = ["DampedRelaxed", "Relaxed", "relax", "relax_damped", "release_rattlers", "stderr_progress"]
+__all__ = ["MD_BLOCK", "DampedRelaxed", "Relaxed", "relax", "relax_damped", "release_rattlers", "stderr_progress"]
+
+#: MD steps per LAMMPS call of :func:`relax` (between two checks, and checkpoints)
+MD_BLOCK = 20_000
 
 
 @dataclass(frozen=True)
@@ -120,7 +123,7 @@ def stderr_progress(msg: str) -> None:
 
 
 def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progress=stderr_progress,
-          block: int | None = None) -> Relaxed:
+          block: int | None = None, checkpoint=None, keep_velocity: bool = False) -> Relaxed:
     """Relax ``rx`` until the numpy-checked max |contact force| < ``force_tol``.
 
     Parameters
@@ -134,7 +137,13 @@ def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progre
         Prefix of the progress lines.
     progress : callable or None
     block : int, optional
-        Iterations per LAMMPS call (default: all of ``max_evals`` for FIRE, 20 000 for MD).
+        Iterations per LAMMPS call (default: all of ``max_evals`` for FIRE,
+        :data:`MD_BLOCK` for MD).
+    checkpoint : callable, optional
+        ``checkpoint()`` after every block that did not converge (MD: the velocities
+        carry over between blocks, so a state saved there resumes the dynamics).
+    keep_velocity : bool
+        MD: start from the relaxer's velocities (a resumed stage) instead of at rest.
 
     Returns
     -------
@@ -144,9 +153,9 @@ def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progre
     if block is None:
         # one FIRE call per stage: restarting FIRE discards its velocities and step
         # size, which costs far more than it saves; MD continues seamlessly
-        block = max_evals if rx.method.integrator == "fire" else 20000
+        block = max_evals if rx.method.integrator == "fire" else MD_BLOCK
     rx.boundary.label = label
-    first = True
+    first = not keep_velocity
     while True:
         rx.relax_block(force_tol, block, first)
         first = False
@@ -170,6 +179,8 @@ def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progre
             if s2.fmax < force_tol:
                 return Relaxed(s2, True)
             rx.zero_velocity()
+        if checkpoint is not None:
+            checkpoint()
 
 
 def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = 20_000, handover: float = 0.0,

@@ -21,7 +21,10 @@ close again.
 
 Resuming: the output folder holds ``run.json`` (parameters, status) and ``state.npz``
 (positions after the last finished stage plus the search history); a new call with
-the same parameters continues from there.
+the same parameters continues from there.  A stage of damped dynamics also saves its
+positions, velocities and atom order after every block of steps (``stage_state.npz``):
+at N = 80 000 one wall step of the group's compression outlasts a session, and a
+resumed call goes on inside it, bit for bit (serial runs).
 """
 
 from __future__ import annotations
@@ -38,12 +41,12 @@ import numpy as np
 from screening import runfolder
 from screening.errors import ParameterError
 from screening.particles import contacts as _contacts
-from screening.particles.engine import Disks, Relaxer
+from screening.particles.engine import Disks, Relaxer, Resumed
 from screening.particles.lammps import input as li
 from screening.particles.lammps.runtime import is_root
 from screening.particles.packing import pressure as _pressure
-from screening.particles.packing.files import (DATA_FILE, PACKING_FILE, RUN_FILE, STATE_FILE, SUMMARY_FILE,
-                                               load_packing)
+from screening.particles.packing.files import (DATA_FILE, PACKING_FILE, RUN_FILE, STAGE_FILE, STATE_FILE,
+                                               SUMMARY_FILE, load_packing)
 from screening.particles.packing.initial import initial_configuration
 from screening.particles.packing.params import (COMPRESS_FIRST, FIRST_FACTOR, R_LARGE, R_SMALL, RAMP_PHI,
                                                 SEARCH_TOL, PackParams)
@@ -108,11 +111,13 @@ def _first_factor(prepare: str) -> float:
     return {"compress": COMPRESS_FIRST, "search": FIRST_FACTOR}.get(prepare, 1.0)
 
 
-def _relaxer(p: PackParams, ids, types, radius, x, out: Path, progress, root: bool, method=None) -> Relaxer:
+def _relaxer(p: PackParams, ids, types, radius, x, out: Path, progress, root: bool, method=None,
+             resumed: Resumed | None = None) -> Relaxer:
     """A fresh LAMMPS instance holding the disks at ``x`` with radii ``radius``
-    (``method``: a :class:`~screening.particles.lammps.input.Method`, default ``p``'s)."""
+    (``method``: a :class:`~screening.particles.lammps.input.Method`, default ``p``'s;
+    ``resumed``: the dynamics of a stage being resumed)."""
     rx = Relaxer(method or p.method_spec, Disks(ids, types, radius, x), p.container, p.omp_threads,
-                 workdir=out, progress=progress)
+                 workdir=out, progress=progress, resumed=resumed)
     if not root:
         rx.quiet()
     return rx
@@ -184,11 +189,15 @@ def _stage_tolerance(p: PackParams, st: _Search, d_mean: float, fire: bool) -> t
     return tol, tol / (d_mean * max(p.pressure, p_last)), p_here
 
 
-def _stage(rx: Relaxer, p: PackParams, st: _Search, stage: int, d_mean: float, r0, progress) -> bool:
-    """Relax one stage, record it and set up the next; whether the target is reached."""
+def _stage(rx: Relaxer, p: PackParams, st: _Search, stage: int, d_mean: float, r0, progress,
+           checkpoint=None, resumed: bool = False) -> bool:
+    """Relax one stage, record it and set up the next; whether the target is reached
+    (``checkpoint``: of :func:`relax`; ``resumed``: the relaxer holds this stage's
+    dynamics, saved inside it)."""
     tol, rel_tol, p_here = _stage_tolerance(p, st, d_mean, rx.method.integrator == "fire")
     rx.set_dynamics(p_here)
-    r = relax(rx, tol, max_evals=10_000_000, label=f"pack stage {stage} s={st.s:.6f}", progress=progress)
+    r = relax(rx, tol, max_evals=10_000_000, label=f"pack stage {stage} s={st.s:.6f}", progress=progress,
+              checkpoint=checkpoint, keep_velocity=resumed)
     if not r.converged:
         raise ParameterError("force_tol", f"relaxation did not reach {tol:g}")
     st.history.append((st.s, r.state.pressure, rel_tol))
@@ -230,6 +239,28 @@ def _save(out: Path, ident: dict, p: PackParams, st: _Search, rx: Relaxer, wall_
         iterations=st.tally.iterations + rx.iterations, tight=st.tight, **extra)
 
 
+def _save_in_stage(out: Path, ident: dict, st: _Search, rx: Relaxer, stage: int, wall_s: float) -> None:
+    """``stage_state.npz`` between two blocks of stage ``stage`` (MD): the dynamics
+    (:class:`~screening.particles.engine.Resumed`) and the cost so far."""
+    x, _ = rx.gather()
+    v, order = rx.gather_v(), rx.local_order()
+    if is_root():
+        runfolder.save_state(out / STAGE_FILE, ident, stage=stage, method=rx.method.name, x=x, v=v,
+                             order=order, step=rx.step, force_evaluations=st.tally.evaluations + rx.force_evaluations,
+                             iterations=st.tally.iterations + rx.iterations, wall_time_s=st.tally.wall_s + wall_s)
+
+
+def _in_stage(out: Path, ident: dict, st: _Search, method) -> tuple | None:
+    """(x, Resumed) of the stage the resumed search is in, saved inside it, with the
+    cost so far put in ``st.tally``; None where no such save is (a save of an earlier
+    stage, or of another method, is stale)."""
+    z = runfolder.load_state(out / STAGE_FILE, ident, "packing stage")
+    if z is None or int(z["stage"]) != len(st.history) or str(z["method"]) != method.name:
+        return None
+    st.tally = RunTally(int(z["force_evaluations"]), int(z["iterations"]), float(z["wall_time_s"]))
+    return z["x"], Resumed(z["v"], z["order"], int(z["step"]))
+
+
 def _handover(live: list, method: li.Method, st: _Search, make, progress) -> None:
     """Replace the relaxer ``live[0]`` by a fresh one of ``method`` at its positions and
     radii (``make(method, x, radius)`` builds it); its work goes to the tally."""
@@ -243,10 +274,11 @@ def _handover(live: list, method: li.Method, st: _Search, make, progress) -> Non
 
 
 def _search(live: list, p: PackParams, st: _Search, out: Path, ident: dict, r0, max_stages: int,
-            progress, t0: float, make) -> None:
+            progress, t0: float, make, resumed: bool = False) -> None:
     """Relax stages until the target pressure is met at the force tolerance (``live``:
     a one-element list holding the relaxer, which the hand-over replaces; ``t0``: the
-    call's start on :func:`time.perf_counter`, for the saved wall time)."""
+    call's start on :func:`time.perf_counter`, for the saved wall time; ``resumed``: the
+    relaxer holds the dynamics of the first stage, saved inside it)."""
     d_mean = float(2 * np.mean(r0))
     root = is_root()
     for stage in range(len(st.history), max_stages):
@@ -256,11 +288,20 @@ def _search(live: list, p: PackParams, st: _Search, out: Path, ident: dict, r0, 
             if live[0].method.name != want.name:
                 _handover(live, want, st, make, progress)
         rx = live[0]
-        done = _stage(rx, p, st, stage, d_mean, r0, progress)
+
+        def save(rx=rx, stage=stage):
+            _save_in_stage(out, ident, st, rx, stage, time.perf_counter() - t0)
+            stop_point("block of a packing stage")  # Ctrl-C: stop here, the block saved
+
+        done = _stage(rx, p, st, stage, d_mean, r0, progress, None if rx.method.integrator == "fire" else save,
+                      resumed)
+        resumed = False
         if st.tight and st.handover_evaluations < 0 and p.tight_method is not None:
             # the search stages' cost, saved with the state that the hand-over starts from
             st.handover_evaluations = st.tally.evaluations + rx.force_evaluations
-        root and _save(out, ident, p, st, rx, time.perf_counter() - t0)
+        if root:
+            _save(out, ident, p, st, rx, time.perf_counter() - t0)
+            (out / STAGE_FILE).unlink(missing_ok=True)  # the stage it saved inside is over
         if done:
             return
         stop_point("packing stage")  # Ctrl-C: stop here, the stage saved
@@ -296,11 +337,17 @@ def pack(params: PackParams, out, force: bool = False, progress=stderr_progress,
     elif status == "resume":
         progress and progress(f"[pack] resuming {out} after {len(st.history)} stages")
 
-    def make(method, x_, rad_):
-        return _relaxer(p, ids, types, rad_, x_, out, progress, root, method)
+    def make(method, x_, rad_, resumed=None):
+        return _relaxer(p, ids, types, rad_, x_, out, progress, root, method, resumed)
 
     tight = st.tight and p.tight_method is not None  # resumed past the hand-over
-    live = [make(li.METHODS[p.tight_method] if tight else None, st.x, (st.s if warm else s0) * r0)]
+    first = li.METHODS[p.tight_method] if tight else None
+    inside = _in_stage(out, ident, st, first or p.method_spec) if status == "resume" and \
+        p.prepare != "pressure" else None
+    if inside is not None:
+        progress and progress(f"[pack] resuming stage {len(st.history)} at step {inside[1].step}")
+    live = [make(first, st.x if inside is None else inside[0], (st.s if warm else s0) * r0,
+                 None if inside is None else inside[1])]
     root and write_json(out / RUN_FILE, {**meta, "status": "running"})
     t0 = time.perf_counter()
     d_mean = float(2 * np.mean(r0))
@@ -312,7 +359,7 @@ def pack(params: PackParams, out, force: bool = False, progress=stderr_progress,
                 out, ident, p, st, rx, time.perf_counter() - t0), progress)
         else:
             live[0].set_radii(st.s * R_SMALL, st.s * R_LARGE)
-            _search(live, p, st, out, ident, r0, max_stages, progress, t0, make)
+            _search(live, p, st, out, ident, r0, max_stages, progress, t0, make, inside is not None)
         x, radius = live[0].gather()
         st.tally.add(live[0].force_evaluations, live[0].iterations)
         engine = dict(live[0].engine)
@@ -362,3 +409,4 @@ def _write(out: Path, meta: dict, p: PackParams, ids, types, x, radius, st: _Sea
     write_json(out / SUMMARY_FILE, {**result, **meta})
     write_json(out / RUN_FILE, {**meta, "status": "done"})
     (out / STATE_FILE).unlink(missing_ok=True)
+    (out / STAGE_FILE).unlink(missing_ok=True)

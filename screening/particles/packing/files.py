@@ -1,8 +1,9 @@
 """The files of a packing folder, and reading them back.
 
 A packing folder holds ``run.json`` (parameters, status), while running
-``state.npz`` (positions after the last finished stage plus the search history), and
-when done ``packing.npz``, ``packing.json`` and ``packing.data`` (LAMMPS data file).
+``state.npz`` (positions after the last finished stage plus the search history) and,
+inside a stage of damped dynamics, ``stage_state.npz`` (that stage's positions,
+velocities and atom order after its last block of steps), and when done ``packing.npz``, ``packing.json`` and ``packing.data`` (LAMMPS data file).
 """
 
 from __future__ import annotations
@@ -14,11 +15,11 @@ import numpy as np
 
 from screening.errors import ParameterError
 
-__all__ = ["DATA_FILE", "PACKING_FILE", "RUN_FILE", "STATE_FILE", "SUMMARY_FILE", "finished_run",
+__all__ = ["DATA_FILE", "PACKING_FILE", "RUN_FILE", "STAGE_FILE", "STATE_FILE", "SUMMARY_FILE", "finished_run",
            "load_packing"]
 
-RUN_FILE, STATE_FILE, PACKING_FILE, SUMMARY_FILE, DATA_FILE = (
-    "run.json", "state.npz", "packing.npz", "packing.json", "packing.data")
+RUN_FILE, STATE_FILE, STAGE_FILE, PACKING_FILE, SUMMARY_FILE, DATA_FILE = (
+    "run.json", "state.npz", "stage_state.npz", "packing.npz", "packing.json", "packing.data")
 
 
 def load_packing(folder) -> dict:

@@ -181,3 +181,36 @@ def test_handover_resumes_after_a_stop_past_it(tmp_path):
     assert res["handover_evaluations"] == whole["handover_evaluations"]
     assert res["force_evaluations"] > saved["force_evaluations"]
     assert _numpy_fmax(out) < 1e-6 and abs(res["pressure"] / 1.0 - 1) <= 0.01
+
+
+def test_a_stage_of_damped_dynamics_resumes_inside_itself_bit_for_bit(tmp_path, monkeypatch):
+    """A stop between two blocks of a damped-dynamics stage keeps that stage's positions,
+    velocities and atom order (``stage_state.npz``): the resumed run goes on inside the
+    stage and ends bit for bit where an uninterrupted one ends, at the same cost."""
+    from screening.particles import relax as relax_module
+    from screening.particles.packing import driver
+    from screening.particles.stop import Stopped
+
+    monkeypatch.setattr(relax_module, "MD_BLOCK", 300)
+    whole = pack(HANDOVER, tmp_path / "whole", progress=None)
+    saved, real = [], driver._save_in_stage
+
+    def stop_in_a_later_stage(out, ident, st, rx, stage, wall_s):
+        real(out, ident, st, rx, stage, wall_s)
+        saved.append(stage)
+        if stage >= 1 and saved.count(stage) == 2:
+            raise Stopped("test: a kill inside a stage")
+
+    monkeypatch.setattr(driver, "_save_in_stage", stop_in_a_later_stage)
+    out = tmp_path / "r"
+    with pytest.raises(Stopped):
+        pack(HANDOVER, out, progress=None)
+    assert (out / "state.npz").exists() and (out / "stage_state.npz").exists()
+    stage = saved[-1]
+    monkeypatch.setattr(driver, "_save_in_stage", real)
+    msgs = []
+    res = pack(HANDOVER, out, progress=msgs.append)
+    assert any(f"resuming stage {stage}" in m for m in msgs)
+    assert np.array_equal(load_packing(tmp_path / "whole")["x"], load_packing(out)["x"])
+    assert res["force_evaluations"] == whole["force_evaluations"] and res["stages"] == whole["stages"]
+    assert not (out / "stage_state.npz").exists() and not (out / "state.npz").exists()
