@@ -16,6 +16,7 @@ table of both.
 from __future__ import annotations
 
 import json
+import re
 import time
 from pathlib import Path
 
@@ -162,7 +163,8 @@ def recompressed_lines(done: dict) -> list[str]:
                       _kappa(at_rest, "dipole"), _kappa(c["row"], "dipole"), at_rest["model"], c["row"]["model"],
                       c["force_evaluations"]])
         fits.append(c["row"]["kappa2_fit"] - at_rest["kappa2_fit"])
-        amplitudes.append(c["run"].rsplit("_by", 1)[-1])  # the run key ends in the amplitude
+        # the run key names the amplitude (a preparation may follow it: ``…_by0.25_group-fast``)
+        amplitudes.append(re.search(r"_by([0-9.]+)", c["run"]).group(1))
     if not cells:
         return []
     lines = ["## The state at rest against the same state recompressed", "",

@@ -15,12 +15,14 @@ def _state(run, fit_rest, fit_new):
 def test_means_are_per_amplitude():
     done = {"a_by0.05": _state("n20000_p0.4_s5_step-damped_kw1_by0.05", 1e-4, 3e-4),
             "b_by0.05": _state("n20000_p0.4_s6_step-damped_kw1_by0.05", 2e-4, 2e-4),
-            "c@rest9": _state("n20000_p0.4_s9_step-damped_kw1_by0.25", 5e-4, 1e-4)}
+            "c@rest9": _state("n20000_p0.4_s9_step-damped_kw1_by0.25", 5e-4, 1e-4),
+            "d": _state("n20000_p0.4_s5_step-damped_kw1_by0.25_group-fast", 1e-4, 3e-4)}
     lines = recompressed_lines(done)
-    assert sum("n20000_p0.4_s" in line for line in lines) == 3
+    assert sum("n20000_p0.4_s" in line for line in lines) == 4
     mean = lines[-2]
     assert "1.00e-04 over 2 state(s) at by = 0.05" in mean
-    assert "-4.00e-04 over 1 state(s) at by = 0.25" in mean
+    # a preparation after the amplitude in the key is the same amplitude
+    assert "-1.00e-04 over 2 state(s) at by = 0.25" in mean and "group" not in mean
 
 
 def test_nothing_recompressed_gives_no_section():
