@@ -18,6 +18,16 @@ Cells
   suffix: optimistic, it removes the covariance between neighbouring sectors), in
   aligned blocks of 2 or 4 (``_b2``, ``_b4``, round 3), or in **circular** blocks of 2
   (``_cb2``: a block may start at any sector and wrap past 2π; round 4's real cells).
+  ``_pool20k``: the same draw from the sectors of five measured N = 20 000 elastic runs
+  (:mod:`benchmarks.calibration.elastic_runs`; ``20k_s4`` … each alone, diagnosis).
+* ``runs``: independent measured runs, one per row — N = 2000 packings at P = 0.4 with
+  a 25 % step-damped inflation, one per seed (``elastic_runs ensemble``), each with the
+  ensemble's mean profile (without itself) replaced by the exact field, so each row
+  carries a real run's whole noise, its ring-mean deviation included: no sector is
+  moved.  ``_g5``: the pooled analysis (``Samples``) of five consecutive runs per row.
+  A sector resample cannot reproduce that deviation: reassembling sectors of one run
+  (or of several) breaks the cancellation between its sectors that keeps a real run's
+  ring mean quiet, so the ``real`` worlds are noisier than the runs they come from.
 
 Measured per cell: the rule's p (rejection at α = 0.01 and 0.05 from the same p), the
 verdicts, and z = (κ² − κ²_true)/σ for the combined, fit and dipole κ² (two-sided 1σ
@@ -61,12 +71,13 @@ import numpy as np
 
 from benchmarks import record
 from benchmarks.calibration.kappa_e2e_tables import report, tables
+from benchmarks.calibration.elastic_runs import ensemble_noise, pool_files
 from benchmarks.calibration.kappa_e2e_stats import SECTORS, coverage, extreme_split, source_sectors
-from screening.analysis.kappa import KappaOptions, estimate_kappa
+from screening.analysis.kappa import KappaOptions, Sample, Samples, estimate_kappa
 from screening.analysis.kappa.synthetic import scene_for
 from screening.continuum.theory import RadialSolution
 
-__all__ = ["Cell", "CELLS", "field", "run_cell", "summary", "source_sectors", "extreme_split", "main"]
+__all__ = ["Cell", "CELLS", "world_noise", "field", "run_cell", "summary", "source_sectors", "extreme_split", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -94,12 +105,15 @@ OPTIONS = dict(resolution=False, graded=False, fe_check=False, exclude_layers=()
 
 @dataclass(frozen=True)
 class Cell:
-    """One calibration cell: ``kind`` "disks" or "real", size, white noise [d0], κ r_out,
-    seeds; for ``real`` the shipped run (a key of ``REAL_RUNS``) its noise comes from, how
-    many adjacent sectors are drawn as one block and whether the blocks are circular
-    (any of the 16 sectors may start one, wrapping past 2π) or aligned (round 3's
-    ``_b2``: only blocks starting at a multiple of ``block``); the rule's angular
-    sectors, and its sector block (None: the rule's default, "auto")."""
+    """One calibration cell: ``kind`` "disks", "real" or "runs", size, white noise [d0],
+    κ r_out, seeds; for ``real`` the shipped run (a key of ``REAL_RUNS``) or pool of
+    measured runs (a key of :data:`~benchmarks.calibration.elastic_runs.POOLS`) its
+    noise comes from, how many adjacent sectors are drawn as one block and whether the
+    blocks are circular (any of the 16 sectors may start one, wrapping past 2π) or
+    aligned (round 3's ``_b2``: only blocks starting at a multiple of ``block``); the
+    rule's angular sectors, and its sector block (None: the rule's default, "auto");
+    for ``runs`` the samples per row (``group`` > 1: the pooled analysis of that many
+    consecutive runs, ``seeds`` groups)."""
 
     kind: str
     n: int
@@ -111,6 +125,7 @@ class Cell:
     sectors: int = 16
     circular: bool = False
     rule_block: int | str | None = None
+    group: int = 1
 
     @property
     def name(self):
@@ -119,12 +134,13 @@ class Cell:
             tail += f"_{'c' if self.circular else ''}b{self.block}"
         tail += f"_s{self.sectors}" if self.sectors != 16 else ""
         tail += f"_L{self.rule_block}" if self.rule_block is not None else ""
+        tail += f"_g{self.group}" if self.group != 1 else ""
         return f"{self.kind}_n{self.n}_noise{self.noise:g}_kr{self.kappa_r_out:g}{tail}"
 
 
-def _cb2(kr, seeds, run="P50", **kw):
+def _cb2(kr, seeds, run="P50", n=45000, **kw):
     """A real-noise cell of round 4: circular blocks of 2 adjacent sectors."""
-    return Cell("real", 45000, 0.0, kr, seeds, run, block=2, circular=True, **kw)
+    return Cell("real", n, 0.0, kr, seeds, run, block=2, circular=True, **kw)
 
 
 #: round 4's cells first (the rule with its sector block from the data), then the
@@ -139,14 +155,18 @@ CELLS = (_cb2(0.0, 500), _cb2(0.0, 500, "P0.1"), _cb2(2.0, 500), _cb2(2.0, 500, 
          Cell("real", 45000, 0.0, 0.0, 500, "P0.1"), Cell("real", 45000, 0.0, 0.0, 500, block=2),
          Cell("real", 45000, 0.0, 0.0, 500, "P0.1", block=2),
          Cell("real", 45000, 0.0, 0.0, 500, block=2, sectors=8),
-         Cell("real", 45000, 0.0, 0.0, 300, block=4, sectors=8))
+         Cell("real", 45000, 0.0, 0.0, 300, block=4, sectors=8),
+         _cb2(0.0, 500, "pool20k", n=20000), _cb2(2.0, 500, "pool20k", n=20000),
+         Cell("runs", 2000, 0.0, 0.0, 500), Cell("runs", 2000, 0.0, 2.0, 500),
+         Cell("runs", 2000, 0.0, 0.0, 100, group=5), Cell("runs", 2000, 0.0, 2.0, 100, group=5))
 #: round 4's diagnosis cells (in ``kappa_e2e_diag_r4``, not in the report): the
 #: round-4 real cells with the old rule (sector block 1) and with block 2 fixed
 DIAG_CELLS_R4 = tuple(_cb2(kr, 500, run, rule_block=L) for kr in (0.0, 2.0)
                       for run in ("P50", "P0.1") for L in (1, 2, "auto"))
 #: round 5's diagnosis cells (``diag``: into ``kappa_e2e_diag_r5`` on round 4's seeds):
-#: the four real cells and white noise 0.4 d0 at N = 5 000 / 20 000, the current rule
-DIAG_CELLS = CELLS[:7]
+#: the four real cells and white noise 0.4 d0 at N = 5 000 / 20 000, the current rule;
+#: then each measured N = 20 000 elastic run of the pool alone (its own extreme sectors)
+DIAG_CELLS = CELLS[:7] + tuple(_cb2(0.0, 200, f"20k_{k}", n=20000) for k in ("s4", "s5", "s6", "s5g", "s6g"))
 
 
 def _exact(r_in, r_out, kappa_r_out, r):
@@ -165,11 +185,19 @@ def _disks(cell, seed):
     return r[:, None] * u, d + cell.noise * D0 * rng.standard_normal((cell.n, 2)), r_in, r_out
 
 
+def world_noise(run):
+    """(x, noise, sector, r_in, r_out) of each run a ``real`` world draws its noise from
+    (:func:`_run_noise`): one shipped run (a key of ``REAL_RUNS``) or a pool of measured
+    elastic runs (a key of :data:`~benchmarks.calibration.elastic_runs.POOLS`)."""
+    return [_run_noise(f) for f in ((DATA / REAL_RUNS[run],) if run in REAL_RUNS else pool_files(run))]
+
+
 @functools.cache
-def _real_noise(run="P50"):
-    """The shipped run's positions, its displacement less its angular mean (radial and
-    azimuthal, fine bins linearly interpolated), its radii and sector of each particle."""
-    z = np.load(DATA / REAL_RUNS[run])
+def _run_noise(path):
+    """One run's positions, its displacement less its angular mean (radial and
+    azimuthal, fine bins linearly interpolated), the sector of each particle, r_in and
+    r_out."""
+    z = np.load(path)
     x, d = z["x_before"], z["d"]
     r_in, r_out = float(z["r_in"]), float(z["r_out"])
     r = np.hypot(*x.T)
@@ -183,7 +211,7 @@ def _real_noise(run="P50"):
     mt = np.bincount(idx, dt, len(mid)) / np.maximum(np.bincount(idx, None, len(mid)), 1)
     noise = (dr - np.interp(r, mid, mr))[:, None] * er + (dt - np.interp(r, mid, mt))[:, None] * et
     sector = np.minimum((th / (2 * np.pi / SECTORS)).astype(int), SECTORS - 1)
-    return x, noise, r, sector, r_in, r_out
+    return x, noise, sector, r_in, r_out
 
 
 def _rotate(v, a):
@@ -192,16 +220,22 @@ def _rotate(v, a):
 
 
 def _real(cell, seed):
-    x, noise, r, sector, r_in, r_out = _real_noise(cell.run)
+    runs = world_noise(cell.run)
+    # the scene of the first run (a pool's runs agree on r_in, r_out to 1e-3)
+    r_in, r_out = runs[0][3], runs[0][4]
     rng = np.random.default_rng(seed)
     # blocks of ``cell.block`` adjacent sectors move together, so the noise's correlation
     # between neighbouring sectors survives inside a block (measured: +0.45 at lag 1 of 16
-    # for the per-sector κ²); i.i.d. sectors (block 1) destroy it
+    # for the per-sector κ²); i.i.d. sectors (block 1) destroy it.  A pool's blocks come
+    # from any of its runs: source j is sector (or block) j % starts of run j // starts,
+    # so a one-run world draws exactly as before
     blocks, L = SECTORS // cell.block, cell.block
-    src = rng.integers(0, SECTORS if cell.circular else blocks, blocks)
+    starts = SECTORS if cell.circular else blocks
+    src = rng.integers(0, starts * len(runs), blocks)
     xs, ns = [], []
     for target, j in enumerate(src):
-        first = j if cell.circular else j * L
+        x, noise, sector = runs[j // starts][:3]
+        first = j % starts if cell.circular else (j % starts) * L
         sel = np.isin(sector, (first + np.arange(L)) % SECTORS)
         a = (target * L - first) * 2 * np.pi / SECTORS
         xs.append(_rotate(x[sel], a))
@@ -212,13 +246,46 @@ def _real(cell, seed):
     return xs, d, r_in, r_out
 
 
-def field(cell, seed):
-    """(positions, displacements, r_in, r_out) of one seed of ``cell``."""
+def _runs(cell, index):
+    """Run ``index`` of the independent-runs ensemble: its own noise (the ensemble's
+    mean profile without it taken off, :func:`~benchmarks.calibration.elastic_runs.ensemble_noise`)
+    on the exact field."""
+    x, noise, r_in, r_out = ensemble_noise(cell.seeds * cell.group + 1)[index]
+    r = np.hypot(*x.T)
+    return x, _exact(r_in, r_out, cell.kappa_r_out, r)[:, None] * x / r[:, None] + noise, r_in, r_out
+
+
+def field(cell, seed, index=None):
+    """(positions, displacements, r_in, r_out) of one seed of ``cell`` (``runs``: its
+    row ``index``, the run of ensemble seed ``index + 1``; the seed is the rule's)."""
+    if cell.kind == "runs":
+        return _runs(cell, index)
     return (_disks if cell.kind == "disks" else _real)(cell, seed)
 
 
-def _one(cell, seed):
-    x, d, r_in, r_out = field(cell, seed)
+def _pooled_one(cell, seed, index):
+    """Row ``index`` of a ``runs`` cell with ``group`` > 1: the pooled analysis of runs
+    ``group · index`` … ``group · (index + 1) − 1`` (combined κ² with the sample-to-sample
+    spread; fit and dipole of the pooled profile with the within-sample errors)."""
+    items = []
+    for i in range(cell.group * index, cell.group * (index + 1)):
+        x, d, r_in, r_out = _runs(cell, i)
+        items.append(Sample(x, d, label=f"run {i}"))
+    t = time.perf_counter()
+    res = estimate_kappa(Samples(tuple(items)), r_in=r_in, r_out=r_out, options=KappaOptions(seed=seed, **OPTIONS))
+    fit, dip = res.pooled.fit, res.pooled.dipole
+    return {"seed": seed, "p": res.p_value, "p_within": res.p_value_within, "model": res.model,
+            "dipole_p": dip.p_value, "kappa2": res.kappa2, "kappa2_err": res.kappa2_err,
+            "kappa2_err_within": res.kappa2_err_within, "null_inflation": res.null_inflation,
+            "fit_kappa2": fit.kappa2, "fit_kappa2_err": fit.kappa2_err, "dipole_kappa2": dip.kappa2,
+            "dipole_kappa2_err": dip.kappa2_err, "kappa2_true": (cell.kappa_r_out / r_out) ** 2,
+            "heterogeneity_p": res.heterogeneity.p_heterogeneity, "s": time.perf_counter() - t}
+
+
+def _one(cell, seed, index=None):
+    if cell.kind == "runs" and cell.group > 1:
+        return _pooled_one(cell, seed, index)
+    x, d, r_in, r_out = field(cell, seed, index)
     t = time.perf_counter()
     rule = {} if cell.rule_block is None else {"sector_block": cell.rule_block}
     res = estimate_kappa(x, d, r_in=r_in, r_out=r_out,
@@ -261,7 +328,7 @@ def run_cell(cell, raw=RAW, seeds=None):
         for seed in range(cell.seeds if seeds is None else seeds):
             if seed in have:
                 continue
-            f.write(json.dumps(_one(cell, first + seed) | {"seed": seed,
+            f.write(json.dumps(_one(cell, first + seed, seed) | {"seed": seed,
                                                            "seed_used": first + seed}) + "\n")
             f.flush()
 
@@ -308,7 +375,7 @@ def summary(cell, rows):
         out["block2"] = int(sum(r["block"] == 2 for r in rows))
         out["lag1_mean"] = float(np.nanmean([r["lag1"] for r in rows]))
     if cell.kind == "real" and len(rows) >= 50:
-        out["extreme"] = extreme_split(cell, rows)
+        out["extreme"] = extreme_split(cell, rows, len(world_noise(cell.run)))
     return out
 
 
@@ -337,7 +404,10 @@ def _diag_line(c, rows, label):
                    f"up {s[k]['above']} lo {s[k]['below']}" for k in
                    ("combined", "fit", "dipole", "combined_t", "fit_t", "dipole_t") if k in s)
           + f" | block 2 in {s.get('block2')}, lag1 mean {s.get('lag1_mean', np.nan):+.2f} "
-            f"| load {record.loadavg()}", flush=True)
+          + (f"| extreme sector {s['extreme']['sector']} ({s['extreme']['influence_sd']:.1f} sd), "
+             f"without it {s['extreme']['combined_without']['n']} z mean "
+             f"{s['extreme']['combined_without']['z_mean']:+.2f} " if "extreme" in s else "")
+          + f"| load {record.loadavg()}", flush=True)
 
 
 def main(argv):

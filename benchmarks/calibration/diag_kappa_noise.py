@@ -38,7 +38,7 @@ def sector_kappa2(run):
     if isinstance(run, int):
         x, d, r_in, r_out = e2e.field(e2e.Cell("disks", 45000, 0.4, 0.0, 1), run)
     else:
-        x, noise, *_, r_in, r_out = e2e._real_noise(run)
+        x, noise, _, r_in, r_out = e2e.world_noise(run)[0]
         x, noise = x.astype(float), noise.astype(float)
         rr = np.hypot(*x.T)
         d = e2e._exact(r_in, r_out, 0.0, rr)[:, None] * x / rr[:, None] + noise
@@ -69,7 +69,7 @@ def angular_correlation(x, dr_noise, r_in, r_out):
 
 
 def _real_corr(run):
-    x, noise, *_, r_in, r_out = e2e._real_noise(run)
+    x, noise, _, r_in, r_out = e2e.world_noise(run)[0]
     x, noise = x.astype(float), noise.astype(float)
     th = np.arctan2(x[:, 1], x[:, 0])
     return angular_correlation(x, np.sum(noise * np.c_[np.cos(th), np.sin(th)], 1), r_in, r_out)

@@ -1,6 +1,6 @@
 """Statistics of the end-to-end calibration (:mod:`bench_kappa_e2e`) over a cell's rows:
 the coverage summary of κ² ± err about the truth, and the extreme-sector split of the
-real-noise cells (which sectors of the shipped run a resample was built from, and the
+real-noise cells (which sectors of the world's runs a resample was built from, and the
 z of the estimates with and without the run's most influential sector)."""
 
 from __future__ import annotations
@@ -13,26 +13,29 @@ __all__ = ["SECTORS", "coverage", "source_sectors", "extreme_split"]
 SECTORS = 16
 
 
-def source_sectors(cell, seed):
-    """(SECTORS,) how often each sector of the shipped run went into the resample of
-    ``seed`` (the draw of :func:`_real`, repeated)."""
+def source_sectors(cell, seed, runs=1):
+    """(runs × SECTORS,) how often each sector of the world's ``runs`` runs (run-major)
+    went into the resample of ``seed`` (the draw of :func:`bench_kappa_e2e._real`,
+    repeated)."""
     blocks, L = SECTORS // cell.block, cell.block
-    src = np.random.default_rng(seed).integers(0, SECTORS if cell.circular else blocks, blocks)
-    out = np.zeros(SECTORS, int)
+    starts = SECTORS if cell.circular else blocks
+    src = np.random.default_rng(seed).integers(0, starts * runs, blocks)
+    out = np.zeros(SECTORS * runs, int)
     for j in src:
-        first = j if cell.circular else j * L
-        out[(first + np.arange(L)) % SECTORS] += 1
+        first = j % starts if cell.circular else (j % starts) * L
+        out[(j // starts) * SECTORS + (first + np.arange(L)) % SECTORS] += 1
     return out
 
 
-def extreme_split(cell, rows):
-    """The run's most influential sector and the coverage with and without it: each
+def extreme_split(cell, rows, runs=1):
+    """The world's most influential sector and the coverage with and without it: each
     source sector's influence on the combined κ² − κ²_true, least squares over the rows
     on how often it was drawn (:func:`source_sectors`); the sector of the most negative
-    influence (in sd of the others'); then the z of every estimate in the resamples
-    that did not draw it and in those that did.  A rule that sees only its sample
-    cannot tell a resample without that sector from a clean run."""
-    C = np.array([source_sectors(cell, r.get("seed_used", r["seed"])) for r in rows], float)
+    influence (in sd of the others'; in a pool of ``runs`` runs, run × SECTORS + sector);
+    then the z of every estimate in the resamples that did not draw it and in those that
+    did.  A rule that sees only its sample cannot tell a resample without that sector
+    from a clean run."""
+    C = np.array([source_sectors(cell, r.get("seed_used", r["seed"]), runs) for r in rows], float)
     dev = np.array([r["kappa2"] - r["kappa2_true"] for r in rows])
     beta = np.linalg.lstsq(C - C.mean(0), dev - dev.mean(), rcond=None)[0]
     s = int(np.argmin(beta))

@@ -70,7 +70,7 @@ def test_block_resample_moves_adjacent_sectors_together():
     th = np.arctan2(x[:, 1], x[:, 0]) % (2 * np.pi)
     target = np.minimum((th / (2 * np.pi / e2e.SECTORS)).astype(int), e2e.SECTORS - 1)
     counts = np.bincount(target, minlength=e2e.SECTORS)
-    _, _, _, sector, _, _ = e2e._real_noise("P50")
+    sector = e2e.world_noise("P50")[0][2]
     source = np.bincount(sector, minlength=e2e.SECTORS)
     pairs = {(source[2 * j], source[2 * j + 1]) for j in range(e2e.SECTORS // 2)}
     # every target pair of sectors is one source pair, rotated whole
@@ -83,7 +83,7 @@ def test_source_sectors_repeat_the_circular_block_draw():
     split of the report) are those the field was built from: particle counts agree."""
     cell = e2e._cb2(0.0, 1)
     x, _, _, _ = e2e.field(cell, 11)
-    _, _, _, sector, _, _ = e2e._real_noise("P50")
+    sector = e2e.world_noise("P50")[0][2]
     source = np.bincount(sector, minlength=e2e.SECTORS)
     drawn = e2e.source_sectors(cell, 11)
     assert drawn.sum() == e2e.SECTORS
@@ -105,3 +105,92 @@ def test_extreme_split_finds_the_sector_that_moves_the_estimate():
     x = e2e.extreme_split(cell, rows)
     assert x["sector"] == 5 and x["influence_sd"] < -5
     assert x["combined_without"]["z_mean"] > 0.9 and x["combined_with"]["z_mean"] < -1.5
+
+
+def test_a_pooled_world_draws_its_blocks_from_every_run_and_the_split_names_the_run():
+    """A world of several measured runs: the resample's particles are those of the source
+    sectors that :func:`source_sectors` names (run-major), every run of the pool is drawn
+    from, and the extreme-sector split names a sector of the right run."""
+    from benchmarks.calibration import elastic_runs
+
+    cell = e2e.Cell("real", 20000, 0.0, 0.0, 1, "pool20k", block=2, circular=True)
+    runs = e2e.world_noise("pool20k")
+    assert len(runs) == len(elastic_runs.POOLS["pool20k"]) >= 3
+    sizes = np.concatenate([np.bincount(sector, minlength=e2e.SECTORS) for _, _, sector, _, _ in runs])
+    k = len(runs)
+    drawn = np.array([e2e.source_sectors(cell, s, k) for s in range(60)])
+    assert (drawn.sum(1) == e2e.SECTORS).all()
+    assert (drawn.reshape(60, k, e2e.SECTORS).sum((0, 2)) > 0).all()  # every run contributes
+    for s in (3, 4):
+        x, d, r_in, r_out = e2e.field(cell, s)
+        assert len(x) == int(drawn[s] @ sizes) and (r_in, r_out) == (runs[0][3], runs[0][4])
+    rows = []
+    for s in range(400):
+        dev = 1.0 - 3.0 * e2e.source_sectors(cell, s, k)[e2e.SECTORS + 7] + 0.01 * (s % 7)
+        rows.append({"seed": s, "seed_used": s, "kappa2_true": 0.0}
+                    | {m: dev for m in ("kappa2", "fit_kappa2", "dipole_kappa2")}
+                    | {f"{m}_err": 1.0 for m in ("kappa2", "fit_kappa2", "dipole_kappa2")})
+    assert e2e.extreme_split(cell, rows, k)["sector"] == e2e.SECTORS + 7  # run 1, sector 7
+
+
+def test_a_one_run_world_draws_as_before_pools_were_added():
+    """The pooled draw reduces to the one-run draw: seed 11 of the round-4 cell takes the
+    sectors it always took (the committed raw rows stay reproducible)."""
+    cell = e2e._cb2(0.0, 1)
+    src = np.random.default_rng(11).integers(0, e2e.SECTORS, e2e.SECTORS // 2)
+    want = np.zeros(e2e.SECTORS, int)
+    for j in src:
+        want[(j + np.arange(2)) % e2e.SECTORS] += 1
+    assert np.array_equal(e2e.source_sectors(cell, 11), want)
+
+
+def test_exporting_a_run_that_is_not_the_committed_one_is_refused(tmp_path):
+    import json
+
+    from benchmarks.calibration import elastic_runs
+
+    folder = tmp_path / elastic_runs.POOLS["pool20k"][0]
+    folder.mkdir()
+    rec = json.loads((elastic_runs.RUNS / f"{folder.name}.json").read_text())
+    (folder / "kappa.json").write_text(json.dumps({"fit": {"kappa2": rec["row"]["kappa2_fit"] + 1e-9},
+                                                   "dipole": {"kappa2": rec["row"]["kappa2_dipole"]}}))
+    with pytest.raises(ValueError, match="kappa2_fit"):
+        elastic_runs.export(folder)
+
+
+def test_the_independent_runs_world_keeps_each_runs_own_deviation(tmp_path, monkeypatch):
+    """The ensemble world (tiny runs here): each run's noise is its displacement less the
+    mean profile of the *other* runs (so its own ring-mean deviation stays), the world's
+    field is the exact one plus that noise, and a second ``make_ensemble`` redoes nothing."""
+    from benchmarks.calibration import elastic_runs as er
+    from screening.particles.packing.params import PackParams
+
+    monkeypatch.setattr(er, "ENSEMBLE", PackParams(n=150, pressure=2.0))
+    monkeypatch.setattr(er, "ENSEMBLE_WORK", tmp_path)
+    lines = []
+    er.make_ensemble(range(1, 4), progress=lambda *a, **k: lines.append(a))
+    er.make_ensemble(range(1, 4), progress=lambda *a, **k: lines.append(a))
+    assert len(lines) == 3
+    er.ensemble_noise.cache_clear()
+    runs = er.ensemble_noise(4, bins=6)
+    p = er.ENSEMBLE.resolved()
+    edges = np.linspace(p.r_c, p.r_out, 7)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    # the other runs' particles pooled directly: their mean u_r per bin
+    data = [er._run_profile(er.ensemble_folder(s), edges)[:2] for s in (1, 2, 3)]
+    xo = np.concatenate([data[1][0], data[2][0]])
+    do = np.concatenate([data[1][1], data[2][1]])
+    ro = np.hypot(*xo.T)
+    uro = np.sum(do * xo / ro[:, None], 1)
+    k = np.clip(np.digitize(ro, edges) - 1, 0, 5)
+    mean_r = np.bincount(k, uro, 6) / np.bincount(k, None, 6)
+    x0, d0 = data[0]
+    r0 = np.hypot(*x0.T)
+    ur_noise = np.sum(runs[0][1] * x0 / r0[:, None], 1)
+    assert np.allclose(np.sum(d0 * x0 / r0[:, None], 1) - ur_noise, np.interp(r0, mid, mean_r))
+    monkeypatch.setattr(e2e, "ensemble_noise", lambda stop: runs)
+    cell = e2e.Cell("runs", 150, 0.0, 0.0, 3)
+    x, d, r_in, r_out = e2e.field(cell, 0, 1)
+    r = np.hypot(*x.T)
+    assert np.allclose(d - runs[1][1], e2e._exact(r_in, r_out, 0.0, r)[:, None] * x / r[:, None])
+    er.ensemble_noise.cache_clear()
