@@ -35,7 +35,10 @@ def report(res):
              "with its angular mean replaced by the exact field, sectors resampled (`_b2`, `_b4`: "
              "blocks of 2 or 4 adjacent sectors drawn together; `_s8`: the rule with 8 sectors; "
              "diagnosis cells; `_cb2`: circular blocks of 2, any sector may start one, the cells "
-             "of rounds 4 and 5).  Rows from `kappa_e2e_raw_r5/` are the current rule (sector "
+             "of rounds 4 and 5; `_pool20k`: the blocks drawn from five measured N = 20 000 runs); "
+             "`runs`: independent measured N = 2000 runs at P = 0.4, one per row, each with the "
+             "ensemble's mean profile (without it) replaced by the exact field and nothing resampled "
+             "(`_g5`: the pooled analysis of five runs per row).  Rows from `kappa_e2e_raw_r5/` are the current rule (sector "
              "blocks from the data, the combination's weights from the parametric world, "
              "studentised intervals `(t)`); rows from `raw_r4` are round 4's rule (the same "
              "with the bootstrap's weights: fit, dipole and p are unchanged, the combined "
@@ -110,7 +113,8 @@ def _extreme_table(res) -> list[str]:
     if not cells:
         return []
     lines = ["", "### The run's extreme sector: resamples without it and with it", "",
-             "The source sector of the shipped run with the most negative influence on κ² "
+             "The source sector of the world's runs (in a pool: run × 16 + sector) with the most "
+             "negative influence on κ² "
              "(least squares of κ² − κ²_true over the cell's resamples on how often each "
              "sector was drawn; in sd of the other sectors' influences).  A resample that drew "
              "no block holding it looks like a clean run to the rule.", "",
