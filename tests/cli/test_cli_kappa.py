@@ -121,6 +121,8 @@ def test_text_output_names_the_verdict_and_the_sectors(npz, capsys):
     assert second.startswith("verdict: screened (p = ") and "kappa = 0.02" in second
     assert third.startswith("resolution: smallest kappa detected with 80% power at alpha = 0.01")
     assert out.count("\n  [") >= 16
+    # one run's errors are conservative on real packings: the output says so and what to do
+    assert "errors: from this run's own sectors" in out and "--pool" in out
 
 
 def test_cg_writes_vtu_and_map(npz, tmp_path, capsys):

@@ -140,6 +140,10 @@ def format_text(res: dict) -> str:
         f"combined: kappa^2 = {res['combined']['kappa2']:.4g} ± "
         f"{res['combined']['kappa2_err']:.2g}",
         sector_block_line(fit),
+        # measured on 500 independent runs (docs/kappa.md, "Independent runs"): the
+        # sectors' scatter counts displacements that cancel around the ring
+        "errors: from this run's own sectors; on real packings they are 2-7x too large "
+        "(N = 2000-20 000, P = 0.4), so pool several runs (--pool) for honest ones",
     ]
     lines += graded_lines(res.get("graded") or {})
     fe = res.get("fe_check")
