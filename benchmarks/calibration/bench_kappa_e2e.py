@@ -60,7 +60,6 @@ benchmarks.calibration.bench_kappa_e2e run``.
 
 from __future__ import annotations
 
-import functools
 import json
 import sys
 import time
@@ -71,11 +70,9 @@ import numpy as np
 
 from benchmarks import record
 from benchmarks.calibration.kappa_e2e_tables import report, tables
-from benchmarks.calibration.elastic_runs import ensemble_noise, pool_files
 from benchmarks.calibration.kappa_e2e_stats import SECTORS, coverage, extreme_split, source_sectors
+from benchmarks.calibration.kappa_e2e_worlds import field, world_noise
 from screening.analysis.kappa import KappaOptions, Sample, Samples, estimate_kappa
-from screening.analysis.kappa.synthetic import scene_for
-from screening.continuum.theory import RadialSolution
 
 __all__ = ["Cell", "CELLS", "world_noise", "field", "run_cell", "summary", "source_sectors", "extreme_split", "main"]
 
@@ -96,10 +93,6 @@ FRESH_R4, FRESH = 500_000, 600_000
 #: the first seed of each round's raw folder
 FIRST_SEED = {"kappa_e2e_raw_r4": FRESH_R4, "kappa_e2e_raw_r5": FRESH,
               "kappa_e2e_diag_r4": FRESH_R4, "kappa_e2e_diag_r5": FRESH_R4}
-DATA = ROOT / "screening" / "data"
-#: the shipped runs a ``real`` cell can draw its noise from (``Cell.run``)
-REAL_RUNS = {"P50": "large_N45000_P50.npz", "P0.1": "large_N45000_P0.1.npz"}
-D0 = 1.25
 OPTIONS = dict(resolution=False, graded=False, fe_check=False, exclude_layers=(), node_offsets=())
 
 
@@ -169,107 +162,13 @@ DIAG_CELLS_R4 = tuple(_cb2(kr, 500, run, rule_block=L) for kr in (0.0, 2.0)
 DIAG_CELLS = CELLS[:7] + tuple(_cb2(0.0, 200, f"20k_{k}", n=20000) for k in ("s4", "s5", "s6", "s5g", "s6g"))
 
 
-def _exact(r_in, r_out, kappa_r_out, r):
-    # particles outside the scene (the real run's outer layer) are not analysed: clip
-    r = np.clip(r, r_in, r_out)
-    return RadialSolution(r_in, r_out, D0, (kappa_r_out / r_out) ** 2).displacement(r)
-
-
-def _disks(cell, seed):
-    r_in, r_out = scene_for(cell.n)
-    rng = np.random.default_rng(seed)
-    r = np.sqrt(rng.uniform(r_in**2, r_out**2, cell.n))
-    th = rng.uniform(0, 2 * np.pi, cell.n)
-    u = np.c_[np.cos(th), np.sin(th)]
-    d = _exact(r_in, r_out, cell.kappa_r_out, r)[:, None] * u
-    return r[:, None] * u, d + cell.noise * D0 * rng.standard_normal((cell.n, 2)), r_in, r_out
-
-
-def world_noise(run):
-    """(x, noise, sector, r_in, r_out) of each run a ``real`` world draws its noise from
-    (:func:`_run_noise`): one shipped run (a key of ``REAL_RUNS``) or a pool of measured
-    elastic runs (a key of :data:`~benchmarks.calibration.elastic_runs.POOLS`)."""
-    return [_run_noise(f) for f in ((DATA / REAL_RUNS[run],) if run in REAL_RUNS else pool_files(run))]
-
-
-@functools.cache
-def _run_noise(path):
-    """One run's positions, its displacement less its angular mean (radial and
-    azimuthal, fine bins linearly interpolated), the sector of each particle, r_in and
-    r_out."""
-    z = np.load(path)
-    x, d = z["x_before"], z["d"]
-    r_in, r_out = float(z["r_in"]), float(z["r_out"])
-    r = np.hypot(*x.T)
-    th = np.arctan2(x[:, 1], x[:, 0]) % (2 * np.pi)
-    er, et = np.c_[np.cos(th), np.sin(th)], np.c_[-np.sin(th), np.cos(th)]
-    dr, dt = np.sum(d * er, 1), np.sum(d * et, 1)
-    edges = np.linspace(r.min(), r.max() + 1e-9, 160)
-    mid = 0.5 * (edges[1:] + edges[:-1])
-    idx = np.clip(np.digitize(r, edges) - 1, 0, len(mid) - 1)
-    mr = np.bincount(idx, dr, len(mid)) / np.maximum(np.bincount(idx, None, len(mid)), 1)
-    mt = np.bincount(idx, dt, len(mid)) / np.maximum(np.bincount(idx, None, len(mid)), 1)
-    noise = (dr - np.interp(r, mid, mr))[:, None] * er + (dt - np.interp(r, mid, mt))[:, None] * et
-    sector = np.minimum((th / (2 * np.pi / SECTORS)).astype(int), SECTORS - 1)
-    return x, noise, sector, r_in, r_out
-
-
-def _rotate(v, a):
-    c, s = np.cos(a), np.sin(a)
-    return np.c_[c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]]
-
-
-def _real(cell, seed):
-    runs = world_noise(cell.run)
-    # the scene of the first run (a pool's runs agree on r_in, r_out to 1e-3)
-    r_in, r_out = runs[0][3], runs[0][4]
-    rng = np.random.default_rng(seed)
-    # blocks of ``cell.block`` adjacent sectors move together, so the noise's correlation
-    # between neighbouring sectors survives inside a block (measured: +0.45 at lag 1 of 16
-    # for the per-sector κ²); i.i.d. sectors (block 1) destroy it.  A pool's blocks come
-    # from any of its runs: source j is sector (or block) j % starts of run j // starts,
-    # so a one-run world draws exactly as before
-    blocks, L = SECTORS // cell.block, cell.block
-    starts = SECTORS if cell.circular else blocks
-    src = rng.integers(0, starts * len(runs), blocks)
-    xs, ns = [], []
-    for target, j in enumerate(src):
-        x, noise, sector = runs[j // starts][:3]
-        first = j % starts if cell.circular else (j % starts) * L
-        sel = np.isin(sector, (first + np.arange(L)) % SECTORS)
-        a = (target * L - first) * 2 * np.pi / SECTORS
-        xs.append(_rotate(x[sel], a))
-        ns.append(_rotate(noise[sel], a))
-    xs, ns = np.concatenate(xs), np.concatenate(ns)
-    rr = np.hypot(*xs.T)
-    d = _exact(r_in, r_out, cell.kappa_r_out, rr)[:, None] * xs / rr[:, None] + ns
-    return xs, d, r_in, r_out
-
-
-def _runs(cell, index):
-    """Run ``index`` of the independent-runs ensemble: its own noise (the ensemble's
-    mean profile without it taken off, :func:`~benchmarks.calibration.elastic_runs.ensemble_noise`)
-    on the exact field."""
-    x, noise, r_in, r_out = ensemble_noise(cell.seeds * cell.group + 1)[index]
-    r = np.hypot(*x.T)
-    return x, _exact(r_in, r_out, cell.kappa_r_out, r)[:, None] * x / r[:, None] + noise, r_in, r_out
-
-
-def field(cell, seed, index=None):
-    """(positions, displacements, r_in, r_out) of one seed of ``cell`` (``runs``: its
-    row ``index``, the run of ensemble seed ``index + 1``; the seed is the rule's)."""
-    if cell.kind == "runs":
-        return _runs(cell, index)
-    return (_disks if cell.kind == "disks" else _real)(cell, seed)
-
-
 def _pooled_one(cell, seed, index):
     """Row ``index`` of a ``runs`` cell with ``group`` > 1: the pooled analysis of runs
     ``group · index`` … ``group · (index + 1) − 1`` (combined κ² with the sample-to-sample
     spread; fit and dipole of the pooled profile with the within-sample errors)."""
     items = []
     for i in range(cell.group * index, cell.group * (index + 1)):
-        x, d, r_in, r_out = _runs(cell, i)
+        x, d, r_in, r_out = field(cell, seed, i)
         items.append(Sample(x, d, label=f"run {i}"))
     t = time.perf_counter()
     res = estimate_kappa(Samples(tuple(items)), r_in=r_in, r_out=r_out, options=KappaOptions(seed=seed, **OPTIONS))

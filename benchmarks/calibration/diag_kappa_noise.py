@@ -23,6 +23,7 @@ import numpy as np
 
 from benchmarks import record
 from benchmarks.calibration import bench_kappa_e2e as e2e
+from benchmarks.calibration import kappa_e2e_worlds as worlds
 from screening.analysis.kappa import KappaOptions, estimate_kappa
 from screening.continuum.theory import RadialSolution
 
@@ -41,7 +42,7 @@ def sector_kappa2(run):
         x, noise, _, r_in, r_out = e2e.world_noise(run)[0]
         x, noise = x.astype(float), noise.astype(float)
         rr = np.hypot(*x.T)
-        d = e2e._exact(r_in, r_out, 0.0, rr)[:, None] * x / rr[:, None] + noise
+        d = worlds.exact_displacement(r_in, r_out, 0.0, rr)[:, None] * x / rr[:, None] + noise
     res = estimate_kappa(x, d, r_in=r_in, r_out=r_out, options=KappaOptions(seed=1, **e2e.OPTIONS))
     return np.array([row.kappa2 for row in res.sectors.rows])
 
@@ -49,8 +50,8 @@ def sector_kappa2(run):
 def _kappa_direction(r, r_in, r_out):
     """∂u_r/∂κ² at κ = 0 per particle, less its projection on the Eq. 1 field [length³]."""
     h = 1e-6
-    u0 = RadialSolution(r_in, r_out, e2e.D0, 0.0).displacement(r)
-    g = (RadialSolution(r_in, r_out, e2e.D0, h).displacement(r) - u0) / h
+    u0 = RadialSolution(r_in, r_out, worlds.D0, 0.0).displacement(r)
+    g = (RadialSolution(r_in, r_out, worlds.D0, h).displacement(r) - u0) / h
     return g - u0 * np.dot(g, u0) / np.dot(u0, u0), u0
 
 
@@ -106,12 +107,12 @@ def report(res) -> str:
 
 def main(argv):
     res = {**record.header(), "sectors": {}, "correlation": {}}
-    for run in (*e2e.REAL_RUNS, *DISK_SEEDS):
+    for run in (*worlds.REAL_RUNS, *DISK_SEEDS):
         k = sector_kappa2(run)
         res["sectors"][str(run)] = {"kappa2": k.tolist(), "sd": float(np.std(k, ddof=1)), "skew": _skew(k),
                                "extreme_over_sd": float((k[np.argmax(np.abs(k - k.mean()))] - k.mean())
                                                         / np.std(k, ddof=1))}
-    for run in e2e.REAL_RUNS:
+    for run in worlds.REAL_RUNS:
         res["correlation"][f"real {run}"] = {str(s): v for s, v in _real_corr(run).items()}
     for seed in DISK_SEEDS:
         res["correlation"][f"disks N 45000 noise 0.4 seed {seed}"] = {

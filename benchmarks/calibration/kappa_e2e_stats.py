@@ -15,7 +15,7 @@ SECTORS = 16
 
 def source_sectors(cell, seed, runs=1):
     """(runs × SECTORS,) how often each sector of the world's ``runs`` runs (run-major)
-    went into the resample of ``seed`` (the draw of :func:`bench_kappa_e2e._real`,
+    went into the resample of ``seed`` (the draw of :func:`kappa_e2e_worlds._real`,
     repeated)."""
     blocks, L = SECTORS // cell.block, cell.block
     starts = SECTORS if cell.circular else blocks

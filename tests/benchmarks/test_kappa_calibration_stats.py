@@ -6,6 +6,7 @@ import pytest
 from scipy import stats
 
 from benchmarks.calibration import bench_kappa_e2e as e2e
+from benchmarks.calibration import kappa_e2e_worlds as worlds
 from benchmarks.calibration import bench_kappa_pooled as pooled
 
 
@@ -188,9 +189,9 @@ def test_the_independent_runs_world_keeps_each_runs_own_deviation(tmp_path, monk
     r0 = np.hypot(*x0.T)
     ur_noise = np.sum(runs[0][1] * x0 / r0[:, None], 1)
     assert np.allclose(np.sum(d0 * x0 / r0[:, None], 1) - ur_noise, np.interp(r0, mid, mean_r))
-    monkeypatch.setattr(e2e, "ensemble_noise", lambda stop: runs)
+    monkeypatch.setattr(worlds, "ensemble_noise", lambda stop: runs)
     cell = e2e.Cell("runs", 150, 0.0, 0.0, 3)
     x, d, r_in, r_out = e2e.field(cell, 0, 1)
     r = np.hypot(*x.T)
-    assert np.allclose(d - runs[1][1], e2e._exact(r_in, r_out, 0.0, r)[:, None] * x / r[:, None])
+    assert np.allclose(d - runs[1][1], worlds.exact_displacement(r_in, r_out, 0.0, r)[:, None] * x / r[:, None])
     er.ensemble_noise.cache_clear()

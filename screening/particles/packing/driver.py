@@ -46,7 +46,7 @@ from screening.particles.lammps import input as li
 from screening.particles.lammps.runtime import is_root
 from screening.particles.packing import pressure as _pressure
 from screening.particles.packing.files import (DATA_FILE, PACKING_FILE, RUN_FILE, STAGE_FILE, STATE_FILE,
-                                               SUMMARY_FILE, load_packing)
+                                               SUMMARY_FILE, load_in_stage, load_packing)
 from screening.particles.packing.initial import initial_configuration
 from screening.particles.packing.params import (COMPRESS_FIRST, FIRST_FACTOR, R_LARGE, R_SMALL, RAMP_PHI,
                                                 SEARCH_TOL, PackParams)
@@ -250,15 +250,20 @@ def _save_in_stage(out: Path, ident: dict, st: _Search, rx: Relaxer, stage: int,
                              iterations=st.tally.iterations + rx.iterations, wall_time_s=st.tally.wall_s + wall_s)
 
 
-def _in_stage(out: Path, ident: dict, st: _Search, method) -> tuple | None:
-    """(x, Resumed) of the stage the resumed search is in, saved inside it, with the
-    cost so far put in ``st.tally``; None where no such save is (a save of an earlier
-    stage, or of another method, is stale)."""
-    z = runfolder.load_state(out / STAGE_FILE, ident, "packing stage")
-    if z is None or int(z["stage"]) != len(st.history) or str(z["method"]) != method.name:
-        return None
-    st.tally = RunTally(int(z["force_evaluations"]), int(z["iterations"]), float(z["wall_time_s"]))
-    return z["x"], Resumed(z["v"], z["order"], int(z["step"]))
+def _first_relaxer(p: PackParams, st: _Search, out: Path, ident: dict, resume: bool, radius, make,
+                   progress) -> tuple[Relaxer, bool]:
+    """The relaxer a call starts with (``tight_method``'s past the hand-over), and whether
+    it holds the dynamics of the stage the resumed search was stopped inside (its cost
+    so far then goes to ``st.tally``)."""
+    tight = st.tight and p.tight_method is not None
+    method = li.METHODS[p.tight_method] if tight else None
+    inside = load_in_stage(out, ident, len(st.history), (method or p.method_spec).name) \
+        if resume and p.prepare != "pressure" else None
+    if inside is None:
+        return make(method, st.x, radius), False
+    x, resumed, st.tally = inside
+    progress and progress(f"[pack] resuming stage {len(st.history)} at step {resumed.step}")
+    return make(method, x, radius, resumed), True
 
 
 def _handover(live: list, method: li.Method, st: _Search, make, progress) -> None:
@@ -340,14 +345,9 @@ def pack(params: PackParams, out, force: bool = False, progress=stderr_progress,
     def make(method, x_, rad_, resumed=None):
         return _relaxer(p, ids, types, rad_, x_, out, progress, root, method, resumed)
 
-    tight = st.tight and p.tight_method is not None  # resumed past the hand-over
-    first = li.METHODS[p.tight_method] if tight else None
-    inside = _in_stage(out, ident, st, first or p.method_spec) if status == "resume" and \
-        p.prepare != "pressure" else None
-    if inside is not None:
-        progress and progress(f"[pack] resuming stage {len(st.history)} at step {inside[1].step}")
-    live = [make(first, st.x if inside is None else inside[0], (st.s if warm else s0) * r0,
-                 None if inside is None else inside[1])]
+    first, inside = _first_relaxer(p, st, out, ident, status == "resume", (st.s if warm else s0) * r0, make,
+                                   progress)
+    live = [first]
     root and write_json(out / RUN_FILE, {**meta, "status": "running"})
     t0 = time.perf_counter()
     d_mean = float(2 * np.mean(r0))
@@ -359,7 +359,7 @@ def pack(params: PackParams, out, force: bool = False, progress=stderr_progress,
                 out, ident, p, st, rx, time.perf_counter() - t0), progress)
         else:
             live[0].set_radii(st.s * R_SMALL, st.s * R_LARGE)
-            _search(live, p, st, out, ident, r0, max_stages, progress, t0, make, inside is not None)
+            _search(live, p, st, out, ident, r0, max_stages, progress, t0, make, inside)
         x, radius = live[0].gather()
         st.tally.add(live[0].force_evaluations, live[0].iterations)
         engine = dict(live[0].engine)

@@ -13,13 +13,28 @@ from pathlib import Path
 
 import numpy as np
 
+from screening import runfolder
 from screening.errors import ParameterError
+from screening.particles.engine import Resumed
+from screening.particles.tally import RunTally
 
 __all__ = ["DATA_FILE", "PACKING_FILE", "RUN_FILE", "STAGE_FILE", "STATE_FILE", "SUMMARY_FILE", "finished_run",
-           "load_packing"]
+           "load_in_stage", "load_packing"]
 
 RUN_FILE, STATE_FILE, STAGE_FILE, PACKING_FILE, SUMMARY_FILE, DATA_FILE = (
     "run.json", "state.npz", "stage_state.npz", "packing.npz", "packing.json", "packing.data")
+
+
+def load_in_stage(folder, ident: dict, stage: int, method: str):
+    """(x, Resumed, RunTally) saved inside stage ``stage`` of relaxation method ``method``
+    (``stage_state.npz``: positions, the dynamics, the cost of the run so far), or None
+    where there is no such save (one of an earlier stage, or of another method, is
+    stale); a save of a run with other parameters is refused."""
+    z = runfolder.load_state(Path(folder) / STAGE_FILE, ident, "packing stage")
+    if z is None or int(z["stage"]) != stage or str(z["method"]) != method:
+        return None
+    return (z["x"], Resumed(z["v"], z["order"], int(z["step"])),
+            RunTally(int(z["force_evaluations"]), int(z["iterations"]), float(z["wall_time_s"])))
 
 
 def load_packing(folder) -> dict:
