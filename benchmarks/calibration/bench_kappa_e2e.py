@@ -24,7 +24,8 @@ Cells
   a 25 % step-damped inflation, one per seed (``elastic_runs ensemble``), each with the
   ensemble's mean profile (without itself) replaced by the exact field, so each row
   carries a real run's whole noise, its ring-mean deviation included: no sector is
-  moved.  ``_g5``: the pooled analysis (``Samples``) of five consecutive runs per row.
+  moved.  ``_g5``: the pooled analysis (``Samples``) of five consecutive runs per row;
+  ``_p29.35``: the same scene at P = 29.35 (200 runs).
   A sector resample cannot reproduce that deviation: reassembling sectors of one run
   (or of several) breaks the cancellation between its sectors that keeps a real run's
   ring mean quiet, so the ``real`` worlds are noisier than the runs they come from.
@@ -106,7 +107,8 @@ class Cell:
     aligned (round 3's ``_b2``: only blocks starting at a multiple of ``block``); the
     rule's angular sectors, and its sector block (None: the rule's default, "auto");
     for ``runs`` the samples per row (``group`` > 1: the pooled analysis of that many
-    consecutive runs, ``seeds`` groups)."""
+    consecutive runs, ``seeds`` groups) and the ensemble (a key of
+    :data:`~benchmarks.calibration.elastic_runs.ENSEMBLES`)."""
 
     kind: str
     n: int
@@ -119,6 +121,7 @@ class Cell:
     circular: bool = False
     rule_block: int | str | None = None
     group: int = 1
+    ensemble: str = "p0.4"
 
     @property
     def name(self):
@@ -128,6 +131,7 @@ class Cell:
         tail += f"_s{self.sectors}" if self.sectors != 16 else ""
         tail += f"_L{self.rule_block}" if self.rule_block is not None else ""
         tail += f"_g{self.group}" if self.group != 1 else ""
+        tail += f"_{self.ensemble}" if self.kind == "runs" and self.ensemble != "p0.4" else ""
         return f"{self.kind}_n{self.n}_noise{self.noise:g}_kr{self.kappa_r_out:g}{tail}"
 
 
@@ -151,7 +155,9 @@ CELLS = (_cb2(0.0, 500), _cb2(0.0, 500, "P0.1"), _cb2(2.0, 500), _cb2(2.0, 500, 
          Cell("real", 45000, 0.0, 0.0, 300, block=4, sectors=8),
          _cb2(0.0, 500, "pool20k", n=20000), _cb2(2.0, 500, "pool20k", n=20000),
          Cell("runs", 2000, 0.0, 0.0, 500), Cell("runs", 2000, 0.0, 2.0, 500),
-         Cell("runs", 2000, 0.0, 0.0, 100, group=5), Cell("runs", 2000, 0.0, 2.0, 100, group=5))
+         Cell("runs", 2000, 0.0, 0.0, 100, group=5), Cell("runs", 2000, 0.0, 2.0, 100, group=5),
+         Cell("runs", 2000, 0.0, 0.0, 200, ensemble="p29.35"), Cell("runs", 2000, 0.0, 2.0, 200, ensemble="p29.35"),
+         Cell("runs", 2000, 0.0, 0.0, 40, group=5, ensemble="p29.35"))
 #: round 4's diagnosis cells (in ``kappa_e2e_diag_r4``, not in the report): the
 #: round-4 real cells with the old rule (sector block 1) and with block 2 fixed
 DIAG_CELLS_R4 = tuple(_cb2(kr, 500, run, rule_block=L) for kr in (0.0, 2.0)

@@ -13,6 +13,13 @@ of each protocol-study inflation folder named (``WORK/KEY`` with ``inflation.npz
 ``kappa.json``), after checking that the folder's κ analysis is the committed run
 record's (``benchmarks/results/protocols/runs/KEY.json``): a regenerated run must be the
 run of the study, bit for bit.
+
+The independent-runs ensembles (the ``runs`` worlds): ``python -m
+benchmarks.calibration.elastic_runs ensemble KEY FIRST STOP`` packs and inflates seeds
+FIRST … STOP − 1 of the scene ``ENSEMBLES[KEY]`` into ``_work/ensemble`` (or
+``$SCREENING_ENSEMBLE_WORK``), resumably; they are not in git, since a run is remade from
+its seed.  :func:`ensemble_noise` gives each run's noise with its own ring-mean
+deviation kept.
 """
 
 from __future__ import annotations
@@ -31,7 +38,7 @@ from screening.analysis.kappa import read_inflation
 from screening.particles.packing.params import PackParams
 from screening.provenance import versions, write_npz
 
-__all__ = ["DATA", "POOLS", "ENSEMBLE", "pool_files", "export", "ensemble_folder", "make_ensemble",
+__all__ = ["DATA", "POOLS", "ENSEMBLES", "pool_files", "export", "ensemble_folder", "make_ensemble",
            "ensemble_noise"]
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -47,9 +54,9 @@ _KEYS = {f"s{s}": f"n20000_p0.4_s{s}_step-damped_kw1_by0.25" for s in (4, 5, 6)}
 POOLS = {"pool20k": tuple(_KEYS.values())} | {f"20k_{k}": (v,) for k, v in _KEYS.items()}
 
 
-#: the independent-runs ensemble: one packing and one inflation per seed of this scene
+#: the independent-runs ensembles (key → scene): one packing and one inflation per seed
 #: (N = 2000 at P = 0.4: 3.5 s to pack and 2.6 s to inflate on one core)
-ENSEMBLE = PackParams(n=2000, pressure=0.4)
+ENSEMBLES = {"p0.4": PackParams(n=2000, pressure=0.4), "p29.35": PackParams(n=2000, pressure=29.35)}
 #: where its runs are made (not in git: they are remade from their seeds)
 ENSEMBLE_WORK = Path(os.environ.get("SCREENING_ENSEMBLE_WORK", ROOT / "_work" / "ensemble"))
 
@@ -89,12 +96,13 @@ def export(folder: Path) -> Path:
                      r_in=data.r_in, r_out=data.r_out, d0=data.d0, provenance=json.dumps(prov))
 
 
-def ensemble_folder(seed: int) -> Path:
-    """The work folder of seed ``seed`` of the independent-runs ensemble."""
-    return ENSEMBLE_WORK / f"n{ENSEMBLE.n}_p{ENSEMBLE.pressure:g}_s{seed}"
+def ensemble_folder(seed: int, ensemble: str = "p0.4") -> Path:
+    """The work folder of seed ``seed`` of the independent-runs ensemble ``ensemble``."""
+    p = ENSEMBLES[ensemble]
+    return ENSEMBLE_WORK / f"n{p.n}_p{p.pressure:g}_s{seed}"
 
 
-def make_ensemble(seeds: range, progress=print) -> None:
+def make_ensemble(seeds: range, ensemble: str = "p0.4", progress=print) -> None:
     """Pack and inflate (step-damped, 25 %) every seed of ``seeds`` not yet done, in
     :data:`ENSEMBLE_WORK` (resumable: a finished run is reused, an unfinished one
     resumed); one line per run."""
@@ -103,13 +111,13 @@ def make_ensemble(seeds: range, progress=print) -> None:
     from screening.particles.packing.driver import pack
 
     for seed in seeds:
-        folder = ensemble_folder(seed)
+        folder = ensemble_folder(seed, ensemble)
         if (folder / "inflation.json").exists():
             continue
         t = time.perf_counter()
-        pk = pack(dataclasses.replace(ENSEMBLE, seed=seed), folder, progress=None)
+        pk = pack(dataclasses.replace(ENSEMBLES[ensemble], seed=seed), folder, progress=None)
         inf = inflate(folder, InflateParams(protocol="step-damped"), progress=None)
-        progress(f"[ensemble] seed {seed}: P {pk['pressure']:.4g} -> {inf['pressure_after']:.4g}, "
+        progress(f"[ensemble {ensemble}] seed {seed}: P {pk['pressure']:.4g} -> {inf['pressure_after']:.4g}, "
                  f"{time.perf_counter() - t:.1f} s, load {os.getloadavg()[0]:.2f}", flush=True)
 
 
@@ -128,18 +136,18 @@ def _run_profile(folder: Path, edges: np.ndarray):
 
 
 @functools.cache
-def ensemble_noise(stop: int, bins: int = 120) -> tuple:
-    """The noise of each run of the ensemble's seeds 1 … ``stop`` − 1: its displacement
+def ensemble_noise(stop: int, ensemble: str = "p0.4", bins: int = 120) -> tuple:
+    """The noise of each run of seeds 1 … ``stop`` − 1 of the ensemble ``ensemble``: its displacement
     less the ensemble's mean profile without it (radial and azimuthal, ``bins`` radial
     bins, linearly interpolated), so that each run keeps its own deviation of the
     angular mean (the part a sector resample cannot reproduce).  A tuple of
     (x, noise, r_in, r_out) per run, in seed order."""
-    folders = [ensemble_folder(s) for s in range(1, stop)]
+    folders = [ensemble_folder(s, ensemble) for s in range(1, stop)]
     missing = [f.name for f in folders if not (f / "inflation.npz").exists()]
     if missing:
         raise FileNotFoundError(f"ensemble runs {missing[:3]}... not in {ENSEMBLE_WORK}; make them with "
-                                f"`python -m benchmarks.calibration.elastic_runs ensemble 1 {stop}`")
-    r_c, r_out = ENSEMBLE.resolved().r_c, ENSEMBLE.resolved().r_out
+                                f"`python -m benchmarks.calibration.elastic_runs ensemble {ensemble} 1 {stop}`")
+    r_c, r_out = ENSEMBLES[ensemble].resolved().r_c, ENSEMBLES[ensemble].resolved().r_out
     edges = np.linspace(r_c, r_out, bins + 1)
     runs = [_run_profile(f, edges) for f in folders]
     tot = [sum(run[k] for run in runs) for k in (4, 5, 6)]
@@ -161,11 +169,11 @@ def main(argv):
     if len(argv) >= 2 and argv[0] == "export":
         for folder in argv[1:]:
             print(export(Path(folder)))
-    elif len(argv) == 3 and argv[0] == "ensemble":
-        make_ensemble(range(int(argv[1]), int(argv[2])))
+    elif len(argv) == 4 and argv[0] == "ensemble":
+        make_ensemble(range(int(argv[2]), int(argv[3])), argv[1])
     else:
         raise SystemExit("usage: python -m benchmarks.calibration.elastic_runs export WORK/KEY ... | "
-                         "ensemble FIRST_SEED STOP_SEED")
+                         f"ensemble {{{','.join(ENSEMBLES)}}} FIRST_SEED STOP_SEED")
 
 
 if __name__ == "__main__":

@@ -106,7 +106,7 @@ def _runs(cell, index):
     """Run ``index`` of the independent-runs ensemble: its own noise (the ensemble's
     mean profile without it taken off, :func:`~benchmarks.calibration.elastic_runs.ensemble_noise`)
     on the exact field."""
-    x, noise, r_in, r_out = ensemble_noise(cell.seeds * cell.group + 1)[index]
+    x, noise, r_in, r_out = ensemble_noise(cell.seeds * cell.group + 1, cell.ensemble)[index]
     r = np.hypot(*x.T)
     return x, exact_displacement(r_in, r_out, cell.kappa_r_out, r)[:, None] * x / r[:, None] + noise, r_in, r_out
 

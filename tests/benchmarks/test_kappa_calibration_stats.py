@@ -166,15 +166,15 @@ def test_the_independent_runs_world_keeps_each_runs_own_deviation(tmp_path, monk
     from benchmarks.calibration import elastic_runs as er
     from screening.particles.packing.params import PackParams
 
-    monkeypatch.setattr(er, "ENSEMBLE", PackParams(n=150, pressure=2.0))
+    monkeypatch.setitem(er.ENSEMBLES, "p0.4", PackParams(n=150, pressure=2.0))
     monkeypatch.setattr(er, "ENSEMBLE_WORK", tmp_path)
     lines = []
-    er.make_ensemble(range(1, 4), progress=lambda *a, **k: lines.append(a))
-    er.make_ensemble(range(1, 4), progress=lambda *a, **k: lines.append(a))
+    er.make_ensemble(range(1, 4), "p0.4", progress=lambda *a, **k: lines.append(a))
+    er.make_ensemble(range(1, 4), "p0.4", progress=lambda *a, **k: lines.append(a))
     assert len(lines) == 3
     er.ensemble_noise.cache_clear()
     runs = er.ensemble_noise(4, bins=6)
-    p = er.ENSEMBLE.resolved()
+    p = er.ENSEMBLES["p0.4"].resolved()
     edges = np.linspace(p.r_c, p.r_out, 7)
     mid = 0.5 * (edges[1:] + edges[:-1])
     # the other runs' particles pooled directly: their mean u_r per bin
@@ -189,7 +189,7 @@ def test_the_independent_runs_world_keeps_each_runs_own_deviation(tmp_path, monk
     r0 = np.hypot(*x0.T)
     ur_noise = np.sum(runs[0][1] * x0 / r0[:, None], 1)
     assert np.allclose(np.sum(d0 * x0 / r0[:, None], 1) - ur_noise, np.interp(r0, mid, mean_r))
-    monkeypatch.setattr(worlds, "ensemble_noise", lambda stop: runs)
+    monkeypatch.setattr(worlds, "ensemble_noise", lambda stop, ensemble: runs)
     cell = e2e.Cell("runs", 150, 0.0, 0.0, 3)
     x, d, r_in, r_out = e2e.field(cell, 0, 1)
     r = np.hypot(*x.T)
