@@ -143,7 +143,7 @@ def format_text(res: dict) -> str:
         # measured on 500 independent runs (docs/kappa.md, "Independent runs"): the
         # sectors' scatter counts displacements that cancel around the ring
         "errors: from this run's own sectors; on real packings they are 2-7x too large "
-        "(N = 2000-20 000, P = 0.4), so pool several runs (--pool) for honest ones",
+        "(measured at N = 2000-20 000, P = 0.4 and 29.35), so pool several runs (--pool)",
     ]
     lines += graded_lines(res.get("graded") or {})
     fe = res.get("fe_check")
