@@ -95,6 +95,15 @@ class Resumed:
     order: np.ndarray
     step: int
 
+    def arrays(self) -> dict:
+        """``v``, ``order``, ``step``: the checkpoint arrays (:meth:`from_arrays` reads them)."""
+        return {"v": self.v, "order": self.order, "step": self.step}
+
+    @classmethod
+    def from_arrays(cls, z) -> "Resumed":
+        """From a checkpoint holding :meth:`arrays` (an ``np.load`` or a dict of its arrays)."""
+        return cls(z["v"], z["order"], int(z["step"]))
+
 
 class Relaxer:
     """A LAMMPS instance holding one configuration, relaxed on request.
@@ -230,6 +239,12 @@ class Relaxer:
     @property
     def step(self) -> int:
         return int(self.lmp.extract_global("ntimestep"))
+
+    def dynamics(self) -> Resumed:
+        """What a new :class:`Relaxer` needs to continue this dynamics (velocities, atom
+        order, step counter).  Under MPI every rank must call it: the velocities are
+        gathered collectively."""
+        return Resumed(self.gather_v(), self.local_order(), self.step)
 
     def relax_block(self, force_tol: float, max_steps: int, first: bool, criterion: str = "fcmax") -> None:
         """One block of FIRE iterations or MD steps (stops early at ``force_tol``; MD:

@@ -66,3 +66,32 @@ def test_mpiexec_two_ranks_same_packing(tmp_path):
     a, b = json.loads(ser.stdout), json.loads(par.stdout)
     assert b["pressure"] == pytest.approx(a["pressure"], rel=1e-6)
     assert b["fmax"] < 1e-6
+
+
+def test_mpiexec_two_ranks_damped_inflation_passes_its_checkpoints(tmp_path):
+    """`mpiexec -n 2` through a step-damped inflation long enough to checkpoint (past
+    20 000 steps): every rank gathers the velocities the checkpoint saves (a gather on
+    the root alone left the ranks in different collectives and the run hung), and the
+    result is the serial one's state."""
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from screening.particles.lammps.runtime import mpiexec
+
+    exe = str(Path(sys.executable).with_name("screening"))
+    subprocess.run([exe, "pack", "--n", "600", "--pressure", "0.4", "--seed", "3", "--quiet",
+                    "--out", str(tmp_path / "s")], capture_output=True, text=True, check=True)
+    shutil.copytree(tmp_path / "s", tmp_path / "p")
+    args = ["inflate", "--protocol", "step-damped", "--handover", "0", "--json", "--quiet"]
+    ser = subprocess.run([exe, *args, str(tmp_path / "s")], capture_output=True, text=True, check=True)
+    par = subprocess.run([mpiexec(), "-n", "2", exe, *args, str(tmp_path / "p")],
+                         capture_output=True, text=True, check=True, timeout=300)
+    a, b = json.loads(ser.stdout), json.loads(par.stdout)
+    assert a["damped_steps"] > 20_000  # it passed at least one checkpoint
+    # both passed a checkpoint (the trajectories differ in the last digits: two ranks sum
+    # the forces in another order) and end in the same balanced state
+    assert a["damped_steps"] > 20_000 and b["damped_steps"] > 20_000
+    assert b["pressure_after"] == pytest.approx(a["pressure_after"], rel=1e-6)
+    assert b["fmax"] < 1e-6

@@ -42,9 +42,10 @@ def _dynamics(run: InflationRun, rx: Relaxer, p_ref: float, extra: dict, max_ste
         count()
         if s.converged or s.handover:
             return s
+        # gathered on every rank (collective under MPI), written by the root
         x, _ = rx.gather()
-        root and run.checkpoint.save(x=x, v=rx.gather_v(), order=rx.local_order(), step=rx.step,
-                                     phase="damped", damped_steps=extra["damped_steps"])
+        dyn = rx.dynamics()
+        root and run.checkpoint.save(x=x, **dyn.arrays(), phase="damped", damped_steps=extra["damped_steps"])
         stop_point("block of damped dynamics")  # Ctrl-C: stop here, the block saved
         if max_steps is not None and rx.iterations >= max_steps:
             return None
@@ -103,7 +104,7 @@ def inflate_damped(run: InflationRun, x0, p_ref: float, z, max_steps: int | None
     x_start = x0 if z is None else z["x"]
     extra = {"damped_steps": int(z["damped_steps"]) if z is not None else 0, "handover_at": None}
     if phase == "damped":
-        resumed = None if z is None else Resumed(z["v"], z["order"], int(z["step"]))
+        resumed = None if z is None else Resumed.from_arrays(z)
         x1, engine, s = _damped_phase(run, x_start, p_ref, resumed, extra, max_steps)
         if x1 is None:
             return None, None, {"damped_steps": extra["damped_steps"]}

@@ -243,10 +243,10 @@ def _save_in_stage(out: Path, ident: dict, st: _Search, rx: Relaxer, stage: int,
     """``stage_state.npz`` between two blocks of stage ``stage`` (MD): the dynamics
     (:class:`~screening.particles.engine.Resumed`) and the cost so far."""
     x, _ = rx.gather()
-    v, order = rx.gather_v(), rx.local_order()
+    dyn = rx.dynamics()  # collective under MPI: on every rank
     if is_root():
-        runfolder.save_state(out / STAGE_FILE, ident, stage=stage, method=rx.method.name, x=x, v=v,
-                             order=order, step=rx.step, force_evaluations=st.tally.evaluations + rx.force_evaluations,
+        runfolder.save_state(out / STAGE_FILE, ident, stage=stage, method=rx.method.name, x=x, **dyn.arrays(),
+                             force_evaluations=st.tally.evaluations + rx.force_evaluations,
                              iterations=st.tally.iterations + rx.iterations, wall_time_s=st.tally.wall_s + wall_s)
 
 

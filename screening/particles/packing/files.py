@@ -3,7 +3,8 @@
 A packing folder holds ``run.json`` (parameters, status), while running
 ``state.npz`` (positions after the last finished stage plus the search history) and,
 inside a stage of damped dynamics, ``stage_state.npz`` (that stage's positions,
-velocities and atom order after its last block of steps), and when done ``packing.npz``, ``packing.json`` and ``packing.data`` (LAMMPS data file).
+velocities and atom order after its last block of steps), and when done
+``packing.npz``, ``packing.json`` and ``packing.data`` (LAMMPS data file).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def load_in_stage(folder, ident: dict, stage: int, method: str):
     z = runfolder.load_state(Path(folder) / STAGE_FILE, ident, "packing stage")
     if z is None or int(z["stage"]) != stage or str(z["method"]) != method:
         return None
-    return (z["x"], Resumed(z["v"], z["order"], int(z["step"])),
+    return (z["x"], Resumed.from_arrays(z),
             RunTally(int(z["force_evaluations"]), int(z["iterations"]), float(z["wall_time_s"])))
 
 
