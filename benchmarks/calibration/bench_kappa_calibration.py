@@ -61,8 +61,6 @@ class Scene:
                               fitter=self.fitter)
 
 
-
-
 def false_positives(scene, seeds):
     rows = [scene.run(0.0, 10_000 + s) for s in range(seeds)]
     p_fit = np.array([r.fit.p_value for r in rows])

@@ -251,8 +251,6 @@ def _cell_summary(cell):
     return summary(cell, rows) | {"raw": raw.name, "seed_range": f"{min(used)}-{max(used)}"}
 
 
-
-
 def summary(cell, rows):
     """Rejection counts, verdicts and coverage of one cell's rows."""
     p = np.array([r["p"] for r in rows])

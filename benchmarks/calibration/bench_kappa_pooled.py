@@ -123,8 +123,6 @@ def run(cells, fresh=False):
         print(cell.name, "done", flush=True)
 
 
-
-
 def summary(cell, rows):
     a = {k: np.array([r[k] for r in rows], float) for k in rows[0] if k != "model"}
     out = {"cell": cell.name, **cell.__dict__, "groups_done": len(rows),

@@ -102,7 +102,11 @@ def ensemble_folder(seed: int, ensemble: str = "p0.4") -> Path:
     return ENSEMBLE_WORK / f"n{p.n}_p{p.pressure:g}_s{seed}"
 
 
-def make_ensemble(seeds: range, ensemble: str = "p0.4", progress=print) -> None:
+def _say(message: str) -> None:
+    print(message, flush=True)
+
+
+def make_ensemble(seeds: range, ensemble: str = "p0.4", progress=_say) -> None:
     """Pack and inflate (step-damped, 25 %) every seed of ``seeds`` not yet done, in
     :data:`ENSEMBLE_WORK` (resumable: a finished run is reused, an unfinished one
     resumed); one line per run."""
@@ -118,12 +122,12 @@ def make_ensemble(seeds: range, ensemble: str = "p0.4", progress=print) -> None:
         pk = pack(dataclasses.replace(ENSEMBLES[ensemble], seed=seed), folder, progress=None)
         inf = inflate(folder, InflateParams(protocol="step-damped"), progress=None)
         progress(f"[ensemble {ensemble}] seed {seed}: P {pk['pressure']:.4g} -> {inf['pressure_after']:.4g}, "
-                 f"{time.perf_counter() - t:.1f} s, load {os.getloadavg()[0]:.2f}", flush=True)
+                 f"{time.perf_counter() - t:.1f} s, load {os.getloadavg()[0]:.2f}")
 
 
 def _run_profile(folder: Path, edges: np.ndarray):
-    """(x, d, r_in, r_out, radial and azimuthal bin sums, counts) of one ensemble run's
-    load-bearing disks on the radial bins ``edges``."""
+    """(x, d, r, e_r, r_in, r_out, radial and azimuthal bin sums, counts) of one ensemble
+    run's load-bearing disks on the radial bins ``edges`` (r, e_r per disk)."""
     data = read_inflation(folder / "inflation.npz")
     keep = slice(None) if data.mask is None else data.mask
     x, d = data.positions[keep], data.displacements[keep]
@@ -132,7 +136,8 @@ def _run_profile(folder: Path, edges: np.ndarray):
     dr, dt = np.sum(d * er, 1), er[:, 0] * d[:, 1] - er[:, 1] * d[:, 0]
     idx = np.clip(np.digitize(r, edges) - 1, 0, len(edges) - 2)
     m = len(edges) - 1
-    return x, d, data.r_in, data.r_out, np.bincount(idx, dr, m), np.bincount(idx, dt, m), np.bincount(idx, None, m)
+    return (x, d, r, er, data.r_in, data.r_out, np.bincount(idx, dr, m), np.bincount(idx, dt, m),
+            np.bincount(idx, None, m))
 
 
 @functools.cache
@@ -150,15 +155,13 @@ def ensemble_noise(stop: int, ensemble: str = "p0.4", bins: int = 120) -> tuple:
     r_c, r_out = ENSEMBLES[ensemble].resolved().r_c, ENSEMBLES[ensemble].resolved().r_out
     edges = np.linspace(r_c, r_out, bins + 1)
     runs = [_run_profile(f, edges) for f in folders]
-    tot = [sum(run[k] for run in runs) for k in (4, 5, 6)]
+    tot = [sum(run[k] for run in runs) for k in (6, 7, 8)]
     mid = 0.5 * (edges[1:] + edges[:-1])
     out = []
-    for x, d, r_in, r_out_, sr, st, n in runs:
+    for x, d, r, er, r_in, r_out_, sr, st, n in runs:
         # leave-one-out: the run's own mean would take its own deviation out
         c = np.maximum(tot[2] - n, 1)
         mr, mt = (tot[0] - sr) / c, (tot[1] - st) / c
-        r = np.hypot(*x.T)
-        er = x / r[:, None]
         et = np.c_[-er[:, 1], er[:, 0]]
         noise = d - np.interp(r, mid, mr)[:, None] * er - np.interp(r, mid, mt)[:, None] * et
         out.append((x, noise, r_in, r_out_))

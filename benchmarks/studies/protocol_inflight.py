@@ -21,7 +21,6 @@ from screening.provenance import versions, write_json, write_npz
 __all__ = ["log", "inflight_record", "analyse_inflation", "inflight", "rest"]
 
 
-
 def log(msg):
     """One progress line, stamped with the time."""
     print(f"[protocols {time.strftime('%H:%M:%S')}] {msg}", flush=True)

@@ -72,7 +72,6 @@ GROUP_FAST_PREPARATION = dict(prepare="compress", method="group-native", tight_m
 PREPARATIONS = {"group": GROUP_PREPARATION, "group-fast": GROUP_FAST_PREPARATION}
 
 
-
 def _packing(n, pressure, seed, prepare=None) -> Path:
     """The packing folder of (n, pressure, seed): the sweep's own N = 45 000 packing for
     seed 0, else a fresh ``screening pack`` (the FIRE search; ``prepare`` a key of

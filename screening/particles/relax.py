@@ -183,7 +183,7 @@ def relax(rx: Relaxer, force_tol: float, max_evals: int, label: str = "", progre
             checkpoint()
 
 
-def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = 20_000, handover: float = 0.0,
+def relax_damped(rx: Relaxer, force_tol: float, max_steps: int, block: int = MD_BLOCK, handover: float = 0.0,
                  p_ref: float = 0.0, label: str = "", progress=stderr_progress) -> DampedRelaxed:
     """Damped dynamics (a ``md`` method, e.g. ``damped``) until the disks are at rest in
     balance, or until the avalanche is over (``handover``).

@@ -169,8 +169,8 @@ def test_the_independent_runs_world_keeps_each_runs_own_deviation(tmp_path, monk
     monkeypatch.setitem(er.ENSEMBLES, "p0.4", PackParams(n=150, pressure=2.0))
     monkeypatch.setattr(er, "ENSEMBLE_WORK", tmp_path)
     lines = []
-    er.make_ensemble(range(1, 4), "p0.4", progress=lambda *a, **k: lines.append(a))
-    er.make_ensemble(range(1, 4), "p0.4", progress=lambda *a, **k: lines.append(a))
+    er.make_ensemble(range(1, 4), "p0.4", progress=lines.append)
+    er.make_ensemble(range(1, 4), "p0.4", progress=lines.append)
     assert len(lines) == 3
     er.ensemble_noise.cache_clear()
     runs = er.ensemble_noise(4, bins=6)

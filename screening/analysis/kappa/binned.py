@@ -198,7 +198,6 @@ def parametric_variances(o, prof, fprof, fitter, d0_fit):
     return var_fit, float(np.var(k2[np.isfinite(k2)], ddof=1))
 
 
-
 def _combined(o, fit_k2, fit_err, dip, boot_fit, boot_dip, n_valid, scale, weights=None):
     """Fit and dipole combined per replicate ("both"), or the one the method names;
     ``weights`` (fit, dipole) fixed, default the replicates' inverse variances."""
